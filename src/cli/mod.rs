@@ -1,0 +1,192 @@
+//! The command line: the only place that prints or renders diagnostics.
+//!
+//! `copac FILE --scene S` is shorthand for `copac plan FILE --scene S`.
+//! Each subcommand's arguments and body live in their own file here.
+//!
+//! Exit codes (documented in README.md):
+//! - 0: success
+//! - 1: the program has errors (diagnostics printed)
+//! - 2: bad command-line usage
+//! - 3: solved, but a hard constraint is unmet or the problem is infeasible
+//! - 4: an input file (scene, URDF, MCAP, response) is unreadable or invalid
+//! - 5: no motion: unreachable pose, no collision-free path, no feasible grasp
+//! - 70: internal error (a bug in copac)
+
+pub mod grasp;
+pub mod lang;
+pub mod plan;
+pub mod robot;
+pub mod scene;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Why a command failed, mapped to an exit code.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Failure {
+    Diagnostics = 1,
+    Usage = 2,
+    Unmet = 3,
+    Input = 4,
+    NoMotion = 5,
+    Internal = 70,
+}
+
+/// A failed command: what to print (already rendered) and the exit code.
+#[derive(Debug)]
+pub struct CliError {
+    pub failure: Failure,
+    pub message: String,
+}
+
+impl CliError {
+    pub fn new(failure: Failure, message: impl Into<String>) -> Self {
+        CliError { failure, message: message.into() }
+    }
+    pub fn input(message: impl Into<String>) -> Self {
+        Self::new(Failure::Input, message)
+    }
+}
+
+pub type CliResult = Result<(), CliError>;
+
+#[derive(Parser, Debug)]
+#[command(name = "copac", version, about = "Compile copa constraint programs to robot motion", long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Solve a program against a scene and plan the motion (the default).
+    Plan(plan::PlanArgs),
+    /// Dump the loss graph of a program as stable text.
+    Ir(plan::IrArgs),
+    /// Check programs and print diagnostics.
+    Check(lang::CheckArgs),
+    /// Print a program in canonical form.
+    Fmt(lang::FmtArgs),
+    /// Translate a CoPa-format response into a copa program.
+    Import(lang::ImportArgs),
+    /// Print the language reference (stdlib docs).
+    Doc(lang::DocArgs),
+    /// Robot model tools: fk, ik, check.
+    Robot(robot::RobotArgs),
+    /// Scene tools: synth, inspect.
+    Scene(scene::SceneArgs),
+    /// Draw Set-of-Mark and part annotations as PNG.
+    Annotate(scene::AnnotateArgs),
+    /// Grasp candidates and the task-oriented filter.
+    Grasp(grasp::GraspArgs),
+    /// Benchmarks that print figures.
+    Bench(BenchArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    pub kind: BenchKind,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum BenchKind {
+    /// Solve MotionBenchMaker problem folders and print the time distribution.
+    Motion(robot::BenchMotionArgs),
+}
+
+const SUBCOMMANDS: &[&str] =
+    &["plan", "ir", "check", "fmt", "import", "doc", "robot", "scene", "annotate", "grasp", "bench", "help"];
+
+/// Inserts `plan` when the first argument is a file rather than a subcommand.
+fn with_default_subcommand(mut args: Vec<String>) -> Vec<String> {
+    if let Some(first) = args.get(1) {
+        if !first.starts_with('-') && !SUBCOMMANDS.contains(&first.as_str()) {
+            args.insert(1, "plan".to_string());
+        }
+    }
+    args
+}
+
+/// Parses the process arguments, runs the command, prints any error.
+pub fn main() -> ExitCode {
+    let args = with_default_subcommand(std::env::args().collect());
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { Failure::Usage as u8 } else { 0 });
+        }
+    };
+    match run(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            if !e.message.is_empty() {
+                eprintln!("{}", e.message.trim_end());
+            }
+            ExitCode::from(e.failure as u8)
+        }
+    }
+}
+
+/// Runs one parsed command.
+pub fn run(command: Command) -> CliResult {
+    match command {
+        Command::Plan(a) => plan::run_plan(a),
+        Command::Ir(a) => plan::run_ir(a),
+        Command::Check(a) => lang::run_check(a),
+        Command::Fmt(a) => lang::run_fmt(a),
+        Command::Import(a) => lang::run_import(a),
+        Command::Doc(a) => lang::run_doc(a),
+        Command::Robot(a) => robot::run(a),
+        Command::Scene(a) => scene::run(a),
+        Command::Annotate(a) => scene::run_annotate(a),
+        Command::Grasp(a) => grasp::run(a),
+        Command::Bench(b) => match b.kind {
+            BenchKind::Motion(a) => robot::run_bench_motion(a),
+        },
+    }
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same folder,
+/// then a rename, so a failure never leaves a partial output file.
+pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> CliResult {
+    use std::io::Write;
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "out".into());
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let result = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    result.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        CliError::new(Failure::Input, format!("error: cannot write {}: {e}", path.display()))
+    })
+}
+
+/// Reads a text file with a clear error.
+pub fn read_text(path: &std::path::Path) -> Result<String, CliError> {
+    let bytes = std::fs::read(path).map_err(|e| CliError::input(format!("error: cannot read {}: {e}", path.display())))?;
+    String::from_utf8(bytes).map_err(|e| {
+        CliError::input(format!("error: {} is not UTF-8 text (invalid byte at offset {})", path.display(), e.utf8_error().valid_up_to()))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v(a: &[&str]) -> Vec<String> {
+        a.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn file_first_means_plan() {
+        assert_eq!(with_default_subcommand(v(&["copac", "x.copa"]))[1], "plan");
+        assert_eq!(with_default_subcommand(v(&["copac", "check", "x.copa"]))[1], "check");
+        assert_eq!(with_default_subcommand(v(&["copac", "--help"]))[1], "--help");
+    }
+}

@@ -1,0 +1,1 @@
+//! TODO-OWNER: grasp phase (see ARCHITECTURE.md).

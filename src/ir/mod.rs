@@ -1,0 +1,1 @@
+//! TODO-OWNER: ir phase (see ARCHITECTURE.md).

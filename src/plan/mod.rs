@@ -1,0 +1,1 @@
+//! TODO-OWNER: plan phase (see ARCHITECTURE.md).

@@ -1,0 +1,1 @@
+//! TODO-OWNER: robot phase (see ARCHITECTURE.md).

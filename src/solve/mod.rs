@@ -1,0 +1,3 @@
+//! The pose solver: loss graph + scene → target TCP poses, with a report.
+
+pub mod targets;

@@ -1,0 +1,1 @@
+//! TODO-OWNER: syntax phase (see ARCHITECTURE.md).
