@@ -1,4 +1,6 @@
-//! Scenes: the shared in-memory model, cameras, and scene I/O.
+//! Scenes: the shared in-memory model, cameras, sensor observations, and
+//! scene I/O.
 
 pub mod camera;
 pub mod model;
+pub mod observation;
