@@ -153,9 +153,15 @@ pub enum Expr {
     /// A constant 3-vector in the base frame (Point, Vector or Direction by type).
     Vec3([f64; 3]),
     /// A point of a scene part. Moving iff the part is on the grasped object.
-    PartPoint { part: PartRef, anchor: PointAnchor },
+    PartPoint {
+        part: PartRef,
+        anchor: PointAnchor,
+    },
     /// A direction of a scene part. Moving iff the part is on the grasped object.
-    PartDirection { part: PartRef, view: DirView },
+    PartDirection {
+        part: PartRef,
+        view: DirView,
+    },
     /// A point on the table plane (static).
     TablePoint,
     /// The table's unit normal, pointing up (static).
@@ -169,8 +175,15 @@ pub enum Expr {
     /// The value of the operand at the current, pre-solve pose: static.
     /// `initial(spoon.handle.head)` is "Point C's current position".
     Initial(ExprId),
-    Unary { op: UnaryOp, arg: ExprId },
-    Binary { op: BinaryOp, lhs: ExprId, rhs: ExprId },
+    Unary {
+        op: UnaryOp,
+        arg: ExprId,
+    },
+    Binary {
+        op: BinaryOp,
+        lhs: ExprId,
+        rhs: ExprId,
+    },
 }
 
 /// Hard constraints are enforced; soft ones are least-squares terms.
@@ -193,7 +206,11 @@ pub enum Relation {
     /// lhs <= rhs; scalar-like of one type. `a >= b` is stored as `b <= a`.
     Le { lhs: ExprId, rhs: ExprId },
     /// lo <= expr <= hi; scalar-like of one type.
-    Range { lo: ExprId, expr: ExprId, hi: ExprId },
+    Range {
+        lo: ExprId,
+        expr: ExprId,
+        hi: ExprId,
+    },
 }
 
 /// One primitive constraint of a pose.
@@ -219,7 +236,11 @@ pub enum Action {
     MoveWorld { direction: [f64; 3], distance: f64 },
     /// Translate along a TCP axis (sign ±1): `move forward 2 cm` is
     /// `(Approach, +1)`, `move back` is `(Approach, -1)`.
-    MoveGripper { axis: GripperAxis, sign: f64, distance: f64 },
+    MoveGripper {
+        axis: GripperAxis,
+        sign: f64,
+        distance: f64,
+    },
     /// Turn the end effector about its approach (flange z / joint 7) axis,
     /// through the TCP, by `angle` radians (positive = right-handed about +z).
     Rotate { angle: f64 },

@@ -20,7 +20,15 @@ pub struct DocArgs {}
 fn unbuilt() -> CliResult {
     Err(CliError::new(Failure::Internal, "not built yet"))
 }
-pub fn run_check(_: CheckArgs) -> CliResult { unbuilt() }
-pub fn run_fmt(_: FmtArgs) -> CliResult { unbuilt() }
-pub fn run_import(_: ImportArgs) -> CliResult { unbuilt() }
-pub fn run_doc(_: DocArgs) -> CliResult { unbuilt() }
+pub fn run_check(_: CheckArgs) -> CliResult {
+    unbuilt()
+}
+pub fn run_fmt(_: FmtArgs) -> CliResult {
+    unbuilt()
+}
+pub fn run_import(_: ImportArgs) -> CliResult {
+    unbuilt()
+}
+pub fn run_doc(_: DocArgs) -> CliResult {
+    unbuilt()
+}

@@ -41,7 +41,10 @@ pub struct CliError {
 
 impl CliError {
     pub fn new(failure: Failure, message: impl Into<String>) -> Self {
-        CliError { failure, message: message.into() }
+        CliError {
+            failure,
+            message: message.into(),
+        }
     }
     pub fn input(message: impl Into<String>) -> Self {
         Self::new(Failure::Input, message)
@@ -95,8 +98,10 @@ pub enum BenchKind {
     Motion(robot::BenchMotionArgs),
 }
 
-const SUBCOMMANDS: &[&str] =
-    &["plan", "ir", "check", "fmt", "import", "doc", "robot", "scene", "annotate", "grasp", "bench", "help"];
+const SUBCOMMANDS: &[&str] = &[
+    "plan", "ir", "check", "fmt", "import", "doc", "robot", "scene", "annotate", "grasp", "bench",
+    "help",
+];
 
 /// Inserts `plan` when the first argument is a file rather than a subcommand.
 fn with_default_subcommand(mut args: Vec<String>) -> Vec<String> {
@@ -115,7 +120,11 @@ pub fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(e) => {
             let _ = e.print();
-            return ExitCode::from(if e.use_stderr() { Failure::Usage as u8 } else { 0 });
+            return ExitCode::from(if e.use_stderr() {
+                Failure::Usage as u8
+            } else {
+                0
+            });
         }
     };
     match run(cli.command) {
@@ -152,8 +161,14 @@ pub fn run(command: Command) -> CliResult {
 /// then a rename, so a failure never leaves a partial output file.
 pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> CliResult {
     use std::io::Write;
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| "out".into());
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_else(|| "out".into());
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
     let result = (|| -> std::io::Result<()> {
         let mut f = std::fs::File::create(&tmp)?;
@@ -163,15 +178,23 @@ pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> CliResult {
     })();
     result.map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
-        CliError::new(Failure::Input, format!("error: cannot write {}: {e}", path.display()))
+        CliError::new(
+            Failure::Input,
+            format!("error: cannot write {}: {e}", path.display()),
+        )
     })
 }
 
 /// Reads a text file with a clear error.
 pub fn read_text(path: &std::path::Path) -> Result<String, CliError> {
-    let bytes = std::fs::read(path).map_err(|e| CliError::input(format!("error: cannot read {}: {e}", path.display())))?;
+    let bytes = std::fs::read(path)
+        .map_err(|e| CliError::input(format!("error: cannot read {}: {e}", path.display())))?;
     String::from_utf8(bytes).map_err(|e| {
-        CliError::input(format!("error: {} is not UTF-8 text (invalid byte at offset {})", path.display(), e.utf8_error().valid_up_to()))
+        CliError::input(format!(
+            "error: {} is not UTF-8 text (invalid byte at offset {})",
+            path.display(),
+            e.utf8_error().valid_up_to()
+        ))
     })
 }
 
@@ -186,7 +209,13 @@ mod tests {
     #[test]
     fn file_first_means_plan() {
         assert_eq!(with_default_subcommand(v(&["copac", "x.copa"]))[1], "plan");
-        assert_eq!(with_default_subcommand(v(&["copac", "check", "x.copa"]))[1], "check");
-        assert_eq!(with_default_subcommand(v(&["copac", "--help"]))[1], "--help");
+        assert_eq!(
+            with_default_subcommand(v(&["copac", "check", "x.copa"]))[1],
+            "check"
+        );
+        assert_eq!(
+            with_default_subcommand(v(&["copac", "--help"]))[1],
+            "--help"
+        );
     }
 }

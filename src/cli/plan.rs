@@ -13,5 +13,9 @@ pub struct IrArgs {
 fn unbuilt() -> CliResult {
     Err(CliError::new(Failure::Internal, "not built yet"))
 }
-pub fn run_plan(_: PlanArgs) -> CliResult { unbuilt() }
-pub fn run_ir(_: IrArgs) -> CliResult { unbuilt() }
+pub fn run_plan(_: PlanArgs) -> CliResult {
+    unbuilt()
+}
+pub fn run_ir(_: IrArgs) -> CliResult {
+    unbuilt()
+}

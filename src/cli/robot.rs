@@ -11,5 +11,9 @@ pub struct BenchMotionArgs {
 fn unbuilt() -> CliResult {
     Err(CliError::new(Failure::Internal, "not built yet"))
 }
-pub fn run(_: RobotArgs) -> CliResult { unbuilt() }
-pub fn run_bench_motion(_: BenchMotionArgs) -> CliResult { unbuilt() }
+pub fn run(_: RobotArgs) -> CliResult {
+    unbuilt()
+}
+pub fn run_bench_motion(_: BenchMotionArgs) -> CliResult {
+    unbuilt()
+}

@@ -9,5 +9,9 @@ pub struct AnnotateArgs {}
 fn unbuilt() -> CliResult {
     Err(CliError::new(Failure::Internal, "not built yet"))
 }
-pub fn run(_: SceneArgs) -> CliResult { unbuilt() }
-pub fn run_annotate(_: AnnotateArgs) -> CliResult { unbuilt() }
+pub fn run(_: SceneArgs) -> CliResult {
+    unbuilt()
+}
+pub fn run_annotate(_: AnnotateArgs) -> CliResult {
+    unbuilt()
+}

@@ -1,1 +1,4 @@
-//! TODO-OWNER: plan phase (see ARCHITECTURE.md).
+//! Motion planning: target TCP poses → collision-free, time-parameterised
+//! joint trajectory.
+
+pub mod trajectory;

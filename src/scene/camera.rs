@@ -31,12 +31,19 @@ impl PinholeCamera {
         if p.z <= 1e-9 {
             return None;
         }
-        Some((Point2::new(self.fx * p.x / p.z + self.cx, self.fy * p.y / p.z + self.cy), p.z))
+        Some((
+            Point2::new(self.fx * p.x / p.z + self.cx, self.fy * p.y / p.z + self.cy),
+            p.z,
+        ))
     }
 
     /// The base-frame point seen at pixel (u, v) at `depth` metres.
     pub fn back_project(&self, u: f64, v: f64, depth: f64) -> Point3<f64> {
-        let p = Point3::new((u - self.cx) / self.fx * depth, (v - self.cy) / self.fy * depth, depth);
+        let p = Point3::new(
+            (u - self.cx) / self.fx * depth,
+            (v - self.cy) / self.fy * depth,
+            depth,
+        );
         self.base_from_camera * p
     }
 
@@ -56,7 +63,11 @@ pub struct LabelImage {
 
 impl LabelImage {
     pub fn new(width: u32, height: u32) -> Self {
-        LabelImage { width, height, data: vec![0; (width * height) as usize] }
+        LabelImage {
+            width,
+            height,
+            data: vec![0; (width * height) as usize],
+        }
     }
 
     /// Label at integer pixel (x, y); 0 outside the image.
@@ -90,6 +101,8 @@ mod tests {
         };
         let p = cam.back_project(100.0, 200.0, 0.7);
         let (px, d) = cam.project(&p).unwrap();
-        assert!((px.x - 100.0).abs() < 1e-9 && (px.y - 200.0).abs() < 1e-9 && (d - 0.7).abs() < 1e-12);
+        assert!(
+            (px.x - 100.0).abs() < 1e-9 && (px.y - 200.0).abs() < 1e-9 && (d - 0.7).abs() < 1e-12
+        );
     }
 }

@@ -22,9 +22,15 @@ pub struct Plane {
 #[serde(rename_all = "snake_case", tag = "kind")]
 pub enum PartGeometry {
     /// A slender part. `head` is the labelled end, farther from the robot.
-    Vector { tail: Point3<f64>, head: Point3<f64> },
+    Vector {
+        tail: Point3<f64>,
+        head: Point3<f64>,
+    },
     /// Any other part: a fitted plane patch.
-    Surface { center: Point3<f64>, normal: Unit<Vector3<f64>> },
+    Surface {
+        center: Point3<f64>,
+        normal: Unit<Vector3<f64>>,
+    },
 }
 
 impl PartGeometry {
@@ -56,10 +62,14 @@ impl PartGeometry {
     /// This geometry moved by a rigid motion.
     pub fn transformed(&self, motion: &Isometry3<f64>) -> PartGeometry {
         match self {
-            PartGeometry::Vector { tail, head } => PartGeometry::Vector { tail: motion * tail, head: motion * head },
-            PartGeometry::Surface { center, normal } => {
-                PartGeometry::Surface { center: motion * center, normal: Unit::new_unchecked(motion * normal.as_ref()) }
-            }
+            PartGeometry::Vector { tail, head } => PartGeometry::Vector {
+                tail: motion * tail,
+                head: motion * head,
+            },
+            PartGeometry::Surface { center, normal } => PartGeometry::Surface {
+                center: motion * center,
+                normal: Unit::new_unchecked(motion * normal.as_ref()),
+            },
         }
     }
 }
@@ -79,12 +89,25 @@ pub struct Part {
 #[serde(rename_all = "snake_case", tag = "shape")]
 pub enum CollisionGeometry {
     /// A box with half extents along its own axes.
-    Box { pose: Isometry3<f64>, half_extents: Vector3<f64> },
+    Box {
+        pose: Isometry3<f64>,
+        half_extents: Vector3<f64>,
+    },
     /// A cylinder along its own z axis.
-    Cylinder { pose: Isometry3<f64>, radius: f64, half_height: f64 },
-    Sphere { center: Point3<f64>, radius: f64 },
+    Cylinder {
+        pose: Isometry3<f64>,
+        radius: f64,
+        half_height: f64,
+    },
+    Sphere {
+        center: Point3<f64>,
+        radius: f64,
+    },
     /// Measured points (from a depth camera), each inflated by `radius`.
-    Points { points: Vec<Point3<f64>>, radius: f64 },
+    Points {
+        points: Vec<Point3<f64>>,
+        radius: f64,
+    },
 }
 
 /// An object in the scene.
@@ -165,14 +188,21 @@ impl Scene {
     /// Finds `object.part`.
     pub fn part(&self, object: &str, part: &str) -> Option<PartLookup<'_>> {
         let o = self.object(object)?;
-        Some(PartLookup { object: o, part: o.part(part)? })
+        Some(PartLookup {
+            object: o,
+            part: o.part(part)?,
+        })
     }
 
     /// Finds a part by its Set-of-Mark number.
     pub fn part_by_mark(&self, mark: u32) -> Option<PartLookup<'_>> {
         self.objects
             .iter()
-            .flat_map(|o| o.parts.iter().map(move |p| PartLookup { object: o, part: p }))
+            .flat_map(|o| {
+                o.parts
+                    .iter()
+                    .map(move |p| PartLookup { object: o, part: p })
+            })
             .find(|l| l.part.mark == Some(mark))
     }
 

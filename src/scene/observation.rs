@@ -69,12 +69,18 @@ impl LabelMap {
 
     /// The label id of `object.part`.
     pub fn id_of(&self, object: &str, part: &str) -> Option<u16> {
-        self.entries.iter().find(|e| e.object == object && e.part.as_deref() == Some(part)).map(|e| e.id)
+        self.entries
+            .iter()
+            .find(|e| e.object == object && e.part.as_deref() == Some(part))
+            .map(|e| e.id)
     }
 
     /// All label ids belonging to `object` (its parts and any whole-object label).
     pub fn ids_of_object<'a>(&'a self, object: &'a str) -> impl Iterator<Item = u16> + 'a {
-        self.entries.iter().filter(move |e| e.object == object).map(|e| e.id)
+        self.entries
+            .iter()
+            .filter(move |e| e.object == object)
+            .map(|e| e.id)
     }
 }
 

@@ -30,9 +30,15 @@ pub enum Origin {
     Grasp,
     Lift,
     /// A solved `pose NAME { … }` block.
-    Pose { name: String },
+    Pose {
+        name: String,
+    },
     /// The `index`-th action after pose `pose`.
-    Action { pose: String, index: usize, text: String },
+    Action {
+        pose: String,
+        index: usize,
+        text: String,
+    },
 }
 
 /// One TCP target.
