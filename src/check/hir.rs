@@ -74,6 +74,11 @@ pub enum PointAnchor {
     Tail,
     /// Surface part: the fitted center. Vector part: the midpoint.
     Center,
+    /// The part's representative point, the paper's "Point A": a vector
+    /// part's head, a surface part's center ([`crate::scene::model::PartGeometry::point`]).
+    /// Only emitted when the part kind is unknown (no scene); with a scene
+    /// the checker resolves it to `Head` or `Center`.
+    Point,
 }
 
 /// Which direction of a part.
@@ -84,6 +89,11 @@ pub enum DirView {
     Dir,
     /// Surface part: unit normal (faces the camera when modeled).
     Normal,
+    /// The part's representative direction, the paper's "Vector A": a vector
+    /// part's tail→head, a surface part's normal
+    /// ([`crate::scene::model::PartGeometry::direction`]). Only emitted when
+    /// the part kind is unknown (no scene); with a scene it becomes `Dir` or `Normal`.
+    Axis,
 }
 
 /// A world (base-frame) axis, always static.
@@ -232,10 +242,11 @@ pub struct Constraint {
 #[serde(rename_all = "snake_case")]
 pub enum Action {
     /// Translate the TCP by `distance` metres along a base-frame unit vector:
-    /// `move down 7 cm` is `[0,0,-1]`, `move left` is `+y`, `move backward` is `-x`.
+    /// `move down 7 cm` is `[0,0,-1]`, `move left` is `+y`, `move 5 cm along -world.x`
+    /// is `-x` (`move forward`/`backward` are gripper moves, see [`Action::MoveGripper`]).
     MoveWorld { direction: [f64; 3], distance: f64 },
     /// Translate along a TCP axis (sign ±1): `move forward 2 cm` is
-    /// `(Approach, +1)`, `move back` is `(Approach, -1)`.
+    /// `(Approach, +1)`, `move backward` (or `back`) is `(Approach, -1)`.
     MoveGripper {
         axis: GripperAxis,
         sign: f64,

@@ -1,0 +1,314 @@
+//! From pest pairs of one statement to syntax-tree nodes.
+//!
+//! Each function takes the pair of one grammar rule (see grammar/copa.pest)
+//! and the byte offset of the statement in the whole source, so every span in
+//! the tree is relative to the whole text. The grammar guarantees the shape of
+//! the pairs; where a pair is missing anyway the functions return `None`
+//! rather than panicking, and the caller reports a generic syntax error.
+
+use super::ast::*;
+use super::Rule;
+use crate::diag::{Diagnostic, Span};
+use pest::iterators::Pair;
+
+/// Shared state while building one statement: the offset of the statement
+/// in the file, and diagnostics found while building (e.g. `=` for `==`).
+pub struct Builder<'d> {
+    pub offset: usize,
+    pub diagnostics: &'d mut Vec<Diagnostic>,
+}
+
+impl Builder<'_> {
+    fn span(&self, pair: &Pair<'_, Rule>) -> Span {
+        let s = pair.as_span();
+        self.offset + s.start()..self.offset + s.end()
+    }
+
+    pub fn ident(&self, pair: Pair<'_, Rule>) -> Ident {
+        Ident {
+            name: pair.as_str().to_string(),
+            span: self.span(&pair),
+        }
+    }
+
+    /// `number`: digits; a version or mark number must be a whole number.
+    pub fn whole_number(&mut self, pair: Pair<'_, Rule>) -> Option<u32> {
+        let text = pair.as_str();
+        match text.parse::<u32>() {
+            Ok(n) => Some(n),
+            Err(_) => {
+                self.diagnostics.push(
+                    Diagnostic::error(
+                        "copa::syntax",
+                        format!("`{text}` is not a whole number"),
+                        self.span(&pair),
+                        "expected a whole number",
+                    )
+                    .with_help("write the version as `copa 1`"),
+                );
+                None
+            }
+        }
+    }
+
+    pub fn string(&self, pair: Pair<'_, Rule>) -> String {
+        let inner = pair.into_inner().next().map(|p| p.as_str()).unwrap_or("");
+        let mut out = String::with_capacity(inner.len());
+        let mut chars = inner.chars();
+        while let Some(c) = chars.next() {
+            if c == '\\' {
+                match chars.next() {
+                    Some('n') => out.push('\n'),
+                    Some('t') => out.push('\t'),
+                    Some(other) => out.push(other),
+                    None => {}
+                }
+            } else {
+                out.push(c);
+            }
+        }
+        out
+    }
+
+    pub fn part_ref(&mut self, pair: Pair<'_, Rule>) -> Option<PartRef> {
+        let inner = pair.into_inner().next()?;
+        match inner.as_rule() {
+            Rule::mark => {
+                let span = self.span(&inner);
+                let mut parts = inner.into_inner();
+                let number = self.whole_number(parts.next()?)?;
+                if let Some(view) = parts.next() {
+                    self.diagnostics.push(
+                        Diagnostic::error(
+                            "copa::syntax",
+                            "a grasp names a part, not a point of it",
+                            self.span(&view),
+                            "remove this view",
+                        )
+                        .with_help(format!("write `grasp #{number}`")),
+                    );
+                }
+                Some(PartRef::Mark { number, span })
+            }
+            _ => Some(PartRef::Path(
+                inner.into_inner().map(|p| self.ident(p)).collect(),
+            )),
+        }
+    }
+
+    pub fn expr(&mut self, pair: Pair<'_, Rule>) -> Option<Expr> {
+        // expr = neg* primary (infix neg* primary)*: precedence climbing over
+        // a flat list of operands and operators.
+        let mut operands: Vec<Expr> = Vec::new();
+        let mut ops: Vec<BinOp> = Vec::new();
+        let mut negs: Vec<Span> = Vec::new();
+        for p in pair.into_inner() {
+            match p.as_rule() {
+                Rule::neg => negs.push(self.span(&p)),
+                Rule::add | Rule::sub | Rule::mul | Rule::div => ops.push(match p.as_rule() {
+                    Rule::add => BinOp::Add,
+                    Rule::sub => BinOp::Sub,
+                    Rule::mul => BinOp::Mul,
+                    _ => BinOp::Div,
+                }),
+                _ => {
+                    let mut e = self.primary(p)?;
+                    while let Some(neg) = negs.pop() {
+                        let span = neg.start..e.span.end;
+                        e = Expr {
+                            kind: ExprKind::Neg(Box::new(e)),
+                            span,
+                        };
+                    }
+                    operands.push(e);
+                }
+            }
+        }
+        climb(operands, ops)
+    }
+
+    fn primary(&mut self, pair: Pair<'_, Rule>) -> Option<Expr> {
+        let span = self.span(&pair);
+        let kind = match pair.as_rule() {
+            Rule::quantity => {
+                let mut inner = pair.into_inner();
+                let number = inner.next()?;
+                let value = number.as_str().parse::<f64>().ok()?;
+                let unit = inner.next().map(|u| self.ident(u));
+                ExprKind::Number { value, unit }
+            }
+            Rule::vector_lit => {
+                let mut components = [0.0; 3];
+                let mut unit = None;
+                let mut k = 0;
+                for p in pair.into_inner() {
+                    if p.as_rule() == Rule::signed {
+                        let text = p.as_str().replace('−', "-");
+                        if let (Some(slot), Ok(v)) = (components.get_mut(k), text.parse::<f64>()) {
+                            *slot = v;
+                        }
+                        k += 1;
+                    } else {
+                        unit = Some(self.ident(p));
+                    }
+                }
+                ExprKind::Vector { components, unit }
+            }
+            Rule::call => {
+                let mut inner = pair.into_inner();
+                let name = self.ident(inner.next()?);
+                let mut args = Vec::new();
+                for a in inner {
+                    let mut parts = a.into_inner();
+                    let first = parts.next()?;
+                    let (name, value) = if first.as_rule() == Rule::arg_name {
+                        let id = self.ident(first.into_inner().next()?);
+                        (Some(id), parts.next()?)
+                    } else {
+                        (None, first)
+                    };
+                    args.push(Arg {
+                        name,
+                        value: self.expr(value)?,
+                    });
+                }
+                ExprKind::Call { name, args }
+            }
+            Rule::mark => {
+                let mut inner = pair.into_inner();
+                let number = self.whole_number(inner.next()?)?;
+                let view = inner.next().map(|v| self.ident(v));
+                ExprKind::Mark { number, view }
+            }
+            Rule::path => ExprKind::Path(pair.into_inner().map(|p| self.ident(p)).collect()),
+            Rule::paren => {
+                let inner = pair.into_inner().next()?;
+                let mut e = self.expr(inner)?;
+                e.span = span;
+                return Some(e);
+            }
+            _ => return None,
+        };
+        Some(Expr { kind, span })
+    }
+
+    /// `relation`: the first expression and the comparisons after it.
+    pub fn relation(&mut self, pair: Pair<'_, Rule>) -> Option<(Expr, Vec<(CmpOp, Expr)>)> {
+        let mut inner = pair.into_inner();
+        let first = self.expr(inner.next()?)?;
+        let mut rest = Vec::new();
+        while let Some(op) = inner.next() {
+            let cmp = self.cmp_op(op);
+            let rhs = self.expr(inner.next()?)?;
+            rest.push((cmp, rhs));
+        }
+        Some((first, rest))
+    }
+
+    fn cmp_op(&mut self, pair: Pair<'_, Rule>) -> CmpOp {
+        match pair.as_str() {
+            "==" => CmpOp::Eq,
+            "<=" | "≤" => CmpOp::Le,
+            ">=" | "≥" => CmpOp::Ge,
+            "<" => CmpOp::Lt,
+            ">" => CmpOp::Gt,
+            _ => {
+                self.diagnostics.push(
+                    Diagnostic::error(
+                        "copa::syntax",
+                        "`=` is not a comparison",
+                        self.span(&pair),
+                        "write `==` here",
+                    )
+                    .with_help("equality is `==`; bounds are `<=` and `>=`"),
+                );
+                CmpOp::Eq
+            }
+        }
+    }
+
+    pub fn action(&mut self, pair: Pair<'_, Rule>) -> Option<Action> {
+        let inner = pair.into_inner().next()?;
+        match inner.as_rule() {
+            Rule::move_action => {
+                let body = inner.into_inner().nth(1)?;
+                let rule = body.as_rule();
+                let mut parts = body.into_inner();
+                if rule == Rule::move_along {
+                    let distance = self.expr(parts.next()?)?;
+                    let _kw = parts.next()?;
+                    let axis = self.expr(parts.next()?)?;
+                    Some(Action::MoveAlong { distance, axis })
+                } else {
+                    let word = self.ident(parts.next()?);
+                    let distance = self.expr(parts.next()?)?;
+                    Some(Action::MoveWord { word, distance })
+                }
+            }
+            Rule::rotate_action => {
+                let e = inner.into_inner().find(|p| p.as_rule() == Rule::expr)?;
+                Some(Action::Rotate {
+                    angle: self.expr(e)?,
+                })
+            }
+            Rule::open_action => Some(Action::Open),
+            Rule::close_action => Some(Action::Close),
+            _ => None,
+        }
+    }
+
+    pub fn params(&mut self, pair: Pair<'_, Rule>) -> Option<Vec<Param>> {
+        let mut out = Vec::new();
+        for p in pair.into_inner() {
+            let mut parts = p.into_inner();
+            let name = self.ident(parts.next()?);
+            let ty = self.ident(parts.next()?);
+            let default = match parts.next() {
+                Some(e) => Some(self.expr(e)?),
+                None => None,
+            };
+            out.push(Param { name, ty, default });
+        }
+        Some(out)
+    }
+}
+
+/// Builds a left-associative tree from operands and the operators between them.
+fn climb(operands: Vec<Expr>, ops: Vec<BinOp>) -> Option<Expr> {
+    let mut operands = operands.into_iter();
+    let mut ops = ops.into_iter().peekable();
+    let first = operands.next()?;
+    climb_from(first, 0, &mut operands, &mut ops)
+}
+
+fn climb_from(
+    mut lhs: Expr,
+    min_prec: u8,
+    operands: &mut impl Iterator<Item = Expr>,
+    ops: &mut std::iter::Peekable<impl Iterator<Item = BinOp>>,
+) -> Option<Expr> {
+    while let Some(&op) = ops.peek() {
+        if op.precedence() < min_prec {
+            break;
+        }
+        ops.next();
+        let mut rhs = operands.next()?;
+        while let Some(&next) = ops.peek() {
+            if next.precedence() > op.precedence() {
+                rhs = climb_from(rhs, next.precedence(), operands, ops)?;
+            } else {
+                break;
+            }
+        }
+        let span = lhs.span.start..rhs.span.end;
+        lhs = Expr {
+            kind: ExprKind::Binary {
+                op,
+                lhs: Box::new(lhs),
+                rhs: Box::new(rhs),
+            },
+            span,
+        };
+    }
+    Some(lhs)
+}

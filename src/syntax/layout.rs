@@ -1,0 +1,266 @@
+//! The layout pass: cuts a source text into statement pieces.
+//!
+//! copa is line-oriented. Before any grammar rule runs, this pass splits the
+//! text at line ends, `;`, `{` and `}` (outside strings and brackets) into
+//! [`Piece`]s, so that one malformed line is one error and never hides the
+//! lines after it. A line continues onto the next only while a `(` or `[` is
+//! open *and* the next line does not start a new statement: a truncated call
+//! therefore cannot swallow the rest of the program.
+
+use crate::diag::Span;
+
+/// One piece of the source, in order.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Piece {
+    /// Statement text (trimmed, trailing comment excluded).
+    Segment(Span),
+    /// `{` outside brackets.
+    Open(Span),
+    /// `}` outside brackets.
+    Close(Span),
+    /// `// text` or `/// text`; `own_line` if nothing precedes it on its line.
+    Comment {
+        span: Span,
+        text: String,
+        doc: bool,
+        own_line: bool,
+    },
+}
+
+impl Piece {
+    pub fn span(&self) -> Span {
+        match self {
+            Piece::Segment(s) | Piece::Open(s) | Piece::Close(s) => s.clone(),
+            Piece::Comment { span, .. } => span.clone(),
+        }
+    }
+}
+
+/// Words that start a statement; a line starting with one never continues
+/// the previous line.
+pub const STATEMENT_WORDS: &[&str] = &[
+    "copa",
+    "task",
+    "grasp",
+    "pose",
+    "require",
+    "prefer",
+    "then",
+    "constraint",
+    "fn",
+];
+
+/// Splits `source` into pieces.
+pub fn pieces(source: &str) -> Vec<Piece> {
+    let bytes = source.as_bytes();
+    let mut out = Vec::new();
+    let mut seg: Option<usize> = None;
+    let mut seg_end = 0usize;
+    let mut depth = 0usize;
+    let mut in_string = false;
+    let mut line_has_content = false;
+    let mut i = 0usize;
+
+    let flush = |out: &mut Vec<Piece>, seg: &mut Option<usize>, end: usize| {
+        if let Some(start) = seg.take() {
+            if end > start {
+                out.push(Piece::Segment(start..end));
+            }
+        }
+    };
+
+    while i < bytes.len() {
+        let b = bytes[i];
+        if in_string {
+            match b {
+                b'\\' => i += 1,
+                b'"' => in_string = false,
+                b'\n' => {
+                    // An unterminated string ends at the line; the grammar reports it.
+                    in_string = false;
+                    continue;
+                }
+                _ => {}
+            }
+            i += 1;
+            seg_end = i.min(bytes.len());
+            continue;
+        }
+        match b {
+            b'"' => {
+                seg.get_or_insert(i);
+                in_string = true;
+                line_has_content = true;
+                seg_end = i + 1;
+            }
+            b'/' if bytes.get(i + 1) == Some(&b'/') => {
+                let end = source[i..].find('\n').map_or(source.len(), |n| i + n);
+                if depth > 0 && seg.is_some() {
+                    // Inside an open bracket: the grammar skips it.
+                    i = end;
+                    continue;
+                }
+                flush(&mut out, &mut seg, seg_end);
+                let doc = source[i..].starts_with("///") && !source[i..].starts_with("////");
+                let body = if doc {
+                    &source[i + 3..end]
+                } else {
+                    &source[i + 2..end]
+                };
+                out.push(Piece::Comment {
+                    span: i..end,
+                    text: body.trim().to_string(),
+                    doc,
+                    own_line: !line_has_content,
+                });
+                i = end;
+                continue;
+            }
+            b'(' | b'[' => {
+                seg.get_or_insert(i);
+                depth += 1;
+                line_has_content = true;
+                seg_end = i + 1;
+            }
+            b')' | b']' => {
+                seg.get_or_insert(i);
+                depth = depth.saturating_sub(1);
+                line_has_content = true;
+                seg_end = i + 1;
+            }
+            b'{' if depth == 0 => {
+                flush(&mut out, &mut seg, seg_end);
+                out.push(Piece::Open(i..i + 1));
+                line_has_content = true;
+            }
+            b'}' if depth == 0 => {
+                flush(&mut out, &mut seg, seg_end);
+                out.push(Piece::Close(i..i + 1));
+                line_has_content = true;
+            }
+            b';' if depth == 0 => {
+                flush(&mut out, &mut seg, seg_end);
+            }
+            b'\n' => {
+                if depth > 0 && seg.is_some() && continues(&source[i + 1..]) {
+                    i += 1;
+                    continue;
+                }
+                depth = 0;
+                flush(&mut out, &mut seg, seg_end);
+                line_has_content = false;
+            }
+            b' ' | b'\t' | b'\r' => {}
+            _ => {
+                seg.get_or_insert(i);
+                line_has_content = true;
+                // Step over a whole UTF-8 character.
+                let width = utf8_width(b);
+                i += width;
+                seg_end = i.min(bytes.len());
+                continue;
+            }
+        }
+        i += 1;
+    }
+    flush(&mut out, &mut seg, seg_end);
+    out
+}
+
+/// True if the line after an open bracket continues the statement.
+fn continues(rest: &str) -> bool {
+    let line = rest.split('\n').next().unwrap_or("").trim();
+    if line.is_empty() || line.starts_with('}') || line.starts_with("//") {
+        return false;
+    }
+    let word: String = line
+        .chars()
+        .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+        .collect();
+    !STATEMENT_WORDS.contains(&word.as_str())
+}
+
+fn utf8_width(first: u8) -> usize {
+    match first {
+        0xF0..=0xFF => 4,
+        0xE0..=0xEF => 3,
+        0xC0..=0xDF => 2,
+        _ => 1,
+    }
+}
+
+/// True if the text between two offsets holds an empty line.
+pub fn blank_between(source: &str, from: usize, to: usize) -> bool {
+    let (from, to) = (from.min(source.len()), to.min(source.len()));
+    if from >= to {
+        return false;
+    }
+    let Some(gap) = source.get(from..to) else {
+        return false;
+    };
+    let mut newlines = 0;
+    for c in gap.chars() {
+        match c {
+            '\n' => {
+                newlines += 1;
+                if newlines >= 2 {
+                    return true;
+                }
+            }
+            ' ' | '\t' | '\r' => {}
+            _ => newlines = 0,
+        }
+    }
+    false
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn texts(src: &str) -> Vec<String> {
+        pieces(src)
+            .iter()
+            .map(|p| match p {
+                Piece::Segment(s) => src[s.clone()].to_string(),
+                Piece::Open(_) => "{".into(),
+                Piece::Close(_) => "}".into(),
+                Piece::Comment { text, .. } => format!("//{text}"),
+            })
+            .collect()
+    }
+
+    #[test]
+    fn splits_blocks_and_comments() {
+        let t = texts("pose a { require x == y } // hi\nthen open gripper; then close\n");
+        assert_eq!(
+            t,
+            [
+                "pose a",
+                "{",
+                "require x == y",
+                "}",
+                "//hi",
+                "then open gripper",
+                "then close"
+            ]
+        );
+    }
+
+    #[test]
+    fn open_bracket_continues_but_not_into_a_statement() {
+        let t = texts("require f(a,\n  b)\nrequire g(\nrequire h(c)\n");
+        assert_eq!(t, ["require f(a,\n  b)", "require g(", "require h(c)"]);
+    }
+
+    #[test]
+    fn braces_in_strings_are_text() {
+        assert_eq!(texts("task \"a { b\"\n"), ["task \"a { b\""]);
+    }
+
+    #[test]
+    fn non_ascii_is_kept_whole() {
+        let src = "require a ≤ 3 °\n";
+        assert_eq!(texts(src), ["require a ≤ 3 °"]);
+    }
+}
