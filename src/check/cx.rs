@@ -118,6 +118,8 @@ pub struct Cx<'a> {
     pub depth: usize,
     /// How many of `defs` this code may call (a definition sees only earlier ones).
     pub visible: usize,
+    /// The parser dropped statements: skip "missing/empty" errors they may cause.
+    pub parse_failed: bool,
 }
 
 impl<'a> Cx<'a> {
@@ -134,6 +136,7 @@ impl<'a> Cx<'a> {
             kinds: HashMap::new(),
             depth: 0,
             visible: defs.list.len(),
+            parse_failed: false,
         }
     }
 

@@ -34,18 +34,7 @@ pub const PRIMITIVES: &[(&str, usize, &str, &str)] = &[
     ("initial", 1, "initial(x)", "The value of x before this pose's motion: static. `initial(drawer.handle.center)` is the paper's \"Point C's current position\"."),
 ];
 
-fn article(word: &str) -> &'static str {
-    if word.starts_with(['a', 'e', 'i', 'o', 'u']) {
-        "an"
-    } else {
-        "a"
-    }
-}
-
-/// "a length", "an angle".
-pub fn a(word: &str) -> String {
-    format!("{} {word}", article(word))
-}
+pub use super::types::a;
 
 impl Cx<'_> {
     /// Elaborates an expression.
@@ -643,6 +632,9 @@ impl Cx<'_> {
                     return Some(v.clone());
                 }
                 let help = unitless_help(arg, have, t).or_else(|| match (have, t) {
+                    (Ty::Length, Ty::Angle) => Some("an angle is written in deg or rad, e.g. `5 deg`".into()),
+                    (Ty::Angle, Ty::Length) => Some("a length is written in mm, cm or m, e.g. `5 cm`".into()),
+                    (Ty::Vector, Ty::Point) => Some("a vector is a displacement; a point is `q + v` or a part's `.head`/`.center`".into()),
                     (Ty::Vec3 | Ty::Vector, Ty::Direction) => Some("make it a unit direction with `normalize(...)`".into()),
                     (Ty::Point, Ty::Direction) => Some("a point is not a direction: use `.dir`, `.normal` or `.axis` of a part, or `normalize(p - q)`".into()),
                     (Ty::Direction, Ty::Point) => Some("a direction is not a point: use `.head`, `.tail`, `.center` or `.point`".into()),

@@ -38,6 +38,7 @@ pub fn check_file(
     }
     let mut cx = Cx::new(source, scene, &user);
     cx.diags = diags;
+    cx.parse_failed = parse_failed;
     let mut version_seen = false;
     let mut task_seen = false;
     let mut first_statement = true;
@@ -200,7 +201,7 @@ pub fn check_file(
             );
         }
     }
-    if !task_seen {
+    if !task_seen && !parse_failed {
         cx.report(
             Diagnostic::warning(
                 "copa::task",
@@ -356,7 +357,7 @@ impl Cx<'_> {
                 });
             }
         }
-        if !any {
+        if !any && !self.parse_failed {
             let span = p
                 .name
                 .as_ref()

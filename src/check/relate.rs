@@ -24,6 +24,19 @@ pub struct Rel {
     pub motion: Motion,
 }
 
+/// Help for comparing two types that cannot be compared.
+fn compare_hint(a: Ty, b: Ty) -> Option<String> {
+    use Ty::*;
+    Some(match (a, b) {
+        (Point, Length | Scalar) | (Length | Scalar, Point) => "a point is a position, not a number: compare a distance, e.g. `distance(p, q) == 5 cm` or `offset(p, q, table.normal) == 5 cm`".into(),
+        (Direction | Vec3, Angle | Scalar) | (Angle | Scalar, Direction | Vec3) => "a direction is not a number: bound an angle, e.g. `angle(d, world.down) <= 5 deg`".into(),
+        (Direction | Vec3, Vector) | (Vector, Direction | Vec3) => "a vector has a length unit and a direction has none: drop the unit (`[0, 0, -1]`) or scale the direction (`5 cm * d`)".into(),
+        (Length, Angle) | (Angle, Length) => "lengths (mm, cm, m) and angles (deg, rad) cannot be compared".into(),
+        (Point, Vector) | (Vector, Point) => "a point is a position and a vector a displacement: compare `p - q` with the vector".into(),
+        _ => return None,
+    })
+}
+
 fn combine(outer: Strength, inner: Strength) -> Strength {
     match (outer, inner) {
         (Strength::Hard, s) | (s, Strength::Hard) => s,
@@ -209,7 +222,9 @@ impl Cx<'_> {
             self.error("copa::type", format!("{} cannot be ordered with `<=`/`>=`", a(ty_name(lt))), &le.span, format!("{} here", a(ty_name(lt))), Some("bound a number instead: `norm(v)`, `dot(v, d)`, `distance(p, q)`, `angle(a, b)`".into()));
             return false;
         }
-        let help = unitless_help(re, rt, lt).or_else(|| unitless_help(le, lt, rt));
+        let help = unitless_help(re, rt, lt)
+            .or_else(|| unitless_help(le, lt, rt))
+            .or_else(|| compare_hint(lt, rt));
         let mut d = crate::diag::Diagnostic::error(
             "copa::type",
             format!("cannot compare {} with {}", a(ty_name(lt)), a(ty_name(rt))),
@@ -290,15 +305,15 @@ impl Cx<'_> {
                 return Vec::new();
             }
         };
+        if !def.ok {
+            return Vec::new();
+        }
         let Some(bound) = self.bind_args(&def, args, &e.span, env) else {
             return Vec::new();
         };
         let DefKind::Constraint(body) = &def.kind else {
             return Vec::new();
         };
-        if !def.ok {
-            return Vec::new();
-        }
         self.inlined(&def.name, &e.span, |cx| {
             let mut out = Vec::new();
             for stmt in body {

@@ -239,7 +239,20 @@ impl Cx<'_> {
             },
             other => {
                 let all = PART_VIEWS.iter().map(|(n, _, _)| *n);
-                let help = match suggest(other, all.clone()) {
+                let alias = match other {
+                    "tip" | "end" | "top" | "front" => {
+                        Some("head` (a vector part's labelled end) or `.point")
+                    }
+                    "start" | "base" | "bottom" | "back" => Some("tail"),
+                    "middle" | "centre" | "mid" | "midpoint" => Some("center"),
+                    "direction" | "vector" | "orientation" | "line" => {
+                        Some("dir` (a vector part) or `.axis")
+                    }
+                    "position" | "pos" | "location" => Some("point"),
+                    "norm" | "normal_vector" | "up" => Some("normal` (a surface part) or `.axis"),
+                    _ => None,
+                };
+                let help = match alias.or_else(|| suggest(other, all.clone())) {
                     Some(s) => format!("did you mean `.{s}`? views of a part: {}", names(all)),
                     None => format!("views of a part: {}", names(all)),
                 };

@@ -21,6 +21,21 @@ pub fn ty_name(ty: Ty) -> &'static str {
     }
 }
 
+/// "a length", "an angle".
+pub fn a(word: &str) -> String {
+    let article = if word.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        "an"
+    } else {
+        "a"
+    };
+    format!("{article} {word}")
+}
+
+/// "a length", "an angle" for a type.
+fn an(ty: Ty) -> String {
+    a(ty_name(ty))
+}
+
 /// Scalar-like: one number (scalar, length or angle).
 pub fn is_number(ty: Ty) -> bool {
     matches!(ty, Ty::Scalar | Ty::Length | Ty::Angle)
@@ -42,21 +57,23 @@ pub fn add_sub(op: BinaryOp, a: Ty, b: Ty) -> Result<Ty, String> {
     match (a, b) {
         (x, y) if x == y && is_number(x) => Ok(x),
         (Point, Point) if sub => Ok(Vector),
-        (Point, Point) => Err("two points cannot be added; subtract them to get a vector (`a - b`)".into()),
+        (Point, Point) => {
+            Err("two points cannot be added; subtract them to get a vector (`a - b`)".into())
+        }
         (Point, Vector) => Ok(Point),
         (Vector, Point) if !sub => Ok(Point),
         (Vector, Vector) => Ok(Vector),
         (x, y) if is_unitless_vec(x) && is_unitless_vec(y) => Ok(Vec3),
         (Point | Vector, Direction | Vec3) | (Direction | Vec3, Point | Vector) => Err(format!(
-            "a {} and a {} have different units; scale the direction by a length first (`5 cm * d`)",
-            ty_name(a),
-            ty_name(b)
+            "{} and {} have different units; scale the direction by a length first (`5 cm * d`)",
+            an(a),
+            an(b)
         )),
         _ => Err(format!(
-            "cannot {} a {} and a {}",
+            "cannot {} {} and {}",
             if sub { "subtract" } else { "add" },
-            ty_name(a),
-            ty_name(b)
+            an(a),
+            an(b)
         )),
     }
 }
@@ -134,7 +151,7 @@ pub fn cross(a: Ty, b: Ty) -> Result<Ty, String> {
         ),
         (x, y) if is_unitless_vec(x) && is_unitless_vec(y) => Ok(Vec3),
         (Vector, y) | (y, Vector) if is_unitless_vec(y) => Ok(Vector),
-        _ => Err(format!("cross() takes two vectors or directions, not a {} and a {}", ty_name(a), ty_name(b))),
+        _ => Err(format!("cross() takes two vectors or directions, not {} and {}", an(a), an(b))),
     }
 }
 
@@ -158,7 +175,7 @@ pub fn normalize(a: Ty) -> Result<Ty, String> {
     if is_vec(a) {
         Ok(Ty::Direction)
     } else {
-        Err(format!("normalize() takes a vector, not a {}", ty_name(a)))
+        Err(format!("normalize() takes a vector, not {}", an(a)))
     }
 }
 
@@ -180,9 +197,9 @@ pub fn angle(a: Ty, b: Ty) -> Result<Ty, String> {
         Ok(Ty::Angle)
     } else {
         Err(format!(
-            "angle() takes two directions or vectors, not a {} and a {}",
-            ty_name(a),
-            ty_name(b)
+            "angle() takes two directions or vectors, not {} and {}",
+            an(a),
+            an(b)
         ))
     }
 }
@@ -193,9 +210,9 @@ pub fn project(a: Ty, b: Ty) -> Result<Ty, String> {
         (Ty::Vector, Ty::Direction) => Ok(Ty::Vector),
         (Ty::Direction | Ty::Vec3, Ty::Direction) => Ok(Ty::Vec3),
         _ => Err(format!(
-            "project() takes a vector and a direction, not a {} and a {}",
-            ty_name(a),
-            ty_name(b)
+            "project() takes a vector and a direction, not {} and {}",
+            an(a),
+            an(b)
         )),
     }
 }

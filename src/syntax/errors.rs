@@ -91,6 +91,9 @@ pub fn pest_error(
         InputLocation::Pos(p) => p,
         InputLocation::Span((s, _)) => s,
     };
+    if let Some(d) = unbalanced_in_statement(rule, text, offset) {
+        return d;
+    }
     let (found, len) = found_at(text, pos);
     let span = offset + pos..offset + pos + len;
     let help = statement_form(rule);
@@ -141,6 +144,84 @@ pub fn pest_error(
         expected.map_or("unexpected".into(), |e| format!("expected {e}"))
     };
     Diagnostic::error("copa::syntax", message, span, label).with_help(help)
+}
+
+/// An unterminated string or an unclosed bracket explains most failures
+/// better than "expected ...": report it directly.
+fn unbalanced_in_statement(rule: Rule, text: &str, offset: usize) -> Option<Diagnostic> {
+    let mut open: Vec<(usize, char)> = Vec::new();
+    let mut in_string: Option<usize> = None;
+    let mut escaped = false;
+    for (i, c) in text.char_indices() {
+        if let Some(start) = in_string {
+            match c {
+                _ if escaped => escaped = false,
+                '\\' => escaped = true,
+                '"' => in_string = None,
+                '\n' => {
+                    return Some(unterminated(rule, start, offset));
+                }
+                _ => {}
+            }
+            continue;
+        }
+        match c {
+            '"' => in_string = Some(i),
+            '(' | '[' => open.push((i, c)),
+            ')' | ']' => {
+                let want = if c == ')' { '(' } else { '[' };
+                match open.pop() {
+                    Some((_, o)) if o == want => {}
+                    _ => {
+                        return Some(
+                            Diagnostic::error(
+                                "copa::unbalanced",
+                                format!("`{c}` closes nothing"),
+                                offset + i..offset + i + 1,
+                                "unmatched",
+                            )
+                            .with_help("remove it, or add the opening bracket"),
+                        )
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    if let Some(start) = in_string {
+        return Some(unterminated(rule, start, offset));
+    }
+    let (i, c) = open.pop()?;
+    let close = if c == '(' { ')' } else { ']' };
+    Some(
+        Diagnostic::error(
+            "copa::unbalanced",
+            format!("this `{c}` is never closed"),
+            offset + i..offset + i + 1,
+            "opened here",
+        )
+        .with_label(
+            offset + text.len()..offset + text.len(),
+            "the statement ends here (truncated?)",
+        )
+        .with_help(format!(
+            "finish the statement and close it with `{close}`; {}",
+            statement_form(rule)
+        )),
+    )
+}
+
+fn unterminated(rule: Rule, start: usize, offset: usize) -> Diagnostic {
+    Diagnostic::error(
+        "copa::unbalanced",
+        "this string is never closed",
+        offset + start..offset + start + 1,
+        "string starts here",
+    )
+    .with_help(format!(
+        "end it with `\"` on the same line; {}",
+        statement_form(rule)
+    ))
 }
 
 /// A segment whose first word starts no statement.

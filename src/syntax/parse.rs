@@ -17,6 +17,10 @@ use pest::Parser;
 
 /// What kind of block is open.
 enum Open {
+    Broken {
+        body: Vec<BodyItem>,
+        brace: Span,
+    },
     Pose {
         name: Option<Ident>,
         start: usize,
@@ -35,6 +39,8 @@ enum Open {
 
 /// A header seen, waiting for its `{`.
 enum Pending {
+    /// A header that failed to parse: its body is parsed for errors, then dropped.
+    Broken,
     Pose {
         name: Option<Ident>,
         span: Span,
@@ -112,8 +118,13 @@ impl State<'_> {
                 self.open_pending(pending, span.start..span.start);
             }
         }
+        const TOP: &[&str] = &["copa", "task", "grasp", "pose", "then", "constraint", "fn"];
         match word.as_str() {
             "require" | "prefer" => self.constraint(span, blank),
+            // An unknown line inside a block is reported but does not end the block.
+            w if self.open.is_some() && !TOP.contains(&w) => {
+                self.diagnostics.push(unknown_statement(text, span));
+            }
             _ => {
                 if let Some(open) = self.open.take() {
                     // A top-level statement inside a block: the `}` is missing.
@@ -146,6 +157,12 @@ impl State<'_> {
             Ok(p) => p,
             Err(e) => {
                 self.diagnostics.push(pest_error(rule, text, offset, &e));
+                if rule == Rule::pose_head {
+                    // Keep checking the body as an unnamed pose.
+                    self.pending = Some(Pending::Pose { name: None, span });
+                } else if rule == Rule::def_head {
+                    self.pending = Some(Pending::Broken);
+                }
                 return;
             }
         };
@@ -258,7 +275,9 @@ impl State<'_> {
             trailing_comment: None,
         });
         match &mut self.open {
-            Some(Open::Pose { body, .. }) | Some(Open::Def { body, .. }) => {
+            Some(Open::Pose { body, .. })
+            | Some(Open::Def { body, .. })
+            | Some(Open::Broken { body, .. }) => {
                 body.extend(body_item);
             }
             None => {
@@ -292,6 +311,12 @@ impl State<'_> {
 
     fn open_pending(&mut self, pending: Pending, span: Span) {
         match pending {
+            Pending::Broken => {
+                self.open = Some(Open::Broken {
+                    body: Vec::new(),
+                    brace: span,
+                })
+            }
             Pending::Pose { name, span: head } => {
                 self.open = Some(Open::Pose {
                     name,
@@ -339,6 +364,7 @@ impl State<'_> {
 
     fn close_block(&mut self, open: Open, end: usize) {
         match open {
+            Open::Broken { .. } => {}
             Open::Pose {
                 name, start, body, ..
             } => {
@@ -386,7 +412,9 @@ impl State<'_> {
         if !own_line {
             // A trailing comment belongs to the last statement.
             let target = match &mut self.open {
-                Some(Open::Pose { body, .. }) | Some(Open::Def { body, .. })
+                Some(Open::Pose { body, .. })
+                | Some(Open::Def { body, .. })
+                | Some(Open::Broken { body, .. })
                     if body.last().is_some_and(|b| b.span.end <= span.start) =>
                 {
                     body.last_mut().map(|b| &mut b.trailing_comment)
@@ -401,7 +429,9 @@ impl State<'_> {
             }
         }
         match &mut self.open {
-            Some(Open::Pose { body, .. }) | Some(Open::Def { body, .. }) => body.push(BodyItem {
+            Some(Open::Pose { body, .. })
+            | Some(Open::Def { body, .. })
+            | Some(Open::Broken { body, .. }) => body.push(BodyItem {
                 kind: BodyKind::Comment(text),
                 span,
                 blank_before: blank,
@@ -418,6 +448,7 @@ impl State<'_> {
 
     fn report_missing_brace(&mut self, pending: &Pending) {
         let (span, what) = match pending {
+            Pending::Broken => return,
             Pending::Pose { span, .. } => (span.clone(), "pose"),
             Pending::Def { span, .. } => (span.clone(), "constraint"),
         };
@@ -434,6 +465,7 @@ impl State<'_> {
 
     fn unclosed(&mut self, open: &Open, why: &str, at: usize) {
         let (brace, what) = match open {
+            Open::Broken { brace, .. } => (brace.clone(), "block"),
             Open::Pose { brace, .. } => (brace.clone(), "pose block"),
             Open::Def { brace, .. } => (brace.clone(), "constraint definition"),
         };
