@@ -191,11 +191,11 @@ const CONSTRAINTS: &[(&str, &str)] = &[
         "collinear(#{0}, #{1})",
     ),
     (
-        "target position of point N is L along vector N from point N current? position",
+        "target position point N is L along vector N from point N current? position",
         "at_offset(#{0}.point, from: initial(#{3}.point), along: #{2}.axis, by: {1})",
     ),
     (
-        "target position of point N is L along vector N from current position point N",
+        "target position point N is L along vector N from current position point N",
         "at_offset(#{0}.point, from: initial(#{3}.point), along: #{2}.axis, by: {1})",
     ),
     (
@@ -292,11 +292,23 @@ fn unreadable(text: &str, span: Span, table: &[(&str, &str)], kind: BlockKind) -
              gripper.`, `End-effector rotates 180 degrees.`"
         }
     };
+    let toks = tokens(&text[span.clone()], 0);
+    let bare_number = toks.windows(2).any(|w| {
+        w[0].text.parse::<f64>().is_ok()
+            && !matches!(w[1].text.as_str(), "cm" | "mm" | "m" | "degree" | "rad")
+    }) || toks.last().is_some_and(|t| t.text.parse::<f64>().is_ok());
+    let unit_note = if bare_number && kind == BlockKind::Constraints {
+        "A length needs its unit: `8 cm`, not `8`. "
+    } else if bare_number {
+        "A distance needs its unit: `7 cm`, not `7`. "
+    } else {
+        ""
+    };
     let help = match nearest {
         Some((score, p)) if score > 0.5 => {
-            format!("closest form: `{p}` (N = mark, L = length with unit, A = angle). {forms}")
+            format!("{unit_note}closest form: `{p}` (N = mark, L = length with unit, A = angle). {forms}")
         }
-        _ => forms.to_string(),
+        _ => format!("{unit_note}{forms}"),
     };
     Diagnostic::error(
         "copa::import-sentence",
