@@ -51,6 +51,23 @@ impl Builder<'_> {
         }
     }
 
+    /// A number literal that fits in an f64.
+    fn finite(&mut self, pair: &Pair<'_, Rule>) -> Option<f64> {
+        let text = pair.as_str().replace('−', "-");
+        match text.parse::<f64>() {
+            Ok(v) if v.is_finite() => Some(v),
+            _ => {
+                self.diagnostics.push(Diagnostic::error(
+                    "copa::syntax",
+                    format!("`{}` is too large a number", pair.as_str()),
+                    self.span(pair),
+                    "out of range",
+                ));
+                None
+            }
+        }
+    }
+
     pub fn string(&self, pair: Pair<'_, Rule>) -> String {
         let inner = pair.into_inner().next().map(|p| p.as_str()).unwrap_or("");
         let mut out = String::with_capacity(inner.len());
@@ -133,7 +150,7 @@ impl Builder<'_> {
             Rule::quantity => {
                 let mut inner = pair.into_inner();
                 let number = inner.next()?;
-                let value = number.as_str().parse::<f64>().ok()?;
+                let value = self.finite(&number)?;
                 let unit = inner.next().map(|u| self.ident(u));
                 ExprKind::Number { value, unit }
             }

@@ -96,10 +96,12 @@ pub fn parse_file(source: &str) -> (File, Vec<Diagnostic>) {
 
 impl State<'_> {
     fn push_item(&mut self, kind: ItemKind, span: Span, blank: bool) {
+        // A blank line only separates items; none is kept before the first.
+        let blank_before = blank && !self.items.is_empty();
         self.items.push(Item {
             kind,
             span,
-            blank_before: blank,
+            blank_before,
             trailing_comment: None,
         });
     }
@@ -169,6 +171,7 @@ impl State<'_> {
         let Some(stmt) = pairs.into_iter().next() else {
             return;
         };
+        let before = self.diagnostics.len();
         let mut b = Builder {
             offset,
             diagnostics: &mut self.diagnostics,
@@ -228,8 +231,22 @@ impl State<'_> {
             }
             _ => None,
         };
-        if let Some(kind) = kind {
-            self.push_item(kind, span, blank);
+        match kind {
+            Some(kind) => self.push_item(kind, span, blank),
+            None => self.unreadable(before, span),
+        }
+    }
+
+    /// A statement the grammar accepted but the builder could not use: never
+    /// drop it silently.
+    fn unreadable(&mut self, before: usize, span: Span) {
+        if self.diagnostics.len() == before {
+            self.diagnostics.push(Diagnostic::error(
+                "copa::syntax",
+                "this statement could not be read",
+                span,
+                "not understood",
+            ));
         }
     }
 
@@ -243,6 +260,8 @@ impl State<'_> {
                 None
             }
         };
+        let before = self.diagnostics.len();
+        let was_parsed = stmt.is_some();
         let parsed = stmt.and_then(|stmt| {
             let mut b = Builder {
                 offset: span.start,
@@ -268,6 +287,9 @@ impl State<'_> {
                 span: span.clone(),
             })
         });
+        if parsed.is_none() && was_parsed {
+            self.unreadable(before, span.clone());
+        }
         let body_item = parsed.map(|c| BodyItem {
             kind: BodyKind::Constraint(c),
             span: span.clone(),
@@ -278,7 +300,11 @@ impl State<'_> {
             Some(Open::Pose { body, .. })
             | Some(Open::Def { body, .. })
             | Some(Open::Broken { body, .. }) => {
-                body.extend(body_item);
+                let first = body.is_empty();
+                body.extend(body_item.map(|mut b| {
+                    b.blank_before &= !first;
+                    b
+                }));
             }
             None => {
                 self.diagnostics.push(
@@ -419,7 +445,9 @@ impl State<'_> {
                 {
                     body.last_mut().map(|b| &mut b.trailing_comment)
                 }
-                _ => self.items.last_mut().map(|i| &mut i.trailing_comment),
+                // After `{` of a block: the first line of its body.
+                Some(_) => None,
+                None => self.items.last_mut().map(|i| &mut i.trailing_comment),
             };
             if let Some(slot) = target {
                 if slot.is_none() {
@@ -434,7 +462,7 @@ impl State<'_> {
             | Some(Open::Broken { body, .. }) => body.push(BodyItem {
                 kind: BodyKind::Comment(text),
                 span,
-                blank_before: blank,
+                blank_before: blank && !body.is_empty(),
                 trailing_comment: None,
             }),
             None => {
