@@ -8,13 +8,25 @@ use std::hint::black_box;
 
 const EXAMPLES: &[(&str, &str)] = &[
     ("hammer_nail", include_str!("../examples/hammer_nail.copa")),
-    ("find_scissors", include_str!("../examples/find_scissors.copa")),
-    ("press_button", include_str!("../examples/press_button.copa")),
+    (
+        "find_scissors",
+        include_str!("../examples/find_scissors.copa"),
+    ),
+    (
+        "press_button",
+        include_str!("../examples/press_button.copa"),
+    ),
     ("open_drawer", include_str!("../examples/open_drawer.copa")),
     ("pour_water", include_str!("../examples/pour_water.copa")),
-    ("eraser_drawer", include_str!("../examples/eraser_drawer.copa")),
+    (
+        "eraser_drawer",
+        include_str!("../examples/eraser_drawer.copa"),
+    ),
     ("flower_vase", include_str!("../examples/flower_vase.copa")),
-    ("glasses_shelf", include_str!("../examples/glasses_shelf.copa")),
+    (
+        "glasses_shelf",
+        include_str!("../examples/glasses_shelf.copa"),
+    ),
     ("spoon_cup", include_str!("../examples/spoon_cup.copa")),
     ("sweep_nuts", include_str!("../examples/sweep_nuts.copa")),
 ];
@@ -47,12 +59,23 @@ fn frontend(c: &mut Criterion) {
 
     let mut group = c.benchmark_group("parse+check");
     for (name, src) in EXAMPLES {
-        group.bench_function(*name, |b| b.iter(|| copac::check::check(black_box(src), None)));
+        group.bench_function(*name, |b| {
+            b.iter(|| copac::check::check(black_box(src), None))
+        });
     }
     let long = thirty_lines();
-    assert_eq!(long.lines().count(), 30, "the long program must be 30 lines");
-    assert!(copac::check::check(&long, None).program.is_some(), "the long program must check");
-    group.bench_function("thirty_lines", |b| b.iter(|| copac::check::check(black_box(&long), None)));
+    assert_eq!(
+        long.lines().count(),
+        30,
+        "the long program must be 30 lines"
+    );
+    assert!(
+        copac::check::check(&long, None).program.is_some(),
+        "the long program must check"
+    );
+    group.bench_function("thirty_lines", |b| {
+        b.iter(|| copac::check::check(black_box(&long), None))
+    });
     group.bench_function("copa_response_import", |b| {
         b.iter(|| copac::check::load("r.txt", black_box(RESPONSE), None))
     });
