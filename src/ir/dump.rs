@@ -11,7 +11,10 @@ use std::fmt::Write;
 
 fn num(v: f64) -> String {
     let s = format!("{v:.6}");
-    if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
         s.trim_start_matches('-').to_string()
     } else {
         s

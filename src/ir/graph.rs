@@ -67,9 +67,15 @@ pub enum Node {
     Vec3([f64; 3]),
     /// A point on the gripper: `pivot + t + R·offset`, `offset` being its
     /// position relative to the pivot at the start of the pose block.
-    MovingPoint { offset: [f64; 3], name: String },
+    MovingPoint {
+        offset: [f64; 3],
+        name: String,
+    },
     /// A direction on the gripper: `R·dir`.
-    MovingDir { dir: [f64; 3], name: String },
+    MovingDir {
+        dir: [f64; 3],
+        name: String,
+    },
     Unary(Op1, NodeId),
     Binary(Op2, NodeId, NodeId),
 }

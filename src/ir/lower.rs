@@ -236,7 +236,11 @@ impl<'a> Lowering<'a> {
             .unwrap_or_default()
     }
 
-    fn relation(&mut self, relation: &Relation, rows: &mut Vec<Row>) -> Result<Quantity, Diagnostic> {
+    fn relation(
+        &mut self,
+        relation: &Relation,
+        rows: &mut Vec<Row>,
+    ) -> Result<Quantity, Diagnostic> {
         match *relation {
             Relation::Eq { lhs, rhs } => {
                 let ty = self.ty(lhs)?;
@@ -245,10 +249,16 @@ impl<'a> Lowering<'a> {
                 if self.builder.shape(d) == Shape::Vec3 {
                     for k in 0..3 {
                         let node = self.builder.unary(Op1::Component(k), d);
-                        rows.push(Row { node, kind: RowKind::Eq });
+                        rows.push(Row {
+                            node,
+                            kind: RowKind::Eq,
+                        });
                     }
                 } else {
-                    rows.push(Row { node: d, kind: RowKind::Eq });
+                    rows.push(Row {
+                        node: d,
+                        kind: RowKind::Eq,
+                    });
                 }
                 Ok(Quantity::of(ty))
             }
@@ -256,7 +266,10 @@ impl<'a> Lowering<'a> {
                 let ty = self.ty(lhs)?;
                 let (a, b) = (self.expr(lhs)?, self.expr(rhs)?);
                 let node = self.builder.binary(Op2::Sub, a, b);
-                rows.push(Row { node, kind: RowKind::Le });
+                rows.push(Row {
+                    node,
+                    kind: RowKind::Le,
+                });
                 Ok(Quantity::of(ty))
             }
             Relation::Range { lo, expr, hi } => {
@@ -264,8 +277,14 @@ impl<'a> Lowering<'a> {
                 let (l, e, h) = (self.expr(lo)?, self.expr(expr)?, self.expr(hi)?);
                 let below = self.builder.binary(Op2::Sub, l, e);
                 let above = self.builder.binary(Op2::Sub, e, h);
-                rows.push(Row { node: below, kind: RowKind::Le });
-                rows.push(Row { node: above, kind: RowKind::Le });
+                rows.push(Row {
+                    node: below,
+                    kind: RowKind::Le,
+                });
+                rows.push(Row {
+                    node: above,
+                    kind: RowKind::Le,
+                });
                 Ok(Quantity::of(ty))
             }
         }
@@ -283,16 +302,20 @@ impl<'a> Lowering<'a> {
         if let Some(Some(node)) = self.memo.get(id.index()) {
             return Ok(*node);
         }
-        let expr = self.program.exprs.get(id.index()).ok_or_else(|| {
-            internal(format!("expression {} is out of range", id.0), 0..0)
-        })?;
+        let expr = self
+            .program
+            .exprs
+            .get(id.index())
+            .ok_or_else(|| internal(format!("expression {} is out of range", id.0), 0..0))?;
         let node = match expr {
             Expr::Number(v) => self.builder.scalar(*v),
             Expr::Vec3(v) => self.builder.vec3(*v),
             Expr::PartPoint { part, anchor } => self.part_point(id, part, *anchor)?,
             Expr::PartDirection { part, view } => self.part_direction(id, part, *view)?,
             Expr::TablePoint => self.builder.vec3(arr(self.scene.table.point)),
-            Expr::TableNormal => self.builder.vec3(varr(self.scene.table.normal.into_inner())),
+            Expr::TableNormal => self
+                .builder
+                .vec3(varr(self.scene.table.normal.into_inner())),
             Expr::WorldAxis(axis) => self.builder.vec3(match axis {
                 WorldAxis::X => [1.0, 0.0, 0.0],
                 WorldAxis::Y => [0.0, 1.0, 0.0],
@@ -384,7 +407,11 @@ impl<'a> Lowering<'a> {
     }
 
     /// The part's geometry where it is now, and whether it moves with the pose.
-    fn geometry(&self, id: ExprId, part: &PartRef) -> Result<(PartGeometry, bool, String), Diagnostic> {
+    fn geometry(
+        &self,
+        id: ExprId,
+        part: &PartRef,
+    ) -> Result<(PartGeometry, bool, String), Diagnostic> {
         let found = match part {
             PartRef::Named { object, part } => self.scene.part(object, part),
             PartRef::Mark(n) => self.scene.part_by_mark(*n),
@@ -406,21 +433,27 @@ impl<'a> Lowering<'a> {
         }
     }
 
-    fn part_point(&mut self, id: ExprId, part: &PartRef, anchor: PointAnchor) -> Result<NodeId, Diagnostic> {
+    fn part_point(
+        &mut self,
+        id: ExprId,
+        part: &PartRef,
+        anchor: PointAnchor,
+    ) -> Result<NodeId, Diagnostic> {
         let (geometry, moving, name) = self.geometry(id, part)?;
-        let (p, what) = match (&geometry, anchor) {
-            (PartGeometry::Vector { head, .. }, PointAnchor::Head) => (*head, "head"),
-            (PartGeometry::Vector { tail, .. }, PointAnchor::Tail) => (*tail, "tail"),
-            (g, PointAnchor::Center) => (g.center(), "center"),
-            (PartGeometry::Surface { .. }, _) => {
-                return Err(Diagnostic::error(
+        let (p, what) =
+            match (&geometry, anchor) {
+                (PartGeometry::Vector { head, .. }, PointAnchor::Head) => (*head, "head"),
+                (PartGeometry::Vector { tail, .. }, PointAnchor::Tail) => (*tail, "tail"),
+                (g, PointAnchor::Center) => (g.center(), "center"),
+                (PartGeometry::Surface { .. }, _) => return Err(Diagnostic::error(
                     "copac::part-kind",
-                    format!("`{part}` is a surface in this scene; it has a center, not a head or tail"),
+                    format!(
+                        "`{part}` is a surface in this scene; it has a center, not a head or tail"
+                    ),
                     self.span(id),
                     "surface part",
-                ))
-            }
-        };
+                )),
+            };
         let name = format!("{name}.{what}");
         Ok(if moving {
             self.moving_point(arr(p), name)
@@ -429,16 +462,33 @@ impl<'a> Lowering<'a> {
         })
     }
 
-    fn part_direction(&mut self, id: ExprId, part: &PartRef, view: DirView) -> Result<NodeId, Diagnostic> {
+    fn part_direction(
+        &mut self,
+        id: ExprId,
+        part: &PartRef,
+        view: DirView,
+    ) -> Result<NodeId, Diagnostic> {
         let (geometry, moving, name) = self.geometry(id, part)?;
         let (d, what) = match (&geometry, view) {
             (PartGeometry::Vector { .. }, DirView::Dir) => (geometry.direction(), "dir"),
             (PartGeometry::Surface { normal, .. }, DirView::Normal) => (*normal, "normal"),
-            (PartGeometry::Vector { .. }, DirView::Normal) | (PartGeometry::Surface { .. }, DirView::Dir) => {
-                let kind = if matches!(geometry, PartGeometry::Vector { .. }) { "vector" } else { "surface" };
+            (PartGeometry::Vector { .. }, DirView::Normal)
+            | (PartGeometry::Surface { .. }, DirView::Dir) => {
+                let kind = if matches!(geometry, PartGeometry::Vector { .. }) {
+                    "vector"
+                } else {
+                    "surface"
+                };
                 return Err(Diagnostic::error(
                     "copac::part-kind",
-                    format!("`{part}` is a {kind} in this scene; `.{}` does not apply", if view == DirView::Dir { "dir" } else { "normal" }),
+                    format!(
+                        "`{part}` is a {kind} in this scene; `.{}` does not apply",
+                        if view == DirView::Dir {
+                            "dir"
+                        } else {
+                            "normal"
+                        }
+                    ),
                     self.span(id),
                     format!("{kind} part"),
                 ));

@@ -2,5 +2,6 @@
 //! scene I/O.
 
 pub mod camera;
+pub mod file;
 pub mod model;
 pub mod observation;

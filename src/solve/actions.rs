@@ -64,7 +64,10 @@ pub fn effect(action: &Action, tcp: &Isometry3<f64>) -> Option<ActionEffect> {
             let name = world_direction_name(&unit)
                 .map(str::to_string)
                 .unwrap_or_else(|| format!("along [{:.3}, {:.3}, {:.3}]", unit.x, unit.y, unit.z));
-            linear(unit * *distance, format!("move {name} {}", centimetres(*distance)))
+            linear(
+                unit * *distance,
+                format!("move {name} {}", centimetres(*distance)),
+            )
         }
         Action::MoveGripper {
             axis,
@@ -79,7 +82,10 @@ pub fn effect(action: &Action, tcp: &Isometry3<f64>) -> Option<ActionEffect> {
                 (GripperAxis::Normal, true) => (Vector3::x(), "along +normal"),
                 (GripperAxis::Normal, false) => (-Vector3::x(), "along −normal"),
             };
-            linear(tcp.rotation * local * *distance, format!("move {name} {}", centimetres(*distance)))
+            linear(
+                tcp.rotation * local * *distance,
+                format!("move {name} {}", centimetres(*distance)),
+            )
         }
         Action::Rotate { angle } => {
             if !angle.is_finite() {
@@ -110,7 +116,12 @@ pub fn effect(action: &Action, tcp: &Isometry3<f64>) -> Option<ActionEffect> {
 
 /// Applies an effect to the state: the TCP (and what it holds) moves; the
 /// gripper opens or closes.
-pub fn apply(action: &Action, effect: &ActionEffect, state: &mut StartState, gripper: &mut GripperState) {
+pub fn apply(
+    action: &Action,
+    effect: &ActionEffect,
+    state: &mut StartState,
+    gripper: &mut GripperState,
+) {
     state.tcp = effect.motion * state.tcp;
     if state.holding {
         state.object_motion = effect.motion * state.object_motion;
@@ -136,11 +147,17 @@ mod tests {
             Translation3::new(0.5, 0.0, 0.3),
             UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI),
         );
-        let forward = Action::MoveGripper { axis: GripperAxis::Approach, sign: 1.0, distance: 0.02 };
+        let forward = Action::MoveGripper {
+            axis: GripperAxis::Approach,
+            sign: 1.0,
+            distance: 0.02,
+        };
         let e = effect(&forward, &tcp).expect("finite");
         let moved = e.motion * tcp;
         assert!((moved.translation.vector - Vector3::new(0.5, 0.0, 0.28)).norm() < 1e-12);
-        let rotate = Action::Rotate { angle: std::f64::consts::PI };
+        let rotate = Action::Rotate {
+            angle: std::f64::consts::PI,
+        };
         let e = effect(&rotate, &tcp).expect("finite");
         let turned = e.motion * tcp;
         assert!((turned.translation.vector - tcp.translation.vector).norm() < 1e-12);
@@ -148,7 +165,13 @@ mod tests {
         assert!((approach - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-12);
         let closing = turned.rotation * Vector3::y();
         assert!((closing + tcp.rotation * Vector3::y()).norm() < 1e-12);
-        let down = Action::MoveWorld { direction: [0.0, 0.0, -1.0], distance: 0.06 };
-        assert_eq!(effect(&down, &tcp).map(|e| e.text), Some("move down 6 cm".to_string()));
+        let down = Action::MoveWorld {
+            direction: [0.0, 0.0, -1.0],
+            distance: 0.06,
+        };
+        assert_eq!(
+            effect(&down, &tcp).map(|e| e.text),
+            Some("move down 6 cm".to_string())
+        );
     }
 }

@@ -34,7 +34,9 @@ pub const MOTION_WEIGHT: f64 = 1e-2;
 /// How one row enters the objective.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Role {
-    Soft { sqrt_weight: f64 },
+    Soft {
+        sqrt_weight: f64,
+    },
     Hard,
     /// Not part of this solve (used by conflict search).
     Ignored,
@@ -137,7 +139,8 @@ impl<'a> Solver<'a> {
         let mut cost = 0.5 * Self::regulariser(motion).norm_squared();
         for i in 0..self.terms.len() {
             let term = self.terms[i];
-            let s = self.values[self.loss.rows[term.row].node.index()].scalar() * term.inv_tolerance;
+            let s =
+                self.values[self.loss.rows[term.row].node.index()].scalar() * term.inv_tolerance;
             if let Some((a, b)) = self.affine(i, s) {
                 let z = a * s + b;
                 cost += 0.5 * z * z;
@@ -158,7 +161,8 @@ impl<'a> Solver<'a> {
         let mut jreg = Matrix6::zeros();
         let rot_scale = MOTION_WEIGHT / crate::ir::lower::ANGLE_TOLERANCE;
         let len_scale = MOTION_WEIGHT / crate::ir::lower::LENGTH_TOLERANCE;
-        jreg.fixed_view_mut::<3, 3>(0, 0).copy_from(&(jl * rot_scale));
+        jreg.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(jl * rot_scale));
         jreg.fixed_view_mut::<3, 3>(3, 3)
             .copy_from(&(nalgebra::Matrix3::identity() * len_scale));
         jtj += jreg.transpose() * jreg;
@@ -179,7 +183,12 @@ impl<'a> Solver<'a> {
     }
 
     /// Levenberg–Marquardt on the current inner objective.
-    fn inner(&mut self, mut motion: PivotMotion, limits: &Limits, iterations: &mut usize) -> PivotMotion {
+    fn inner(
+        &mut self,
+        mut motion: PivotMotion,
+        limits: &Limits,
+        iterations: &mut usize,
+    ) -> PivotMotion {
         let (mut cost, mut grad, mut jtj) = self.linearise(&motion);
         let mut damping = 1e-4 * (0..6).map(|i| jtj[(i, i)]).fold(0.0, f64::max);
         let mut growth = 2.0;
@@ -202,7 +211,11 @@ impl<'a> Solver<'a> {
             let trial = motion.step(&[step[0], step[1], step[2], step[3], step[4], step[5]]);
             let trial_cost = self.cost(&trial);
             let actual = cost - trial_cost;
-            let ratio = if predicted > 0.0 { actual / predicted } else { -1.0 };
+            let ratio = if predicted > 0.0 {
+                actual / predicted
+            } else {
+                -1.0
+            };
             if ratio > 0.0 {
                 motion = trial;
                 damping *= (1.0 - (2.0 * ratio - 1.0).powi(3)).max(1.0 / 3.0);
@@ -231,7 +244,8 @@ impl<'a> Solver<'a> {
             if term.role != Role::Hard {
                 continue;
             }
-            let s = self.values[self.loss.rows[term.row].node.index()].scalar() * term.inv_tolerance;
+            let s =
+                self.values[self.loss.rows[term.row].node.index()].scalar() * term.inv_tolerance;
             let v = match term.kind {
                 RowKind::Eq => s.abs(),
                 RowKind::Le => s.max(0.0),
@@ -261,7 +275,8 @@ impl<'a> Solver<'a> {
                 if term.role != Role::Hard {
                     continue;
                 }
-                let s = self.values[self.loss.rows[term.row].node.index()].scalar() * term.inv_tolerance;
+                let s = self.values[self.loss.rows[term.row].node.index()].scalar()
+                    * term.inv_tolerance;
                 let m = self.multipliers[i] + self.penalty * s;
                 self.multipliers[i] = match term.kind {
                     RowKind::Eq => m,
@@ -278,7 +293,8 @@ impl<'a> Solver<'a> {
         let mut cost = 0.5 * Self::regulariser(&motion).norm_squared();
         for term in &self.terms {
             if let Role::Soft { sqrt_weight } = term.role {
-                let s = self.values[self.loss.rows[term.row].node.index()].scalar() * term.inv_tolerance;
+                let s = self.values[self.loss.rows[term.row].node.index()].scalar()
+                    * term.inv_tolerance;
                 let r = match term.kind {
                     RowKind::Eq => s,
                     RowKind::Le => s.max(0.0),

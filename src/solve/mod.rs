@@ -125,16 +125,26 @@ pub fn solve_program(
     options: &SolveOptions,
 ) -> Result<SolveOutcome, SolveError> {
     let Some(held) = scene.held.as_ref() else {
-        let span = program.steps.first().map(|s| s.grasp_span.clone()).unwrap_or_default();
+        let span = program
+            .steps
+            .first()
+            .map(|s| s.grasp_span.clone())
+            .unwrap_or_default();
         return Err(error(
             "copac::nothing-held",
-            "the scene has no object in the hand (`held`); the solver needs the post-grasp scene".into(),
+            "the scene has no object in the hand (`held`); the solver needs the post-grasp scene"
+                .into(),
             span,
             "this grasp has not happened in the scene",
         ));
     };
     let mut state = StartState::after_grasp(scene).ok_or_else(|| {
-        error("copac::nothing-held", "the scene has no held object".into(), 0..0, "here")
+        error(
+            "copac::nothing-held",
+            "the scene has no held object".into(),
+            0..0,
+            "here",
+        )
     })?;
     let mut gripper = scene.robot.gripper;
     let mut poses = Vec::new();
@@ -153,14 +163,18 @@ pub fn solve_program(
         if object.as_deref() != Some(held.object.as_str()) {
             return Err(error(
                 "copac::grasp-mismatch",
-                format!("the program grasps `{}` but the scene holds `{}.{}`", step.grasp, held.object, held.part),
+                format!(
+                    "the program grasps `{}` but the scene holds `{}.{}`",
+                    step.grasp, held.object, held.part
+                ),
                 step.grasp_span.clone(),
                 "not what the scene holds",
             ));
         }
         for (pi, block) in step.poses.iter().enumerate() {
             let clock = std::time::Instant::now();
-            let loss = ir::lower(program, scene, si, pi, &state).map_err(|d| SolveError::Program(vec![d]))?;
+            let loss = ir::lower(program, scene, si, pi, &state)
+                .map_err(|d| SolveError::Program(vec![d]))?;
             let solved = pose::solve_pose(&loss, &options.limits, options.exhaustive_starts);
             let motion = solved.solution.motion.to_world();
             let time_us = clock.elapsed().as_secs_f64() * 1e6;
@@ -178,7 +192,12 @@ pub fn solve_program(
                 PoseStatus::Unmet
             };
             if let Some(set) = &solved.conflict {
-                diagnostics.push(conflict_diagnostic(&loss, set, &block.name, block.span.clone()));
+                diagnostics.push(conflict_diagnostic(
+                    &loss,
+                    set,
+                    &block.name,
+                    block.span.clone(),
+                ));
             }
             state.tcp = motion * state.tcp;
             if state.holding {
@@ -186,7 +205,9 @@ pub fn solve_program(
             }
             let holding = state.holding.then(|| held.object.clone());
             waypoints.push(Waypoint {
-                origin: Origin::Pose { name: block.name.clone() },
+                origin: Origin::Pose {
+                    name: block.name.clone(),
+                },
                 tcp: state.tcp,
                 motion: Motion::Free,
                 gripper,
@@ -207,12 +228,25 @@ pub fn solve_program(
             });
             for (ai, action) in block.then.iter().enumerate() {
                 let effect = actions::effect(action, &state.tcp).ok_or_else(|| {
-                    error("copac::bad-action", format!("action {} of pose `{}` has a non-finite or zero motion", ai + 1, block.name), block.span.clone(), "in this pose's actions")
+                    error(
+                        "copac::bad-action",
+                        format!(
+                            "action {} of pose `{}` has a non-finite or zero motion",
+                            ai + 1,
+                            block.name
+                        ),
+                        block.span.clone(),
+                        "in this pose's actions",
+                    )
                 })?;
                 let holding = state.holding.then(|| held.object.clone());
                 actions::apply(action, &effect, &mut state, &mut gripper);
                 waypoints.push(Waypoint {
-                    origin: Origin::Action { pose: block.name.clone(), index: ai, text: effect.text },
+                    origin: Origin::Action {
+                        pose: block.name.clone(),
+                        index: ai,
+                        text: effect.text,
+                    },
                     tcp: state.tcp,
                     motion: effect.kind,
                     gripper,
@@ -231,22 +265,39 @@ pub fn solve_program(
 
 /// `copac::infeasible` on the first constraint of the conflict, with the
 /// others as secondary labels.
-fn conflict_diagnostic(loss: &ir::LossGraph, set: &[usize], pose: &str, pose_span: crate::diag::Span) -> Diagnostic {
+fn conflict_diagnostic(
+    loss: &ir::LossGraph,
+    set: &[usize],
+    pose: &str,
+    pose_span: crate::diag::Span,
+) -> Diagnostic {
     let mut labels: Vec<Label> = set
         .iter()
         .map(|&ci| {
             let c = &loss.constraints[ci];
-            Label { span: c.span.clone(), message: format!("`{}`", c.label) }
+            Label {
+                span: c.span.clone(),
+                message: format!("`{}`", c.label),
+            }
         })
         .collect();
     if labels.is_empty() {
-        labels.push(Label { span: pose_span, message: format!("pose `{pose}`") });
+        labels.push(Label {
+            span: pose_span,
+            message: format!("pose `{pose}`"),
+        });
     }
-    let names: Vec<String> = set.iter().map(|&ci| format!("`{}`", loss.constraints[ci].label)).collect();
+    let names: Vec<String> = set
+        .iter()
+        .map(|&ci| format!("`{}`", loss.constraints[ci].label))
+        .collect();
     Diagnostic {
         severity: Severity::Error,
         code: "copac::infeasible".into(),
-        message: format!("pose `{pose}`: these hard constraints cannot hold together: {}", names.join(", ")),
+        message: format!(
+            "pose `{pose}`: these hard constraints cannot hold together: {}",
+            names.join(", ")
+        ),
         labels,
         help: Some("remove one of them, or make one `prefer` (soft) so it can give way".into()),
     }

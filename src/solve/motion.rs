@@ -114,7 +114,11 @@ mod tests {
 
     #[test]
     fn inverse_left_jacobian_matches_finite_differences() {
-        for phi in [Vector3::new(0.3, -0.2, 0.9), Vector3::new(1e-6, 0.0, 2e-6), Vector3::new(0.0, 2.5, 0.5)] {
+        for phi in [
+            Vector3::new(0.3, -0.2, 0.9),
+            Vector3::new(1e-6, 0.0, 2e-6),
+            Vector3::new(0.0, 2.5, 0.5),
+        ] {
             let j = inverse_left_jacobian(&phi);
             let r = Rotation3::new(phi);
             let h = 1e-6;

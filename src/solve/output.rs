@@ -133,7 +133,19 @@ pub fn to_text(outcome: &SolveOutcome) -> String {
     let _ = writeln!(
         out,
         "\n{:<28} {:>8} {:>8} {:>8}   {:>7} {:>7} {:>7} {:>7}   {:>7} {:>7} {:>7}  {:<8} {}",
-        "waypoint", "x m", "y m", "z m", "qx", "qy", "qz", "qw", "roll°", "pitch°", "yaw°", "motion", "gripper"
+        "waypoint",
+        "x m",
+        "y m",
+        "z m",
+        "qx",
+        "qy",
+        "qz",
+        "qw",
+        "roll°",
+        "pitch°",
+        "yaw°",
+        "motion",
+        "gripper"
     );
     for w in &outcome.targets.waypoints {
         let (p, q, r) = pose_parts(&w.tcp);

@@ -57,7 +57,10 @@ pub fn to_report_unit(quantity: Quantity, si: f64) -> (f64, ReportUnit) {
     match quantity {
         Quantity::Length => (si * 1e3, ReportUnit::Mm),
         Quantity::Angle => (si.to_degrees(), ReportUnit::Deg),
-        Quantity::Direction => ((2.0 * (si / 2.0).min(1.0).asin()).to_degrees(), ReportUnit::Deg),
+        Quantity::Direction => (
+            (2.0 * (si / 2.0).min(1.0).asin()).to_degrees(),
+            ReportUnit::Deg,
+        ),
         Quantity::Ratio => (si.min(1.0).asin().to_degrees(), ReportUnit::Deg),
     }
 }
