@@ -345,3 +345,35 @@ impl GraphBuilder {
         self.intern(Node::Binary(op, a, b), shape)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn constants_fold_and_equal_nodes_are_shared() {
+        let mut b = GraphBuilder::new();
+        let two = b.scalar(2.0);
+        let three = b.scalar(3.0);
+        let six = b.binary(Op2::Mul, two, three);
+        assert_eq!(b.constant(six), Some(Value::S(6.0)));
+        let p = b.moving_point([0.1, 0.0, 0.0], "p".into());
+        let d = b.moving_dir([0.0, 0.0, 1.0], "d".into());
+        let ab = b.binary(Op2::Dot, p, d);
+        let ba = b.binary(Op2::Dot, d, p);
+        assert_eq!(ab, ba);
+        let again = b.moving_point([0.1, 0.0, 0.0], "p".into());
+        assert_eq!(again, p);
+        let minus_zero = b.scalar(-0.0);
+        let zero = b.scalar(0.0);
+        assert_eq!(minus_zero, zero);
+        // Sub is not commutative: two nodes.
+        let s1 = b.binary(Op2::Sub, p, d);
+        let s2 = b.binary(Op2::Sub, d, p);
+        assert_ne!(s1, s2);
+        let g = b.finish();
+        // 2, 3, 6, p, d, dot, 0, p−d, d−p
+        assert_eq!(g.len(), 9);
+        assert_eq!(g.shapes[ab.index()], Shape::Scalar);
+    }
+}

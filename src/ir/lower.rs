@@ -440,20 +440,21 @@ impl<'a> Lowering<'a> {
         anchor: PointAnchor,
     ) -> Result<NodeId, Diagnostic> {
         let (geometry, moving, name) = self.geometry(id, part)?;
-        let (p, what) =
-            match (&geometry, anchor) {
-                (PartGeometry::Vector { head, .. }, PointAnchor::Head) => (*head, "head"),
-                (PartGeometry::Vector { tail, .. }, PointAnchor::Tail) => (*tail, "tail"),
-                (g, PointAnchor::Center) => (g.center(), "center"),
-                (PartGeometry::Surface { .. }, _) => return Err(Diagnostic::error(
+        let (p, what) = match (&geometry, anchor) {
+            (PartGeometry::Vector { head, .. }, PointAnchor::Head) => (*head, "head"),
+            (PartGeometry::Vector { tail, .. }, PointAnchor::Tail) => (*tail, "tail"),
+            (g, PointAnchor::Center) => (g.center(), "center"),
+            (PartGeometry::Surface { .. }, _) => {
+                return Err(Diagnostic::error(
                     "copac::part-kind",
                     format!(
                         "`{part}` is a surface in this scene; it has a center, not a head or tail"
                     ),
                     self.span(id),
                     "surface part",
-                )),
-            };
+                ))
+            }
+        };
         let name = format!("{name}.{what}");
         Ok(if moving {
             self.moving_point(arr(p), name)

@@ -190,7 +190,7 @@ impl<'a> Solver<'a> {
         iterations: &mut usize,
     ) -> PivotMotion {
         let (mut cost, mut grad, mut jtj) = self.linearise(&motion);
-        let mut damping = 1e-4 * (0..6).map(|i| jtj[(i, i)]).fold(0.0, f64::max);
+        let mut damping = 1e-3;
         let mut growth = 2.0;
         for _ in 0..limits.max_inner {
             if grad.amax() < 1e-10 * (1.0 + cost) {
@@ -208,6 +208,10 @@ impl<'a> Solver<'a> {
             };
             let step = chol.solve(&-grad);
             let predicted = -(step.dot(&grad) + 0.5 * step.dot(&(jtj * step)));
+            // Below the rounding floor of the cost no ratio can be trusted.
+            if predicted <= 1e-12 * cost {
+                break;
+            }
             let trial = motion.step(&[step[0], step[1], step[2], step[3], step[4], step[5]]);
             let trial_cost = self.cost(&trial);
             let actual = cost - trial_cost;
@@ -220,7 +224,7 @@ impl<'a> Solver<'a> {
                 motion = trial;
                 damping *= (1.0 - (2.0 * ratio - 1.0).powi(3)).max(1.0 / 3.0);
                 growth = 2.0;
-                let converged = actual <= 1e-14 * (1.0 + cost) && step.amax() < 1e-10;
+                let converged = actual <= 1e-10 * cost || step.amax() < 1e-9;
                 (cost, grad, jtj) = self.linearise(&motion);
                 if converged {
                     break;
@@ -228,7 +232,7 @@ impl<'a> Solver<'a> {
             } else {
                 damping *= growth;
                 growth *= 2.0;
-                if step.amax() < 1e-14 {
+                if step.amax() < 1e-12 {
                     break;
                 }
             }

@@ -124,6 +124,30 @@ pub fn solve_program(
     scene: &Scene,
     options: &SolveOptions,
 ) -> Result<SolveOutcome, SolveError> {
+    run(program, scene, options, &mut |_| {})
+}
+
+/// The loss graph of every pose block as stable text (`copac ir`). Later
+/// blocks depend on the solved earlier ones, so this solves too.
+pub fn dump_ir(
+    program: &hir::Program,
+    scene: &Scene,
+    options: &SolveOptions,
+) -> Result<String, SolveError> {
+    let mut text = String::new();
+    run(program, scene, options, &mut |loss| {
+        text.push_str(&ir::dump(loss))
+    })?;
+    Ok(text)
+}
+
+/// [`solve_program`], showing each pose block's loss graph to `inspect`.
+fn run(
+    program: &hir::Program,
+    scene: &Scene,
+    options: &SolveOptions,
+    inspect: &mut dyn FnMut(&ir::LossGraph),
+) -> Result<SolveOutcome, SolveError> {
     let Some(held) = scene.held.as_ref() else {
         let span = program
             .steps
@@ -175,6 +199,7 @@ pub fn solve_program(
             let clock = std::time::Instant::now();
             let loss = ir::lower(program, scene, si, pi, &state)
                 .map_err(|d| SolveError::Program(vec![d]))?;
+            inspect(&loss);
             let solved = pose::solve_pose(&loss, &options.limits, options.exhaustive_starts);
             let motion = solved.solution.motion.to_world();
             let time_us = clock.elapsed().as_secs_f64() * 1e6;
