@@ -2,6 +2,9 @@
 //! hand-made checked programs and scene loading.
 #![allow(dead_code)]
 
+pub mod meaning;
+pub mod tasks;
+
 use copac::check::hir::*;
 use copac::scene::model::Scene;
 
