@@ -17,11 +17,16 @@ fn examples() -> Vec<(
     copac::check::hir::Program,
     copac::scene::model::Scene,
 )> {
-    vec![(
-        "spoon_cup (hand-built)".into(),
-        hand::spoon_program(),
-        hand::scene("spoon_cup"),
-    )]
+    hand::tasks::STEMS
+        .iter()
+        .map(|stem| {
+            (
+                format!("{stem} (hand-built)"),
+                hand::tasks::program(stem),
+                hand::scene(stem),
+            )
+        })
+        .collect()
 }
 
 fn bench(c: &mut Criterion) {
@@ -37,6 +42,31 @@ fn bench(c: &mut Criterion) {
             "{name}: {poses} pose(s), LM iterations {iterations:?}, all solved: {}",
             out.all_solved()
         );
+        if let Some(start) = copac::ir::StartState::after_grasp(&scene) {
+            c.bench_function(&format!("lower/{name} (first pose)"), |b| {
+                b.iter(|| {
+                    black_box(copac::ir::lower(
+                        black_box(&program),
+                        black_box(&scene),
+                        0,
+                        0,
+                        &start,
+                    ))
+                })
+            });
+            if let Ok(loss) = copac::ir::lower(&program, &scene, 0, 0, &start) {
+                let limits = options.limits;
+                c.bench_function(&format!("solve_pose/{name} (first pose)"), |b| {
+                    b.iter(|| {
+                        black_box(copac::solve::pose::solve_pose(
+                            black_box(&loss),
+                            &limits,
+                            false,
+                        ))
+                    })
+                });
+            }
+        }
         c.bench_function(&format!("solve/{name} ({poses} poses)"), |b| {
             b.iter(|| {
                 black_box(solve_program(

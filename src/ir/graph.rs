@@ -112,16 +112,19 @@ pub enum Value<T> {
 }
 
 impl<T: Num> Value<T> {
-    pub fn scalar(self) -> T {
+    /// The scalar (the first component of a 3-vector, which the builder's
+    /// shape checks never ask for).
+    pub fn scalar(&self) -> T {
         match self {
-            Value::S(s) => s,
+            Value::S(s) => *s,
             Value::V(v) => v[0],
         }
     }
-    pub fn vec3(self) -> [T; 3] {
+    /// The 3-vector (a scalar broadcast, likewise never asked for).
+    pub fn vec3(&self) -> [T; 3] {
         match self {
-            Value::V(v) => v,
-            Value::S(s) => [s, s, s],
+            Value::V(v) => *v,
+            Value::S(s) => [*s, *s, *s],
         }
     }
 }
@@ -174,8 +177,8 @@ impl Graph {
                     Value::V(T::point_leaf(p, q))
                 }
                 Node::MovingDir { dir, .. } => Value::V(T::dir_leaf(pose.rotate(*dir))),
-                Node::Unary(op, a) => apply1(*op, out[a.index()]),
-                Node::Binary(op, a, b) => apply2(*op, out[a.index()], out[b.index()]),
+                Node::Unary(op, a) => apply1(*op, &out[a.index()]),
+                Node::Binary(op, a, b) => apply2(*op, &out[a.index()], &out[b.index()]),
             };
             out.push(value);
         }
@@ -191,12 +194,12 @@ fn vzip<T: Num>(a: [T; 3], b: [T; 3], f: impl Fn(T, T) -> T) -> [T; 3] {
 }
 
 /// Applies a unary operation.
-pub fn apply1<T: Num>(op: Op1, a: Value<T>) -> Value<T> {
+pub fn apply1<T: Num>(op: Op1, a: &Value<T>) -> Value<T> {
     match (op, a) {
-        (Op1::Neg, Value::S(s)) => Value::S(-s),
-        (Op1::Neg, Value::V(v)) => Value::V(vmap(v, |x| -x)),
+        (Op1::Neg, Value::S(s)) => Value::S(-*s),
+        (Op1::Neg, Value::V(v)) => Value::V(vmap(*v, |x| -x)),
         (Op1::Abs, Value::S(s)) => Value::S(s.abs()),
-        (Op1::Abs, Value::V(v)) => Value::V(vmap(v, Num::abs)),
+        (Op1::Abs, Value::V(v)) => Value::V(vmap(*v, Num::abs)),
         (Op1::Norm, v) => Value::S(num::norm(v.vec3())),
         (Op1::Normalize, v) => {
             let v = v.vec3();
@@ -212,20 +215,20 @@ pub fn apply1<T: Num>(op: Op1, a: Value<T>) -> Value<T> {
 }
 
 /// Applies a binary operation.
-pub fn apply2<T: Num>(op: Op2, a: Value<T>, b: Value<T>) -> Value<T> {
+pub fn apply2<T: Num>(op: Op2, a: &Value<T>, b: &Value<T>) -> Value<T> {
     use Value::{S, V};
     match (op, a, b) {
-        (Op2::Add, S(x), S(y)) => S(x + y),
+        (Op2::Add, S(x), S(y)) => S(*x + *y),
         (Op2::Add, x, y) => V(vzip(x.vec3(), y.vec3(), |p, q| p + q)),
-        (Op2::Sub, S(x), S(y)) => S(x - y),
+        (Op2::Sub, S(x), S(y)) => S(*x - *y),
         (Op2::Sub, x, y) => V(vzip(x.vec3(), y.vec3(), |p, q| p - q)),
-        (Op2::Mul, S(x), S(y)) => S(x * y),
-        (Op2::Mul, S(x), V(v)) | (Op2::Mul, V(v), S(x)) => V(vmap(v, |p| p * x)),
+        (Op2::Mul, S(x), S(y)) => S(*x * *y),
+        (Op2::Mul, S(x), V(v)) | (Op2::Mul, V(v), S(x)) => V(vmap(*v, |p| p * *x)),
         (Op2::Mul, x, y) => V(vzip(x.vec3(), y.vec3(), |p, q| p * q)),
-        (Op2::Div, S(x), y) => S(x / y.scalar()),
+        (Op2::Div, S(x), y) => S(*x / y.scalar()),
         (Op2::Div, V(v), y) => {
             let s = y.scalar();
-            V(vmap(v, |p| p / s))
+            V(vmap(*v, |p| p / s))
         }
         (Op2::Dot, x, y) => S(num::dot(x.vec3(), y.vec3())),
         (Op2::Cross, x, y) => V(num::cross(x.vec3(), y.vec3())),
@@ -312,7 +315,7 @@ impl GraphBuilder {
 
     pub fn unary(&mut self, op: Op1, a: NodeId) -> NodeId {
         if let Some(v) = self.constant(a) {
-            return self.constant_node(apply1(op, v));
+            return self.constant_node(apply1(op, &v));
         }
         let shape = match (op, self.shape(a)) {
             (Op1::Neg | Op1::Abs, s) => s,
@@ -324,7 +327,7 @@ impl GraphBuilder {
 
     pub fn binary(&mut self, op: Op2, a: NodeId, b: NodeId) -> NodeId {
         if let (Some(x), Some(y)) = (self.constant(a), self.constant(b)) {
-            return self.constant_node(apply2(op, x, y));
+            return self.constant_node(apply2(op, &x, &y));
         }
         // Commutative operations get a canonical operand order so `a+b` and
         // `b+a` share one node.

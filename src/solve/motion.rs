@@ -8,13 +8,13 @@
 //! decoupled and the problem well conditioned.
 
 use crate::ir::LeafPose;
-use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
 /// A rigid motion about `pivot`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PivotMotion {
     pub pivot: Vector3<f64>,
-    pub rotation: Rotation3<f64>,
+    pub rotation: UnitQuaternion<f64>,
     pub translation: Vector3<f64>,
 }
 
@@ -22,7 +22,7 @@ impl PivotMotion {
     pub fn identity(pivot: [f64; 3]) -> Self {
         PivotMotion {
             pivot: Vector3::from(pivot),
-            rotation: Rotation3::identity(),
+            rotation: UnitQuaternion::identity(),
             translation: Vector3::zeros(),
         }
     }
@@ -30,7 +30,7 @@ impl PivotMotion {
     /// The motion that applies `world` (a base-frame isometry).
     pub fn from_world(pivot: [f64; 3], world: &Isometry3<f64>) -> Self {
         let c = Vector3::from(pivot);
-        let rotation = world.rotation.to_rotation_matrix();
+        let rotation = world.rotation;
         // world·c = c + t  ⇒  t = world·c − c
         let translation = world.transform_point(&c.into()).coords - c;
         PivotMotion {
@@ -43,18 +43,15 @@ impl PivotMotion {
     /// The same motion as a base-frame isometry.
     pub fn to_world(&self) -> Isometry3<f64> {
         let t = self.pivot + self.translation - self.rotation * self.pivot;
-        Isometry3::from_parts(
-            Translation3::from(t),
-            UnitQuaternion::from_rotation_matrix(&self.rotation),
-        )
+        Isometry3::from_parts(Translation3::from(t), self.rotation)
     }
 
     /// Applies the twist `(ω, v)`.
     pub fn step(&self, twist: &[f64; 6]) -> Self {
         let w = Vector3::new(twist[0], twist[1], twist[2]);
         let v = Vector3::new(twist[3], twist[4], twist[5]);
-        let mut rotation = Rotation3::new(w) * self.rotation;
-        rotation.renormalize();
+        let mut rotation = UnitQuaternion::new(w) * self.rotation;
+        rotation.renormalize_fast();
         PivotMotion {
             pivot: self.pivot,
             rotation,
@@ -64,7 +61,7 @@ impl PivotMotion {
 
     /// Where the moving leaves are evaluated.
     pub fn leaf_pose(&self) -> LeafPose {
-        let m = self.rotation.matrix();
+        let m = self.rotation.to_rotation_matrix().into_inner();
         let c = self.pivot + self.translation;
         LeafPose {
             rotation: [
@@ -102,6 +99,7 @@ pub fn inverse_left_jacobian(phi: &Vector3<f64>) -> Matrix3<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Rotation3;
 
     #[test]
     fn world_round_trip() {
@@ -121,7 +119,7 @@ mod tests {
         ] {
             let j = inverse_left_jacobian(&phi);
             let r = Rotation3::new(phi);
-            let h = 1e-6;
+            let h = 1e-5;
             for i in 0..3 {
                 let mut w = Vector3::zeros();
                 w[i] = h;
@@ -131,5 +129,13 @@ mod tests {
                 assert!((fd - j.column(i)).norm() < 1e-6, "phi {phi:?} column {i}");
             }
         }
+    }
+
+    #[test]
+    fn small_angle_series_is_continuous() {
+        let below = inverse_left_jacobian(&Vector3::new(0.0, 0.99e-4, 0.0));
+        let above = inverse_left_jacobian(&Vector3::new(0.0, 1.01e-4, 0.0));
+        assert!((below - above).norm() < 1e-5);
+        assert!((below - Matrix3::identity()).norm() < 1e-4);
     }
 }
