@@ -224,7 +224,7 @@ impl<'a> Solver<'a> {
                 motion = trial;
                 damping *= (1.0 - (2.0 * ratio - 1.0).powi(3)).max(1.0 / 3.0);
                 growth = 2.0;
-                let converged = actual <= 1e-10 * cost || step.amax() < 1e-9;
+                let converged = actual <= 1e-7 * cost || step.amax() < 1e-9;
                 (cost, grad, jtj) = self.linearise(&motion);
                 if converged {
                     break;
