@@ -1,10 +1,12 @@
-# Sweep the nuts aside: post-grasp scene. The rasp is held by its handle,
-# horizontal, blade tip (head) pointing +x, 15 cm above the table; a brush
-# lies on the table as a distractor.
+# Sweep the nuts aside: post-grasp scene. The rasp has a cranked handle (like
+# an offset spatula): the handle runs 4 cm above the blade's plane, so the
+# fingers clear the table while the blade is flat on it. It is held by the
+# handle, horizontal, blade tip (head) pointing +x; a brush lies on the table
+# as a distractor.
 frame: panda_link0
 table: {point: [0.5, 0.0, 0.0], normal: [0, 0, 1]}
 robot:
-  tcp: {position: [0.38, 0.0, 0.15], rpy_deg: [180, 0, 0]}
+  tcp: {position: [0.38, 0.0, 0.19], rpy_deg: [180, 0, 0]}
   gripper: closed
 held: {object: rasp, part: handle}
 objects:
@@ -13,13 +15,14 @@ objects:
     parts:
       - name: handle
         mark: 3
-        vector: {tail: [0.33, 0.0, 0.15], head: [0.43, 0.0, 0.15]}
+        vector: {tail: [0.33, 0.0, 0.19], head: [0.43, 0.0, 0.19]}
       - name: blade
         mark: 2
-        vector: {tail: [0.44, 0.0, 0.15], head: [0.62, 0.0, 0.15]}
+        vector: {tail: [0.45, 0.0, 0.15], head: [0.63, 0.0, 0.15]}
     collision:
-      - cylinder: {pose: {position: [0.38, 0.0, 0.15], rpy_deg: [0, 90, 0]}, radius: 0.012, height: 0.10}
-      - box: {pose: {position: [0.53, 0.0, 0.15]}, size: [0.18, 0.025, 0.006]}
+      - cylinder: {pose: {position: [0.38, 0.0, 0.19], rpy_deg: [0, 90, 0]}, radius: 0.012, height: 0.10}
+      - box: {pose: {position: [0.44, 0.0, 0.17]}, size: [0.01, 0.01, 0.04]}
+      - box: {pose: {position: [0.54, 0.0, 0.15]}, size: [0.18, 0.025, 0.006]}
   - name: nuts
     mark: 1
     parts:

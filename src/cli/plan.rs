@@ -51,16 +51,22 @@ pub fn load_scene(path: &Path) -> Result<Scene, CliError> {
         .map_err(|d| CliError::input(render_text(&name, &text, &[d])))
 }
 
-/// Reads and checks the program against the scene.
+/// Reads and checks the program (copa, a fenced answer or a CoPa-format
+/// response) against the scene. Returns the program and the text its spans
+/// point into.
 fn load_program(path: &Path, scene: &Scene) -> Result<(hir::Program, String), CliError> {
     let text = read_text(path)?;
     let name = display(path);
-    match check_source(&name, &text, scene) {
-        Ok(program) => Ok((program, text)),
-        Err(diags) => Err(CliError::new(
-            Failure::Diagnostics,
-            render_text(&name, &text, &diags),
-        )),
+    let loaded = crate::check::load(&name, &text, Some(scene));
+    let rendered = render_text(&name, &loaded.source, &loaded.diagnostics);
+    match loaded.program {
+        Some(program) if !crate::diag::has_errors(&loaded.diagnostics) => {
+            if !loaded.diagnostics.is_empty() {
+                eprint!("{rendered}");
+            }
+            Ok((program, loaded.source))
+        }
+        _ => Err(CliError::new(Failure::Diagnostics, rendered)),
     }
 }
 
@@ -145,18 +151,4 @@ pub fn run_ir(args: IrArgs) -> CliResult {
         .map_err(|e| solve_error(&name, &text, e))?;
     print!("{dumps}");
     Ok(())
-}
-
-/// Until the checker lands on this branch.
-fn check_source(
-    _name: &str,
-    _text: &str,
-    _scene: &Scene,
-) -> Result<hir::Program, Vec<crate::diag::Diagnostic>> {
-    Err(vec![crate::diag::Diagnostic::error(
-        "copac::unbuilt",
-        "the checker is not merged yet",
-        0..0,
-        "here",
-    )])
 }

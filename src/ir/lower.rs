@@ -443,6 +443,7 @@ impl<'a> Lowering<'a> {
         let (p, what) = match (&geometry, anchor) {
             (PartGeometry::Vector { head, .. }, PointAnchor::Head) => (*head, "head"),
             (PartGeometry::Vector { tail, .. }, PointAnchor::Tail) => (*tail, "tail"),
+            (PartGeometry::Vector { head, .. }, PointAnchor::Point) => (*head, "head"),
             (g, PointAnchor::Center) => (g.center(), "center"),
             (PartGeometry::Surface { .. }, _) => {
                 return Err(Diagnostic::error(
@@ -472,7 +473,10 @@ impl<'a> Lowering<'a> {
         let (geometry, moving, name) = self.geometry(id, part)?;
         let (d, what) = match (&geometry, view) {
             (PartGeometry::Vector { .. }, DirView::Dir) => (geometry.direction(), "dir"),
-            (PartGeometry::Surface { normal, .. }, DirView::Normal) => (*normal, "normal"),
+            (PartGeometry::Surface { normal, .. }, DirView::Normal | DirView::Axis) => {
+                (*normal, "normal")
+            }
+            (PartGeometry::Vector { .. }, DirView::Axis) => (geometry.direction(), "dir"),
             (PartGeometry::Vector { .. }, DirView::Normal)
             | (PartGeometry::Surface { .. }, DirView::Dir) => {
                 let kind = if matches!(geometry, PartGeometry::Vector { .. }) {

@@ -20,8 +20,13 @@
 //! diagonal of `JᵀJ`, accepted by the ratio of actual to predicted decrease;
 //! the damping (an implicit trust radius) shrinks by `max(1/3, 1 − (2ρ−1)³)`
 //! after a good step and doubles with growing factor after a rejected one
-//! (Nielsen's update). Outer loop: first-order multiplier updates, penalty
-//! ×10 when the violation did not drop by a factor 4.
+//! (Nielsen's update). Each trial step gets a second-order correction that
+//! puts the active hard rows back on their linear prediction, so steps can
+//! slide along curved constraints. The inner loop stops when a nearly
+//! undamped step promises less than 10⁻⁴ (tolerance units²). Outer loop:
+//! first-order multiplier updates, penalty ×10 when the violation did not
+//! drop by a factor 4; done when every hard row is within 10⁻³ of its
+//! tolerance.
 
 use super::motion::{inverse_left_jacobian, PivotMotion};
 use crate::ir::num::Dual;
@@ -90,6 +95,9 @@ pub struct Solver<'a> {
     penalty: f64,
     duals: Vec<Value<Dual>>,
     values: Vec<Value<f64>>,
+    /// Active hard rows at the last linearisation: row, value and gradient
+    /// (tolerance units), for the second-order correction.
+    hard_rows: Vec<(usize, f64, Vector6<f64>)>,
 }
 
 impl<'a> Solver<'a> {
@@ -102,6 +110,7 @@ impl<'a> Solver<'a> {
             penalty: 10.0,
             duals: Vec::with_capacity(loss.graph.len()),
             values: Vec::with_capacity(loss.graph.len()),
+            hard_rows: Vec::new(),
         }
     }
 
@@ -167,6 +176,7 @@ impl<'a> Solver<'a> {
             .copy_from(&(nalgebra::Matrix3::identity() * len_scale));
         jtj += jreg.transpose() * jreg;
         jtz += jreg.transpose() * reg;
+        self.hard_rows.clear();
         for i in 0..self.terms.len() {
             let term = self.terms[i];
             let d = self.duals[self.loss.rows[term.row].node.index()].scalar();
@@ -174,12 +184,52 @@ impl<'a> Solver<'a> {
             if let Some((a, b)) = self.affine(i, s) {
                 let z = a * s + b;
                 cost += 0.5 * z * z;
-                let g = Vector6::from(d.d) * (a * term.inv_tolerance);
+                let unscaled = Vector6::from(d.d) * term.inv_tolerance;
+                let g = unscaled * a;
                 jtj += g * g.transpose();
                 jtz += g * z;
+                if term.role == Role::Hard {
+                    self.hard_rows.push((i, s, unscaled));
+                }
             }
         }
         (cost, jtz, jtj)
+    }
+
+    /// The second-order correction of a step: the smallest twist that puts
+    /// the active hard rows back on their linear prediction `s + g·δ`, so a
+    /// step along the curved constraint manifold is not rejected for its
+    /// second-order violation (the Maratos effect). Without it, steps that
+    /// slide along the constraints to reduce the motion stay tiny.
+    fn second_order_correction(
+        &mut self,
+        trial: &PivotMotion,
+        step: &Vector6<f64>,
+    ) -> Option<PivotMotion> {
+        if self.hard_rows.is_empty() {
+            return None;
+        }
+        self.loss.graph.eval(&trial.leaf_pose(), &mut self.duals);
+        let mut a = Matrix6::zeros();
+        let mut b = Vector6::zeros();
+        for &(i, s, g) in &self.hard_rows {
+            let term = self.terms[i];
+            let d = self.duals[self.loss.rows[term.row].node.index()].scalar();
+            let now = d.v * term.inv_tolerance;
+            let gt = Vector6::from(d.d) * term.inv_tolerance;
+            let predicted = s + g.dot(step);
+            a += gt * gt.transpose();
+            b += gt * (predicted - now);
+        }
+        let scale = (0..6).map(|k| a[(k, k)]).fold(0.0, f64::max);
+        if scale <= 0.0 {
+            return None;
+        }
+        for k in 0..6 {
+            a[(k, k)] += 1e-9 * scale;
+        }
+        let dc = a.cholesky()?.solve(&b);
+        Some(trial.step(&[dc[0], dc[1], dc[2], dc[3], dc[4], dc[5]]))
     }
 
     /// Levenberg–Marquardt on the current inner objective.
@@ -208,12 +258,22 @@ impl<'a> Solver<'a> {
             };
             let step = chol.solve(&-grad);
             let predicted = -(step.dot(&grad) + 0.5 * step.dot(&(jtj * step)));
-            // Below the rounding floor of the cost no ratio can be trusted.
-            if predicted <= 1e-12 * cost {
+            // Converged: a nearly undamped Gauss–Newton step, the minimiser
+            // of the model, promises less than 10⁻⁴ in tolerance units², so
+            // no residual can still change by more than ~1% of its tolerance.
+            // This also ends the drift along flat valleys of the motion
+            // regulariser, where the smallest motion is not unique.
+            if predicted <= 1e-4 && damping <= 1e-2 || predicted <= 1e-12 * cost {
                 break;
             }
-            let trial = motion.step(&[step[0], step[1], step[2], step[3], step[4], step[5]]);
-            let trial_cost = self.cost(&trial);
+            let mut trial = motion.step(&[step[0], step[1], step[2], step[3], step[4], step[5]]);
+            let mut trial_cost = self.cost(&trial);
+            if let Some(corrected) = self.second_order_correction(&trial, &step) {
+                let corrected_cost = self.cost(&corrected);
+                if corrected_cost < trial_cost {
+                    (trial, trial_cost) = (corrected, corrected_cost);
+                }
+            }
             let actual = cost - trial_cost;
             let ratio = if predicted > 0.0 {
                 actual / predicted

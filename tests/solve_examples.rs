@@ -1,0 +1,88 @@
+//! The shipped examples end to end: `examples/<stem>.copa` is checked against
+//! `examples/<stem>.yaml`, solved, and its result checked for what the task
+//! means (independently of the solver's loss); the rounded JSON result is
+//! snapshotted.
+
+mod common;
+
+use copac::solve::{output, solve_program, PoseStatus, SolveOptions};
+use serde_json::Value;
+
+fn load(
+    stem: &str,
+) -> (
+    copac::check::hir::Program,
+    copac::scene::model::Scene,
+    String,
+) {
+    let scene = common::scene(stem);
+    let path = format!("{}/examples/{stem}.copa", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let loaded = copac::check::load(&path, &text, Some(&scene));
+    let program = loaded.program.unwrap_or_else(|| {
+        panic!(
+            "{stem}: {}",
+            copac::diag::render_text(&path, &loaded.source, &loaded.diagnostics)
+        )
+    });
+    (program, scene, loaded.source)
+}
+
+/// Rounds every float to 4 decimals (and -0 to 0) and drops wall times.
+fn rounded(v: Value) -> Value {
+    match v {
+        Value::Number(n) => match n.as_f64() {
+            Some(f) if n.is_f64() => {
+                let r = (f * 1e4).round() / 1e4;
+                serde_json::json!(if r == 0.0 { 0.0 } else { r })
+            }
+            _ => Value::Number(n),
+        },
+        Value::Array(a) => Value::Array(a.into_iter().map(rounded).collect()),
+        Value::Object(o) => Value::Object(
+            o.into_iter()
+                .filter(|(k, _)| k != "time_us")
+                .map(|(k, v)| (k, rounded(v)))
+                .collect(),
+        ),
+        other => other,
+    }
+}
+
+#[test]
+fn all_ten_examples_solve_and_mean_what_they_say() {
+    let mut failures = Vec::new();
+    for stem in common::tasks::STEMS {
+        let (program, scene, source) = load(stem);
+        let out = match solve_program(&program, &scene, &SolveOptions::default()) {
+            Ok(out) => out,
+            Err(e) => {
+                failures.push(format!("{stem}: {e:?}"));
+                continue;
+            }
+        };
+        for p in &out.poses {
+            if p.status != PoseStatus::Solved {
+                failures.push(format!(
+                    "{stem}: pose {} is {:?}: {:?}",
+                    p.name, p.status, p.constraints
+                ));
+            }
+        }
+        if let Err(e) = common::meaning::check(stem, &scene, &out) {
+            failures.push(format!("{stem}: {e}"));
+        }
+        let diags = copac::diag::to_json(stem, &source, &out.diagnostics);
+        let json = rounded(output::to_json(&out, diags));
+        insta::assert_json_snapshot!(format!("result_{stem}"), json);
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn the_same_input_gives_the_same_answer() {
+    let (program, scene, _) = load("hammer_nail");
+    let a = solve_program(&program, &scene, &SolveOptions::default()).expect("solves");
+    let b = solve_program(&program, &scene, &SolveOptions::default()).expect("solves");
+    assert_eq!(a.targets, b.targets);
+}
