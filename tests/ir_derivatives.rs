@@ -94,14 +94,10 @@ fn every_operator() -> Program {
     b.grasp("hammer", "handle")
 }
 
-#[test]
-fn dual_jacobians_match_finite_differences() {
-    let scene = common::scene("hammer_nail");
-    let program = every_operator();
-    let start = StartState::after_grasp(&scene).expect("held");
-    let loss = lower(&program, &scene, 0, 0, &start).expect("lowers");
-    assert_eq!(loss.rows.len(), 3 + 3 + 1 + 1 + 3 + 1 + 2 + 3 + 1);
-    let mut rng = Lcg(7);
+/// Checks every row's dual gradient against central differences at 20
+/// random poses; returns how many partial derivatives were compared.
+fn check_jacobians(loss: &copac::ir::LossGraph, seed: u64) -> usize {
+    let mut rng = Lcg(seed);
     let mut checked = 0;
     for _ in 0..20 {
         let world = Isometry3::new(
@@ -132,11 +128,55 @@ fn dual_jacobians_match_finite_differences() {
                 let scale = 1.0 + exact.abs();
                 assert!(
                     (exact - fd).abs() < 1e-5 * scale,
-                    "row {ri} param {i}: dual {exact} vs fd {fd}"
+                    "pose {} row {ri} param {i}: dual {exact} vs fd {fd}",
+                    loss.pose
                 );
                 checked += 1;
             }
         }
     }
-    assert_eq!(checked, 20 * 6 * loss.rows.len());
+    checked
+}
+
+#[test]
+fn dual_jacobians_match_finite_differences_for_every_operator() {
+    let scene = common::scene("hammer_nail");
+    let program = every_operator();
+    let start = StartState::after_grasp(&scene).expect("held");
+    let loss = lower(&program, &scene, 0, 0, &start).expect("lowers");
+    assert_eq!(loss.rows.len(), 3 + 3 + 1 + 1 + 3 + 1 + 2 + 3 + 1);
+    assert_eq!(check_jacobians(&loss, 7), 20 * 6 * loss.rows.len());
+}
+
+#[test]
+fn dual_jacobians_match_finite_differences_for_every_stdlib_constraint() {
+    let dir = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/ir/every_stdlib_constraint"
+    );
+    let scene_text = std::fs::read_to_string(format!("{dir}/scene.yaml")).expect("scene");
+    let scene = copac::scene::file::load_scene_yaml("scene.yaml", &scene_text).expect("valid");
+    let text = std::fs::read_to_string(format!("{dir}/program.copa")).expect("program");
+    let loaded = copac::check::load("program.copa", &text, Some(&scene));
+    assert!(loaded.diagnostics.is_empty(), "{:?}", loaded.diagnostics);
+    let program = loaded.program.expect("checks");
+    // Every stdlib constraint is called by one pose.
+    for (name, source) in copac::check::defs::STDLIB_FILES {
+        for line in source.lines() {
+            if let Some(rest) = line.strip_prefix("constraint ") {
+                let def = rest.split('(').next().unwrap_or_default();
+                assert!(
+                    text.contains(&format!("{def}(")),
+                    "{name}: `{def}` is not exercised"
+                );
+            }
+        }
+    }
+    let start = StartState::after_grasp(&scene).expect("held");
+    let mut checked = 0;
+    for (pi, _) in program.steps[0].poses.iter().enumerate() {
+        let loss = lower(&program, &scene, 0, pi, &start).expect("lowers");
+        checked += check_jacobians(&loss, 11 + pi as u64);
+    }
+    assert!(checked > 20 * 6 * 40, "{checked}");
 }

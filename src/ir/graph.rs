@@ -156,6 +156,48 @@ impl LeafPose {
 }
 
 impl Graph {
+    /// Drops every node no root depends on (dead-code elimination after
+    /// folding), keeping the order, and renumbers `roots` accordingly.
+    pub fn retain_reachable(&mut self, roots: &mut [NodeId]) {
+        let mut live = vec![false; self.nodes.len()];
+        for r in roots.iter() {
+            live[r.index()] = true;
+        }
+        for i in (0..self.nodes.len()).rev() {
+            if !live[i] {
+                continue;
+            }
+            match &self.nodes[i] {
+                Node::Unary(_, a) => live[a.index()] = true,
+                Node::Binary(_, a, b) => {
+                    live[a.index()] = true;
+                    live[b.index()] = true;
+                }
+                _ => {}
+            }
+        }
+        let mut new_id = vec![NodeId(0); self.nodes.len()];
+        let mut nodes = Vec::new();
+        let mut shapes = Vec::new();
+        for (i, node) in self.nodes.iter().enumerate() {
+            if !live[i] {
+                continue;
+            }
+            new_id[i] = NodeId(nodes.len() as u32);
+            nodes.push(match node {
+                Node::Unary(op, a) => Node::Unary(*op, new_id[a.index()]),
+                Node::Binary(op, a, b) => Node::Binary(*op, new_id[a.index()], new_id[b.index()]),
+                other => other.clone(),
+            });
+            shapes.push(self.shapes[i]);
+        }
+        for r in roots.iter_mut() {
+            *r = new_id[r.index()];
+        }
+        self.nodes = nodes;
+        self.shapes = shapes;
+    }
+
     pub fn len(&self) -> usize {
         self.nodes.len()
     }
@@ -328,6 +370,19 @@ impl GraphBuilder {
     pub fn binary(&mut self, op: Op2, a: NodeId, b: NodeId) -> NodeId {
         if let (Some(x), Some(y)) = (self.constant(a), self.constant(b)) {
             return self.constant_node(apply2(op, &x, &y));
+        }
+        // x + 0, 0 + x and x − 0 are x (when the shapes agree).
+        let is_zero = |id: NodeId| match self.constant(id) {
+            Some(Value::S(v)) => v == 0.0,
+            Some(Value::V(v)) => v == [0.0; 3],
+            None => false,
+        };
+        let same_shape = self.shape(a) == self.shape(b);
+        if same_shape && matches!(op, Op2::Add | Op2::Sub) && is_zero(b) {
+            return a;
+        }
+        if same_shape && op == Op2::Add && is_zero(a) {
+            return b;
         }
         // Commutative operations get a canonical operand order so `a+b` and
         // `b+a` share one node.

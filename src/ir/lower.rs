@@ -167,9 +167,15 @@ pub fn lower(
             rows: first..rows.len(),
         });
     }
+    let mut graph = lowering.builder.finish();
+    let mut roots: Vec<NodeId> = rows.iter().map(|r| r.node).collect();
+    graph.retain_reachable(&mut roots);
+    for (row, root) in rows.iter_mut().zip(roots) {
+        row.node = root;
+    }
     Ok(LossGraph {
         pose: block.name.clone(),
-        graph: lowering.builder.finish(),
+        graph,
         rows,
         constraints,
         pivot: lowering.pivot,
