@@ -1,0 +1,136 @@
+//! `copac plan` / `copac FILE --scene S` / `copac ir` as a user runs them:
+//! exit codes, output files, and error paths.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn copac(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_copac"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("runs")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+#[test]
+fn the_main_command_solves_an_example() {
+    let out = copac(&[
+        "examples/spoon_cup.copa",
+        "--scene",
+        "examples/spoon_cup.yaml",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let stdout = text(&out.stdout);
+    assert!(stdout.contains("qw"), "{stdout}");
+    assert!(stdout.contains("roll°"));
+    assert!(stdout.contains("pose above_cup: solved"));
+    assert!(stdout.contains("status: solved"));
+}
+
+#[test]
+fn json_goes_to_the_output_file() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("result.json");
+    let p = path.to_string_lossy().to_string();
+    let out = copac(&[
+        "plan",
+        "examples/hammer_nail.copa",
+        "--scene",
+        "examples/hammer_nail.yaml",
+        "--json",
+        "-o",
+        &p,
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(out.stdout.is_empty());
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).expect("written")).expect("json");
+    assert_eq!(json["format"], "copac-result/1");
+    assert_eq!(json["status"], "solved");
+    assert_eq!(
+        json["poses"][0]["tcp"]["quaternion_xyzw"]
+            .as_array()
+            .map(Vec::len),
+        Some(4)
+    );
+    assert_eq!(json["waypoints"][1]["motion"], "linear");
+}
+
+#[test]
+fn an_infeasible_program_exits_3_with_diagnostics() {
+    let case = "tests/solve/infeasible_orientation";
+    let out = copac(&[
+        &format!("{case}/program.copa"),
+        "--scene",
+        &format!("{case}/scene.yaml"),
+    ]);
+    assert_eq!(out.status.code(), Some(3));
+    assert!(text(&out.stdout).contains("status: infeasible"));
+    let stderr = text(&out.stderr);
+    assert!(stderr.contains("copac::infeasible"), "{stderr}");
+    assert!(stderr.contains("perpendicular_to_table"), "{stderr}");
+}
+
+#[test]
+fn a_bad_scene_exits_4_and_writes_nothing() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene = dir.path().join("bad.yaml");
+    let good = std::fs::read_to_string(root().join("examples/spoon_cup.yaml")).expect("scene");
+    std::fs::write(&scene, good.replace("gripper: closed", "gripper: ajar")).expect("write");
+    let result = dir.path().join("out.json");
+    let out = copac(&[
+        "examples/spoon_cup.copa",
+        "--scene",
+        &scene.to_string_lossy(),
+        "--json",
+        "-o",
+        &result.to_string_lossy(),
+    ]);
+    assert_eq!(out.status.code(), Some(4));
+    let stderr = text(&out.stderr);
+    assert!(stderr.contains("robot.gripper"), "{stderr}");
+    assert!(stderr.contains("line "), "{stderr}");
+    assert!(!result.exists());
+    assert!(
+        std::fs::read_dir(dir.path()).expect("dir").count() == 1,
+        "no temporary files left"
+    );
+}
+
+#[test]
+fn a_program_error_exits_1() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let program = dir.path().join("typo.copa");
+    let good = std::fs::read_to_string(root().join("examples/spoon_cup.copa")).expect("program");
+    std::fs::write(&program, good.replace("cup.rim.center", "cup.lid.center")).expect("write");
+    let out = copac(&[
+        &program.to_string_lossy(),
+        "--scene",
+        "examples/spoon_cup.yaml",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(out.stdout.is_empty());
+    assert!(text(&out.stderr).contains("lid"));
+}
+
+#[test]
+fn ir_dumps_the_graph() {
+    let out = copac(&[
+        "ir",
+        "examples/spoon_cup.copa",
+        "--scene",
+        "examples/spoon_cup.yaml",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let stdout = text(&out.stdout);
+    assert!(stdout.starts_with("pose above_cup:"), "{stdout}");
+    assert!(stdout.contains("moving dir spoon.handle.dir"));
+}
