@@ -1,0 +1,223 @@
+//! The fast configuration check: the robot's sphere model against the
+//! world's solids, the self-collision pairs, and the attached object.
+//!
+//! Spheres are conservative (they contain the exact link shapes), so a
+//! configuration this accepts is free for the exact shapes too. Per link a
+//! bounding sphere is tested first; a link's spheres are moved into the
+//! world only when its bound touches something. No allocation per call.
+
+use super::solid::Solid;
+use super::world::{plane_invariant, World};
+use crate::robot::geometry::Sphere;
+use crate::robot::kinematics::Frames;
+use crate::robot::Robot;
+use nalgebra::{Matrix3, Point3, Vector3};
+
+/// A reusable checker for one robot and world.
+pub struct Checker<'a> {
+    robot: &'a Robot,
+    world: &'a World,
+    frames: Frames,
+    rot: Vec<(Matrix3<f64>, Vector3<f64>)>,
+    /// World spheres per link set, valid when `moved[i]`.
+    world_spheres: Vec<Vec<Sphere>>,
+    moved: Vec<bool>,
+    bounds: Vec<Sphere>,
+    /// `skip[link set * obstacles + obstacle]`: a half-space this link cannot
+    /// approach or leave (its base).
+    skip: Vec<bool>,
+    attached_world: Vec<Sphere>,
+    /// Configurations checked so far.
+    pub checks: u64,
+}
+
+impl<'a> Checker<'a> {
+    pub fn new(robot: &'a Robot, world: &'a World) -> Checker<'a> {
+        let sets = &robot.spheres.links;
+        let n_obs = world.obstacles.len();
+        let mut skip = vec![false; sets.len() * n_obs];
+        for (i, set) in sets.iter().enumerate() {
+            for (j, o) in world.obstacles.iter().enumerate() {
+                skip[i * n_obs + j] = match &o.solid {
+                    Solid::HalfSpace { normal, .. } => plane_invariant(robot, set.frame, normal),
+                    _ => false,
+                };
+            }
+        }
+        Checker {
+            robot,
+            world,
+            frames: Frames::default(),
+            rot: vec![(Matrix3::identity(), Vector3::zeros()); robot.dof() + 1],
+            world_spheres: sets.iter().map(|s| s.spheres.clone()).collect(),
+            moved: vec![false; sets.len()],
+            bounds: sets.iter().map(|s| s.bound).collect(),
+            skip,
+            attached_world: world
+                .attached
+                .as_ref()
+                .map(|a| a.spheres.clone())
+                .unwrap_or_default(),
+            checks: 0,
+        }
+    }
+
+    pub fn robot(&self) -> &'a Robot {
+        self.robot
+    }
+
+    pub fn world(&self) -> &'a World {
+        self.world
+    }
+
+    #[inline]
+    fn place(&self, frame: usize, p: &Point3<f64>) -> Point3<f64> {
+        let (r, t) = &self.rot[frame];
+        Point3::from(r * p.coords + t)
+    }
+
+    fn move_set(&mut self, i: usize) {
+        if self.moved[i] {
+            return;
+        }
+        let set = &self.robot.spheres.links[i];
+        let (r, t) = self.rot[set.frame];
+        for (dst, src) in self.world_spheres[i].iter_mut().zip(&set.spheres) {
+            dst.center = Point3::from(r * src.center.coords + t);
+        }
+        self.moved[i] = true;
+    }
+
+    /// Whether `q` is free of collisions (environment with margin, self,
+    /// attached object). `q` must have [`Robot::dof`] entries.
+    pub fn is_free(&mut self, q: &[f64]) -> bool {
+        self.checks += 1;
+        self.robot.fk_frames_into(q, &mut self.frames);
+        for (k, f) in self.frames.as_slice().iter().enumerate() {
+            self.rot[k] = (
+                *f.rotation.to_rotation_matrix().matrix(),
+                f.translation.vector,
+            );
+        }
+        let sets = &self.robot.spheres.links;
+        for i in 0..sets.len() {
+            self.moved[i] = false;
+            self.bounds[i].center = self.place(sets[i].frame, &sets[i].bound.center);
+        }
+        let margin = self.world.margin;
+        let n_obs = self.world.obstacles.len();
+        // Environment.
+        for i in 0..sets.len() {
+            for (j, o) in self.world.obstacles.iter().enumerate() {
+                if !o.enabled || self.skip[i * n_obs + j] {
+                    continue;
+                }
+                let b = self.bounds[i];
+                let near = match &o.bound {
+                    Some(ob) => {
+                        (b.center - ob.center).norm_squared()
+                            < (b.radius + ob.radius + margin).powi(2)
+                    }
+                    None => o.solid.hits(&b.center, b.radius + margin),
+                };
+                if !near {
+                    continue;
+                }
+                self.move_set(i);
+                if self.world_spheres[i]
+                    .iter()
+                    .any(|s| o.solid.hits(&s.center, s.radius + margin))
+                {
+                    return false;
+                }
+            }
+        }
+        // Self-collision.
+        for &(a, b) in &self.robot.spheres.pairs {
+            let (ba, bb) = (self.bounds[a], self.bounds[b]);
+            if (ba.center - bb.center).norm_squared() >= (ba.radius + bb.radius).powi(2) {
+                continue;
+            }
+            self.move_set(a);
+            self.move_set(b);
+            for sa in &self.world_spheres[a] {
+                for sb in &self.world_spheres[b] {
+                    if (sa.center - sb.center).norm_squared() < (sa.radius + sb.radius).powi(2) {
+                        return false;
+                    }
+                }
+            }
+        }
+        self.attached_free()
+    }
+
+    fn attached_free(&mut self) -> bool {
+        let Some(att) = &self.world.attached else {
+            return true;
+        };
+        let n = self.robot.dof();
+        let tcp = self.frames.as_slice()[n] * self.robot.tip_offset;
+        let (r, t) = (
+            *tcp.rotation.to_rotation_matrix().matrix(),
+            tcp.translation.vector,
+        );
+        let bound = Sphere {
+            center: Point3::from(r * att.bound.center.coords + t),
+            radius: att.bound.radius,
+        };
+        let margin = self.world.margin;
+        let mut placed = false;
+        if att.check_environment {
+            for o in self.world.obstacles.iter().filter(|o| o.enabled) {
+                let near = match &o.bound {
+                    Some(ob) => {
+                        (bound.center - ob.center).norm() < bound.radius + ob.radius + margin
+                    }
+                    None => o.solid.hits(&bound.center, bound.radius + margin),
+                };
+                if !near {
+                    continue;
+                }
+                if !placed {
+                    for (dst, src) in self.attached_world.iter_mut().zip(&att.spheres) {
+                        dst.center = Point3::from(r * src.center.coords + t);
+                    }
+                    placed = true;
+                }
+                if self
+                    .attached_world
+                    .iter()
+                    .any(|s| o.solid.hits(&s.center, s.radius + margin))
+                {
+                    return false;
+                }
+            }
+        }
+        // Against arm links not rigidly attached to the hand.
+        let sets = &self.robot.spheres.links;
+        for i in 0..sets.len() {
+            if sets[i].frame == n {
+                continue;
+            }
+            let b = self.bounds[i];
+            if (b.center - bound.center).norm() >= b.radius + bound.radius {
+                continue;
+            }
+            if !placed {
+                for (dst, src) in self.attached_world.iter_mut().zip(&att.spheres) {
+                    dst.center = Point3::from(r * src.center.coords + t);
+                }
+                placed = true;
+            }
+            self.move_set(i);
+            for sa in &self.attached_world {
+                for sb in &self.world_spheres[i] {
+                    if (sa.center - sb.center).norm_squared() < (sa.radius + sb.radius).powi(2) {
+                        return false;
+                    }
+                }
+            }
+        }
+        true
+    }
+}

@@ -1,0 +1,25 @@
+//! Collision checking: a world of obstacles built from a scene, a fast
+//! sphere-model checker for planning, and an exact parry checker for
+//! validation and reports.
+//!
+//! - [`World`]: obstacles (boxes, cylinders, spheres, point clouds, the
+//!   table half-space), an attached object, a safety margin.
+//! - [`Checker`]: the planner's check. Conservative spheres (containing the
+//!   link shapes, bulging ≤ 3 mm for capsules), bounds first, no allocation.
+//! - [`ExactChecker`]: parry distance queries on the exact shapes, listing
+//!   every contact by name.
+//!
+//! Self-collision skips the robot's allowed pairs (SRDF) and links rigidly
+//! joined to each other.
+
+pub mod bridge;
+mod checker;
+mod exact;
+mod robot_spheres;
+mod solid;
+mod world;
+
+pub use checker::Checker;
+pub use exact::{Contact, ExactChecker};
+pub use robot_spheres::{LinkSpheres, RobotSpheres};
+pub use world::{transform_geometry, Attached, Obstacle, World};

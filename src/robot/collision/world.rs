@@ -1,0 +1,267 @@
+//! The collision world: obstacles (scene collision geometry, the table as a
+//! half-space, point clouds) and the object attached to the hand.
+//!
+//! [`World::from_scene`] builds it from a [`Scene`]: the table becomes the
+//! half-space below its plane, every object's [`CollisionGeometry`] an
+//! obstacle, and the held object (if any) moves with the TCP instead.
+//! Obstacles can be switched off by name for one motion (e.g. the object
+//! being grasped during the final approach).
+
+use super::solid::{PointGrid, Solid};
+use crate::robot::geometry::{bounding_sphere, sphere_cover, PlacedShape, Shape, Sphere};
+use crate::robot::Robot;
+use crate::scene::model::{CollisionGeometry, Plane, Scene};
+use nalgebra::{Isometry3, Translation3, Vector3};
+use std::sync::Arc;
+
+/// One obstacle.
+#[derive(Clone, Debug)]
+pub struct Obstacle {
+    /// The scene object (or `table`) it belongs to.
+    pub name: String,
+    pub(crate) solid: Solid,
+    pub(crate) bound: Option<Sphere>,
+    /// Disabled obstacles are skipped by every check.
+    pub enabled: bool,
+}
+
+/// An object carried by the hand, in the TCP frame.
+#[derive(Clone, Debug)]
+pub struct Attached {
+    pub name: String,
+    /// Geometry in the TCP frame.
+    pub geometry: Vec<CollisionGeometry>,
+    pub(crate) spheres: Vec<Sphere>,
+    pub(crate) bound: Sphere,
+    /// Whether it is checked against the obstacles (off for contact moves
+    /// such as an insertion, where touching the target is the point).
+    pub check_environment: bool,
+}
+
+/// Everything the robot must not touch.
+#[derive(Clone, Debug, Default)]
+pub struct World {
+    /// Clearance required between the robot (and the attached object) and
+    /// every obstacle, metres. Self-collision uses no margin.
+    pub margin: f64,
+    pub(crate) obstacles: Vec<Obstacle>,
+    pub(crate) attached: Option<Attached>,
+}
+
+impl World {
+    /// An empty world with a safety margin (metres).
+    pub fn new(margin: f64) -> World {
+        World {
+            margin: margin.max(0.0),
+            ..Default::default()
+        }
+    }
+
+    /// The world of a scene: table half-space, objects, the held object
+    /// attached to the hand at its holding pose.
+    pub fn from_scene(scene: &Scene, margin: f64) -> World {
+        let mut world = World::new(margin);
+        world.add_plane("table", &scene.table);
+        let held = scene.held.as_ref();
+        for object in &scene.objects {
+            if held.is_some_and(|h| h.object == object.name) {
+                continue;
+            }
+            for g in &object.collision {
+                world.add(&object.name, g);
+            }
+        }
+        if let Some(h) = held {
+            if let Some(object) = scene.object(&h.object) {
+                let to_tcp = h.tcp.inverse();
+                let local: Vec<CollisionGeometry> = object
+                    .collision
+                    .iter()
+                    .map(|g| transform_geometry(g, &to_tcp))
+                    .collect();
+                world.attach(&h.object, local);
+            }
+        }
+        world
+    }
+
+    /// Adds the solid half-space below `plane` (its normal points to free space).
+    pub fn add_plane(&mut self, name: &str, plane: &Plane) {
+        let normal = plane.normal.into_inner();
+        let solid = Solid::HalfSpace {
+            normal,
+            offset: normal.dot(&plane.point.coords),
+        };
+        self.obstacles.push(Obstacle {
+            name: name.to_string(),
+            solid,
+            bound: None,
+            enabled: true,
+        });
+    }
+
+    /// Adds one piece of collision geometry (base frame) under `name`.
+    pub fn add(&mut self, name: &str, geometry: &CollisionGeometry) {
+        let solid = match geometry {
+            CollisionGeometry::Box { pose, half_extents } => {
+                let (rt, t) = Solid::frame(pose);
+                Solid::Box {
+                    rt,
+                    t,
+                    half: *half_extents,
+                }
+            }
+            CollisionGeometry::Cylinder {
+                pose,
+                radius,
+                half_height,
+            } => {
+                let (rt, t) = Solid::frame(pose);
+                Solid::Cylinder {
+                    rt,
+                    t,
+                    radius: *radius,
+                    half_height: *half_height,
+                }
+            }
+            CollisionGeometry::Sphere { center, radius } => Solid::Ball {
+                center: *center,
+                radius: *radius,
+            },
+            CollisionGeometry::Points { points, radius } => {
+                Solid::Points(Arc::new(PointGrid::new(points, *radius)))
+            }
+        };
+        let bound = solid.bound();
+        self.obstacles.push(Obstacle {
+            name: name.to_string(),
+            solid,
+            bound,
+            enabled: true,
+        });
+    }
+
+    /// Attaches an object to the hand; `geometry` is in the TCP frame.
+    pub fn attach(&mut self, name: &str, geometry: Vec<CollisionGeometry>) {
+        let mut spheres = Vec::new();
+        for g in &geometry {
+            match g {
+                CollisionGeometry::Points { points, radius } => {
+                    spheres.extend(points.iter().map(|p| Sphere {
+                        center: *p,
+                        radius: *radius,
+                    }))
+                }
+                other => {
+                    if let Some(placed) = placed_shape(other) {
+                        spheres.extend(sphere_cover(&placed));
+                    }
+                }
+            }
+        }
+        let bound = bounding_sphere(&spheres);
+        self.attached = Some(Attached {
+            name: name.to_string(),
+            geometry,
+            spheres,
+            bound,
+            check_environment: true,
+        });
+    }
+
+    /// Removes the attached object.
+    pub fn detach(&mut self) -> Option<Attached> {
+        self.attached.take()
+    }
+
+    pub fn attached(&self) -> Option<&Attached> {
+        self.attached.as_ref()
+    }
+
+    pub fn attached_mut(&mut self) -> Option<&mut Attached> {
+        self.attached.as_mut()
+    }
+
+    /// Enables or disables every obstacle named `name`; returns how many.
+    pub fn set_enabled(&mut self, name: &str, enabled: bool) -> usize {
+        let mut n = 0;
+        for o in self.obstacles.iter_mut().filter(|o| o.name == name) {
+            o.enabled = enabled;
+            n += 1;
+        }
+        n
+    }
+
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
+    }
+}
+
+/// A scene geometry (not points) as a placed robot-geometry shape.
+pub(crate) fn placed_shape(g: &CollisionGeometry) -> Option<PlacedShape> {
+    Some(match g {
+        CollisionGeometry::Box { pose, half_extents } => PlacedShape {
+            pose: *pose,
+            shape: Shape::Box {
+                half_extents: *half_extents,
+            },
+        },
+        CollisionGeometry::Cylinder {
+            pose,
+            radius,
+            half_height,
+        } => PlacedShape {
+            pose: *pose,
+            shape: Shape::Cylinder {
+                radius: *radius,
+                half_height: *half_height,
+            },
+        },
+        CollisionGeometry::Sphere { center, radius } => PlacedShape {
+            pose: Isometry3::from_parts(Translation3::from(center.coords), Default::default()),
+            shape: Shape::Sphere { radius: *radius },
+        },
+        CollisionGeometry::Points { .. } => return None,
+    })
+}
+
+/// `g` moved by `motion`.
+pub fn transform_geometry(g: &CollisionGeometry, motion: &Isometry3<f64>) -> CollisionGeometry {
+    match g {
+        CollisionGeometry::Box { pose, half_extents } => CollisionGeometry::Box {
+            pose: motion * pose,
+            half_extents: *half_extents,
+        },
+        CollisionGeometry::Cylinder {
+            pose,
+            radius,
+            half_height,
+        } => CollisionGeometry::Cylinder {
+            pose: motion * pose,
+            radius: *radius,
+            half_height: *half_height,
+        },
+        CollisionGeometry::Sphere { center, radius } => CollisionGeometry::Sphere {
+            center: motion * center,
+            radius: *radius,
+        },
+        CollisionGeometry::Points { points, radius } => CollisionGeometry::Points {
+            points: points.iter().map(|p| motion * p).collect(),
+            radius: *radius,
+        },
+    }
+}
+
+/// Whether a link on chain frame `frame` keeps a constant distance to any
+/// plane with normal `normal`: the root's links, and the first joint's links
+/// when that joint turns about the normal (a base on its table).
+pub(crate) fn plane_invariant(robot: &Robot, frame: usize, normal: &Vector3<f64>) -> bool {
+    match frame {
+        0 => true,
+        1 => robot.joints.first().is_some_and(|j| {
+            j.kind == crate::robot::model::JointKind::Revolute
+                && (j.origin.rotation * j.axis.into_inner()).dot(normal).abs() > 0.999
+        }),
+        _ => false,
+    }
+}
