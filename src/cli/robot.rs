@@ -1,19 +1,249 @@
 //! `copac robot fk|ik|check` and `copac bench motion`. (Owner: robot.)
+//!
+//! `--robot` takes a URDF file or one of the embedded models `panda` (the
+//! default, current Franka limits) and `panda_mbm` (older, wider limits).
 
 use super::{CliError, CliResult, Failure};
+use crate::plan::bench::{distribution, problems_in, run_problem, ProblemResult};
+use crate::plan::moveit::scene_world;
+use crate::plan::PlanOptions;
+use crate::robot::collision::{Checker, ExactChecker, World};
+use crate::robot::Robot;
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
-pub struct RobotArgs {}
+pub struct RobotArgs {
+    #[command(subcommand)]
+    pub command: RobotCommand,
+}
+
+#[derive(clap::Subcommand, Debug)]
+pub enum RobotCommand {
+    /// TCP pose at a joint configuration.
+    Fk(FkArgs),
+    /// Joint configuration for a TCP pose, nearest to a seed.
+    Ik(IkArgs),
+    /// Collisions at a configuration (self, and a MoveIt scene if given).
+    Check(CheckArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct RobotChoice {
+    /// URDF file, or `panda` / `panda_mbm` for an embedded model.
+    #[arg(long, default_value = "panda")]
+    pub robot: String,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct FkArgs {
+    #[command(flatten)]
+    pub robot: RobotChoice,
+    /// Joint values in radians, comma or space separated.
+    #[arg(long, allow_hyphen_values = true)]
+    pub q: String,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct IkArgs {
+    #[command(flatten)]
+    pub robot: RobotChoice,
+    /// TCP pose: x y z (m) qx qy qz qw.
+    #[arg(long, allow_hyphen_values = true)]
+    pub pose: String,
+    /// Seed configuration (radians); default: the middle of the limits.
+    #[arg(long, allow_hyphen_values = true)]
+    pub seed: Option<String>,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct CheckArgs {
+    #[command(flatten)]
+    pub robot: RobotChoice,
+    #[arg(long, allow_hyphen_values = true)]
+    pub q: String,
+    /// A MoveIt planning-scene YAML with obstacles.
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// Safety margin to obstacles, metres.
+    #[arg(long, default_value_t = 0.0)]
+    pub margin: f64,
+}
+
 #[derive(clap::Args, Debug)]
 pub struct BenchMotionArgs {
-    pub dirs: Vec<std::path::PathBuf>,
+    /// Folders of sceneNNNN.yaml + requestNNNN.yaml.
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// URDF file or embedded model (default: panda_mbm, the limits the problems assume).
+    #[arg(long, default_value = "panda_mbm")]
+    pub robot: String,
+    /// Planner seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Print every problem's result as JSON lines.
+    #[arg(long)]
+    pub json: bool,
 }
-fn unbuilt() -> CliResult {
-    Err(CliError::new(Failure::Internal, "not built yet"))
+
+fn load_robot(choice: &str) -> Result<Robot, CliError> {
+    match choice {
+        "panda" => Ok(Robot::panda()),
+        "panda_mbm" => Ok(Robot::panda_mbm()),
+        path => Robot::from_urdf_file(path).map_err(|e| CliError::input(format!("error: {e}"))),
+    }
 }
-pub fn run(_: RobotArgs) -> CliResult {
-    unbuilt()
+
+fn parse_numbers(text: &str, what: &str) -> Result<Vec<f64>, CliError> {
+    text.split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| CliError::new(Failure::Usage, format!("error: {what}: `{s}` is not a number"))))
+        .collect()
 }
-pub fn run_bench_motion(_: BenchMotionArgs) -> CliResult {
-    unbuilt()
+
+fn parse_q(robot: &Robot, text: &str) -> Result<Vec<f64>, CliError> {
+    let q = parse_numbers(text, "--q")?;
+    robot.check_configuration(&q, 1e-9).map_err(|e| CliError::new(Failure::Usage, format!("error: --q: {e}")))?;
+    Ok(q)
+}
+
+fn pose_json(pose: &Isometry3<f64>) -> serde_json::Value {
+    let t = pose.translation.vector;
+    let q = pose.rotation.coords;
+    serde_json::json!({ "position_m": [t.x, t.y, t.z], "orientation_xyzw": [q.x, q.y, q.z, q.w] })
+}
+
+fn pose_text(pose: &Isometry3<f64>) -> String {
+    let t = pose.translation.vector;
+    let (r, p, y) = pose.rotation.euler_angles();
+    let q = pose.rotation.coords;
+    format!(
+        "position: {:.5} {:.5} {:.5} m\norientation (xyzw): {:.6} {:.6} {:.6} {:.6}\nroll pitch yaw: {:.3}° {:.3}° {:.3}°",
+        t.x, t.y, t.z, q.x, q.y, q.z, q.w, r.to_degrees(), p.to_degrees(), y.to_degrees()
+    )
+}
+
+pub fn run(args: RobotArgs) -> CliResult {
+    match args.command {
+        RobotCommand::Fk(a) => {
+            let robot = load_robot(&a.robot.robot)?;
+            let q = parse_q(&robot, &a.q)?;
+            let tcp = robot.fk_tcp(&q);
+            if a.robot.json {
+                println!("{}", pose_json(&tcp));
+            } else {
+                println!("{}", pose_text(&tcp));
+            }
+            Ok(())
+        }
+        RobotCommand::Ik(a) => {
+            let robot = load_robot(&a.robot.robot)?;
+            let v = parse_numbers(&a.pose, "--pose")?;
+            let &[x, y, z, qx, qy, qz, qw] = v.as_slice() else {
+                return Err(CliError::new(Failure::Usage, "error: --pose needs 7 numbers: x y z qx qy qz qw"));
+            };
+            let quat = Quaternion::new(qw, qx, qy, qz);
+            if quat.norm() < 1e-9 {
+                return Err(CliError::new(Failure::Usage, "error: --pose: the quaternion is zero"));
+            }
+            let target = Isometry3::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_quaternion(quat));
+            let seed = match &a.seed {
+                Some(s) => parse_q(&robot, s)?,
+                None => robot.limits().iter().map(|l| 0.5 * (l.lower + l.upper)).collect(),
+            };
+            match robot.ik_tcp(&target, &seed) {
+                Ok(q) => {
+                    if a.robot.json {
+                        println!("{}", serde_json::json!({ "joint_names": robot.joint_names(), "positions_rad": q }));
+                    } else {
+                        for (n, v) in robot.joint_names().iter().zip(&q) {
+                            println!("{n}: {v:.6} rad ({:.3}°)", v.to_degrees());
+                        }
+                    }
+                    Ok(())
+                }
+                Err(e) => Err(CliError::new(Failure::NoMotion, format!("error: {e}"))),
+            }
+        }
+        RobotCommand::Check(a) => {
+            let robot = load_robot(&a.robot.robot)?;
+            let q = parse_q(&robot, &a.q)?;
+            let world = match &a.scene {
+                Some(path) => {
+                    let text = super::read_text(path)?;
+                    scene_world(&text, a.margin).map_err(|e| CliError::input(format!("error: {}: {e}", path.display())))?
+                }
+                None => World::new(a.margin),
+            };
+            let contacts = ExactChecker::new(&robot, &world).contacts(&q, usize::MAX);
+            let fast_free = Checker::new(&robot, &world).is_free(&q);
+            if a.robot.json {
+                println!("{}", serde_json::json!({ "free": contacts.is_empty(), "sphere_model_free": fast_free, "contacts": contacts }));
+            } else if contacts.is_empty() {
+                println!("free (sphere model: {})", if fast_free { "free" } else { "in contact: within its conservative cover" });
+            } else {
+                for c in &contacts {
+                    println!("contact: {} – {} ({:.1} mm)", c.a, c.b, c.distance * 1e3);
+                }
+            }
+            if contacts.is_empty() {
+                Ok(())
+            } else {
+                Err(CliError::new(Failure::NoMotion, format!("{} contacts", contacts.len())))
+            }
+        }
+    }
+}
+
+fn micros(v: f64) -> String {
+    format!("{:.1} µs", v * 1e6)
+}
+
+pub fn run_bench_motion(args: BenchMotionArgs) -> CliResult {
+    let robot = load_robot(&args.robot)?;
+    let mut options = PlanOptions::default();
+    options.rrt.seed = args.seed;
+    options.simplify.seed = args.seed.wrapping_add(1);
+    let mut all: Vec<ProblemResult> = Vec::new();
+    for dir in &args.dirs {
+        let problems = problems_in(dir).map_err(|e| CliError::input(format!("error: {e}")))?;
+        let mut results = Vec::new();
+        for (scene, request) in &problems {
+            let r = run_problem(&robot, scene, request, &options);
+            if args.json {
+                println!("{}", serde_json::to_string(&r).unwrap_or_default());
+            }
+            results.push(r);
+        }
+        summarize(&dir.display().to_string(), &results);
+        all.extend(results);
+    }
+    if args.dirs.len() > 1 {
+        summarize("all", &all);
+    }
+    for r in all.iter().filter(|r| !r.solved) {
+        eprintln!("failed: {}: {}", r.name, r.error.as_deref().unwrap_or("?"));
+    }
+    Ok(())
+}
+
+fn summarize(label: &str, results: &[ProblemResult]) {
+    let solved: Vec<&ProblemResult> = results.iter().filter(|r| r.solved).collect();
+    println!("{label}: {}/{} solved (dense exact re-check at 0.002 rad, trajectory limits checked)", solved.len(), results.len());
+    let rows: [(&str, Vec<f64>); 3] = [
+        ("planning", solved.iter().map(|r| r.planning_time).collect()),
+        ("simplification", solved.iter().map(|r| r.simplify_time).collect()),
+        ("total", solved.iter().map(|r| r.total_time()).collect()),
+    ];
+    for (name, values) in rows {
+        if let Some([min, med, p95, max]) = distribution(&values) {
+            println!("  {name:<15} min {:>10}  median {:>10}  p95 {:>10}  max {:>10}", micros(min), micros(med), micros(p95), micros(max));
+        }
+    }
+    if let Some([_, med, _, _]) = distribution(&solved.iter().map(|r| r.checks as f64).collect::<Vec<_>>()) {
+        println!("  collision checks per problem: median {med:.0}");
+    }
 }

@@ -19,6 +19,8 @@ use std::sync::Arc;
 pub struct Obstacle {
     /// The scene object (or `table`) it belongs to.
     pub name: String,
+    /// The scene geometry it came from (None for the table plane).
+    pub geometry: Option<CollisionGeometry>,
     pub(crate) solid: Solid,
     pub(crate) bound: Option<Sphere>,
     /// Disabled obstacles are skipped by every check.
@@ -94,6 +96,7 @@ impl World {
         };
         self.obstacles.push(Obstacle {
             name: name.to_string(),
+            geometry: None,
             solid,
             bound: None,
             enabled: true,
@@ -135,6 +138,7 @@ impl World {
         let bound = solid.bound();
         self.obstacles.push(Obstacle {
             name: name.to_string(),
+            geometry: Some(geometry.clone()),
             solid,
             bound,
             enabled: true,
@@ -263,5 +267,36 @@ pub(crate) fn plane_invariant(robot: &Robot, frame: usize, normal: &Vector3<f64>
                 && (j.origin.rotation * j.axis.into_inner()).dot(normal).abs() > 0.999
         }),
         _ => false,
+    }
+}
+
+impl World {
+    /// Picks up obstacle `name`: disables it and attaches its geometry to the
+    /// hand, given the TCP pose at the grasp. Returns false if no such object.
+    pub fn pick_up(&mut self, name: &str, tcp: &Isometry3<f64>) -> bool {
+        let to_tcp = tcp.inverse();
+        let local: Vec<CollisionGeometry> = self
+            .obstacles
+            .iter()
+            .filter(|o| o.name == name && o.enabled)
+            .filter_map(|o| o.geometry.as_ref())
+            .map(|g| transform_geometry(g, &to_tcp))
+            .collect();
+        if local.is_empty() {
+            return false;
+        }
+        self.obstacles.retain(|o| o.name != name);
+        self.attach(name, local);
+        true
+    }
+
+    /// Releases the attached object where the TCP is now: it becomes
+    /// obstacles again.
+    pub fn put_down(&mut self, tcp: &Isometry3<f64>) {
+        if let Some(att) = self.attached.take() {
+            for g in &att.geometry {
+                self.add(&att.name, &transform_geometry(g, tcp));
+            }
+        }
     }
 }

@@ -1,0 +1,51 @@
+//! Straight joint-space motions checked for collisions at a fixed resolution.
+//!
+//! An edge from `a` to `b` is checked at `n = ⌈‖b − a‖∞ / resolution⌉`
+//! evenly spaced configurations (no joint moves more than `resolution`
+//! between two checks), visited in bisection order so a blocked edge is
+//! usually found early. The end points are assumed checked by the caller.
+
+use crate::robot::collision::Checker;
+
+/// Default planning resolution: 0.02 rad of the fastest-moving joint.
+pub const PLANNING_RESOLUTION: f64 = 0.02;
+
+/// Whether the straight motion `a → b` is free at `resolution` (radians).
+pub fn edge_free(checker: &mut Checker, a: &[f64], b: &[f64], resolution: f64, scratch: &mut Vec<f64>) -> bool {
+    let span = a.iter().zip(b).map(|(x, y)| (y - x).abs()).fold(0.0, f64::max);
+    let n = (span / resolution).ceil() as usize;
+    if n <= 1 {
+        return true;
+    }
+    scratch.clear();
+    scratch.extend_from_slice(a);
+    // Bisection order: level `step` visits the odd multiples of step/2,
+    // none of which a coarser level visited; together they cover 1..n−1.
+    let mut step = n.next_power_of_two();
+    while step >= 2 {
+        let mut i = step / 2;
+        while i < n {
+            let t = i as f64 / n as f64;
+            for (k, v) in scratch.iter_mut().enumerate() {
+                *v = a[k] + (b[k] - a[k]) * t;
+            }
+            if !checker.is_free(scratch) {
+                return false;
+            }
+            i += step;
+        }
+        step /= 2;
+    }
+    true
+}
+
+/// `a + (b − a)·t` into `out`.
+pub fn lerp_into(a: &[f64], b: &[f64], t: f64, out: &mut Vec<f64>) {
+    out.clear();
+    out.extend(a.iter().zip(b).map(|(x, y)| x + (y - x) * t));
+}
+
+/// Euclidean joint-space distance.
+pub fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
+}
