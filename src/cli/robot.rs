@@ -100,13 +100,25 @@ fn load_robot(choice: &str) -> Result<Robot, CliError> {
 fn parse_numbers(text: &str, what: &str) -> Result<Vec<f64>, CliError> {
     text.split(|c: char| c == ',' || c.is_whitespace())
         .filter(|s| !s.is_empty())
-        .map(|s| s.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| CliError::new(Failure::Usage, format!("error: {what}: `{s}` is not a number"))))
+        .map(|s| {
+            s.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    CliError::new(
+                        Failure::Usage,
+                        format!("error: {what}: `{s}` is not a number"),
+                    )
+                })
+        })
         .collect()
 }
 
 fn parse_q(robot: &Robot, text: &str) -> Result<Vec<f64>, CliError> {
     let q = parse_numbers(text, "--q")?;
-    robot.check_configuration(&q, 1e-9).map_err(|e| CliError::new(Failure::Usage, format!("error: --q: {e}")))?;
+    robot
+        .check_configuration(&q, 1e-9)
+        .map_err(|e| CliError::new(Failure::Usage, format!("error: --q: {e}")))?;
     Ok(q)
 }
 
@@ -143,21 +155,37 @@ pub fn run(args: RobotArgs) -> CliResult {
             let robot = load_robot(&a.robot.robot)?;
             let v = parse_numbers(&a.pose, "--pose")?;
             let &[x, y, z, qx, qy, qz, qw] = v.as_slice() else {
-                return Err(CliError::new(Failure::Usage, "error: --pose needs 7 numbers: x y z qx qy qz qw"));
+                return Err(CliError::new(
+                    Failure::Usage,
+                    "error: --pose needs 7 numbers: x y z qx qy qz qw",
+                ));
             };
             let quat = Quaternion::new(qw, qx, qy, qz);
             if quat.norm() < 1e-9 {
-                return Err(CliError::new(Failure::Usage, "error: --pose: the quaternion is zero"));
+                return Err(CliError::new(
+                    Failure::Usage,
+                    "error: --pose: the quaternion is zero",
+                ));
             }
-            let target = Isometry3::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_quaternion(quat));
+            let target = Isometry3::from_parts(
+                Translation3::new(x, y, z),
+                UnitQuaternion::from_quaternion(quat),
+            );
             let seed = match &a.seed {
                 Some(s) => parse_q(&robot, s)?,
-                None => robot.limits().iter().map(|l| 0.5 * (l.lower + l.upper)).collect(),
+                None => robot
+                    .limits()
+                    .iter()
+                    .map(|l| 0.5 * (l.lower + l.upper))
+                    .collect(),
             };
             match robot.ik_tcp(&target, &seed) {
                 Ok(q) => {
                     if a.robot.json {
-                        println!("{}", serde_json::json!({ "joint_names": robot.joint_names(), "positions_rad": q }));
+                        println!(
+                            "{}",
+                            serde_json::json!({ "joint_names": robot.joint_names(), "positions_rad": q })
+                        );
                     } else {
                         for (n, v) in robot.joint_names().iter().zip(&q) {
                             println!("{n}: {v:.6} rad ({:.3}°)", v.to_degrees());
@@ -174,16 +202,27 @@ pub fn run(args: RobotArgs) -> CliResult {
             let world = match &a.scene {
                 Some(path) => {
                     let text = super::read_text(path)?;
-                    scene_world(&text, a.margin).map_err(|e| CliError::input(format!("error: {}: {e}", path.display())))?
+                    scene_world(&text, a.margin)
+                        .map_err(|e| CliError::input(format!("error: {}: {e}", path.display())))?
                 }
                 None => World::new(a.margin),
             };
             let contacts = ExactChecker::new(&robot, &world).contacts(&q, usize::MAX);
             let fast_free = Checker::new(&robot, &world).is_free(&q);
             if a.robot.json {
-                println!("{}", serde_json::json!({ "free": contacts.is_empty(), "sphere_model_free": fast_free, "contacts": contacts }));
+                println!(
+                    "{}",
+                    serde_json::json!({ "free": contacts.is_empty(), "sphere_model_free": fast_free, "contacts": contacts })
+                );
             } else if contacts.is_empty() {
-                println!("free (sphere model: {})", if fast_free { "free" } else { "in contact: within its conservative cover" });
+                println!(
+                    "free (sphere model: {})",
+                    if fast_free {
+                        "free"
+                    } else {
+                        "in contact: within its conservative cover"
+                    }
+                );
             } else {
                 for c in &contacts {
                     println!("contact: {} – {} ({:.1} mm)", c.a, c.b, c.distance * 1e3);
@@ -192,7 +231,10 @@ pub fn run(args: RobotArgs) -> CliResult {
             if contacts.is_empty() {
                 Ok(())
             } else {
-                Err(CliError::new(Failure::NoMotion, format!("{} contacts", contacts.len())))
+                Err(CliError::new(
+                    Failure::NoMotion,
+                    format!("{} contacts", contacts.len()),
+                ))
             }
         }
     }
@@ -232,18 +274,33 @@ pub fn run_bench_motion(args: BenchMotionArgs) -> CliResult {
 
 fn summarize(label: &str, results: &[ProblemResult]) {
     let solved: Vec<&ProblemResult> = results.iter().filter(|r| r.solved).collect();
-    println!("{label}: {}/{} solved (dense exact re-check at 0.002 rad, trajectory limits checked)", solved.len(), results.len());
+    println!(
+        "{label}: {}/{} solved (dense exact re-check at 0.002 rad, trajectory limits checked)",
+        solved.len(),
+        results.len()
+    );
     let rows: [(&str, Vec<f64>); 3] = [
         ("planning", solved.iter().map(|r| r.planning_time).collect()),
-        ("simplification", solved.iter().map(|r| r.simplify_time).collect()),
+        (
+            "simplification",
+            solved.iter().map(|r| r.simplify_time).collect(),
+        ),
         ("total", solved.iter().map(|r| r.total_time()).collect()),
     ];
     for (name, values) in rows {
         if let Some([min, med, p95, max]) = distribution(&values) {
-            println!("  {name:<15} min {:>10}  median {:>10}  p95 {:>10}  max {:>10}", micros(min), micros(med), micros(p95), micros(max));
+            println!(
+                "  {name:<15} min {:>10}  median {:>10}  p95 {:>10}  max {:>10}",
+                micros(min),
+                micros(med),
+                micros(p95),
+                micros(max)
+            );
         }
     }
-    if let Some([_, med, _, _]) = distribution(&solved.iter().map(|r| r.checks as f64).collect::<Vec<_>>()) {
+    if let Some([_, med, _, _]) =
+        distribution(&solved.iter().map(|r| r.checks as f64).collect::<Vec<_>>())
+    {
         println!("  collision checks per problem: median {med:.0}");
     }
 }

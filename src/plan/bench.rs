@@ -35,11 +35,15 @@ impl ProblemResult {
 
 /// The (scene, request) pairs of a folder, sorted by name.
 pub fn problems_in(dir: &Path) -> Result<Vec<(PathBuf, PathBuf)>, String> {
-    let entries = std::fs::read_dir(dir).map_err(|e| format!("cannot read folder {}: {e}", dir.display()))?;
+    let entries =
+        std::fs::read_dir(dir).map_err(|e| format!("cannot read folder {}: {e}", dir.display()))?;
     let mut out = Vec::new();
     for entry in entries.flatten() {
         let name = entry.file_name().to_string_lossy().to_string();
-        if let Some(id) = name.strip_prefix("scene").and_then(|r| r.strip_suffix(".yaml")) {
+        if let Some(id) = name
+            .strip_prefix("scene")
+            .and_then(|r| r.strip_suffix(".yaml"))
+        {
             let request = dir.join(format!("request{id}.yaml"));
             if request.is_file() {
                 out.push((entry.path(), request));
@@ -48,16 +52,35 @@ pub fn problems_in(dir: &Path) -> Result<Vec<(PathBuf, PathBuf)>, String> {
     }
     out.sort();
     if out.is_empty() {
-        return Err(format!("{}: no sceneNNNN.yaml with a matching requestNNNN.yaml", dir.display()));
+        return Err(format!(
+            "{}: no sceneNNNN.yaml with a matching requestNNNN.yaml",
+            dir.display()
+        ));
     }
     Ok(out)
 }
 
 /// Solves one problem and validates the result.
-pub fn run_problem(robot: &Robot, scene: &Path, request: &Path, options: &PlanOptions) -> ProblemResult {
+pub fn run_problem(
+    robot: &Robot,
+    scene: &Path,
+    request: &Path,
+    options: &PlanOptions,
+) -> ProblemResult {
     let name = scene.display().to_string();
-    let fail = |error: String| ProblemResult { name: name.clone(), solved: false, planning_time: 0.0, simplify_time: 0.0, vertices: 0, checks: 0, duration: 0.0, error: Some(error) };
-    let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| format!("cannot read {}: {e}", p.display()));
+    let fail = |error: String| ProblemResult {
+        name: name.clone(),
+        solved: false,
+        planning_time: 0.0,
+        simplify_time: 0.0,
+        vertices: 0,
+        checks: 0,
+        duration: 0.0,
+        error: Some(error),
+    };
+    let read = |p: &Path| {
+        std::fs::read_to_string(p).map_err(|e| format!("cannot read {}: {e}", p.display()))
+    };
     let (scene_text, request_text) = match (read(scene), read(request)) {
         (Ok(s), Ok(r)) => (s, r),
         (Err(e), _) | (_, Err(e)) => return fail(e),
@@ -76,7 +99,13 @@ pub fn run_problem(robot: &Robot, scene: &Path, request: &Path, options: &PlanOp
         }
     }
     let mut checker = Checker::new(robot, &world);
-    let plan = match plan_motion(&mut checker, &problem.start, &problem.goal, &options.rrt, &options.simplify) {
+    let plan = match plan_motion(
+        &mut checker,
+        &problem.start,
+        &problem.goal,
+        &options.rrt,
+        &options.simplify,
+    ) {
         Ok(p) => p,
         Err(e) => return fail(format!("{e:?}")),
     };
@@ -96,7 +125,10 @@ pub fn run_problem(robot: &Robot, scene: &Path, request: &Path, options: &PlanOp
         result.error = Some(format!("dense re-check: {e}"));
         return result;
     }
-    let mut traj = JointTrajectory { joint_names: robot.joint_names().to_vec(), points: vec![rest(0.0, &problem.start)] };
+    let mut traj = JointTrajectory {
+        joint_names: robot.joint_names().to_vec(),
+        points: vec![rest(0.0, &problem.start)],
+    };
     result.duration = time_path(&plan.path, robot.limits(), &options.timing, 0.0, &mut traj);
     if let Some(v) = limit_violations(&traj, robot.limits()).first() {
         result.solved = false;

@@ -11,8 +11,18 @@ use crate::robot::collision::Checker;
 pub const PLANNING_RESOLUTION: f64 = 0.02;
 
 /// Whether the straight motion `a → b` is free at `resolution` (radians).
-pub fn edge_free(checker: &mut Checker, a: &[f64], b: &[f64], resolution: f64, scratch: &mut Vec<f64>) -> bool {
-    let span = a.iter().zip(b).map(|(x, y)| (y - x).abs()).fold(0.0, f64::max);
+pub fn edge_free(
+    checker: &mut Checker,
+    a: &[f64],
+    b: &[f64],
+    resolution: f64,
+    scratch: &mut Vec<f64>,
+) -> bool {
+    let span = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (y - x).abs())
+        .fold(0.0, f64::max);
     let n = (span / resolution).ceil() as usize;
     if n <= 1 {
         return true;
@@ -47,5 +57,9 @@ pub fn lerp_into(a: &[f64], b: &[f64], t: f64, out: &mut Vec<f64>) {
 
 /// Euclidean joint-space distance.
 pub fn distance(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
 }

@@ -15,8 +15,8 @@
 pub mod bench;
 pub mod cartesian;
 pub mod edge;
-pub mod moveit;
 mod motion;
+pub mod moveit;
 pub mod rrt;
 pub mod simplify;
 mod targets;

@@ -28,7 +28,13 @@ pub enum MotionFailure {
 }
 
 /// Plans `start → goal` (both must have the robot's dof entries).
-pub fn plan_motion(checker: &mut Checker, start: &[f64], goal: &[f64], rrt: &RrtOptions, simplify_options: &SimplifyOptions) -> Result<MotionPlan, MotionFailure> {
+pub fn plan_motion(
+    checker: &mut Checker,
+    start: &[f64],
+    goal: &[f64],
+    rrt: &RrtOptions,
+    simplify_options: &SimplifyOptions,
+) -> Result<MotionPlan, MotionFailure> {
     let before = checker.checks;
     let t0 = Instant::now();
     if !checker.is_free(start) {
@@ -37,10 +43,18 @@ pub fn plan_motion(checker: &mut Checker, start: &[f64], goal: &[f64], rrt: &Rrt
     if !checker.is_free(goal) {
         return Err(MotionFailure::GoalInCollision);
     }
-    let raw = rrt_connect(checker, start, goal, rrt).map_err(|f| MotionFailure::NoPath { iterations: f.iterations, nodes: f.nodes })?;
+    let raw = rrt_connect(checker, start, goal, rrt).map_err(|f| MotionFailure::NoPath {
+        iterations: f.iterations,
+        nodes: f.nodes,
+    })?;
     let planning_time = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let path = simplify(checker, raw, simplify_options);
     let simplify_time = t1.elapsed().as_secs_f64();
-    Ok(MotionPlan { path, planning_time, simplify_time, checks: checker.checks - before })
+    Ok(MotionPlan {
+        path,
+        planning_time,
+        simplify_time,
+        checks: checker.checks - before,
+    })
 }

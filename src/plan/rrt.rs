@@ -26,7 +26,12 @@ pub struct RrtOptions {
 
 impl Default for RrtOptions {
     fn default() -> Self {
-        RrtOptions { range: 1.0, resolution: super::edge::PLANNING_RESOLUTION, max_iterations: 20_000, seed: 1 }
+        RrtOptions {
+            range: 1.0,
+            resolution: super::edge::PLANNING_RESOLUTION,
+            max_iterations: 20_000,
+            seed: 1,
+        }
     }
 }
 
@@ -38,7 +43,11 @@ struct Tree {
 
 impl Tree {
     fn new(root: &[f64]) -> Tree {
-        Tree { dof: root.len(), nodes: root.to_vec(), parent: vec![usize::MAX] }
+        Tree {
+            dof: root.len(),
+            nodes: root.to_vec(),
+            parent: vec![usize::MAX],
+        }
     }
     fn len(&self) -> usize {
         self.parent.len()
@@ -54,7 +63,12 @@ impl Tree {
     fn nearest(&self, q: &[f64]) -> usize {
         let mut best = (f64::INFINITY, 0);
         for i in 0..self.len() {
-            let d: f64 = self.node(i).iter().zip(q).map(|(a, b)| (a - b) * (a - b)).sum();
+            let d: f64 = self
+                .node(i)
+                .iter()
+                .zip(q)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum();
             if d < best.0 {
                 best = (d, i);
             }
@@ -88,7 +102,12 @@ pub struct SearchFailure {
 
 /// A collision-free piecewise-linear path from `start` to `goal` (both
 /// included), or the effort spent. Both ends must be free.
-pub fn rrt_connect(checker: &mut Checker, start: &[f64], goal: &[f64], options: &RrtOptions) -> Result<Vec<Vec<f64>>, SearchFailure> {
+pub fn rrt_connect(
+    checker: &mut Checker,
+    start: &[f64],
+    goal: &[f64],
+    options: &RrtOptions,
+) -> Result<Vec<Vec<f64>>, SearchFailure> {
     let mut scratch = Vec::with_capacity(start.len());
     if edge_free(checker, start, goal, options.resolution, &mut scratch) {
         return Ok(vec![start.to_vec(), goal.to_vec()]);
@@ -130,10 +149,20 @@ pub fn rrt_connect(checker: &mut Checker, start: &[f64], goal: &[f64], options: 
             }
         }
     }
-    Err(SearchFailure { iterations: options.max_iterations, nodes: trees[0].len() + trees[1].len() })
+    Err(SearchFailure {
+        iterations: options.max_iterations,
+        nodes: trees[0].len() + trees[1].len(),
+    })
 }
 
-fn extend(checker: &mut Checker, tree: &mut Tree, target: &[f64], options: &RrtOptions, step: &mut [f64], scratch: &mut Vec<f64>) -> Extend {
+fn extend(
+    checker: &mut Checker,
+    tree: &mut Tree,
+    target: &[f64],
+    options: &RrtOptions,
+    step: &mut [f64],
+    scratch: &mut Vec<f64>,
+) -> Extend {
     let near = tree.nearest(target);
     let from = tree.node(near).to_vec();
     let d = distance(&from, target);

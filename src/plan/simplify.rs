@@ -22,7 +22,11 @@ pub struct SimplifyOptions {
 
 impl Default for SimplifyOptions {
     fn default() -> Self {
-        SimplifyOptions { shortcuts: 40, resolution: super::edge::PLANNING_RESOLUTION, seed: 2 }
+        SimplifyOptions {
+            shortcuts: 40,
+            resolution: super::edge::PLANNING_RESOLUTION,
+            seed: 2,
+        }
     }
 }
 
@@ -32,7 +36,11 @@ pub fn path_length(path: &[Vec<f64>]) -> f64 {
 }
 
 /// A shorter free path with the same end points.
-pub fn simplify(checker: &mut Checker, path: Vec<Vec<f64>>, options: &SimplifyOptions) -> Vec<Vec<f64>> {
+pub fn simplify(
+    checker: &mut Checker,
+    path: Vec<Vec<f64>>,
+    options: &SimplifyOptions,
+) -> Vec<Vec<f64>> {
     let mut scratch = Vec::new();
     let mut path = remove_vertices(checker, path, options.resolution, &mut scratch);
     if path.len() <= 2 {
@@ -55,7 +63,8 @@ pub fn simplify(checker: &mut Checker, path: Vec<Vec<f64>>, options: &SimplifyOp
         let (ti, tj) = (rng.unit(), rng.unit());
         lerp_into(&path[i], &path[i + 1], ti, &mut pa);
         lerp_into(&path[j], &path[j + 1], tj, &mut pb);
-        let old = distance(&pa, &path[i + 1]) + path_length(&path[i + 1..=j]) + distance(&path[j], &pb);
+        let old =
+            distance(&pa, &path[i + 1]) + path_length(&path[i + 1..=j]) + distance(&path[j], &pb);
         if distance(&pa, &pb) >= old - 1e-9 {
             continue;
         }
@@ -70,7 +79,12 @@ pub fn simplify(checker: &mut Checker, path: Vec<Vec<f64>>, options: &SimplifyOp
     remove_vertices(checker, path, options.resolution, &mut scratch)
 }
 
-fn remove_vertices(checker: &mut Checker, path: Vec<Vec<f64>>, resolution: f64, scratch: &mut Vec<f64>) -> Vec<Vec<f64>> {
+fn remove_vertices(
+    checker: &mut Checker,
+    path: Vec<Vec<f64>>,
+    resolution: f64,
+    scratch: &mut Vec<f64>,
+) -> Vec<Vec<f64>> {
     if path.len() <= 2 {
         return path;
     }

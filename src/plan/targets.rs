@@ -2,9 +2,10 @@
 //! [`crate::plan`]).
 //!
 //! Contact rules, because grasping and placing touch things on purpose:
-//! during a `Linear` motion the object being grasped (held at this waypoint,
-//! or at the next one when this waypoint closes the gripper) is not an
-//! obstacle, and a held object is not checked against the environment (an
+//! during a `Linear` or `InPlace` motion the object being grasped (held at
+//! this waypoint, or at the next one when this waypoint closes the gripper)
+//! and the object last released (until the next `Free` motion) are not
+//! obstacles, and a held object is not checked against the environment (an
 //! insertion or a placement ends in contact). `Free` motions check
 //! everything.
 
@@ -85,15 +86,41 @@ pub enum PlanError {
     #[error("start configuration is in collision: {0}")]
     StartInCollision(String),
     #[error("waypoint {waypoint} ({origin}): {error}")]
-    Unreachable { waypoint: usize, origin: String, error: IkError },
-    #[error("waypoint {waypoint} ({origin}): every IK solution found is in collision ({contacts})")]
-    GoalInCollision { waypoint: usize, origin: String, contacts: String },
+    Unreachable {
+        waypoint: usize,
+        origin: String,
+        error: IkError,
+    },
+    #[error(
+        "waypoint {waypoint} ({origin}): every IK solution found is in collision ({contacts})"
+    )]
+    GoalInCollision {
+        waypoint: usize,
+        origin: String,
+        contacts: String,
+    },
     #[error("waypoint {waypoint} ({origin}): no collision-free path after {iterations} iterations ({nodes} tree nodes)")]
-    NoPath { waypoint: usize, origin: String, iterations: usize, nodes: usize },
-    #[error("waypoint {waypoint} ({origin}): the straight TCP line fails at {percent:.0}%: {reason}")]
-    Line { waypoint: usize, origin: String, percent: f64, reason: String },
+    NoPath {
+        waypoint: usize,
+        origin: String,
+        iterations: usize,
+        nodes: usize,
+    },
+    #[error(
+        "waypoint {waypoint} ({origin}): the straight TCP line fails at {percent:.0}%: {reason}"
+    )]
+    Line {
+        waypoint: usize,
+        origin: String,
+        percent: f64,
+        reason: String,
+    },
     #[error("waypoint {waypoint} ({origin}): output check failed: {detail}")]
-    Invalid { waypoint: usize, origin: String, detail: String },
+    Invalid {
+        waypoint: usize,
+        origin: String,
+        detail: String,
+    },
 }
 
 /// A short description of where a waypoint came from.
@@ -103,7 +130,9 @@ pub fn describe(origin: &Origin) -> String {
         Origin::Grasp => "grasp".into(),
         Origin::Lift => "lift".into(),
         Origin::Pose { name } => format!("pose {name}"),
-        Origin::Action { pose, index, text } => format!("action {index} `{text}` after pose {pose}"),
+        Origin::Action { pose, index, text } => {
+            format!("action {index} `{text}` after pose {pose}")
+        }
     }
 }
 
@@ -113,22 +142,40 @@ fn contacts_text(robot: &Robot, world: &World, q: &[f64]) -> String {
     if list.is_empty() {
         return "sphere model only: within the margin".into();
     }
-    list.iter().map(|c| format!("{} touches {}", c.a, c.b)).collect::<Vec<_>>().join(", ")
+    list.iter()
+        .map(|c| format!("{} touches {}", c.a, c.b))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Plans the whole sequence from `start`; see the module docs.
-pub fn plan_targets(robot: &Robot, world: &World, start: &[f64], targets: &TargetSequence, options: &PlanOptions) -> Result<PlanOutput, PlanError> {
-    robot.check_configuration(start, 1e-9).map_err(PlanError::InvalidStart)?;
+pub fn plan_targets(
+    robot: &Robot,
+    world: &World,
+    start: &[f64],
+    targets: &TargetSequence,
+    options: &PlanOptions,
+) -> Result<PlanOutput, PlanError> {
+    robot
+        .check_configuration(start, 1e-9)
+        .map_err(PlanError::InvalidStart)?;
     let mut world = world.clone();
     if !Checker::new(robot, &world).is_free(start) {
-        return Err(PlanError::StartInCollision(contacts_text(robot, &world, start)));
+        return Err(PlanError::StartInCollision(contacts_text(
+            robot, &world, start,
+        )));
     }
     let limits = robot.limits();
-    let mut trajectory = JointTrajectory { joint_names: robot.joint_names().to_vec(), points: vec![rest(0.0, start)] };
+    let mut trajectory = JointTrajectory {
+        joint_names: robot.joint_names().to_vec(),
+        points: vec![rest(0.0, start)],
+    };
     let mut segments = Vec::new();
     let mut q = start.to_vec();
     let mut time = 0.0;
     let mut held: Option<String> = world.attached().map(|a| a.name.clone());
+    // The object last put down: not an obstacle until the next free motion.
+    let mut released: Option<String> = None;
     let waypoints = &targets.waypoints;
     for (i, wp) in waypoints.iter().enumerate() {
         let origin = describe(&wp.origin);
@@ -137,6 +184,7 @@ pub fn plan_targets(robot: &Robot, world: &World, start: &[f64], targets: &Targe
             let tcp = robot.fk_tcp(&q);
             if held.is_some() {
                 world.put_down(&tcp);
+                released = held.clone();
             }
             if let Some(name) = &wp.holding {
                 world.pick_up(name, &tcp);
@@ -144,14 +192,26 @@ pub fn plan_targets(robot: &Robot, world: &World, start: &[f64], targets: &Targe
             held = wp.holding.clone();
         }
         let mut seg_world = world.clone();
-        if wp.motion == Motion::Linear {
-            let next_holding = if wp.gripper == GripperState::Closed { waypoints.get(i + 1).and_then(|n| n.holding.clone()) } else { None };
-            for name in wp.holding.iter().chain(next_holding.iter()) {
+        if wp.motion != Motion::Free {
+            let next_holding = if wp.gripper == GripperState::Closed {
+                waypoints.get(i + 1).and_then(|n| n.holding.clone())
+            } else {
+                None
+            };
+            for name in wp
+                .holding
+                .iter()
+                .chain(next_holding.iter())
+                .chain(released.iter())
+            {
                 seg_world.set_enabled(name, false);
             }
             if let Some(att) = seg_world.attached_mut() {
                 att.check_environment = false;
             }
+        }
+        if wp.motion == Motion::Free {
+            released = None;
         }
         let mut checker = Checker::new(robot, &seg_world);
         let path = match wp.motion {
@@ -160,18 +220,47 @@ pub fn plan_targets(robot: &Robot, world: &World, start: &[f64], targets: &Targe
                 let goal = free_goal(robot, &mut checker, &seg_world, wp, &q, options, i, &origin)?;
                 plan_motion(&mut checker, &q, &goal, &options.rrt, &options.simplify)
                     .map_err(|f| match f {
-                        MotionFailure::StartInCollision => PlanError::Invalid { waypoint: i, origin: origin.clone(), detail: format!("the motion starts in collision ({})", contacts_text(robot, &seg_world, &q)) },
-                        MotionFailure::GoalInCollision => PlanError::GoalInCollision { waypoint: i, origin: origin.clone(), contacts: contacts_text(robot, &seg_world, &goal) },
-                        MotionFailure::NoPath { iterations, nodes } => PlanError::NoPath { waypoint: i, origin: origin.clone(), iterations, nodes },
+                        MotionFailure::StartInCollision => PlanError::Invalid {
+                            waypoint: i,
+                            origin: origin.clone(),
+                            detail: format!(
+                                "the motion starts in collision ({})",
+                                contacts_text(robot, &seg_world, &q)
+                            ),
+                        },
+                        MotionFailure::GoalInCollision => PlanError::GoalInCollision {
+                            waypoint: i,
+                            origin: origin.clone(),
+                            contacts: contacts_text(robot, &seg_world, &goal),
+                        },
+                        MotionFailure::NoPath { iterations, nodes } => PlanError::NoPath {
+                            waypoint: i,
+                            origin: origin.clone(),
+                            iterations,
+                            nodes,
+                        },
                     })?
                     .path
             }
-            Motion::Linear => line_path(&mut checker, &q, &wp.tcp, &options.cartesian, options.rrt.resolution).map_err(|f| line_error(f, i, &origin))?,
+            Motion::Linear => line_path(
+                &mut checker,
+                &q,
+                &wp.tcp,
+                &options.cartesian,
+                options.rrt.resolution,
+            )
+            .map_err(|f| line_error(f, i, &origin))?,
         };
         let planning_time = t_plan.elapsed().as_secs_f64();
         if options.validate {
             let exact = ExactChecker::new(robot, &seg_world);
-            check_path(robot, &exact, &path, VALIDATION_RESOLUTION).map_err(|detail| PlanError::Invalid { waypoint: i, origin: origin.clone(), detail })?;
+            check_path(robot, &exact, &path, VALIDATION_RESOLUTION).map_err(|detail| {
+                PlanError::Invalid {
+                    waypoint: i,
+                    origin: origin.clone(),
+                    detail,
+                }
+            })?;
         }
         let start_time = time;
         time = time_path(&path, limits, &options.timing, time, &mut trajectory);
@@ -196,32 +285,74 @@ pub fn plan_targets(robot: &Robot, world: &World, start: &[f64], targets: &Targe
     }
     let violations = limit_violations(&trajectory, limits);
     if let Some(v) = violations.first() {
-        return Err(PlanError::Invalid { waypoint: waypoints.len().saturating_sub(1), origin: "trajectory".into(), detail: v.clone() });
+        return Err(PlanError::Invalid {
+            waypoint: waypoints.len().saturating_sub(1),
+            origin: "trajectory".into(),
+            detail: v.clone(),
+        });
     }
-    Ok(PlanOutput { trajectory, segments })
+    Ok(PlanOutput {
+        trajectory,
+        segments,
+    })
 }
 
 fn line_error(f: LineFailure, waypoint: usize, origin: &str) -> PlanError {
     let (fraction, reason) = match f {
         LineFailure::Unreachable { fraction, error } => (fraction, error.to_string()),
-        LineFailure::Jump { fraction, joint, jump } => (fraction, format!("joint {} would jump {:.1}° (a singularity or a limit on the line)", joint + 1, jump.to_degrees())),
+        LineFailure::Jump {
+            fraction,
+            joint,
+            jump,
+        } => (
+            fraction,
+            format!(
+                "joint {} would jump {:.1}° (a singularity or a limit on the line)",
+                joint + 1,
+                jump.to_degrees()
+            ),
+        ),
         LineFailure::Collision { fraction } => (fraction, "the arm would collide".to_string()),
     };
-    PlanError::Line { waypoint, origin: origin.to_string(), percent: 100.0 * fraction, reason }
+    PlanError::Line {
+        waypoint,
+        origin: origin.to_string(),
+        percent: 100.0 * fraction,
+        reason,
+    }
 }
 
 /// A collision-free IK solution for a `Free` waypoint: the one nearest the
 /// current configuration if free, else from seeded random restarts.
 #[allow(clippy::too_many_arguments)]
-fn free_goal(robot: &Robot, checker: &mut Checker, world: &World, wp: &crate::solve::targets::Waypoint, q: &[f64], options: &PlanOptions, i: usize, origin: &str) -> Result<Vec<f64>, PlanError> {
-    let first = robot.ik_tcp(&wp.tcp, q).map_err(|error| PlanError::Unreachable { waypoint: i, origin: origin.to_string(), error })?;
+fn free_goal(
+    robot: &Robot,
+    checker: &mut Checker,
+    world: &World,
+    wp: &crate::solve::targets::Waypoint,
+    q: &[f64],
+    options: &PlanOptions,
+    i: usize,
+    origin: &str,
+) -> Result<Vec<f64>, PlanError> {
+    let first = robot
+        .ik_tcp(&wp.tcp, q)
+        .map_err(|error| PlanError::Unreachable {
+            waypoint: i,
+            origin: origin.to_string(),
+            error,
+        })?;
     if checker.is_free(&first) {
         return Ok(first);
     }
     let mut rng = Rng::new(options.rrt.seed ^ (i as u64 + 1));
     let mut best: Option<(f64, Vec<f64>)> = None;
     for _ in 0..options.ik_attempts {
-        let seed: Vec<f64> = robot.limits().iter().map(|l| rng.range(l.lower, l.upper)).collect();
+        let seed: Vec<f64> = robot
+            .limits()
+            .iter()
+            .map(|l| rng.range(l.lower, l.upper))
+            .collect();
         if let Ok(sol) = robot.ik_tcp(&wp.tcp, &seed) {
             if checker.is_free(&sol) {
                 let d = super::edge::distance(&sol, q);
@@ -231,7 +362,12 @@ fn free_goal(robot: &Robot, checker: &mut Checker, world: &World, wp: &crate::so
             }
         }
     }
-    best.map(|(_, s)| s).ok_or_else(|| PlanError::GoalInCollision { waypoint: i, origin: origin.to_string(), contacts: contacts_text(robot, world, &first) })
+    best.map(|(_, s)| s)
+        .ok_or_else(|| PlanError::GoalInCollision {
+            waypoint: i,
+            origin: origin.to_string(),
+            contacts: contacts_text(robot, world, &first),
+        })
 }
 
 /// The trajectory as pretty JSON (`joint_names`, `points` with `time`,

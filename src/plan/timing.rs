@@ -25,7 +25,11 @@ pub struct TimingOptions {
 
 impl Default for TimingOptions {
     fn default() -> Self {
-        TimingOptions { velocity_scale: 1.0, acceleration_scale: 1.0, sample_period: 0.02 }
+        TimingOptions {
+            velocity_scale: 1.0,
+            acceleration_scale: 1.0,
+            sample_period: 0.02,
+        }
     }
 }
 
@@ -57,9 +61,19 @@ impl Profile {
         let ta = vmax / amax;
         if vmax * ta >= 1.0 {
             let ta = (1.0 / amax).sqrt();
-            Some(Profile { ta, tc: 0.0, peak: amax * ta, accel: amax })
+            Some(Profile {
+                ta,
+                tc: 0.0,
+                peak: amax * ta,
+                accel: amax,
+            })
         } else {
-            Some(Profile { ta, tc: (1.0 - vmax * ta) / vmax, peak: vmax, accel: amax })
+            Some(Profile {
+                ta,
+                tc: (1.0 - vmax * ta) / vmax,
+                peak: vmax,
+                accel: amax,
+            })
         }
     }
 
@@ -87,7 +101,13 @@ impl Profile {
 /// Times a path (vertices, rest at each) into a trajectory starting at
 /// `start_time`; appends its points to `out` (skipping a duplicate first
 /// point when `out` already ends there). Returns the end time.
-pub fn time_path(path: &[Vec<f64>], limits: &[JointLimits], options: &TimingOptions, start_time: f64, out: &mut JointTrajectory) -> f64 {
+pub fn time_path(
+    path: &[Vec<f64>],
+    limits: &[JointLimits],
+    options: &TimingOptions,
+    start_time: f64,
+    out: &mut JointTrajectory,
+) -> f64 {
     let dof = limits.len();
     let mut time = start_time;
     let push = |out: &mut JointTrajectory, point: TrajectoryPoint| {
@@ -103,7 +123,9 @@ pub fn time_path(path: &[Vec<f64>], limits: &[JointLimits], options: &TimingOpti
     }
     for w in path.windows(2) {
         let delta: Vec<f64> = w[0].iter().zip(&w[1]).map(|(a, b)| b - a).collect();
-        let Some(profile) = Profile::new(&delta, limits, options) else { continue };
+        let Some(profile) = Profile::new(&delta, limits, options) else {
+            continue;
+        };
         let duration = profile.duration();
         // Samples: phase boundaries plus a grid no coarser than the period.
         let mut times = vec![profile.ta, profile.ta + profile.tc, duration];
@@ -113,7 +135,12 @@ pub fn time_path(path: &[Vec<f64>], limits: &[JointLimits], options: &TimingOpti
         times.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
         for t in times {
             let (s, sd, sdd) = profile.at(t);
-            let mut p = TrajectoryPoint { time: time + t, positions: vec![0.0; dof], velocities: vec![0.0; dof], accelerations: vec![0.0; dof] };
+            let mut p = TrajectoryPoint {
+                time: time + t,
+                positions: vec![0.0; dof],
+                velocities: vec![0.0; dof],
+                accelerations: vec![0.0; dof],
+            };
             for k in 0..dof {
                 p.positions[k] = w[0][k] + delta[k] * s;
                 p.velocities[k] = delta[k] * sd;
@@ -133,7 +160,12 @@ pub fn time_path(path: &[Vec<f64>], limits: &[JointLimits], options: &TimingOpti
 
 /// A resting point at `q`.
 pub fn rest(time: f64, q: &[f64]) -> TrajectoryPoint {
-    TrajectoryPoint { time, positions: q.to_vec(), velocities: vec![0.0; q.len()], accelerations: vec![0.0; q.len()] }
+    TrajectoryPoint {
+        time,
+        positions: q.to_vec(),
+        velocities: vec![0.0; q.len()],
+        accelerations: vec![0.0; q.len()],
+    }
 }
 
 /// Every limit violation of a trajectory: positions within [lower, upper],
@@ -144,19 +176,31 @@ pub fn limit_violations(traj: &JointTrajectory, limits: &[JointLimits]) -> Vec<S
     let mut out = Vec::new();
     let tol = 1e-6;
     for (i, p) in traj.points.iter().enumerate() {
-        if p.positions.len() != limits.len() || p.velocities.len() != limits.len() || p.accelerations.len() != limits.len() {
+        if p.positions.len() != limits.len()
+            || p.velocities.len() != limits.len()
+            || p.accelerations.len() != limits.len()
+        {
             out.push(format!("point {i}: wrong number of joint values"));
             continue;
         }
         for (k, l) in limits.iter().enumerate() {
             if !l.contains(p.positions[k], 1e-9) {
-                out.push(format!("point {i} (t = {:.3} s): joint {k} at {:.4} rad outside [{}, {}]", p.time, p.positions[k], l.lower, l.upper));
+                out.push(format!(
+                    "point {i} (t = {:.3} s): joint {k} at {:.4} rad outside [{}, {}]",
+                    p.time, p.positions[k], l.lower, l.upper
+                ));
             }
             if p.velocities[k].abs() > l.velocity * (1.0 + tol) {
-                out.push(format!("point {i}: joint {k} velocity {:.4} > {}", p.velocities[k], l.velocity));
+                out.push(format!(
+                    "point {i}: joint {k} velocity {:.4} > {}",
+                    p.velocities[k], l.velocity
+                ));
             }
             if p.accelerations[k].abs() > l.acceleration * (1.0 + tol) {
-                out.push(format!("point {i}: joint {k} acceleration {:.4} > {}", p.accelerations[k], l.acceleration));
+                out.push(format!(
+                    "point {i}: joint {k} acceleration {:.4} > {}",
+                    p.accelerations[k], l.acceleration
+                ));
             }
         }
         if i > 0 {
@@ -171,11 +215,21 @@ pub fn limit_violations(traj: &JointTrajectory, limits: &[JointLimits]) -> Vec<S
             for (k, l) in limits.iter().enumerate() {
                 let mean_v = (p.positions[k] - prev.positions[k]) / dt;
                 if mean_v.abs() > l.velocity * (1.0 + tol) {
-                    out.push(format!("points {}–{i}: joint {k} moves at {:.4} rad/s on average > {}", i - 1, mean_v, l.velocity));
+                    out.push(format!(
+                        "points {}–{i}: joint {k} moves at {:.4} rad/s on average > {}",
+                        i - 1,
+                        mean_v,
+                        l.velocity
+                    ));
                 }
                 let mean_a = (p.velocities[k] - prev.velocities[k]) / dt;
                 if mean_a.abs() > l.acceleration * (1.0 + tol) {
-                    out.push(format!("points {}–{i}: joint {k} accelerates at {:.4} rad/s² > {}", i - 1, mean_a, l.acceleration));
+                    out.push(format!(
+                        "points {}–{i}: joint {k} accelerates at {:.4} rad/s² > {}",
+                        i - 1,
+                        mean_a,
+                        l.acceleration
+                    ));
                 }
             }
         }

@@ -1,0 +1,300 @@
+//! Planner tests: MotionBenchMaker problems, synthetic pick-and-place
+//! sequences end to end (independently re-checked for limits and
+//! collisions), and clear errors.
+
+use copac::plan::bench::run_problem;
+use copac::plan::timing::limit_violations;
+use copac::plan::validate::check_path;
+use copac::plan::{plan_targets, trajectory_json, PlanError, PlanOptions};
+use copac::robot::collision::{ExactChecker, World};
+use copac::robot::Robot;
+use copac::scene::model::{CollisionGeometry, GripperState, Object, Plane, RobotState, Scene};
+use copac::solve::targets::{Motion, Origin, TargetSequence, Waypoint};
+use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use std::path::PathBuf;
+
+const READY: [f64; 7] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+
+#[test]
+fn solves_shipped_motionbenchmaker_problems() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/plan/mbm");
+    let robot = Robot::panda_mbm();
+    let options = PlanOptions::default();
+    for folder in ["table_pick_panda", "box_panda", "bookshelf_small_panda"] {
+        for id in ["0003", "0042"] {
+            let scene = dir.join(format!("{folder}_scene{id}.yaml"));
+            let request = dir.join(format!("{folder}_request{id}.yaml"));
+            let r = run_problem(&robot, &scene, &request, &options);
+            assert!(r.solved, "{folder} {id}: {:?}", r.error);
+            assert!(r.vertices >= 2 && r.duration > 0.0);
+        }
+    }
+}
+
+/// Tool pointing down (TCP z = −z world) at `p`.
+fn down(p: [f64; 3]) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(p[0], p[1], p[2]),
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI),
+    )
+}
+
+fn block_scene() -> Scene {
+    let block = |name: &str, at: [f64; 3], half: [f64; 3]| Object {
+        name: name.into(),
+        mark: None,
+        parts: vec![],
+        collision: vec![CollisionGeometry::Box {
+            pose: Isometry3::translation(at[0], at[1], at[2]),
+            half_extents: Vector3::new(half[0], half[1], half[2]),
+        }],
+    };
+    Scene {
+        frame: "panda_link0".into(),
+        table: Plane {
+            point: Point3::origin(),
+            normal: Unit::new_normalize(Vector3::z()),
+        },
+        objects: vec![
+            block("block", [0.5, 0.0, 0.03], [0.02, 0.02, 0.03]),
+            // A wall between the pick and the place spot: free motions must go around or over it.
+            block("wall", [0.45, 0.17, 0.12], [0.12, 0.01, 0.12]),
+            CollisionGeometry::Sphere {
+                center: Point3::new(0.3, -0.3, 0.1),
+                radius: 0.05,
+            }
+            .into_object("ball"),
+        ],
+        robot: RobotState {
+            tcp: down([0.307, 0.0, 0.487]),
+            gripper: GripperState::Open,
+            joints: Some(READY.to_vec()),
+        },
+        held: None,
+    }
+}
+
+trait IntoObject {
+    fn into_object(self, name: &str) -> Object;
+}
+impl IntoObject for CollisionGeometry {
+    fn into_object(self, name: &str) -> Object {
+        Object {
+            name: name.into(),
+            mark: None,
+            parts: vec![],
+            collision: vec![self],
+        }
+    }
+}
+
+fn wp(
+    origin: Origin,
+    tcp: Isometry3<f64>,
+    motion: Motion,
+    gripper: GripperState,
+    holding: Option<&str>,
+) -> Waypoint {
+    Waypoint {
+        origin,
+        tcp,
+        motion,
+        gripper,
+        holding: holding.map(str::to_string),
+    }
+}
+
+fn pick_and_place() -> TargetSequence {
+    use GripperState::*;
+    use Motion::*;
+    let action = |index: usize, text: &str| Origin::Action {
+        pose: "place".into(),
+        index,
+        text: text.into(),
+    };
+    TargetSequence {
+        waypoints: vec![
+            wp(Origin::PreGrasp, down([0.5, 0.0, 0.15]), Free, Open, None),
+            wp(Origin::Grasp, down([0.5, 0.0, 0.045]), Linear, Closed, None),
+            wp(
+                Origin::Lift,
+                down([0.5, 0.0, 0.15]),
+                Linear,
+                Closed,
+                Some("block"),
+            ),
+            wp(
+                Origin::Pose {
+                    name: "place".into(),
+                },
+                down([0.45, 0.35, 0.15]),
+                Free,
+                Closed,
+                Some("block"),
+            ),
+            wp(
+                action(0, "move down 6 cm"),
+                down([0.45, 0.35, 0.09]),
+                Linear,
+                Closed,
+                Some("block"),
+            ),
+            wp(
+                action(1, "open gripper"),
+                down([0.45, 0.35, 0.09]),
+                InPlace,
+                Open,
+                None,
+            ),
+            wp(
+                action(2, "retreat"),
+                down([0.45, 0.35, 0.2]),
+                Linear,
+                Open,
+                None,
+            ),
+        ],
+    }
+}
+
+#[test]
+fn pick_and_place_sequence_is_collision_free_and_within_limits() {
+    let robot = Robot::panda();
+    let scene = block_scene();
+    let world = World::from_scene(&scene, 0.01);
+    let targets = pick_and_place();
+    let out = plan_targets(&robot, &world, &READY, &targets, &PlanOptions::default())
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(out.segments.len(), targets.waypoints.len());
+    let traj = &out.trajectory;
+    assert_eq!(traj.joint_names, robot.joint_names());
+    assert!(
+        limit_violations(traj, robot.limits()).is_empty(),
+        "{:?}",
+        limit_violations(traj, robot.limits())
+    );
+    assert!(traj.points.windows(2).all(|w| w[1].time >= w[0].time));
+    // Every waypoint is reached: the TCP at the end of each segment.
+    for (seg, w) in out.segments.iter().zip(&targets.waypoints) {
+        let (dp, dr) = copac::robot::pose_error(&w.tcp, &robot.fk_tcp(&seg.configuration));
+        assert!(dp < 1e-4 && dr < 1e-3, "{:?}: {dp} m {dr} rad", seg.origin);
+    }
+    // Linear segments keep the TCP on the line: check the lift at every sample.
+    let lift = &out.segments[2];
+    for p in traj
+        .points
+        .iter()
+        .filter(|p| p.time >= lift.start_time && p.time <= lift.end_time)
+    {
+        let t = robot.fk_tcp(&p.positions).translation.vector;
+        assert!(
+            (t.x - 0.5).abs() < 2e-3 && t.y.abs() < 2e-3,
+            "lift leaves the line: {t:?}"
+        );
+    }
+    // Independent dense re-check of the free motion to the place pose (block in hand)
+    // against the scene with the exact model.
+    let place = &out.segments[3];
+    let mut carry = World::from_scene(&scene, 0.01);
+    carry.pick_up("block", &robot.fk_tcp(&out.segments[1].configuration));
+    let exact = ExactChecker::new(&robot, &carry);
+    let path: Vec<Vec<f64>> = traj
+        .points
+        .iter()
+        .filter(|p| p.time >= place.start_time && p.time <= place.end_time)
+        .map(|p| p.positions.clone())
+        .collect();
+    assert!(path.len() >= 2);
+    check_path(&robot, &exact, &path, 0.002).unwrap();
+    let json = trajectory_json(traj);
+    assert!(json.contains("\"joint_names\"") && json.contains("\"velocities\""));
+}
+
+#[test]
+fn plans_are_deterministic() {
+    let robot = Robot::panda();
+    let world = World::from_scene(&block_scene(), 0.01);
+    let a = plan_targets(
+        &robot,
+        &world,
+        &READY,
+        &pick_and_place(),
+        &PlanOptions::default(),
+    )
+    .unwrap();
+    let b = plan_targets(
+        &robot,
+        &world,
+        &READY,
+        &pick_and_place(),
+        &PlanOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(a.trajectory, b.trajectory);
+}
+
+#[test]
+fn unreachable_waypoint_is_reported_with_its_error() {
+    let robot = Robot::panda();
+    let world = World::from_scene(&block_scene(), 0.0);
+    let targets = TargetSequence {
+        waypoints: vec![wp(
+            Origin::Pose { name: "far".into() },
+            down([1.5, 0.0, 0.3]),
+            Motion::Free,
+            GripperState::Open,
+            None,
+        )],
+    };
+    let err = plan_targets(&robot, &world, &READY, &targets, &PlanOptions::default()).unwrap_err();
+    assert!(
+        matches!(err, PlanError::Unreachable { waypoint: 0, .. }),
+        "{err:?}"
+    );
+    let text = err.to_string();
+    assert!(text.contains("pose far") && text.contains("mm"), "{text}");
+}
+
+#[test]
+fn goal_inside_an_obstacle_is_reported() {
+    let robot = Robot::panda();
+    let world = World::from_scene(&block_scene(), 0.0);
+    let targets = TargetSequence {
+        waypoints: vec![wp(
+            Origin::Pose {
+                name: "in_wall".into(),
+            },
+            down([0.45, 0.17, 0.12]),
+            Motion::Free,
+            GripperState::Open,
+            None,
+        )],
+    };
+    let err = plan_targets(&robot, &world, &READY, &targets, &PlanOptions::default()).unwrap_err();
+    assert!(matches!(err, PlanError::GoalInCollision { .. }), "{err:?}");
+    assert!(err.to_string().contains("wall"), "{err}");
+}
+
+#[test]
+fn bad_start_is_rejected() {
+    let robot = Robot::panda();
+    let world = World::new(0.0);
+    let err = plan_targets(
+        &robot,
+        &world,
+        &[0.0; 6],
+        &TargetSequence::default(),
+        &PlanOptions::default(),
+    )
+    .unwrap_err();
+    assert!(matches!(err, PlanError::InvalidStart(_)));
+    let err = plan_targets(
+        &robot,
+        &world,
+        &[0.0; 7],
+        &TargetSequence::default(),
+        &PlanOptions::default(),
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("panda_joint4"), "{err}");
+}
