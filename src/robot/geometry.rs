@@ -49,7 +49,7 @@ pub struct Sphere {
 }
 
 /// The most a cover sphere may bulge beyond the shape it covers, metres.
-pub const COVER_TOLERANCE: f64 = 0.003;
+pub const COVER_TOLERANCE: f64 = 0.001;
 
 /// Spheres whose union contains `shape` (placed by `pose`), each bulging at
 /// most about [`COVER_TOLERANCE`] beyond a capsule or cylinder wall.

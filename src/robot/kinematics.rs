@@ -4,8 +4,9 @@
 //! and Jacobian columns into a caller-owned slice, so planners and IK can
 //! call these in their inner loops.
 
+use super::model::{ChainJoint, JointKind};
 use super::model::{Robot, MAX_JOINTS};
-use nalgebra::{Isometry3, Vector6};
+use nalgebra::{Isometry3, Matrix3, Vector3, Vector6};
 
 /// World poses of the chain frames: index 0 is the root, index k the child
 /// link of the k-th movable joint. Reuse one buffer across calls.
@@ -97,4 +98,91 @@ pub fn pose_error(target: &Isometry3<f64>, actual: &Isometry3<f64>) -> (f64, f64
     let dp = (target.translation.vector - actual.translation.vector).norm();
     let dr = target.rotation.angle_to(&actual.rotation);
     (dp, dr)
+}
+
+/// A chain joint as rotation matrix + translation, with the motion's form.
+#[derive(Clone, Debug)]
+pub(crate) struct JointRt {
+    r: Matrix3<f64>,
+    t: Vector3<f64>,
+    motion: RtMotion,
+}
+
+#[derive(Clone, Debug)]
+enum RtMotion {
+    /// Revolute about ±z: the common case, done without a general rotation.
+    AboutZ(f64),
+    Revolute(nalgebra::Unit<Vector3<f64>>),
+    Prismatic(Vector3<f64>),
+}
+
+impl JointRt {
+    pub(crate) fn new(j: &ChainJoint) -> JointRt {
+        let a = j.axis.into_inner();
+        let motion = match j.kind {
+            JointKind::Revolute if a.x.abs() < 1e-12 && a.y.abs() < 1e-12 => {
+                RtMotion::AboutZ(a.z.signum())
+            }
+            JointKind::Revolute => RtMotion::Revolute(j.axis),
+            JointKind::Prismatic => RtMotion::Prismatic(a),
+        };
+        JointRt {
+            r: *j.origin.rotation.to_rotation_matrix().matrix(),
+            t: j.origin.translation.vector,
+            motion,
+        }
+    }
+}
+
+impl Robot {
+    /// Chain frames at `q` as (rotation, translation), root first, into
+    /// `out` (at least dof + 1 entries). The fast checker's FK.
+    pub(crate) fn fk_rt_into(&self, q: &[f64], out: &mut [(Matrix3<f64>, Vector3<f64>)]) {
+        let mut r = Matrix3::identity();
+        let mut t = Vector3::zeros();
+        out[0] = (r, t);
+        for (k, j) in self.joint_rt.iter().enumerate() {
+            let v = q.get(k).copied().unwrap_or(0.0);
+            t += r * j.t;
+            let ro = r * j.r;
+            r = match &j.motion {
+                RtMotion::AboutZ(sign) => {
+                    let (s, c) = (sign * v).sin_cos();
+                    let (c0, c1) = (ro.column(0).into_owned(), ro.column(1).into_owned());
+                    Matrix3::from_columns(&[
+                        c0 * c + c1 * s,
+                        c1 * c - c0 * s,
+                        ro.column(2).into_owned(),
+                    ])
+                }
+                RtMotion::Revolute(axis) => {
+                    ro * *nalgebra::Rotation3::from_axis_angle(axis, v).matrix()
+                }
+                RtMotion::Prismatic(axis) => {
+                    t += ro * (axis * v);
+                    ro
+                }
+            };
+            out[k + 1] = (r, t);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matrix_fk_matches_isometry_fk() {
+        let robot = Robot::panda();
+        let q = [0.3, -0.4, 0.5, -1.8, 0.2, 1.6, 0.7];
+        let mut frames = Frames::default();
+        robot.fk_frames_into(&q, &mut frames);
+        let mut rt = [(Matrix3::identity(), Vector3::zeros()); 8];
+        robot.fk_rt_into(&q, &mut rt);
+        for (f, (r, t)) in frames.as_slice().iter().zip(&rt) {
+            assert!((f.rotation.to_rotation_matrix().matrix() - r).norm() < 1e-12);
+            assert!((f.translation.vector - t).norm() < 1e-12);
+        }
+    }
 }

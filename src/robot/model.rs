@@ -99,6 +99,8 @@ pub struct Robot {
     passive: Vec<(String, f64)>,
     pub(crate) spheres: super::collision::RobotSpheres,
     pub(crate) analytic_panda: bool,
+    /// The chain joints in matrix form for the fast checker.
+    pub(crate) joint_rt: Vec<super::kinematics::JointRt>,
 }
 
 /// Text inputs of a model, with names for error messages.
@@ -320,6 +322,7 @@ impl Robot {
             passive,
             spheres: Default::default(),
             analytic_panda: false,
+            joint_rt: Vec::new(),
         };
         robot.rebuild(root, &parent_joint, tip).map_err(model_err)?;
         let pairs = match src.srdf {
@@ -393,6 +396,11 @@ impl Robot {
             .into_iter()
             .collect::<Option<Vec<_>>>()
             .ok_or("a chain joint was not reached")?;
+        self.joint_rt = self
+            .joints
+            .iter()
+            .map(super::kinematics::JointRt::new)
+            .collect();
         let (tip_frame, tip_offset) = mount[tip].ok_or("the TCP link is not connected")?;
         if tip_frame != self.joints.len() {
             return Err("internal: the TCP link is not at the end of the chain".into());

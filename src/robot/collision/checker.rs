@@ -9,7 +9,6 @@
 use super::solid::Solid;
 use super::world::{plane_invariant, World};
 use crate::robot::geometry::Sphere;
-use crate::robot::kinematics::Frames;
 use crate::robot::Robot;
 use nalgebra::{Matrix3, Point3, Vector3};
 
@@ -17,7 +16,6 @@ use nalgebra::{Matrix3, Point3, Vector3};
 pub struct Checker<'a> {
     robot: &'a Robot,
     world: &'a World,
-    frames: Frames,
     rot: Vec<(Matrix3<f64>, Vector3<f64>)>,
     /// World spheres per link set, valid when `moved[i]`.
     world_spheres: Vec<Vec<Sphere>>,
@@ -47,7 +45,6 @@ impl<'a> Checker<'a> {
         Checker {
             robot,
             world,
-            frames: Frames::default(),
             rot: vec![(Matrix3::identity(), Vector3::zeros()); robot.dof() + 1],
             world_spheres: sets.iter().map(|s| s.spheres.clone()).collect(),
             moved: vec![false; sets.len()],
@@ -92,13 +89,7 @@ impl<'a> Checker<'a> {
     /// attached object). `q` must have [`Robot::dof`] entries.
     pub fn is_free(&mut self, q: &[f64]) -> bool {
         self.checks += 1;
-        self.robot.fk_frames_into(q, &mut self.frames);
-        for (k, f) in self.frames.as_slice().iter().enumerate() {
-            self.rot[k] = (
-                *f.rotation.to_rotation_matrix().matrix(),
-                f.translation.vector,
-            );
-        }
+        self.robot.fk_rt_into(q, &mut self.rot);
         let sets = &self.robot.spheres.links;
         for i in 0..sets.len() {
             self.moved[i] = false;
@@ -106,20 +97,14 @@ impl<'a> Checker<'a> {
         }
         let margin = self.world.margin;
         let n_obs = self.world.obstacles.len();
-        // Environment.
-        for i in 0..sets.len() {
+        // Environment, distal links first: they collide most often.
+        for i in (0..sets.len()).rev() {
             for (j, o) in self.world.obstacles.iter().enumerate() {
                 if !o.enabled || self.skip[i * n_obs + j] {
                     continue;
                 }
                 let b = self.bounds[i];
-                let near = match &o.bound {
-                    Some(ob) => {
-                        (b.center - ob.center).norm_squared()
-                            < (b.radius + ob.radius + margin).powi(2)
-                    }
-                    None => o.solid.hits(&b.center, b.radius + margin),
-                };
+                let near = o.solid.hits(&b.center, b.radius + margin);
                 if !near {
                     continue;
                 }
@@ -156,10 +141,11 @@ impl<'a> Checker<'a> {
             return true;
         };
         let n = self.robot.dof();
-        let tcp = self.frames.as_slice()[n] * self.robot.tip_offset;
+        let (rf, tf) = self.rot[n];
+        let tip = &self.robot.tip_offset;
         let (r, t) = (
-            *tcp.rotation.to_rotation_matrix().matrix(),
-            tcp.translation.vector,
+            rf * tip.rotation.to_rotation_matrix().matrix(),
+            rf * tip.translation.vector + tf,
         );
         let bound = Sphere {
             center: Point3::from(r * att.bound.center.coords + t),
@@ -169,12 +155,7 @@ impl<'a> Checker<'a> {
         let mut placed = false;
         if att.check_environment {
             for o in self.world.obstacles.iter().filter(|o| o.enabled) {
-                let near = match &o.bound {
-                    Some(ob) => {
-                        (bound.center - ob.center).norm() < bound.radius + ob.radius + margin
-                    }
-                    None => o.solid.hits(&bound.center, bound.radius + margin),
-                };
+                let near = o.solid.hits(&bound.center, bound.radius + margin);
                 if !near {
                     continue;
                 }

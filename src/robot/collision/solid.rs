@@ -73,34 +73,6 @@ impl Solid {
             Solid::Points(grid) => grid.hits(c, r),
         }
     }
-
-    /// A ball containing the solid, if bounded.
-    pub fn bound(&self) -> Option<Sphere> {
-        match self {
-            Solid::Box { rt, t, half } => {
-                let _ = rt;
-                Some(Sphere {
-                    center: Point3::from(*t),
-                    radius: half.norm(),
-                })
-            }
-            Solid::Cylinder {
-                t,
-                radius,
-                half_height,
-                ..
-            } => Some(Sphere {
-                center: Point3::from(*t),
-                radius: radius.hypot(*half_height),
-            }),
-            Solid::Ball { center, radius } => Some(Sphere {
-                center: *center,
-                radius: *radius,
-            }),
-            Solid::HalfSpace { .. } => None,
-            Solid::Points(grid) => Some(grid.bound),
-        }
-    }
 }
 
 /// Points inflated by a radius, hashed into cubic voxels.
@@ -153,6 +125,9 @@ impl PointGrid {
     }
 
     fn hits(&self, c: &Point3<f64>, r: f64) -> bool {
+        if (c - self.bound.center).norm() >= r + self.bound.radius {
+            return false;
+        }
         let reach = r + self.radius;
         let lo = Self::key(&(c - Vector3::repeat(reach)), self.cell);
         let hi = Self::key(&(c + Vector3::repeat(reach)), self.cell);

@@ -22,7 +22,6 @@ pub struct Obstacle {
     /// The scene geometry it came from (None for the table plane).
     pub geometry: Option<CollisionGeometry>,
     pub(crate) solid: Solid,
-    pub(crate) bound: Option<Sphere>,
     /// Disabled obstacles are skipped by every check.
     pub enabled: bool,
 }
@@ -98,7 +97,6 @@ impl World {
             name: name.to_string(),
             geometry: None,
             solid,
-            bound: None,
             enabled: true,
         });
     }
@@ -135,12 +133,10 @@ impl World {
                 Solid::Points(Arc::new(PointGrid::new(points, *radius)))
             }
         };
-        let bound = solid.bound();
         self.obstacles.push(Obstacle {
             name: name.to_string(),
             geometry: Some(geometry.clone()),
             solid,
-            bound,
             enabled: true,
         });
     }
