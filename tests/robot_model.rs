@@ -134,31 +134,14 @@ fn unreachable_target_reports_position_error() {
     );
 }
 
+/// Malformed URDFs are data in tests/robot/bad/ (see robot_files.rs); a
+/// missing file is an I/O error naming the path.
 #[test]
-fn malformed_urdf_errors_name_the_file() {
+fn missing_urdf_is_a_read_error() {
     let dir = tempfile::tempdir().unwrap();
-    let cases = [
-        ("broken.urdf", "<robot name=\"x\"><link name=\"a\"></robot>", "broken.urdf"),
-        ("nojoint.urdf", "<robot name=\"x\"><link name=\"a\"/></robot>", "no movable joint"),
-        (
-            "badparent.urdf",
-            "<robot name=\"x\"><link name=\"a\"/><link name=\"b\"/><joint name=\"j\" type=\"revolute\"><parent link=\"zz\"/><child link=\"b\"/><axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" velocity=\"1\" effort=\"1\"/></joint></robot>",
-            "parent link `zz`",
-        ),
-        (
-            "zeroaxis.urdf",
-            "<robot name=\"x\"><link name=\"a\"/><link name=\"b\"/><joint name=\"j\" type=\"revolute\"><parent link=\"a\"/><child link=\"b\"/><axis xyz=\"0 0 0\"/><limit lower=\"-1\" upper=\"1\" velocity=\"1\" effort=\"1\"/></joint></robot>",
-            "axis is zero",
-        ),
-    ];
-    for (name, text, expect) in cases {
-        let path = dir.path().join(name);
-        std::fs::write(&path, text).unwrap();
-        let err = Robot::from_urdf_file(&path).unwrap_err().to_string();
-        assert!(err.contains(name) && err.contains(expect), "{name}: {err}");
-    }
     let missing = Robot::from_urdf_file(dir.path().join("none.urdf")).unwrap_err();
     assert!(matches!(missing, RobotError::Read { .. }));
+    assert!(missing.to_string().contains("none.urdf"));
 }
 
 #[test]

@@ -1,16 +1,19 @@
-//! Straight joint-space motions checked for collisions at a fixed resolution.
+//! Straight joint-space motions checked for collisions at a fixed
+//! workspace resolution.
 //!
-//! An edge from `a` to `b` is checked at `n = ⌈‖b − a‖∞ / resolution⌉`
-//! evenly spaced configurations (no joint moves more than `resolution`
-//! between two checks), visited in bisection order so a blocked edge is
-//! usually found early. The end points are assumed checked by the caller.
+//! An edge from `a` to `b` is checked at `n = ⌈D / resolution⌉` evenly
+//! spaced configurations, where D bounds how far any point of the robot
+//! moves on the edge ([`Checker::displacement_bound`]): no point of the arm,
+//! hand or carried object moves more than `resolution` metres between two
+//! checks. They are visited in bisection order so a blocked edge is usually
+//! found early. The end points are assumed checked by the caller.
 
 use crate::robot::collision::Checker;
 
-/// Default planning resolution: 0.02 rad of the fastest-moving joint.
-pub const PLANNING_RESOLUTION: f64 = 0.02;
+/// Default planning resolution: 1 cm of robot motion between checks.
+pub const PLANNING_RESOLUTION: f64 = 0.01;
 
-/// Whether the straight motion `a → b` is free at `resolution` (radians).
+/// Whether the straight motion `a → b` is free at `resolution` (metres).
 pub fn edge_free(
     checker: &mut Checker,
     a: &[f64],

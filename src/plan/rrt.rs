@@ -17,7 +17,7 @@ use crate::robot::rng::Rng;
 pub struct RrtOptions {
     /// Longest extension step, radians (joint-space Euclidean).
     pub range: f64,
-    /// Edge check resolution, radians of the fastest joint.
+    /// Edge check resolution: metres of robot motion between checks.
     pub resolution: f64,
     /// Iterations before giving up.
     pub max_iterations: usize,

@@ -1,5 +1,6 @@
 //! Joint limits: position and velocity from the URDF, acceleration and jerk
-//! from the URDF's `<limit acceleration= jerk=>` extension, a sidecar YAML, or
+//! from the URDF 1.2 `<limit acceleration= jerk=>` attributes (they need
+//! `<robot version="1.2">`), a sidecar YAML, or
 //! documented defaults.
 //!
 //! The sidecar (`<name>.limits.yaml` beside the URDF) has the form

@@ -283,10 +283,14 @@ impl Robot {
             }
         }
         if joint_names.is_empty() {
-            return Err(model_err(format!(
-                "no movable joint between `{}` and `{}`",
-                urdf.links[root].name, urdf.links[tip].name
-            )));
+            return Err(model_err(if root == tip {
+                "no movable (revolute, continuous or prismatic) joint".to_string()
+            } else {
+                format!(
+                    "no movable joint between `{}` and `{}`",
+                    urdf.links[root].name, urdf.links[tip].name
+                )
+            }));
         }
         if joint_names.len() > MAX_JOINTS {
             return Err(model_err(format!(
@@ -448,6 +452,11 @@ impl Robot {
                 // Links on one frame never move relative to each other.
                 allowed[i * n + j] = i == j || self.links[i].frame == self.links[j].frame;
             }
+        }
+        // Links joined by a joint touch at it by design (MoveIt's "Adjacent").
+        for t in &self.tree {
+            allowed[t.parent * n + t.child] = true;
+            allowed[t.child * n + t.parent] = true;
         }
         for (a, b) in pairs {
             let ia = self.links.iter().position(|l| &l.name == a);

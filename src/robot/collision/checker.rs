@@ -25,6 +25,9 @@ pub struct Checker<'a> {
     /// approach or leave (its base).
     skip: Vec<bool>,
     attached_world: Vec<Sphere>,
+    /// Per joint: a bound on the distance from its axis to any sphere point
+    /// it moves (revolute), or 1 (prismatic).
+    reach: Vec<f64>,
     /// Configurations checked so far.
     pub checks: u64,
 }
@@ -42,7 +45,9 @@ impl<'a> Checker<'a> {
                 };
             }
         }
+        let reach = reach(robot, world);
         Checker {
+            reach,
             robot,
             world,
             rot: vec![(Matrix3::identity(), Vector3::zeros()); robot.dof() + 1],
@@ -57,6 +62,17 @@ impl<'a> Checker<'a> {
                 .unwrap_or_default(),
             checks: 0,
         }
+    }
+
+    /// A bound on how far any point of the robot (or the attached object)
+    /// moves on the straight joint motion `a → b`, metres: Σⱼ |Δqⱼ|·Rⱼ with
+    /// Rⱼ bounding the distance from joint j's axis to the geometry it moves.
+    pub fn displacement_bound(&self, a: &[f64], b: &[f64]) -> f64 {
+        a.iter()
+            .zip(b)
+            .zip(&self.reach)
+            .map(|((x, y), r)| (y - x).abs() * r)
+            .sum()
     }
 
     pub fn robot(&self) -> &'a Robot {
@@ -201,4 +217,38 @@ impl<'a> Checker<'a> {
         }
         true
     }
+}
+
+/// Rⱼ of [`Checker::displacement_bound`]: for each link set on a frame f
+/// beyond joint j, the chain offsets from joint j's frame to frame f plus
+/// the farthest sphere point in frame f.
+fn reach(robot: &Robot, world: &World) -> Vec<f64> {
+    let n = robot.dof();
+    let offsets: Vec<f64> = robot
+        .joints
+        .iter()
+        .map(|j| j.origin.translation.vector.norm())
+        .collect();
+    let mut far_in_frame = vec![0.0f64; n + 1];
+    for set in &robot.spheres.links {
+        for s in &set.spheres {
+            far_in_frame[set.frame] =
+                far_in_frame[set.frame].max(s.center.coords.norm() + s.radius);
+        }
+    }
+    if let Some(att) = &world.attached {
+        let tip = &robot.tip_offset;
+        for s in &att.spheres {
+            let c = tip * s.center;
+            far_in_frame[n] = far_in_frame[n].max(c.coords.norm() + s.radius);
+        }
+    }
+    (0..n)
+        .map(|j| match robot.joints[j].kind {
+            crate::robot::JointKind::Prismatic => 1.0,
+            crate::robot::JointKind::Revolute => (j + 1..=n)
+                .map(|f| offsets[j + 1..f].iter().sum::<f64>() + far_in_frame[f])
+                .fold(0.0, f64::max),
+        })
+        .collect()
 }
