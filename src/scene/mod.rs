@@ -1,6 +1,21 @@
 //! Scenes: the shared in-memory model, cameras, sensor observations, and
 //! scene I/O.
+//!
+//! - [`model`], [`camera`], [`observation`]: the shared contracts.
+//! - [`mcap`]: ROS 2 / Foxglove MCAP codecs, reader, writer, transforms.
+//! - [`segmentation`]: the label-image + label-table format for masks.
+//! - [`sensors`]: `load_mcap`, a recording to an [`observation::Observation`]
+//!   and a perceived [`model::Scene`].
+//! - [`perception`]: back-projection, table RANSAC, part modeling, arm filter.
+//! - [`synth`]: synthetic RGB-D scenes of the ten paper tasks.
+//! - [`annotate`]: Set-of-Mark and part annotation images.
+//! - [`export`]: results MCAP for Foxglove.
 
 pub mod camera;
+pub mod error;
+pub mod mcap;
 pub mod model;
 pub mod observation;
+pub mod segmentation;
+
+pub use error::SceneError;
