@@ -38,7 +38,9 @@ pub enum SceneError {
     },
     #[error("no camera found: {detail}")]
     NoCameras { detail: String },
-    #[error("topic {topic}, message #{index}: the depth image has no valid pixel (all zero or NaN)")]
+    #[error(
+        "topic {topic}, message #{index}: the depth image has no valid pixel (all zero or NaN)"
+    )]
     AllZeroDepth { topic: String, index: usize },
     #[error("segmentation: label {id} ({what}) covers no pixel in any camera")]
     EmptyMask { id: u16, what: String },

@@ -16,6 +16,7 @@ pub mod error;
 pub mod mcap;
 pub mod model;
 pub mod observation;
+pub mod perception;
 pub mod segmentation;
 
 pub use error::SceneError;

@@ -87,7 +87,9 @@ impl SegmentationTable {
         let bad = |detail: String| Err(SceneError::Segmentation { detail });
         if let Some(f) = &self.format {
             if f != FORMAT {
-                return bad(format!("unsupported format `{f}` (this copac reads `{FORMAT}`)"));
+                return bad(format!(
+                    "unsupported format `{f}` (this copac reads `{FORMAT}`)"
+                ));
             }
         }
         let mut seen = std::collections::HashMap::new();
@@ -110,7 +112,10 @@ impl SegmentationTable {
             }
             for id in ids {
                 if id == 0 {
-                    return bad(format!("object `{}` uses label 0, which means no label", o.name));
+                    return bad(format!(
+                        "object `{}` uses label 0, which means no label",
+                        o.name
+                    ));
                 }
                 if let Some(prev) = seen.insert(id, o.name.clone()) {
                     return bad(format!(
@@ -193,11 +198,10 @@ mod tests {
 
     #[test]
     fn unnamed_label_is_an_error() {
-        let e = SegmentationTable::from_json(
-            r#"{"objects":[{"name":"cup","parts":[{"label":7}]}]}"#,
-        )
-        .unwrap_err()
-        .to_string();
+        let e =
+            SegmentationTable::from_json(r#"{"objects":[{"name":"cup","parts":[{"label":7}]}]}"#)
+                .unwrap_err()
+                .to_string();
         assert!(e.contains("label 7") && e.contains("has no name"), "{e}");
         let e = SegmentationTable::from_json(r#"{"objects":[{"name":"  ","label":3}]}"#)
             .unwrap_err()

@@ -42,7 +42,10 @@ impl<'a> CdrReader<'a> {
         if header[0] != 0 {
             return Err(CdrError {
                 field: "encapsulation header".into(),
-                detail: format!("unsupported representation id 0x{:02x}{:02x}", header[0], header[1]),
+                detail: format!(
+                    "unsupported representation id 0x{:02x}{:02x}",
+                    header[0], header[1]
+                ),
             });
         }
         Ok(CdrReader {

@@ -46,7 +46,10 @@ fn floats<const N: usize>(v: &Value, field: &str) -> Result<[f64; N], FieldError
         .as_array()
         .ok_or_else(|| err(field, "expected an array"))?;
     if a.len() != N {
-        return Err(err(field, format!("expected {N} numbers, found {}", a.len())));
+        return Err(err(
+            field,
+            format!("expected {N} numbers, found {}", a.len()),
+        ));
     }
     let mut out = [0.0; N];
     for (i, x) in a.iter().enumerate() {
@@ -191,10 +194,8 @@ pub fn encode_frame_transforms(ts: &[FrameTransform], stamp_ns: u64) -> Vec<u8> 
 /// A minimal JSON Schema naming the type (Foxglove keys on the schema
 /// name; the text documents the top-level fields).
 pub fn schema_text(type_name: &str, fields: &[&str]) -> String {
-    let props: serde_json::Map<String, Value> = fields
-        .iter()
-        .map(|f| (f.to_string(), json!({})))
-        .collect();
+    let props: serde_json::Map<String, Value> =
+        fields.iter().map(|f| (f.to_string(), json!({}))).collect();
     json!({"title": type_name, "type": "object", "properties": props}).to_string()
 }
 
@@ -214,15 +215,15 @@ mod tests {
             p: [1.0, 0.0, 2.0, 0.0, 0.0, 1.0, 1.5, 0.0, 0.0, 0.0, 1.0, 0.0],
         };
         assert_eq!(decode_calibration(&encode_calibration(&c, 0)).unwrap(), c);
-        let e = decode_calibration(br#"{"frame_id":"c","width":4,"height":3,"K":[1,2]}"#)
-            .unwrap_err();
+        let e =
+            decode_calibration(br#"{"frame_id":"c","width":4,"height":3,"K":[1,2]}"#).unwrap_err();
         assert_eq!(e.field, "K");
     }
 
     #[test]
     fn frame_transforms_name_the_bad_entry() {
-        let e = decode_frame_transforms(br#"{"transforms":[{"parent_frame_id":"a"}]}"#)
-            .unwrap_err();
+        let e =
+            decode_frame_transforms(br#"{"transforms":[{"parent_frame_id":"a"}]}"#).unwrap_err();
         assert!(e.field.starts_with("transforms[0]."), "{e:?}");
     }
 }

@@ -116,7 +116,13 @@ impl Recording {
         let decoded = match (r.schema.as_str(), r.encoding.as_str()) {
             ("sensor_msgs/msg/Image", "cdr") => ros2::decode_image(&r.data),
             ("foxglove.RawImage", "json") => foxglove::decode_raw_image(&r.data),
-            _ => return Err(wrong_type(topic, r, "sensor_msgs/msg/Image or foxglove.RawImage")),
+            _ => {
+                return Err(wrong_type(
+                    topic,
+                    r,
+                    "sensor_msgs/msg/Image or foxglove.RawImage",
+                ))
+            }
         };
         decoded
             .map(|i| Some((i, r.index)))
@@ -177,7 +183,11 @@ impl Recording {
                     },
                 )
             }),
-            _ => Err(wrong_type(topic, r, "std_msgs/msg/String or a json channel")),
+            _ => Err(wrong_type(
+                topic,
+                r,
+                "std_msgs/msg/String or a json channel",
+            )),
         }
     }
 }
@@ -189,7 +199,9 @@ fn decode_transforms(
 ) -> Result<Vec<FrameTransform>, CdrError> {
     match (schema, encoding) {
         ("tf2_msgs/msg/TFMessage", "cdr") => ros2::decode_tf(data),
-        ("foxglove.FrameTransform", "json") => foxglove::decode_frame_transform(data).map(|t| vec![t]),
+        ("foxglove.FrameTransform", "json") => {
+            foxglove::decode_frame_transform(data).map(|t| vec![t])
+        }
         ("foxglove.FrameTransforms", "json") => foxglove::decode_frame_transforms(data),
         _ => Err(CdrError {
             field: "(channel)".into(),

@@ -1,0 +1,208 @@
+//! The paper's part model (appendix, Part Modeling) for one part's mask.
+//!
+//! Thresholds (all in [`super::PerceptionOptions`]):
+//! - a mask under `min_mask_pixels` (200 px, the paper's) in its best view
+//!   is dropped with a warning; so is a part with fewer than
+//!   `min_depth_points` valid depth measurements (holes);
+//! - the minimum-area rectangle of the mask in its best view decides the
+//!   kind: aspect ratio > `vector_aspect` (3) makes a **vector**, anything
+//!   else a **surface**;
+//! - vector: a principal-axis line through the part's base-frame points
+//!   (fused over cameras), refitted after dropping points more than
+//!   max(3 × median residual, 5 mm) off the line; the end points are the
+//!   1st/99th percentiles along the line, each pulled in by
+//!   `endpoint_pull` (5%) of the length; the head is the end farther from
+//!   the robot (horizontal distance from the base z axis);
+//! - surface: RANSAC plane with `surface_threshold` (5 mm), center = mean
+//!   of the inliers, normal flipped to face the best view's camera; under
+//!   `surface_min_inlier_ratio` (30%) of points on the plane the part is
+//!   dropped as non-planar, under 50% it is kept with a warning.
+
+use super::plane::{fit_line, ransac_plane};
+use super::rect::min_area_rect;
+use super::PerceptionOptions;
+use crate::scene::model::PartGeometry;
+use nalgebra::{Point3, Unit, Vector3};
+
+/// The inputs for one part: its mask in the best view, and its points.
+pub struct PartInput<'a> {
+    pub name: &'a str,
+    /// Pixel coordinates of the mask in the best view.
+    pub pixels: &'a [(u32, u32)],
+    /// Base-frame points of the mask over all views.
+    pub points: &'a [Point3<f64>],
+    /// Optical center of the best view's camera (base frame).
+    pub camera_center: Point3<f64>,
+}
+
+/// What modeling decided for one part.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PartModel {
+    pub geometry: Option<PartGeometry>,
+    /// Min-area rectangle aspect ratio in the best view.
+    pub aspect: f64,
+    /// Fraction of points on the fitted plane (surfaces) or line (vectors).
+    pub inlier_ratio: f64,
+    pub warnings: Vec<String>,
+}
+
+fn dropped(aspect: f64, warning: String) -> PartModel {
+    PartModel {
+        geometry: None,
+        aspect,
+        inlier_ratio: 0.0,
+        warnings: vec![warning],
+    }
+}
+
+/// Models one part; a bad part gives `geometry: None` and a warning.
+pub fn model_part(input: &PartInput, opts: &PerceptionOptions) -> PartModel {
+    let name = input.name;
+    if input.pixels.len() < opts.min_mask_pixels {
+        return dropped(
+            0.0,
+            format!(
+                "part {name}: mask has {} px in its best view, under the {} px minimum; dropped",
+                input.pixels.len(),
+                opts.min_mask_pixels
+            ),
+        );
+    }
+    let aspect = min_area_rect(input.pixels).map_or(1.0, |r| r.aspect());
+    if input.points.len() < opts.min_depth_points {
+        return dropped(
+            aspect,
+            format!(
+                "part {name}: only {} valid depth points under its {} px mask (depth holes); dropped",
+                input.points.len(),
+                input.pixels.len()
+            ),
+        );
+    }
+    if aspect > opts.vector_aspect {
+        model_vector(input, aspect, opts)
+    } else {
+        model_surface(input, aspect, opts)
+    }
+}
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    let i = ((sorted.len() - 1) as f64 * q).round() as usize;
+    sorted[i.min(sorted.len() - 1)]
+}
+
+fn model_vector(input: &PartInput, aspect: f64, opts: &PerceptionOptions) -> PartModel {
+    let pts = input.points;
+    let all: Vec<usize> = (0..pts.len()).collect();
+    let Some((c0, d0)) = fit_line(pts, &all) else {
+        return dropped(
+            aspect,
+            format!("part {}: points are degenerate; dropped", input.name),
+        );
+    };
+    let residual = |i: usize, c: &Point3<f64>, d: &Unit<Vector3<f64>>| {
+        let v = pts[i] - c;
+        (v - d.as_ref() * v.dot(d)).norm()
+    };
+    let mut res: Vec<f64> = all.iter().map(|&i| residual(i, &c0, &d0)).collect();
+    res.sort_by(f64::total_cmp);
+    let cut = (3.0 * quantile(&res, 0.5)).max(0.005);
+    let kept: Vec<usize> = all
+        .iter()
+        .copied()
+        .filter(|&i| residual(i, &c0, &d0) <= cut)
+        .collect();
+    let (c, d) = fit_line(pts, &kept).unwrap_or((c0, d0));
+    let mut t: Vec<f64> = kept.iter().map(|&i| (pts[i] - c).dot(&d)).collect();
+    t.sort_by(f64::total_cmp);
+    let (t0, t1) = (quantile(&t, 0.01), quantile(&t, 0.99));
+    let pull = (t1 - t0) * opts.endpoint_pull;
+    let (a, b) = (c + d.as_ref() * (t0 + pull), c + d.as_ref() * (t1 - pull));
+    let mut warnings = Vec::new();
+    let length = (b - a).norm();
+    if length < 0.01 {
+        return dropped(
+            aspect,
+            format!(
+                "part {}: slender mask (aspect {aspect:.1}) but only {:.1} cm long in 3D; dropped",
+                input.name,
+                length * 100.0
+            ),
+        );
+    }
+    let inlier_ratio = kept.len() as f64 / pts.len() as f64;
+    if inlier_ratio < 0.5 {
+        warnings.push(format!(
+            "part {}: only {:.0}% of its points lie on the fitted line; the vector may be unreliable",
+            input.name,
+            inlier_ratio * 100.0
+        ));
+    }
+    let horizontal = |p: &Point3<f64>| p.x.hypot(p.y);
+    let (tail, head) = if horizontal(&b) >= horizontal(&a) {
+        (a, b)
+    } else {
+        (b, a)
+    };
+    PartModel {
+        geometry: Some(PartGeometry::Vector { tail, head }),
+        aspect,
+        inlier_ratio,
+        warnings,
+    }
+}
+
+fn model_surface(input: &PartInput, aspect: f64, opts: &PerceptionOptions) -> PartModel {
+    let pts = input.points;
+    let Some(fit) = ransac_plane(
+        pts,
+        opts.surface_threshold,
+        opts.ransac_iterations,
+        opts.seed,
+        |_| true,
+    ) else {
+        return dropped(
+            aspect,
+            format!("part {}: no plane fits its points; dropped", input.name),
+        );
+    };
+    let inlier_ratio = fit.inliers.len() as f64 / pts.len() as f64;
+    if inlier_ratio < opts.surface_min_inlier_ratio || fit.inliers.len() < 3 {
+        return dropped(
+            aspect,
+            format!(
+                "part {}: not planar: only {:.0}% of {} points within {:.0} mm of the best plane; dropped",
+                input.name,
+                inlier_ratio * 100.0,
+                pts.len(),
+                opts.surface_threshold * 1000.0
+            ),
+        );
+    }
+    let n = fit.inliers.len() as f64;
+    let center = Point3::from(
+        fit.inliers
+            .iter()
+            .fold(Vector3::zeros(), |a, &i| a + pts[i].coords)
+            / n,
+    );
+    let mut normal = fit.normal;
+    if normal.dot(&(input.camera_center - center)) < 0.0 {
+        normal = -normal;
+    }
+    let mut warnings = Vec::new();
+    if inlier_ratio < 0.5 {
+        warnings.push(format!(
+            "part {}: only {:.0}% of its points within {:.0} mm of the fitted plane; the surface may be unreliable",
+            input.name,
+            inlier_ratio * 100.0,
+            opts.surface_threshold * 1000.0
+        ));
+    }
+    PartModel {
+        geometry: Some(PartGeometry::Surface { center, normal }),
+        aspect,
+        inlier_ratio,
+        warnings,
+    }
+}
