@@ -18,5 +18,7 @@ pub mod model;
 pub mod observation;
 pub mod perception;
 pub mod segmentation;
+pub mod sensors;
+pub mod synth;
 
 pub use error::SceneError;

@@ -105,6 +105,8 @@ struct LabelData {
     /// Per view: pixel coordinates.
     pixels: Vec<Vec<(u32, u32)>>,
     points: Vec<Point3<f64>>,
+    /// View of each point.
+    point_views: Vec<u16>,
     raw_pixels: usize,
 }
 
@@ -271,6 +273,7 @@ pub fn model_scene(obs: &Observation, opts: &PerceptionOptions) -> Result<Percei
                     data[s].pixels[vi].push((x, y));
                     if valid {
                         data[s].points.push(point());
+                        data[s].point_views.push(vi as u16);
                     }
                 }
                 None if label == 0 && valid && (x % 4 == 0) && (y % 4 == 0) => {
@@ -306,8 +309,17 @@ pub fn model_scene(obs: &Observation, opts: &PerceptionOptions) -> Result<Percei
     // Points far below the table are depth noise, not objects.
     let below = |p: &Point3<f64>| (p - table.point).dot(&table.normal) < -opts.table_threshold;
     for d in &mut data {
-        d.points.retain(|p| !below(p));
+        let keep: Vec<bool> = d.points.iter().map(|p| !below(p)).collect();
+        let mut k = keep.iter();
+        d.points.retain(|_| *k.next().unwrap_or(&true));
+        let mut k = keep.iter();
+        d.point_views.retain(|_| *k.next().unwrap_or(&true));
     }
+    let camera_centers: Vec<Point3<f64>> = obs
+        .views
+        .iter()
+        .map(|v| Point3::from(v.camera.base_from_camera.translation.vector))
+        .collect();
 
     let mut reports = Vec::new();
     let mut objects: Vec<Object> = Vec::new();
@@ -353,9 +365,9 @@ pub fn model_scene(obs: &Observation, opts: &PerceptionOptions) -> Result<Percei
                 name: &full,
                 pixels: &d.pixels[bv],
                 points: &d.points,
-                camera_center: Point3::from(
-                    obs.views[bv].camera.base_from_camera.translation.vector,
-                ),
+                point_views: &d.point_views,
+                camera_centers: &camera_centers,
+                best_view: bv,
             },
             opts,
         );

@@ -4,9 +4,14 @@
 //! - a mask under `min_mask_pixels` (200 px, the paper's) in its best view
 //!   is dropped with a warning; so is a part with fewer than
 //!   `min_depth_points` valid depth measurements (holes);
-//! - the minimum-area rectangle of the mask in its best view decides the
-//!   kind: aspect ratio > `vector_aspect` (3) makes a **vector**, anything
-//!   else a **surface**;
+//! - the minimum-area rectangle decides the kind: aspect ratio >
+//!   `vector_aspect` (3) makes a **vector**, anything else a **surface**.
+//!   The paper measures it on the image mask, so an obliquely seen drawer
+//!   front or pair of lenses turns "slender"; copac measures it on the
+//!   part's fused points in their own best-fit plane (an orthographic view
+//!   facing the part, 2%/98% quantile extents against stray depth), which
+//!   gives the same answer for a camera facing the part and does not
+//!   depend on where the cameras stand;
 //! - vector: a principal-axis line through the part's base-frame points
 //!   (fused over cameras), refitted after dropping points more than
 //!   max(3 × median residual, 5 mm) off the line; the end points are the
@@ -18,8 +23,8 @@
 //!   `surface_min_inlier_ratio` (30%) of points on the plane the part is
 //!   dropped as non-planar, under 50% it is kept with a warning.
 
-use super::plane::{fit_line, ransac_plane};
-use super::rect::min_area_rect;
+use super::plane::{fit_line, principal_axes, ransac_plane};
+use super::rect::min_area_rect_points;
 use super::PerceptionOptions;
 use crate::scene::model::PartGeometry;
 use nalgebra::{Point3, Unit, Vector3};
@@ -31,8 +36,12 @@ pub struct PartInput<'a> {
     pub pixels: &'a [(u32, u32)],
     /// Base-frame points of the mask over all views.
     pub points: &'a [Point3<f64>],
-    /// Optical center of the best view's camera (base frame).
-    pub camera_center: Point3<f64>,
+    /// Index of the view each point came from.
+    pub point_views: &'a [u16],
+    /// Optical centers of all views' cameras (base frame).
+    pub camera_centers: &'a [Point3<f64>],
+    /// The best view (most mask pixels).
+    pub best_view: usize,
 }
 
 /// What modeling decided for one part.
@@ -68,7 +77,7 @@ pub fn model_part(input: &PartInput, opts: &PerceptionOptions) -> PartModel {
             ),
         );
     }
-    let aspect = min_area_rect(input.pixels).map_or(1.0, |r| r.aspect());
+    let aspect = shape_aspect(input.points);
     if input.points.len() < opts.min_depth_points {
         return dropped(
             aspect,
@@ -84,6 +93,26 @@ pub fn model_part(input: &PartInput, opts: &PerceptionOptions) -> PartModel {
     } else {
         model_surface(input, aspect, opts)
     }
+}
+
+/// Aspect ratio of the points' minimum-area rectangle in the plane of
+/// their two major principal axes.
+fn shape_aspect(points: &[Point3<f64>]) -> f64 {
+    let idx: Vec<usize> = (0..points.len()).collect();
+    let Some((c, e)) = principal_axes(points, &idx) else {
+        return 1.0;
+    };
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&a, &b| e.eigenvalues[b].total_cmp(&e.eigenvalues[a]));
+    let (u, v) = (
+        e.eigenvectors.column(order[0]).into_owned(),
+        e.eigenvectors.column(order[1]).into_owned(),
+    );
+    let flat: Vec<(f64, f64)> = points
+        .iter()
+        .map(|p| ((p - c).dot(&u), (p - c).dot(&v)))
+        .collect();
+    min_area_rect_points(&flat, 0.02).map_or(1.0, |r| r.aspect())
 }
 
 fn quantile(sorted: &[f64], q: f64) -> f64 {
@@ -152,6 +181,33 @@ fn model_vector(input: &PartInput, aspect: f64, opts: &PerceptionOptions) -> Par
     }
 }
 
+/// Mean of the inliers weighted by the surface area each pixel covers
+/// (range² / |cos incidence|): an unweighted mean leans towards the camera,
+/// where perspective packs more pixels into the same area.
+fn area_weighted_center(
+    input: &PartInput,
+    inliers: &[usize],
+    normal: &Unit<Vector3<f64>>,
+) -> Point3<f64> {
+    let (mut sum, mut total) = (Vector3::zeros(), 0.0);
+    for &i in inliers {
+        let p = input.points[i];
+        let view = input.point_views.get(i).copied().unwrap_or(0) as usize;
+        let w = match input.camera_centers.get(view) {
+            Some(c) => {
+                let ray = p - c;
+                let range2 = ray.norm_squared();
+                let cos = (ray.dot(normal) / range2.sqrt().max(1e-12)).abs().max(0.2);
+                range2 / cos
+            }
+            None => 1.0,
+        };
+        sum += p.coords * w;
+        total += w;
+    }
+    Point3::from(sum / total.max(1e-300))
+}
+
 fn model_surface(input: &PartInput, aspect: f64, opts: &PerceptionOptions) -> PartModel {
     let pts = input.points;
     let Some(fit) = ransac_plane(
@@ -179,15 +235,14 @@ fn model_surface(input: &PartInput, aspect: f64, opts: &PerceptionOptions) -> Pa
             ),
         );
     }
-    let n = fit.inliers.len() as f64;
-    let center = Point3::from(
-        fit.inliers
-            .iter()
-            .fold(Vector3::zeros(), |a, &i| a + pts[i].coords)
-            / n,
-    );
+    let center = area_weighted_center(input, &fit.inliers, &fit.normal);
     let mut normal = fit.normal;
-    if normal.dot(&(input.camera_center - center)) < 0.0 {
+    let camera = input
+        .camera_centers
+        .get(input.best_view)
+        .copied()
+        .unwrap_or(center);
+    if normal.dot(&(camera - center)) < 0.0 {
         normal = -normal;
     }
     let mut warnings = Vec::new();

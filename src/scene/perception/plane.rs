@@ -111,7 +111,18 @@ pub fn ransac_plane(
     let first: Vec<usize> = (0..n)
         .filter(|&i| (points[i] - p0).dot(&n0).abs() <= threshold)
         .collect();
-    let (point, mut normal) = fit_plane(points, &first).unwrap_or((p0, n0));
+    let (mut point, mut normal) = fit_plane(points, &first).unwrap_or((p0, n0));
+    // Tighten once: points at the edge of the band (e.g. a strip of a side
+    // face next to the top face) tilt a least-squares fit.
+    let tight: Vec<usize> = (0..n)
+        .filter(|&i| (points[i] - point).dot(&normal).abs() <= threshold * 0.5)
+        .collect();
+    if tight.len() >= 3 && tight.len() * 2 >= first.len() {
+        if let Some((p, nn)) = fit_plane(points, &tight) {
+            point = p;
+            normal = nn;
+        }
+    }
     if normal.dot(&n0) < 0.0 {
         normal = -normal;
     }

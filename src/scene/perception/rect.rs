@@ -104,6 +104,49 @@ pub fn min_area_rect(pixels: &[(u32, u32)]) -> Option<MinAreaRect> {
     })
 }
 
+/// Extent of `values` between the `trim` and `1 − trim` quantiles.
+fn trimmed_extent(values: &mut [f64], trim: f64) -> f64 {
+    let n = values.len();
+    let lo_i = ((n - 1) as f64 * trim).round() as usize;
+    let hi_i = ((n - 1) as f64 * (1.0 - trim)).round() as usize;
+    let lo = *values.select_nth_unstable_by(lo_i, f64::total_cmp).1;
+    let hi = *values.select_nth_unstable_by(hi_i, f64::total_cmp).1;
+    hi - lo
+}
+
+/// Minimum-area rectangle of 2D points (metres), robust to stray points:
+/// orientations come from the convex hull's edges, and each side is the
+/// extent between the `trim` and `1 − trim` quantiles along it.
+pub fn min_area_rect_points(pts: &[(f64, f64)], trim: f64) -> Option<MinAreaRect> {
+    if pts.len() < 3 {
+        return None;
+    }
+    let hull = convex_hull(pts.to_vec());
+    let mut best: Option<(f64, f64, f64)> = None;
+    let mut s = vec![0.0; pts.len()];
+    let mut t = vec![0.0; pts.len()];
+    for i in 0..hull.len() {
+        let (a, b) = (hull[i], hull[(i + 1) % hull.len()]);
+        let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
+        if len < 1e-12 {
+            continue;
+        }
+        let (ux, uy) = ((b.0 - a.0) / len, (b.1 - a.1) / len);
+        for (k, p) in pts.iter().enumerate() {
+            s[k] = p.0 * ux + p.1 * uy;
+            t[k] = -p.0 * uy + p.1 * ux;
+        }
+        let (w, h) = (trimmed_extent(&mut s, trim), trimmed_extent(&mut t, trim));
+        if best.is_none_or(|b| w * h < b.0) {
+            best = Some((w * h, w, h));
+        }
+    }
+    best.map(|(_, w, h)| MinAreaRect {
+        long: w.max(h),
+        short: w.min(h).max(1e-6),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

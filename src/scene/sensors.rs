@@ -1,0 +1,517 @@
+//! Scenes from sensors: an MCAP recording (ROS 2 bag or Foxglove JSON) to
+//! an [`Observation`] and a perceived [`Scene`].
+//!
+//! Cameras are found by the RealSense `realsense2_camera` default topic
+//! names with no flags: every `<prefix>/color/image_raw` is a camera with
+//! `<prefix>/color/camera_info`, depth on
+//! `<prefix>/aligned_depth_to_color/image_raw` (or
+//! `<prefix>/depth/image_rect_raw` when it has the colour resolution) and
+//! labels on `<prefix>/segmentation/image_raw` (see
+//! [`crate::scene::segmentation`]). Other names are set with
+//! [`CameraTopics`]. Every camera's pose comes from /tf and /tf_static
+//! (`base_frame` ← image `frame_id`), so clouds fuse in the base frame.
+
+use crate::scene::camera::{LabelImage, PinholeCamera};
+use crate::scene::error::SceneError;
+use crate::scene::mcap::messages::{Calibration, RawImage};
+use crate::scene::mcap::reader::Recording;
+use crate::scene::mcap::tf::TfTree;
+use crate::scene::model::Scene;
+use crate::scene::observation::{CameraView, DepthImage, LabelMap, Observation, RgbImage};
+use crate::scene::perception::{self, arm, Perceived, PerceptionOptions};
+use crate::scene::segmentation::{self, SegmentationTable};
+use nalgebra::{Isometry3, Translation3};
+use std::path::Path;
+
+/// Topics of one camera.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct CameraTopics {
+    pub color: String,
+    pub info: String,
+    pub depth: String,
+    /// Label image topic; None = no segmentation for this camera.
+    pub labels: Option<String>,
+}
+
+impl CameraTopics {
+    /// The RealSense default names under `prefix` (e.g. `/camera/camera`).
+    pub fn realsense(prefix: &str) -> Self {
+        CameraTopics {
+            color: format!("{prefix}/color/image_raw"),
+            info: format!("{prefix}/color/camera_info"),
+            depth: format!("{prefix}/aligned_depth_to_color/image_raw"),
+            labels: Some(format!("{prefix}{}", segmentation::IMAGE_SUFFIX)),
+        }
+    }
+}
+
+/// How to read a recording.
+#[derive(Clone, Debug)]
+pub struct SensorOptions {
+    /// Empty: discover RealSense-style cameras.
+    pub cameras: Vec<CameraTopics>,
+    /// The robot base frame everything is expressed in.
+    pub base_frame: String,
+    pub labels_topic: String,
+    pub joint_state_topic: String,
+    /// Frame of the TCP on /tf, if the robot publishes it.
+    pub tcp_frame: String,
+    pub perception: PerceptionOptions,
+}
+
+impl Default for SensorOptions {
+    fn default() -> Self {
+        SensorOptions {
+            cameras: Vec::new(),
+            base_frame: "panda_link0".into(),
+            labels_topic: segmentation::LABELS_TOPIC.into(),
+            joint_state_topic: "/joint_states".into(),
+            tcp_frame: "panda_hand_tcp".into(),
+            perception: PerceptionOptions::default(),
+        }
+    }
+}
+
+/// A recording read and perceived.
+#[derive(Clone, Debug)]
+pub struct SensorScene {
+    /// Pre-grasp scene: `held` is None.
+    pub scene: Scene,
+    pub observation: Observation,
+    /// Per-part modeling results.
+    pub parts: Vec<perception::PartReport>,
+    pub warnings: Vec<String>,
+    /// Topic name → (schema, message count), for `scene inspect`.
+    pub channels: Vec<(String, String, usize)>,
+}
+
+/// Reads `path` and perceives the scene. See the module docs for topics.
+pub fn load_mcap(path: &Path, options: &SensorOptions) -> Result<SensorScene, SceneError> {
+    let rec = Recording::read(path)?;
+    from_recording(&rec, options)
+}
+
+/// [`load_mcap`] on an already-indexed recording.
+pub fn from_recording(rec: &Recording, options: &SensorOptions) -> Result<SensorScene, SceneError> {
+    let (observation, capsules, mut warnings) = read_observation(rec, options)?;
+    let mut popts = options.perception.clone();
+    if popts.arm_capsules.is_empty() {
+        popts.arm_capsules = capsules;
+    }
+    let Perceived {
+        scene,
+        parts,
+        warnings: w,
+        ..
+    } = perception::model_scene(&observation, &popts)?;
+    warnings.extend(w);
+    let channels = rec
+        .topics
+        .iter()
+        .map(|(t, r)| (t.clone(), r.schema.clone(), r.count))
+        .collect();
+    Ok(SensorScene {
+        scene,
+        observation,
+        parts,
+        warnings,
+        channels,
+    })
+}
+
+/// Cameras to read: explicit, or every RealSense-style colour topic.
+fn camera_topics(
+    rec: &Recording,
+    options: &SensorOptions,
+) -> Result<Vec<CameraTopics>, SceneError> {
+    if !options.cameras.is_empty() {
+        return Ok(options.cameras.clone());
+    }
+    let found: Vec<CameraTopics> = rec
+        .topics
+        .keys()
+        .filter_map(|t| t.strip_suffix("/color/image_raw"))
+        .map(|prefix| {
+            let mut c = CameraTopics::realsense(prefix);
+            let aligned = rec.topics.contains_key(&c.depth);
+            let rect = format!("{prefix}/depth/image_rect_raw");
+            if !aligned && rec.topics.contains_key(&rect) {
+                c.depth = rect;
+            }
+            c
+        })
+        .collect();
+    if found.is_empty() {
+        let topics: Vec<&str> = rec.topics.keys().map(String::as_str).collect();
+        return Err(SceneError::NoCameras {
+            detail: format!(
+                "no topic ends in /color/image_raw (RealSense default names); topics are: {}",
+                topics.join(", ")
+            ),
+        });
+    }
+    Ok(found)
+}
+
+/// The observation, arm capsules from recorded link frames, and warnings.
+pub fn read_observation(
+    rec: &Recording,
+    options: &SensorOptions,
+) -> Result<(Observation, Vec<arm::Capsule>, Vec<String>), SceneError> {
+    let (tf, mut warnings) = TfTree::new(&rec.transforms);
+    let base = options.base_frame.as_str();
+    let mut views = Vec::new();
+    for topics in camera_topics(rec, options)? {
+        views.push(read_view(rec, &topics, &tf, base, &mut warnings)?);
+    }
+    let labels = match rec.text(&options.labels_topic)? {
+        Some(text) => SegmentationTable::from_json(&text)?.label_map(),
+        None => {
+            if views.iter().any(|v| v.labels.is_some()) {
+                return Err(SceneError::Segmentation {
+                    detail: format!(
+                        "label images are recorded but the label table topic {} is missing",
+                        options.labels_topic
+                    ),
+                });
+            }
+            warnings.push(format!(
+                "no segmentation ({} missing): the scene has a table but no objects",
+                options.labels_topic
+            ));
+            LabelMap::default()
+        }
+    };
+    let joints = rec.joint_state(&options.joint_state_topic)?.map(|js| {
+        let mut q = Vec::new();
+        for i in 1..=7 {
+            let name = format!("panda_joint{i}");
+            if let Some(k) = js.names.iter().position(|n| *n == name) {
+                if let Some(&v) = js.positions.get(k) {
+                    q.push(v);
+                }
+            }
+        }
+        if q.len() == 7 {
+            q
+        } else {
+            js.positions.iter().take(7).copied().collect()
+        }
+    });
+    let tcp = if tf.has(&options.tcp_frame) {
+        Some(tf.lookup(base, &options.tcp_frame)?)
+    } else if tf.has("panda_hand") {
+        Some(tf.lookup(base, "panda_hand")? * Translation3::new(0.0, 0.0, 0.1034))
+    } else {
+        None
+    };
+    let capsules = if tf.has(base) {
+        arm::panda_capsules_from_frames(|link| {
+            tf.has(link).then(|| tf.lookup(base, link).ok()).flatten()
+        })
+    } else {
+        Vec::new()
+    };
+    if capsules.is_empty() {
+        warnings.push("no robot link frames on /tf: robot-arm pixels are not filtered".into());
+    }
+    Ok((
+        Observation {
+            frame: base.into(),
+            views,
+            labels,
+            joints,
+            tcp,
+        },
+        capsules,
+        warnings,
+    ))
+}
+
+fn read_view(
+    rec: &Recording,
+    topics: &CameraTopics,
+    tf: &TfTree,
+    base: &str,
+    warnings: &mut Vec<String>,
+) -> Result<CameraView, SceneError> {
+    let (color, color_index) = rec
+        .image(&topics.color)?
+        .ok_or_else(|| SceneError::NoCameras {
+            detail: format!("colour topic {} is not in the recording", topics.color),
+        })?;
+    let calib = rec
+        .calibration(&topics.info)?
+        .ok_or_else(|| SceneError::MissingCalibration {
+            camera: topics.color.clone(),
+            detail: format!("topic {} is not in the recording", topics.info),
+        })?;
+    let camera = camera_from(&calib, &color, topics, tf, base)?;
+    let rgb = decode_rgb(&color, &topics.color, color_index)?;
+    let depth = match rec.image(&topics.depth)? {
+        Some((img, index)) => Some(decode_depth(&img, &topics.depth, index, &camera)?),
+        None => {
+            warnings.push(format!(
+                "camera {}: no depth topic {}",
+                topics.color, topics.depth
+            ));
+            None
+        }
+    };
+    let labels = match &topics.labels {
+        Some(t) => match rec.image(t)? {
+            Some((img, index)) => Some(decode_labels(&img, t, index, &camera)?),
+            None => None,
+        },
+        None => None,
+    };
+    Ok(CameraView {
+        camera,
+        rgb: Some(rgb),
+        depth,
+        labels,
+    })
+}
+
+fn camera_from(
+    calib: &Calibration,
+    color: &RawImage,
+    topics: &CameraTopics,
+    tf: &TfTree,
+    base: &str,
+) -> Result<PinholeCamera, SceneError> {
+    let missing = |detail: String| SceneError::MissingCalibration {
+        camera: topics.color.clone(),
+        detail,
+    };
+    let [fx, _, cx, _, fy, cy, ..] = calib.k;
+    if !(fx > 0.0 && fy > 0.0 && fx.is_finite() && fy.is_finite()) {
+        return Err(missing(format!(
+            "{}: k has fx = {fx}, fy = {fy} (an uncalibrated camera publishes zeros)",
+            topics.info
+        )));
+    }
+    if calib.width != color.width || calib.height != color.height {
+        return Err(missing(format!(
+            "{} is for {}×{} but the colour image is {}×{}",
+            topics.info, calib.width, calib.height, color.width, color.height
+        )));
+    }
+    let frame = if color.frame_id.is_empty() {
+        &calib.frame_id
+    } else {
+        &color.frame_id
+    };
+    let base_from_camera: Isometry3<f64> = tf.lookup(base, frame)?;
+    Ok(PinholeCamera {
+        name: topics.color.clone(),
+        width: color.width,
+        height: color.height,
+        fx,
+        fy,
+        cx,
+        cy,
+        base_from_camera,
+    })
+}
+
+fn image_error(topic: &str, index: usize, field: &str, detail: String) -> SceneError {
+    SceneError::Message {
+        topic: topic.into(),
+        index,
+        type_name: "image".into(),
+        field: field.into(),
+        detail,
+    }
+}
+
+/// Rows of `bpp`-byte pixels, checking step and data length.
+fn rows<'a>(
+    img: &'a RawImage,
+    bpp: usize,
+    topic: &str,
+    index: usize,
+) -> Result<Vec<&'a [u8]>, SceneError> {
+    let (w, h, step) = (img.width as usize, img.height as usize, img.step as usize);
+    if w == 0 || h == 0 {
+        return Err(image_error(
+            topic,
+            index,
+            "width",
+            format!("image is {w}×{h}"),
+        ));
+    }
+    if step < w * bpp {
+        return Err(image_error(
+            topic,
+            index,
+            "step",
+            format!(
+                "step {step} is less than width {w} × {bpp} bytes ({})",
+                img.encoding
+            ),
+        ));
+    }
+    if img.data.len() < step * (h - 1) + w * bpp {
+        return Err(image_error(
+            topic,
+            index,
+            "data",
+            format!(
+                "{} bytes, need {} for {w}×{h} {} with step {step}",
+                img.data.len(),
+                step * h,
+                img.encoding
+            ),
+        ));
+    }
+    Ok((0..h)
+        .map(|y| &img.data[y * step..y * step + w * bpp])
+        .collect())
+}
+
+fn decode_rgb(img: &RawImage, topic: &str, index: usize) -> Result<RgbImage, SceneError> {
+    let (bpp, order): (usize, [usize; 3]) =
+        match img.encoding.as_str() {
+            "rgb8" => (3, [0, 1, 2]),
+            "bgr8" => (3, [2, 1, 0]),
+            "rgba8" => (4, [0, 1, 2]),
+            "bgra8" => (4, [2, 1, 0]),
+            "mono8" | "8UC1" => (1, [0, 0, 0]),
+            other => return Err(image_error(
+                topic,
+                index,
+                "encoding",
+                format!(
+                    "colour encoding `{other}` is not supported (rgb8, bgr8, rgba8, bgra8, mono8)"
+                ),
+            )),
+        };
+    let mut data = Vec::with_capacity(img.width as usize * img.height as usize * 3);
+    for row in rows(img, bpp, topic, index)? {
+        for px in row.chunks_exact(bpp) {
+            data.extend(order.iter().map(|&k| px[k]));
+        }
+    }
+    Ok(RgbImage {
+        width: img.width,
+        height: img.height,
+        data,
+    })
+}
+
+fn same_size(
+    img: &RawImage,
+    camera: &PinholeCamera,
+    topic: &str,
+    index: usize,
+) -> Result<(), SceneError> {
+    if img.width != camera.width || img.height != camera.height {
+        return Err(image_error(
+            topic,
+            index,
+            "width",
+            format!(
+                "image is {}×{} but the colour camera is {}×{}; depth and labels must be aligned to colour",
+                img.width, img.height, camera.width, camera.height
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn u16_at(px: &[u8], big_endian: bool) -> u16 {
+    if big_endian {
+        u16::from_be_bytes([px[0], px[1]])
+    } else {
+        u16::from_le_bytes([px[0], px[1]])
+    }
+}
+
+fn decode_depth(
+    img: &RawImage,
+    topic: &str,
+    index: usize,
+    camera: &PinholeCamera,
+) -> Result<DepthImage, SceneError> {
+    same_size(img, camera, topic, index)?;
+    let mut data = Vec::with_capacity(img.width as usize * img.height as usize);
+    match img.encoding.as_str() {
+        "16UC1" | "mono16" => {
+            for row in rows(img, 2, topic, index)? {
+                data.extend(
+                    row.chunks_exact(2)
+                        .map(|px| match u16_at(px, img.big_endian) {
+                            0 => f32::NAN,
+                            mm => mm as f32 / 1000.0,
+                        }),
+                );
+            }
+        }
+        "32FC1" => {
+            for row in rows(img, 4, topic, index)? {
+                data.extend(row.chunks_exact(4).map(|px| {
+                    let b = [px[0], px[1], px[2], px[3]];
+                    let v = if img.big_endian {
+                        f32::from_be_bytes(b)
+                    } else {
+                        f32::from_le_bytes(b)
+                    };
+                    if v.is_finite() && v > 0.0 {
+                        v
+                    } else {
+                        f32::NAN
+                    }
+                }));
+            }
+        }
+        other => {
+            return Err(image_error(
+                topic,
+                index,
+                "encoding",
+                format!("depth encoding `{other}` is not supported (16UC1 in mm, 32FC1 in m)"),
+            ))
+        }
+    }
+    if data.iter().all(|d| d.is_nan()) {
+        return Err(SceneError::AllZeroDepth {
+            topic: topic.into(),
+            index,
+        });
+    }
+    Ok(DepthImage {
+        width: img.width,
+        height: img.height,
+        data,
+    })
+}
+
+fn decode_labels(
+    img: &RawImage,
+    topic: &str,
+    index: usize,
+    camera: &PinholeCamera,
+) -> Result<LabelImage, SceneError> {
+    same_size(img, camera, topic, index)?;
+    if img.encoding != "mono16" && img.encoding != "16UC1" {
+        return Err(image_error(
+            topic,
+            index,
+            "encoding",
+            format!(
+                "label image encoding `{}` must be mono16 or 16UC1",
+                img.encoding
+            ),
+        ));
+    }
+    let mut data = Vec::with_capacity(img.width as usize * img.height as usize);
+    for row in rows(img, 2, topic, index)? {
+        data.extend(row.chunks_exact(2).map(|px| u16_at(px, img.big_endian)));
+    }
+    Ok(LabelImage {
+        width: img.width,
+        height: img.height,
+        data,
+    })
+}

@@ -1,0 +1,97 @@
+//! Synthetic scenes of all ten tasks, with noise: perception recovers the
+//! ground-truth parts within tolerance, through a real ROS 2 bag.
+
+use copac::scene::model::{PartGeometry, Scene};
+use copac::scene::sensors::{load_mcap, SensorOptions};
+use copac::scene::synth::{generate, TASKS};
+
+/// Tolerances (issue 4): surface normal ≤ 5°, center ≤ 1 cm, vector
+/// direction ≤ 5°, vector midpoint within 1 cm of the true axis midpoint.
+const MAX_ANGLE_DEG: f64 = 5.0;
+const MAX_CENTER_M: f64 = 0.01;
+
+fn compare(task: &str, perceived: &Scene, truth: &Scene) -> Vec<String> {
+    let mut errors = Vec::new();
+    for o in &truth.objects {
+        for p in &o.parts {
+            let Some(found) = perceived.part(&o.name, &p.name) else {
+                errors.push(format!("{task}: {}.{} not modeled", o.name, p.name));
+                continue;
+            };
+            let g = &found.part.geometry;
+            let kind_ok = matches!(
+                (g, &p.geometry),
+                (PartGeometry::Vector { .. }, PartGeometry::Vector { .. })
+                    | (PartGeometry::Surface { .. }, PartGeometry::Surface { .. })
+            );
+            if !kind_ok {
+                errors.push(format!(
+                    "{task}: {}.{} modeled as the wrong kind: {g:?}",
+                    o.name, p.name
+                ));
+                continue;
+            }
+            let angle = g.direction().angle(&p.geometry.direction()).to_degrees();
+            let offset = (g.center() - p.geometry.center()).norm();
+            eprintln!(
+                "{task}: {}.{}: angle {angle:.2}°, center {:.1} mm {:?}",
+                o.name,
+                p.name,
+                offset * 1000.0,
+                (g.center() - p.geometry.center()).map(|v| (v * 1000.0).round())
+            );
+            if angle > MAX_ANGLE_DEG || offset > MAX_CENTER_M {
+                errors.push(format!(
+                    "{task}: {}.{}: angle {angle:.2}°, center off by {:.1} mm",
+                    o.name,
+                    p.name,
+                    offset * 1000.0
+                ));
+            }
+        }
+    }
+    let tilt = perceived
+        .table
+        .normal
+        .angle(&truth.table.normal)
+        .to_degrees();
+    let height = (perceived.table.point - truth.table.point)
+        .dot(&truth.table.normal)
+        .abs();
+    if tilt > 1.0 || height > 0.003 {
+        errors.push(format!(
+            "{task}: table off by {tilt:.2}°, {:.1} mm",
+            height * 1000.0
+        ));
+    }
+    errors
+}
+
+#[test]
+fn all_tasks_model_within_tolerance_through_a_ros2_bag() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut errors = Vec::new();
+    for (k, task) in TASKS
+        .iter()
+        .enumerate()
+        .flat_map(|t| [t, t, t])
+        .enumerate()
+        .map(|(i, (_, t))| (i, t))
+    {
+        let synth = generate(task, 11 + k as u64).unwrap();
+        let path = dir.path().join(format!("{task}.mcap"));
+        std::fs::write(&path, synth.to_ros2_bag().unwrap()).unwrap();
+        let loaded = load_mcap(&path, &SensorOptions::default()).unwrap();
+        assert_eq!(
+            loaded.observation.views.len(),
+            2,
+            "{task}: two cameras discovered by RealSense names"
+        );
+        assert!(loaded.scene.held.is_none());
+        errors.extend(compare(task, &loaded.scene, &synth.ground_truth));
+        for w in &loaded.warnings {
+            eprintln!("{task}: warning: {w}");
+        }
+    }
+    assert!(errors.is_empty(), "{}", errors.join("\n"));
+}
