@@ -1,17 +1,310 @@
 //! `copac scene synth|inspect` and `copac annotate`. (Owner: scene.)
 
-use super::{CliError, CliResult, Failure};
+use super::{write_atomic, CliError, CliResult, Failure};
+use crate::scene::annotate::{self, GRASP_MARGIN, TASK_MARGIN};
+use crate::scene::model::PartGeometry;
+use crate::scene::sensors::{load_mcap, CameraTopics, SensorOptions, SensorScene};
+use crate::scene::synth::{self, bag::Flavor};
+use crate::scene::SceneError;
+use std::path::PathBuf;
+
+/// How to find cameras and frames in a recording (RealSense defaults
+/// need no flag).
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct SensorArgs {
+    /// Robot base frame the scene is expressed in.
+    #[arg(long, default_value = "panda_link0")]
+    pub base_frame: String,
+    /// A camera with RealSense topic names under PREFIX (e.g.
+    /// /wrist/camera); repeatable. Default: every */color/image_raw.
+    #[arg(long = "camera", value_name = "PREFIX")]
+    pub cameras: Vec<String>,
+    /// A camera with arbitrary topics COLOR,INFO,DEPTH[,LABELS]; repeatable.
+    #[arg(long = "camera-topics", value_name = "COLOR,INFO,DEPTH[,LABELS]")]
+    pub camera_topics: Vec<String>,
+    /// Topic of the segmentation label table.
+    #[arg(long, default_value = crate::scene::segmentation::LABELS_TOPIC)]
+    pub labels_topic: String,
+}
+
+impl SensorArgs {
+    /// The loader options these flags describe.
+    pub fn options(&self) -> Result<SensorOptions, CliError> {
+        let mut o = SensorOptions {
+            base_frame: self.base_frame.clone(),
+            labels_topic: self.labels_topic.clone(),
+            ..SensorOptions::default()
+        };
+        o.cameras.extend(
+            self.cameras
+                .iter()
+                .map(|p| CameraTopics::realsense(p.trim_end_matches('/'))),
+        );
+        for spec in &self.camera_topics {
+            let parts: Vec<&str> = spec.split(',').map(str::trim).collect();
+            match parts.as_slice() {
+                [c, i, d] | [c, i, d, _] => o.cameras.push(CameraTopics {
+                    color: c.to_string(),
+                    info: i.to_string(),
+                    depth: d.to_string(),
+                    labels: parts.get(3).map(|s| s.to_string()),
+                }),
+                _ => {
+                    return Err(CliError::new(
+                        Failure::Usage,
+                        format!(
+                            "error: --camera-topics `{spec}`: expected COLOR,INFO,DEPTH[,LABELS]"
+                        ),
+                    ))
+                }
+            }
+        }
+        Ok(o)
+    }
+}
 
 #[derive(clap::Args, Debug)]
-pub struct SceneArgs {}
+pub struct SceneArgs {
+    #[command(subcommand)]
+    pub command: SceneCommand,
+}
+
+#[derive(clap::Subcommand, Debug)]
+pub enum SceneCommand {
+    /// Generate a synthetic RGB-D recording of a paper task.
+    Synth(SynthArgs),
+    /// Show a recording's channels, cameras, parts and warnings.
+    Inspect(InspectArgs),
+}
+
 #[derive(clap::Args, Debug)]
-pub struct AnnotateArgs {}
-fn unbuilt() -> CliResult {
-    Err(CliError::new(Failure::Internal, "not built yet"))
+pub struct SynthArgs {
+    /// Task stem from examples/TASKS.md (e.g. hammer_nail).
+    pub task: String,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output MCAP file.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// ros2 (rosbag2, CDR) or foxglove (JSON).
+    #[arg(long, default_value = "ros2", value_parser = ["ros2", "foxglove"])]
+    pub format: String,
 }
-pub fn run(_: SceneArgs) -> CliResult {
-    unbuilt()
+
+#[derive(clap::Args, Debug)]
+pub struct InspectArgs {
+    pub mcap: PathBuf,
+    #[command(flatten)]
+    pub sensors: SensorArgs,
+    /// Print the perceived scene as JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
 }
-pub fn run_annotate(_: AnnotateArgs) -> CliResult {
-    unbuilt()
+
+#[derive(clap::Args, Debug)]
+pub struct AnnotateArgs {
+    pub mcap: PathBuf,
+    /// objects: coarse Set-of-Mark; parts: modeled parts.
+    #[arg(long, value_parser = ["objects", "parts"])]
+    pub stage: String,
+    /// Crop to this object (fine stage).
+    #[arg(long)]
+    pub object: Option<String>,
+    /// Crop margin: grasp (10%) or task (20%).
+    #[arg(long = "for", default_value = "grasp", value_parser = ["grasp", "task"])]
+    pub purpose: String,
+    /// Camera view index.
+    #[arg(long, default_value_t = 0)]
+    pub view: usize,
+    #[arg(short, long)]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub sensors: SensorArgs,
+}
+
+fn input(e: SceneError) -> CliError {
+    CliError::input(format!("error: {e}"))
+}
+
+pub fn run(args: SceneArgs) -> CliResult {
+    match args.command {
+        SceneCommand::Synth(a) => run_synth(a),
+        SceneCommand::Inspect(a) => run_inspect(a),
+    }
+}
+
+fn run_synth(a: SynthArgs) -> CliResult {
+    let out = synth::generate(&a.task, a.seed)
+        .map_err(|e| CliError::new(Failure::Usage, format!("error: {e}")))?;
+    let flavor = if a.format == "foxglove" {
+        Flavor::Foxglove
+    } else {
+        Flavor::Ros2
+    };
+    let bytes = out
+        .to_mcap(flavor)
+        .map_err(|e| CliError::new(Failure::Internal, format!("error: {e}")))?;
+    write_atomic(&a.output, &bytes)?;
+    let parts: usize = out.ground_truth.objects.iter().map(|o| o.parts.len()).sum();
+    println!(
+        "wrote {} ({} KiB): task {}, seed {}, {} cameras, {} objects, {} parts",
+        a.output.display(),
+        bytes.len() / 1024,
+        a.task,
+        a.seed,
+        out.observation.views.len(),
+        out.ground_truth.objects.len(),
+        parts
+    );
+    Ok(())
+}
+
+fn load(path: &std::path::Path, sensors: &SensorArgs) -> Result<SensorScene, CliError> {
+    load_mcap(path, &sensors.options()?).map_err(input)
+}
+
+fn cm(p: &nalgebra::Point3<f64>) -> String {
+    format!(
+        "({:.1}, {:.1}, {:.1}) cm",
+        p.x * 100.0,
+        p.y * 100.0,
+        p.z * 100.0
+    )
+}
+
+fn run_inspect(a: InspectArgs) -> CliResult {
+    let s = load(&a.mcap, &a.sensors)?;
+    if a.json {
+        let text = serde_json::to_string_pretty(&s.scene)
+            .map_err(|e| CliError::new(Failure::Internal, e.to_string()))?;
+        println!("{text}");
+        return Ok(());
+    }
+    println!("{}: {} channels", a.mcap.display(), s.channels.len());
+    for (topic, schema, count) in &s.channels {
+        println!("  {topic}  [{schema}]  {count} message(s)");
+    }
+    println!("cameras:");
+    for v in &s.observation.views {
+        let c = &v.camera;
+        let p = c.base_from_camera.translation.vector;
+        println!(
+            "  {}: {}×{} px, fx {:.1} px, fy {:.1} px, at ({:.1}, {:.1}, {:.1}) cm in {}; depth {}, labels {}",
+            c.name, c.width, c.height, c.fx, c.fy, p.x * 100.0, p.y * 100.0, p.z * 100.0, s.scene.frame,
+            if v.depth.is_some() { "yes" } else { "no" },
+            if v.labels.is_some() { "yes" } else { "no" }
+        );
+    }
+    let t = &s.scene.table;
+    println!(
+        "table: point {}, normal ({:.3}, {:.3}, {:.3}), tilt {:.2}°",
+        cm(&t.point),
+        t.normal.x,
+        t.normal.y,
+        t.normal.z,
+        t.normal.z.clamp(-1.0, 1.0).acos().to_degrees()
+    );
+    println!("parts:");
+    for r in &s.parts {
+        let what = match &r.geometry {
+            Some(PartGeometry::Vector { tail, head }) => format!(
+                "vector tail {} → head {}, {:.1} cm",
+                cm(tail),
+                cm(head),
+                (head - tail).norm() * 100.0
+            ),
+            Some(PartGeometry::Surface { center, normal }) => format!(
+                "surface center {}, normal ({:.3}, {:.3}, {:.3})",
+                cm(center),
+                normal.x,
+                normal.y,
+                normal.z
+            ),
+            None => "not modeled".into(),
+        };
+        let mark = s
+            .scene
+            .part(&r.object, &r.part)
+            .and_then(|l| l.part.mark)
+            .map_or("-".into(), |m| format!("#{m}"));
+        println!(
+            "  {mark} {}.{} (label {}): {} px, {} points, aspect {:.1}, inliers {:.0}%: {what}",
+            r.object,
+            r.part,
+            r.label,
+            r.pixels,
+            r.points,
+            r.aspect,
+            r.inlier_ratio * 100.0
+        );
+    }
+    println!("objects:");
+    for o in &s.scene.objects {
+        let pts = o
+            .collision
+            .iter()
+            .map(|c| match c {
+                crate::scene::model::CollisionGeometry::Points { points, .. } => points.len(),
+                _ => 0,
+            })
+            .sum::<usize>();
+        println!(
+            "  {} {}: {} parts, {} collision points",
+            o.mark.map_or("-".into(), |m| format!("#{m}")),
+            o.name,
+            o.parts.len(),
+            pts
+        );
+    }
+    let tcp = s.scene.robot.tcp.translation.vector;
+    println!(
+        "robot: tcp at ({:.1}, {:.1}, {:.1}) cm, joints {}",
+        tcp.x * 100.0,
+        tcp.y * 100.0,
+        tcp.z * 100.0,
+        if s.scene.robot.joints.is_some() {
+            "recorded"
+        } else {
+            "not recorded"
+        }
+    );
+    println!("warnings: {}", s.warnings.len());
+    for w in &s.warnings {
+        println!("  warning: {w}");
+    }
+    Ok(())
+}
+
+pub fn run_annotate(a: AnnotateArgs) -> CliResult {
+    let s = load(&a.mcap, &a.sensors)?;
+    let obs = &s.observation;
+    let img = match a.stage.as_str() {
+        "objects" => annotate::objects_image(&obs.views, &obs.labels, &s.scene, a.view),
+        _ => {
+            let margin = if a.purpose == "task" {
+                TASK_MARGIN
+            } else {
+                GRASP_MARGIN
+            };
+            annotate::parts_image(
+                &obs.views,
+                &obs.labels,
+                &s.scene,
+                a.view,
+                a.object.as_deref(),
+                margin,
+            )
+        }
+    }
+    .map_err(input)?;
+    let png = annotate::encode_png(&img)
+        .map_err(|e| CliError::new(Failure::Internal, format!("error: {e}")))?;
+    write_atomic(&a.output, &png)?;
+    println!(
+        "wrote {} ({}×{} px)",
+        a.output.display(),
+        img.width,
+        img.height
+    );
+    Ok(())
 }

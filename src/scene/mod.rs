@@ -11,6 +11,7 @@
 //! - [`annotate`]: Set-of-Mark and part annotation images.
 //! - [`export`]: results MCAP for Foxglove.
 
+pub mod annotate;
 pub mod camera;
 pub mod error;
 pub mod mcap;

@@ -371,22 +371,23 @@ fn rows<'a>(
 }
 
 fn decode_rgb(img: &RawImage, topic: &str, index: usize) -> Result<RgbImage, SceneError> {
-    let (bpp, order): (usize, [usize; 3]) =
-        match img.encoding.as_str() {
-            "rgb8" => (3, [0, 1, 2]),
-            "bgr8" => (3, [2, 1, 0]),
-            "rgba8" => (4, [0, 1, 2]),
-            "bgra8" => (4, [2, 1, 0]),
-            "mono8" | "8UC1" => (1, [0, 0, 0]),
-            other => return Err(image_error(
+    let (bpp, order): (usize, [usize; 3]) = match img.encoding.as_str() {
+        "rgb8" => (3, [0, 1, 2]),
+        "bgr8" => (3, [2, 1, 0]),
+        "rgba8" => (4, [0, 1, 2]),
+        "bgra8" => (4, [2, 1, 0]),
+        "mono8" | "8UC1" => (1, [0, 0, 0]),
+        other => {
+            return Err(image_error(
                 topic,
                 index,
                 "encoding",
                 format!(
                     "colour encoding `{other}` is not supported (rgb8, bgr8, rgba8, bgra8, mono8)"
                 ),
-            )),
-        };
+            ))
+        }
+    };
     let mut data = Vec::with_capacity(img.width as usize * img.height as usize * 3);
     for row in rows(img, bpp, topic, index)? {
         for px in row.chunks_exact(bpp) {

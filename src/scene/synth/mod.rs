@@ -1,7 +1,7 @@
 //! Synthetic RGB-D scenes of the ten paper tasks (examples/TASKS.md).
 //!
 //! [`generate`] builds the task's procedural objects ([`objects`]), places
-//! them at random per seed on the table (x ∈ [0.35, 0.7] m, |y| ≤ 0.3 m,
+//! them at random per seed on the table (x ∈ [0.36, 0.7] m, |y| ≤ 0.26 m,
 //! no overlaps, vector heads pointing away from the robot), adds the Panda
 //! at its ready pose, and renders two calibrated virtual D435 colour
 //! cameras (640×480, fx = fy = 615 px) with the noise model of [`render`].
@@ -104,12 +104,12 @@ pub fn cameras(rng: &mut Rng) -> Vec<PinholeCamera> {
     vec![
         look_at(
             "/camera/camera/color/image_raw",
-            Point3::new(0.12, -0.45, 0.62) + j(),
+            Point3::new(0.08, -0.48, 0.66) + j(),
             target,
         ),
         look_at(
             "/camera2/camera2/color/image_raw",
-            Point3::new(0.12, 0.45, 0.62) + j(),
+            Point3::new(0.08, 0.48, 0.66) + j(),
             target,
         ),
     ]
@@ -142,8 +142,20 @@ fn task_objects(task: &str, l: &mut Labels) -> Result<Vec<ObjectSpec>, SceneErro
     })
 }
 
-/// Random table poses for the specs (yaw about z, then translation).
+/// Random table poses for the specs; restarts when a layout jams.
 fn place(specs: &[ObjectSpec], rng: &mut Rng) -> Result<Vec<Isometry3<f64>>, SceneError> {
+    let mut last = None;
+    for _ in 0..100 {
+        match place_once(specs, rng) {
+            Ok(p) => return Ok(p),
+            Err(e) => last = Some(e),
+        }
+    }
+    Err(last.unwrap_or_else(|| SceneError::invalid("cannot place the objects")))
+}
+
+/// One attempt: yaw about z, then translation, object by object.
+fn place_once(specs: &[ObjectSpec], rng: &mut Rng) -> Result<Vec<Isometry3<f64>>, SceneError> {
     let mut poses: Vec<Isometry3<f64>> = Vec::new();
     for (k, s) in specs.iter().enumerate() {
         if s.footprint == 0.0 {
@@ -152,14 +164,14 @@ fn place(specs: &[ObjectSpec], rng: &mut Rng) -> Result<Vec<Isometry3<f64>>, Sce
             continue;
         }
         let mut placed = None;
-        for _ in 0..2000 {
-            let (x, y) = (rng.range(0.35, 0.7), rng.range(-0.3, 0.3));
+        for _ in 0..300 {
+            let (x, y) = (rng.range(0.36, 0.7), rng.range(-0.26, 0.26));
             if y.abs() < s.min_abs_y || x < s.min_x {
                 continue;
             }
             let clear = poses.iter().zip(specs).all(|(p, o)| {
                 let d = (p.translation.vector.xy() - Vector3::new(x, y, 0.0).xy()).norm();
-                o.footprint == 0.0 || d > o.footprint + s.footprint + 0.04
+                o.footprint == 0.0 || d > o.footprint + s.footprint + 0.03
             });
             if !clear {
                 continue;

@@ -325,7 +325,7 @@ pub fn drawer(l: &mut Labels, open: bool) -> ObjectSpec {
     let wood = [0.78, 0.7, 0.55];
     // Closed, the front is a 28 × 20 cm surface; open, a low tray lip (not
     // a named part: it is too slender to model as a surface).
-    let front_h = if open { 0.035 } else { 0.2 };
+    let front_h = if open { 0.025 } else { 0.2 };
     s.add(cuboid(
         at(0.02, 0.0, 0.11),
         [depth, width, 0.22],
