@@ -205,7 +205,7 @@ pub fn read_observation(
     } else {
         None
     };
-    let capsules = if tf.has(base) {
+    let capsules = if tf.has("panda_link1") {
         arm::panda_capsules_from_frames(|link| {
             tf.has(link).then(|| tf.lookup(base, link).ok()).flatten()
         })

@@ -402,7 +402,7 @@ pub fn model_scene(obs: &Observation, opts: &PerceptionOptions) -> Result<Percei
     assign_marks(&mut objects, obs, &data, &slot);
     let tcp = obs.tcp.unwrap_or_else(|| {
         warnings.push(
-            "no TCP pose recorded (no joint state or TCP transform); assuming the Panda ready pose"
+            "no TCP pose recorded (no panda_hand_tcp or panda_hand transform on /tf); assuming the Panda ready pose"
                 .into(),
         );
         ready_tcp()
