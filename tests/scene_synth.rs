@@ -95,3 +95,56 @@ fn all_tasks_model_within_tolerance_through_a_ros2_bag() {
     }
     assert!(errors.is_empty(), "{}", errors.join("\n"));
 }
+
+/// Mask pixels that leak onto the robot arm (as a SAM mask can) are
+/// removed by rendering the arm's capsules from the recorded link frames.
+#[test]
+fn arm_pixels_are_filtered_from_masks() {
+    use copac::scene::perception::{model_scene, PerceptionOptions};
+    let synth = generate("press_button", 5).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("s.mcap");
+    // Paint the button's top label over every robot pixel.
+    let mut leaky = synth.clone();
+    let top = leaky.observation.labels.id_of("button", "top").unwrap();
+    let mut painted = 0;
+    for (v, arm) in leaky.observation.views.iter_mut().zip(&synth.arm_masks) {
+        let labels = v.labels.as_mut().unwrap();
+        for (l, &on_arm) in labels.data.iter_mut().zip(arm) {
+            if on_arm {
+                *l = top;
+                painted += 1;
+            }
+        }
+    }
+    assert!(painted > 500, "the arm is in view ({painted} px)");
+    std::fs::write(&path, leaky.to_ros2_bag().unwrap()).unwrap();
+    let filtered = load_mcap(&path, &SensorOptions::default()).unwrap();
+    assert!(filtered
+        .warnings
+        .iter()
+        .any(|w| w.contains("covered by the robot arm")));
+    let errors = compare(
+        "press_button (leaky mask)",
+        &filtered.scene,
+        &synth.ground_truth,
+    );
+    assert!(errors.is_empty(), "{}", errors.join("\n"));
+    // Without the arm filter the leaked pixels ruin the button.
+    let unfiltered = model_scene(&leaky.observation, &PerceptionOptions::default()).unwrap();
+    let truth = synth
+        .ground_truth
+        .part("button", "top")
+        .unwrap()
+        .part
+        .geometry
+        .center();
+    let bad = unfiltered
+        .scene
+        .part("button", "top")
+        .map(|l| (l.part.geometry.center() - truth).norm());
+    assert!(
+        bad.is_none_or(|d| d > 0.01),
+        "leak must matter without the filter: {bad:?}"
+    );
+}

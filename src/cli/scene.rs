@@ -2,6 +2,7 @@
 
 use super::{write_atomic, CliError, CliResult, Failure};
 use crate::scene::annotate::{self, GRASP_MARGIN, TASK_MARGIN};
+use crate::scene::export;
 use crate::scene::model::PartGeometry;
 use crate::scene::sensors::{load_mcap, CameraTopics, SensorOptions, SensorScene};
 use crate::scene::synth::{self, bag::Flavor};
@@ -75,6 +76,22 @@ pub enum SceneCommand {
     Synth(SynthArgs),
     /// Show a recording's channels, cameras, parts and warnings.
     Inspect(InspectArgs),
+    /// Write the perceived scene (fused cloud, modeled parts) as a
+    /// Foxglove MCAP.
+    Export(ExportArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ExportArgs {
+    pub mcap: PathBuf,
+    /// Output MCAP file (Foxglove JSON channels).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Keep every Nth depth pixel in the cloud.
+    #[arg(long, default_value_t = 2)]
+    pub stride: usize,
+    #[command(flatten)]
+    pub sensors: SensorArgs,
 }
 
 #[derive(clap::Args, Debug)]
@@ -130,7 +147,29 @@ pub fn run(args: SceneArgs) -> CliResult {
     match args.command {
         SceneCommand::Synth(a) => run_synth(a),
         SceneCommand::Inspect(a) => run_inspect(a),
+        SceneCommand::Export(a) => run_export(a),
     }
+}
+
+fn run_export(a: ExportArgs) -> CliResult {
+    let s = load(&a.mcap, &a.sensors)?;
+    let cloud = export::coloured_cloud(&s.observation, a.stride);
+    let n = cloud.len();
+    let results = export::Results {
+        scene: Some(&s.scene),
+        cloud,
+        ..Default::default()
+    };
+    let bytes = export::write_results(&s.scene.frame, &results)
+        .map_err(|e| CliError::new(Failure::Internal, format!("error: {e}")))?;
+    write_atomic(&a.output, &bytes)?;
+    let parts: usize = s.scene.objects.iter().map(|o| o.parts.len()).sum();
+    println!(
+        "wrote {} ({} KiB): {n} cloud points, {parts} parts",
+        a.output.display(),
+        bytes.len() / 1024
+    );
+    Ok(())
 }
 
 fn run_synth(a: SynthArgs) -> CliResult {

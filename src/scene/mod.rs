@@ -14,6 +14,7 @@
 pub mod annotate;
 pub mod camera;
 pub mod error;
+pub mod export;
 pub mod mcap;
 pub mod model;
 pub mod observation;

@@ -53,6 +53,8 @@ pub struct SynthOutput {
     pub arm_masks: Vec<Vec<bool>>,
     /// Robot link poses in the base frame (published on /tf).
     pub links: Vec<(String, Isometry3<f64>)>,
+    /// Everything rendered (objects and the arm), base frame.
+    pub primitives: Vec<Primitive>,
 }
 
 impl SynthOutput {
@@ -360,6 +362,7 @@ pub fn generate(task: &str, seed: u64) -> Result<SynthOutput, SceneError> {
         ground_truth,
         arm_masks,
         links,
+        primitives: prims,
     })
 }
 

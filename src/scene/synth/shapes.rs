@@ -256,9 +256,9 @@ mod tests {
         let (t, _, f) = tube.intersect(&Point3::new(0.0, 0.0, 1.0), &down).unwrap();
         assert_eq!(f, Face::Floor);
         assert!((t - 0.995).abs() < 1e-9);
-        let slanted = Vector3::new(0.3, 0.0, -1.0).normalize();
+        let slanted = Vector3::new(1.0, 0.0, -1.0).normalize();
         let (_, n, f) = tube
-            .intersect(&Point3::new(-0.3, 0.0, 1.0), &slanted)
+            .intersect(&Point3::new(-0.1, 0.0, 0.2), &slanted)
             .unwrap();
         assert_eq!(f, Face::Inner);
         assert!(n.x < 0.0, "inner wall faces the axis");

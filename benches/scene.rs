@@ -1,0 +1,69 @@
+//! Scene benchmarks: part modeling of a 640×480 frame, MCAP reading, and
+//! synthetic rendering per camera.
+//!
+//! `CARGO_TARGET_DIR=/work/target-release cargo bench --bench scene`
+
+use copac::scene::mcap::reader::Recording;
+use copac::scene::observation::Observation;
+use copac::scene::perception::{model_scene, PerceptionOptions};
+use copac::scene::sensors::{load_mcap, read_observation, SensorOptions};
+use copac::scene::synth::{generate, render};
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+
+fn modeling(c: &mut Criterion) {
+    // sweep_nuts: rasp (2 parts), nuts (1), brush (2), plus distractors.
+    let synth = generate("sweep_nuts", 1).unwrap();
+    let parts: usize = synth
+        .ground_truth
+        .objects
+        .iter()
+        .map(|o| o.parts.len())
+        .sum();
+    let one_view = Observation {
+        views: synth.observation.views[..1].to_vec(),
+        ..synth.observation.clone()
+    };
+    let opts = PerceptionOptions::default();
+    c.bench_function(&format!("model_scene 1 view 640x480, {parts} parts"), |b| {
+        b.iter(|| black_box(model_scene(&one_view, &opts).unwrap()))
+    });
+    c.bench_function(
+        &format!("model_scene 2 views 640x480, {parts} parts"),
+        |b| b.iter(|| black_box(model_scene(&synth.observation, &opts).unwrap())),
+    );
+}
+
+fn reading(c: &mut Criterion) {
+    let synth = generate("hammer_nail", 1).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("s.mcap");
+    std::fs::write(&path, synth.to_ros2_bag().unwrap()).unwrap();
+    let opts = SensorOptions::default();
+    c.bench_function("read+decode ROS 2 bag (2 RGB-D cameras)", |b| {
+        b.iter(|| {
+            let rec = Recording::read(&path).unwrap();
+            black_box(read_observation(&rec, &opts).unwrap())
+        })
+    });
+    c.bench_function("load_mcap (read, decode, perceive)", |b| {
+        b.iter(|| black_box(load_mcap(&path, &opts).unwrap()))
+    });
+}
+
+fn rendering(c: &mut Criterion) {
+    let mut g = c.benchmark_group("synth");
+    g.sample_size(10);
+    let synth = generate("pour_water", 1).unwrap();
+    let cam = synth.observation.views[0].camera.clone();
+    g.bench_function("render one 640x480 camera (pour_water, noisy)", |b| {
+        b.iter(|| black_box(render::render(&cam, &synth.primitives, 3, true)))
+    });
+    g.bench_function("generate pour_water (2 cameras)", |b| {
+        b.iter(|| black_box(generate("pour_water", 1).unwrap()))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, modeling, reading, rendering);
+criterion_main!(benches);

@@ -1,0 +1,123 @@
+//! The scene commands end to end: synth → inspect → annotate → export.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn copac(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_copac"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn ok(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).to_string()
+}
+
+fn data(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/scene/data")
+        .join(name)
+        .to_string_lossy()
+        .to_string()
+}
+
+#[test]
+fn synth_annotate_export() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).to_string_lossy().to_string();
+    ok(&copac(&[
+        "scene",
+        "synth",
+        "hammer_nail",
+        "--seed",
+        "4",
+        "-o",
+        &p("s.mcap"),
+    ]));
+    let inspect = ok(&copac(&["scene", "inspect", &p("s.mcap")]));
+    assert!(
+        inspect.contains("hammer.handle")
+            && inspect.contains("vector")
+            && inspect.contains("nail.head"),
+        "{inspect}"
+    );
+    ok(&copac(&[
+        "annotate",
+        &p("s.mcap"),
+        "--stage",
+        "objects",
+        "-o",
+        &p("objects.png"),
+    ]));
+    let img = image::open(p("objects.png")).unwrap();
+    assert_eq!((img.width(), img.height()), (640, 480));
+    ok(&copac(&[
+        "annotate",
+        &p("s.mcap"),
+        "--stage",
+        "parts",
+        "--object",
+        "hammer",
+        "--for",
+        "task",
+        "-o",
+        &p("hammer.png"),
+    ]));
+    let crop = image::open(p("hammer.png")).unwrap();
+    assert!(crop.width() < 640 && crop.height() < 480);
+    let out = copac(&[
+        "annotate",
+        &p("s.mcap"),
+        "--stage",
+        "parts",
+        "--object",
+        "anvil",
+        "-o",
+        &p("anvil.png"),
+    ]);
+    assert_eq!(out.status.code(), Some(4));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no object `anvil`"));
+    assert!(!Path::new(&p("anvil.png")).exists());
+    let exported = ok(&copac(&[
+        "scene",
+        "export",
+        &p("s.mcap"),
+        "-o",
+        &p("results.mcap"),
+    ]));
+    assert!(exported.contains("cloud points"), "{exported}");
+    let rec = copac::scene::mcap::reader::Recording::read(Path::new(&p("results.mcap"))).unwrap();
+    assert!(rec.topics.contains_key("/copac/cloud") && rec.topics.contains_key("/copac/parts"));
+}
+
+#[test]
+fn unknown_task_is_a_usage_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_path = dir.path().join("x.mcap");
+    let out = copac(&[
+        "scene",
+        "synth",
+        "hammer_nails",
+        "-o",
+        out_path.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("did you mean `hammer_nail`"), "{err}");
+    assert!(!out_path.exists());
+}
+
+#[test]
+fn inspect_independent_bag() {
+    let text =
+        ok(&copac(&["scene", "inspect", &data("python_ros2.mcap")])).replace(&data(""), "<data>/");
+    insta::with_settings!({snapshot_path => "scene/snapshots", prepend_module_to_snapshot => false}, {
+        insta::assert_snapshot!("inspect_python_ros2", text);
+    });
+}
