@@ -148,3 +148,124 @@ fn arm_pixels_are_filtered_from_masks() {
         "leak must matter without the filter: {bad:?}"
     );
 }
+
+/// Tiny masks, depth holes and non-planar "surfaces" give a clear warning
+/// and no geometry, never garbage.
+#[test]
+fn bad_parts_are_dropped_with_a_warning() {
+    use copac::scene::perception::{model_scene, PerceptionOptions};
+    let synth = generate("press_button", 2).unwrap();
+    let opts = PerceptionOptions::default();
+    let obs = &synth.observation;
+    let top = obs.labels.id_of("button", "top").unwrap();
+    let shaft = obs.labels.id_of("stick", "shaft").unwrap();
+    let body = obs
+        .labels
+        .entries
+        .iter()
+        .find(|e| e.object == "button" && e.part.is_none())
+        .unwrap()
+        .id;
+
+    // Tiny mask: keep only 50 px of the button top in each view.
+    let mut tiny = obs.clone();
+    for v in &mut tiny.views {
+        let mut kept = 0;
+        for l in v
+            .labels
+            .as_mut()
+            .unwrap()
+            .data
+            .iter_mut()
+            .filter(|l| **l == top)
+        {
+            kept += 1;
+            if kept > 50 {
+                *l = body;
+            }
+        }
+    }
+    let r = model_scene(&tiny, &opts).unwrap();
+    assert!(r.scene.part("button", "top").is_none());
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.contains("button.top") && w.contains("under the 200 px minimum")),
+        "{:?}",
+        r.warnings
+    );
+
+    // Holes: no valid depth under the shaft.
+    let mut holes = obs.clone();
+    for v in &mut holes.views {
+        let labels = v.labels.clone().unwrap();
+        for (d, l) in v.depth.as_mut().unwrap().data.iter_mut().zip(&labels.data) {
+            if *l == shaft {
+                *d = f32::NAN;
+            }
+        }
+    }
+    let r = model_scene(&holes, &opts).unwrap();
+    assert!(r.scene.part("stick", "shaft").is_none());
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.contains("stick.shaft") && w.contains("depth holes")),
+        "{:?}",
+        r.warnings
+    );
+
+    // Not planar: the button top's depth scrambled by ±5 cm.
+    let mut rough = obs.clone();
+    let mut rng = copac::scene::perception::rng::Rng::new(4);
+    for v in &mut rough.views {
+        let labels = v.labels.clone().unwrap();
+        for (d, l) in v.depth.as_mut().unwrap().data.iter_mut().zip(&labels.data) {
+            if *l == top && d.is_finite() {
+                *d += rng.range(-0.05, 0.05) as f32;
+            }
+        }
+    }
+    let r = model_scene(&rough, &opts).unwrap();
+    let report = r.parts.iter().find(|p| p.part == "top").unwrap();
+    assert!(
+        r.scene.part("button", "top").is_none(),
+        "{report:?} {:?}",
+        r.warnings
+    );
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.contains("button.top") && w.contains("not planar")),
+        "{:?}",
+        r.warnings
+    );
+}
+
+/// Three times the camera's depth noise still models every part of two
+/// tasks within tolerance.
+#[test]
+fn extra_depth_noise_is_tolerated() {
+    use copac::scene::perception::{model_scene, rng::Rng, PerceptionOptions};
+    for (task, seed) in [("spoon_cup", 8), ("glasses_shelf", 9)] {
+        let synth = generate(task, seed).unwrap();
+        let mut noisy = synth.observation.clone();
+        let mut rng = Rng::new(seed);
+        for v in &mut noisy.views {
+            for d in v
+                .depth
+                .as_mut()
+                .unwrap()
+                .data
+                .iter_mut()
+                .filter(|d| d.is_finite())
+            {
+                let sigma = 2.0 * (0.0005 + 0.0015 * *d * *d);
+                *d += sigma * rng.normal() as f32;
+            }
+        }
+        let r = model_scene(&noisy, &PerceptionOptions::default()).unwrap();
+        let errors = compare(task, &r.scene, &synth.ground_truth);
+        assert!(errors.is_empty(), "{}", errors.join("\n"));
+    }
+}

@@ -61,7 +61,7 @@ impl Default for PerceptionOptions {
             vector_aspect: 3.0,
             endpoint_pull: 0.05,
             surface_threshold: 0.005,
-            surface_min_inlier_ratio: 0.3,
+            surface_min_inlier_ratio: 0.5,
             ransac_iterations: 200,
             table_threshold: 0.01,
             table_max_tilt_deg: 30.0,

@@ -20,8 +20,8 @@
 //!   the robot (horizontal distance from the base z axis);
 //! - surface: RANSAC plane with `surface_threshold` (5 mm), center = mean
 //!   of the inliers, normal flipped to face the best view's camera; under
-//!   `surface_min_inlier_ratio` (30%) of points on the plane the part is
-//!   dropped as non-planar, under 50% it is kept with a warning.
+//!   `surface_min_inlier_ratio` (50%) of points on the plane the part is
+//!   dropped as non-planar, under 70% it is kept with a warning.
 
 use super::plane::{fit_line, principal_axes, ransac_plane};
 use super::rect::min_area_rect_points;
@@ -246,7 +246,7 @@ fn model_surface(input: &PartInput, aspect: f64, opts: &PerceptionOptions) -> Pa
         normal = -normal;
     }
     let mut warnings = Vec::new();
-    if inlier_ratio < 0.5 {
+    if inlier_ratio < 0.7 {
         warnings.push(format!(
             "part {}: only {:.0}% of its points within {:.0} mm of the fitted plane; the surface may be unreliable",
             input.name,
