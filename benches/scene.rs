@@ -12,8 +12,8 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 
 fn modeling(c: &mut Criterion) {
-    // sweep_nuts: rasp (2 parts), nuts (1), brush (2), plus distractors.
-    let synth = generate("sweep_nuts", 1).unwrap();
+    // spoon, cup, rasp, brush, eraser, vase: ten parts, plus distractors.
+    let synth = generate("clutter", 1).unwrap();
     let parts: usize = synth
         .ground_truth
         .objects

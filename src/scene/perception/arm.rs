@@ -100,29 +100,27 @@ pub fn render_arm_mask(
     mask
 }
 
-/// Conservative pixel box of a capsule: projections of its bounding-box
-/// corners; the whole image when a corner is behind the camera.
+/// Conservative pixel box of a capsule: the boxes of its two end spheres
+/// (each projects inside a circle of radius f·r/(z − r) around its
+/// center); the whole image when a sphere reaches the camera plane.
 fn pixel_bounds(camera: &PinholeCamera, cap: &Capsule) -> Option<(usize, usize, usize, usize)> {
     let (a, b, r) = cap;
-    let lo = a.coords.inf(&b.coords).add_scalar(-r);
-    let hi = a.coords.sup(&b.coords).add_scalar(*r);
     let (w, h) = (camera.width as f64, camera.height as f64);
     let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
-    for k in 0..8 {
-        let c = Point3::new(
-            if k & 1 == 0 { lo.x } else { hi.x },
-            if k & 2 == 0 { lo.y } else { hi.y },
-            if k & 4 == 0 { lo.z } else { hi.z },
-        );
-        match camera.project(&c) {
-            Some((px, _)) => {
-                x0 = x0.min(px.x);
-                y0 = y0.min(px.y);
-                x1 = x1.max(px.x);
-                y1 = y1.max(px.y);
-            }
-            None => return Some((0, 0, w as usize, h as usize)),
+    for c in [a, b] {
+        let pc = camera.base_from_camera.inverse_transform_point(c);
+        if pc.z - r < 0.01 {
+            return Some((0, 0, w as usize, h as usize));
         }
+        let (u, v) = (
+            camera.fx * pc.x / pc.z + camera.cx,
+            camera.fy * pc.y / pc.z + camera.cy,
+        );
+        let rad = camera.fx.max(camera.fy) * r / (pc.z - r) + 2.0;
+        x0 = x0.min(u - rad);
+        y0 = y0.min(v - rad);
+        x1 = x1.max(u + rad);
+        y1 = y1.max(v + rad);
     }
     let clamp = |v: f64, m: f64| v.floor().clamp(0.0, m) as usize;
     let (x0, y0, x1, y1) = (

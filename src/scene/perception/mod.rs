@@ -235,6 +235,11 @@ pub fn model_scene(obs: &Observation, opts: &PerceptionOptions) -> Result<Percei
         .enumerate()
         .map(|(i, e)| (e.id, i))
         .collect();
+    // Dense label → slot + 1 table: the pixel loop's hot lookup.
+    let mut slot_of = vec![0u32; 65536];
+    for (&id, &k) in &slot {
+        slot_of[id as usize] = k as u32 + 1;
+    }
     let nviews = obs.views.len();
     let mut data: Vec<LabelData> = (0..obs.labels.entries.len())
         .map(|_| LabelData {
@@ -253,7 +258,7 @@ pub fn model_scene(obs: &Observation, opts: &PerceptionOptions) -> Result<Percei
             let label = v.labels.as_ref().map_or(0, |l| l.data[i]);
             let d = depth.map_or(f32::NAN, |d| d[i]);
             let valid = d.is_finite() && d > 0.0;
-            let s = slot.get(&label).copied();
+            let s = slot_of[label as usize].checked_sub(1).map(|s| s as usize);
             if let Some(s) = s {
                 data[s].raw_pixels += 1;
             } else if label != 0 {

@@ -97,7 +97,11 @@ pub fn model_part(input: &PartInput, opts: &PerceptionOptions) -> PartModel {
 
 /// Aspect ratio of the points' minimum-area rectangle in the plane of
 /// their two major principal axes.
-fn shape_aspect(points: &[Point3<f64>]) -> f64 {
+fn shape_aspect(all: &[Point3<f64>]) -> f64 {
+    // A thousand points pin the shape down; more only cost time.
+    let step = (all.len() / 1000).max(1);
+    let points: Vec<Point3<f64>> = all.iter().step_by(step).copied().collect();
+    let points = points.as_slice();
     let idx: Vec<usize> = (0..points.len()).collect();
     let Some((c, e)) = principal_axes(points, &idx) else {
         return 1.0;

@@ -130,6 +130,8 @@ fn task_objects(task: &str, l: &mut Labels) -> Result<Vec<ObjectSpec>, SceneErro
         "glasses_shelf" => vec![shelf(l), glasses(l)],
         "spoon_cup" => vec![spoon(l), cup(l)],
         "sweep_nuts" => vec![rasp(l), nuts(l), brush(l)],
+        // Not a paper task: ten parts on one table, for benchmarks.
+        "clutter" => vec![spoon(l), cup(l), rasp(l), brush(l), eraser(l), vase(l)],
         other => {
             let close = TASKS
                 .iter()
