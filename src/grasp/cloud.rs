@@ -1,0 +1,338 @@
+//! The fused point cloud the sampler and the collision checks work on.
+//!
+//! Every valid depth pixel of every view is back-projected into the base
+//! frame with the label id at that pixel ([`fuse_views`]). The points are
+//! then binned into a voxel hash ([`VoxelCloud`]): one voxel keeps the
+//! centroid, the majority label and second moments of its points, so a
+//! normal is a local PCA over the 3×3×3 voxel neighbourhood (smallest
+//! eigenvector of the pooled covariance), flipped towards the camera that saw
+//! the voxel. A coarser bucket grid answers box queries.
+
+use crate::scene::observation::{CloudPoint, Observation};
+use nalgebra::{Matrix3, Point3, SymmetricEigen, Unit, Vector3};
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// Back-projects all valid depth pixels (every `stride`-th row and column)
+/// of all views into base-frame points with their labels.
+pub fn fuse_views(observation: &Observation, stride: usize) -> Vec<CloudPoint> {
+    let stride = stride.max(1);
+    let mut points = Vec::new();
+    for (view_index, view) in observation.views.iter().enumerate() {
+        let Some(depth) = &view.depth else { continue };
+        let cam = &view.camera;
+        for y in (0..depth.height as i64).step_by(stride) {
+            for x in (0..depth.width as i64).step_by(stride) {
+                let Some(d) = depth.get(x, y) else { continue };
+                let label = view.labels.as_ref().map_or(0, |l| l.get(x, y));
+                points.push(CloudPoint {
+                    position: cam.back_project(x as f64, y as f64, d as f64),
+                    normal: None,
+                    label,
+                    view: view_index as u16,
+                });
+            }
+        }
+    }
+    points
+}
+
+/// Camera centres of the observation's views, base frame, by view index.
+pub fn view_origins(observation: &Observation) -> Vec<Point3<f64>> {
+    observation
+        .views
+        .iter()
+        .map(|v| Point3::from(v.camera.base_from_camera.translation.vector))
+        .collect()
+}
+
+/// A multiplicative hash for packed voxel keys (std's SipHash is 5× slower
+/// here and DoS resistance is not needed for geometry).
+#[derive(Default, Clone, Copy)]
+pub struct KeyHasher(u64);
+
+impl Hasher for KeyHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 = (self.0 ^ *b as u64).wrapping_mul(0x100_0000_01b3);
+        }
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (v ^ (v >> 29)).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    }
+}
+
+type KeyMap<V> = HashMap<u64, V, BuildHasherDefault<KeyHasher>>;
+
+/// Packs integer cell coordinates (±2²⁰ cells) into one key.
+fn pack(c: [i64; 3]) -> u64 {
+    const OFFSET: i64 = 1 << 20;
+    const MASK: u64 = (1 << 21) - 1;
+    let f = |v: i64| ((v + OFFSET) as u64) & MASK;
+    (f(c[0]) << 42) | (f(c[1]) << 21) | f(c[2])
+}
+
+fn cell_of(p: &Point3<f64>, size: f64) -> [i64; 3] {
+    [
+        (p.x / size).floor() as i64,
+        (p.y / size).floor() as i64,
+        (p.z / size).floor() as i64,
+    ]
+}
+
+/// One occupied voxel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Voxel {
+    pub centroid: Point3<f64>,
+    /// Unit normal facing the camera that saw the voxel, once estimated.
+    pub normal: Option<Unit<Vector3<f64>>>,
+    /// Majority label of the voxel's points (0 = none).
+    pub label: u16,
+    pub count: u32,
+    /// View index of the voxel's first point.
+    pub view: u16,
+}
+
+#[derive(Clone, Copy, Default)]
+struct Moments {
+    sum: Vector3<f64>,
+    outer: [f64; 6],
+    labels: [(u16, u32); 3],
+}
+
+/// A voxel-hashed cloud with per-voxel normals and a bucket grid for box queries.
+pub struct VoxelCloud {
+    /// Voxel edge, metres.
+    pub voxel_size: f64,
+    pub voxels: Vec<Voxel>,
+    index: KeyMap<u32>,
+    moments: Vec<Moments>,
+    bucket_size: f64,
+    buckets: KeyMap<Vec<u32>>,
+    origins: Vec<Point3<f64>>,
+}
+
+impl VoxelCloud {
+    /// Bins `points` into voxels of `voxel_size` metres; `origins` are the
+    /// camera centres by view index (for orienting normals).
+    pub fn build(points: &[CloudPoint], origins: &[Point3<f64>], voxel_size: f64) -> Self {
+        let mut index: KeyMap<u32> = KeyMap::default();
+        let mut moments: Vec<Moments> = Vec::new();
+        let mut first_view: Vec<u16> = Vec::new();
+        for p in points {
+            let key = pack(cell_of(&p.position, voxel_size));
+            let i = *index.entry(key).or_insert_with(|| {
+                moments.push(Moments::default());
+                first_view.push(p.view);
+                (moments.len() - 1) as u32
+            }) as usize;
+            let m = &mut moments[i];
+            let v = p.position.coords;
+            m.sum += v;
+            m.outer[0] += v.x * v.x;
+            m.outer[1] += v.x * v.y;
+            m.outer[2] += v.x * v.z;
+            m.outer[3] += v.y * v.y;
+            m.outer[4] += v.y * v.z;
+            m.outer[5] += v.z * v.z;
+            add_label(&mut m.labels, p.label);
+        }
+        let voxels: Vec<Voxel> = moments
+            .iter()
+            .zip(&first_view)
+            .map(|(m, view)| {
+                let count: u32 = m.labels.iter().map(|l| l.1).sum();
+                Voxel {
+                    centroid: Point3::from(m.sum / count.max(1) as f64),
+                    normal: None,
+                    label: m.labels.iter().max_by_key(|l| l.1).map_or(0, |l| l.0),
+                    count,
+                    view: *view,
+                }
+            })
+            .collect();
+        let bucket_size = voxel_size * 5.0;
+        let mut buckets: KeyMap<Vec<u32>> = KeyMap::default();
+        for (i, v) in voxels.iter().enumerate() {
+            buckets
+                .entry(pack(cell_of(&v.centroid, bucket_size)))
+                .or_default()
+                .push(i as u32);
+        }
+        VoxelCloud {
+            voxel_size,
+            voxels,
+            index,
+            moments,
+            bucket_size,
+            buckets,
+            origins: origins.to_vec(),
+        }
+    }
+
+    /// Estimates normals (local PCA over the 3×3×3 neighbourhood) for the
+    /// voxels `wanted` selects; a neighbourhood of fewer than 3 voxels'
+    /// worth of points, or a degenerate one, leaves the normal `None`.
+    pub fn estimate_normals(&mut self, wanted: impl Fn(&Voxel) -> bool) {
+        for i in 0..self.voxels.len() {
+            if !wanted(&self.voxels[i]) {
+                continue;
+            }
+            self.voxels[i].normal = None;
+            self.voxels[i].normal = self.normal_at(i);
+        }
+    }
+
+    /// The normal of voxel `i`: the stored one, or a fresh local PCA.
+    pub fn normal_at(&self, i: usize) -> Option<Unit<Vector3<f64>>> {
+        let voxel = self.voxels.get(i)?;
+        if voxel.normal.is_some() {
+            return voxel.normal;
+        }
+        let c = cell_of(&voxel.centroid, self.voxel_size);
+        let mut sum = Vector3::zeros();
+        let mut outer = [0.0; 6];
+        let mut count = 0u32;
+        let mut cells = 0;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let key = pack([c[0] + dx, c[1] + dy, c[2] + dz]);
+                    if let Some(&j) = self.index.get(&key) {
+                        let m = &self.moments[j as usize];
+                        sum += m.sum;
+                        for k in 0..6 {
+                            outer[k] += m.outer[k];
+                        }
+                        count += self.voxels[j as usize].count;
+                        cells += 1;
+                    }
+                }
+            }
+        }
+        if cells < 3 || count < 3 {
+            return None;
+        }
+        let n = count as f64;
+        let mean = sum / n;
+        let cov = Matrix3::new(
+            outer[0] / n - mean.x * mean.x,
+            outer[1] / n - mean.x * mean.y,
+            outer[2] / n - mean.x * mean.z,
+            outer[1] / n - mean.x * mean.y,
+            outer[3] / n - mean.y * mean.y,
+            outer[4] / n - mean.y * mean.z,
+            outer[2] / n - mean.x * mean.z,
+            outer[4] / n - mean.y * mean.z,
+            outer[5] / n - mean.z * mean.z,
+        );
+        let eig = SymmetricEigen::new(cov);
+        let (min_i, _) = eig
+            .eigenvalues
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(b.1))?;
+        let mut normal = eig.eigenvectors.column(min_i).into_owned();
+        if !normal.iter().all(|v| v.is_finite()) || normal.norm() < 0.5 {
+            return None;
+        }
+        if let Some(origin) = self.origins.get(voxel.view as usize) {
+            if normal.dot(&(origin - voxel.centroid)) < 0.0 {
+                normal = -normal;
+            }
+        }
+        Some(Unit::new_normalize(normal))
+    }
+
+    /// Calls `visit` with every voxel index whose centroid lies in the
+    /// axis-aligned box [min, max].
+    pub fn for_each_in_aabb(
+        &self,
+        min: &Point3<f64>,
+        max: &Point3<f64>,
+        mut visit: impl FnMut(u32, &Voxel),
+    ) {
+        let lo = cell_of(min, self.bucket_size);
+        let hi = cell_of(max, self.bucket_size);
+        for x in lo[0]..=hi[0] {
+            for y in lo[1]..=hi[1] {
+                for z in lo[2]..=hi[2] {
+                    let Some(bucket) = self.buckets.get(&pack([x, y, z])) else {
+                        continue;
+                    };
+                    for &i in bucket {
+                        let v = &self.voxels[i as usize];
+                        let p = &v.centroid;
+                        if p.x >= min.x
+                            && p.y >= min.y
+                            && p.z >= min.z
+                            && p.x <= max.x
+                            && p.y <= max.y
+                            && p.z <= max.z
+                        {
+                            visit(i, v);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Indices of voxels within `radius` of `center`, appended to `out`.
+    pub fn within_radius(&self, center: &Point3<f64>, radius: f64, out: &mut Vec<u32>) {
+        let r = Vector3::repeat(radius);
+        let r2 = radius * radius;
+        self.for_each_in_aabb(&(center - r), &(center + r), |i, v| {
+            if (v.centroid - center).norm_squared() <= r2 {
+                out.push(i);
+            }
+        });
+    }
+}
+
+fn add_label(labels: &mut [(u16, u32); 3], label: u16) {
+    if let Some(slot) = labels.iter_mut().find(|l| l.0 == label && l.1 > 0) {
+        slot.1 += 1;
+    } else if let Some(slot) = labels.iter_mut().find(|l| l.1 == 0) {
+        *slot = (label, 1);
+    } else if let Some(slot) = labels.iter_mut().min_by_key(|l| l.1) {
+        // A fourth label in one voxel: replace the rarest (voxels are mm-sized).
+        *slot = (label, 1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plane_normals_face_the_camera() {
+        let mut points = Vec::new();
+        for i in 0..40 {
+            for j in 0..40 {
+                points.push(CloudPoint {
+                    position: Point3::new(i as f64 * 0.002, j as f64 * 0.002, 0.1),
+                    normal: None,
+                    label: 7,
+                    view: 0,
+                });
+            }
+        }
+        let mut cloud = VoxelCloud::build(&points, &[Point3::new(0.0, 0.0, 1.0)], 0.004);
+        cloud.estimate_normals(|v| v.label == 7);
+        let mut seen = 0;
+        for v in &cloud.voxels {
+            let n = v.normal.expect("interior plane voxels get normals");
+            assert!(n.z > 0.99, "{n:?}");
+            assert_eq!(v.label, 7);
+            seen += 1;
+        }
+        assert_eq!(seen, 400);
+        let mut near = Vec::new();
+        cloud.within_radius(&Point3::new(0.04, 0.04, 0.1), 0.01, &mut near);
+        assert!(!near.is_empty() && near.len() < 40);
+    }
+}

@@ -1,0 +1,338 @@
+//! The task-oriented filter: part mask (paper), then reachability and
+//! collision (beyond the paper), then the best score.
+//!
+//! 1. **Mask.** Keep candidates whose grasp point projects inside the
+//!    grasping part's mask in at least one view. If fewer than
+//!    `min_in_mask` (5) survive, dilate every mask once (5×5) and rerun on
+//!    all candidates. Without an observation there is no mask; the part model
+//!    stands in: keep grasp points within `part_radius` of the part (its
+//!    segment for a vector, its center for a surface).
+//! 2. **Reach.** Pre-grasp, grasp and lift poses must all pass the
+//!    [`Reachability`] check.
+//! 3. **Collision.** The open hand at the pre-grasp and grasp poses must
+//!    not penetrate the cloud (when there is one) or the table, and the
+//!    opening must fit the hand.
+//! 4. The highest score wins (ties: the earlier candidate).
+//!
+//! Every drop is recorded with its reason.
+
+use super::candidate::GraspCandidate;
+use super::cloud::VoxelCloud;
+use super::hand::{HandPart, PandaHand};
+use super::mask::PartMask;
+use super::reach::Reachability;
+use super::sampler::SamplerStats;
+use super::stage::{stage_poses, GraspConfig};
+use crate::scene::model::{PartGeometry, Plane};
+use nalgebra::Point3;
+use serde::Serialize;
+
+/// Which stage pose a drop refers to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StagePose {
+    PreGrasp,
+    Grasp,
+    Lift,
+}
+
+impl std::fmt::Display for StagePose {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            StagePose::PreGrasp => "pre-grasp",
+            StagePose::Grasp => "grasp",
+            StagePose::Lift => "lift",
+        })
+    }
+}
+
+/// Why a candidate was dropped.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "reason")]
+pub enum DropReason {
+    /// The grasp point is outside the part mask in every view (after dilation if any).
+    OutsideMask,
+    /// Without an observation: the grasp point is too far from the part model.
+    AwayFromPart {
+        distance: f64,
+    },
+    Unreachable {
+        pose: StagePose,
+        why: String,
+    },
+    /// The open hand penetrates the cloud.
+    HitsCloud {
+        pose: StagePose,
+        hand: HandPart,
+    },
+    /// The open hand reaches below the table surface (by `depth` metres).
+    HitsTable {
+        pose: StagePose,
+        depth: f64,
+    },
+    /// The opening exceeds the hand's maximum.
+    TooWide {
+        width: f64,
+    },
+}
+
+impl std::fmt::Display for DropReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DropReason::OutsideMask => write!(f, "grasp point outside the part mask"),
+            DropReason::AwayFromPart { distance } => {
+                write!(f, "grasp point {:.1} cm from the part", distance * 100.0)
+            }
+            DropReason::Unreachable { pose, why } => write!(f, "{pose} unreachable: {why}"),
+            DropReason::HitsCloud { pose, hand } => {
+                write!(f, "{pose}: {hand:?} collides with the point cloud")
+            }
+            DropReason::HitsTable { pose, depth } => {
+                write!(f, "{pose}: hand {:.1} mm below the table", depth * 1000.0)
+            }
+            DropReason::TooWide { width } => write!(
+                f,
+                "needs {:.1} mm opening, the hand opens 80 mm",
+                width * 1000.0
+            ),
+        }
+    }
+}
+
+/// One dropped candidate.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Drop {
+    pub index: usize,
+    pub reason: DropReason,
+}
+
+/// How the mask step was done.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MaskMethod {
+    /// Label-image masks of the part in `views` views.
+    LabelMask { views: usize, label: u16 },
+    /// No observation: distance to the part model.
+    PartModel,
+}
+
+/// Counts after each step, the choice, and every drop.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FilterReport {
+    pub candidates: usize,
+    pub mask_method: MaskMethod,
+    /// Survivors of the undilated mask.
+    pub in_mask: usize,
+    /// Survivors after the one dilation, if the mask was dilated.
+    pub in_dilated_mask: Option<usize>,
+    pub reachable: usize,
+    pub collision_free: usize,
+    /// Index of the chosen candidate.
+    pub chosen: Option<usize>,
+    pub drops: Vec<Drop>,
+    /// The sampler's own counts, when it produced the candidates.
+    pub sampler: Option<SamplerStats>,
+}
+
+impl FilterReport {
+    /// Candidates that survived the mask step (dilated if it was).
+    pub fn after_mask(&self) -> usize {
+        self.in_dilated_mask.unwrap_or(self.in_mask)
+    }
+
+    /// The first drop reason of a kind, for error messages.
+    pub fn first_drop(&self, pick: impl Fn(&DropReason) -> bool) -> Option<&Drop> {
+        self.drops.iter().find(|d| pick(&d.reason))
+    }
+}
+
+/// What the mask step looks at.
+pub enum PartRegion<'a> {
+    Masks(&'a [PartMask], u16),
+    Model(&'a PartGeometry),
+}
+
+/// What the collision step checks against.
+pub struct Obstacles<'a> {
+    pub cloud: Option<&'a VoxelCloud>,
+    pub table: &'a Plane,
+    pub hand: &'a PandaHand,
+}
+
+/// Runs the filter on `candidates`.
+pub fn filter_candidates(
+    candidates: &[GraspCandidate],
+    region: &PartRegion,
+    reach: &dyn Reachability,
+    obstacles: &Obstacles,
+    config: &GraspConfig,
+) -> FilterReport {
+    let mut drops = Vec::new();
+    let (mask_method, in_mask, in_dilated, mut alive) =
+        mask_step(candidates, region, config, &mut drops);
+
+    alive.retain(|&i| {
+        let poses = stage_poses(&candidates[i].tcp, config);
+        for (pose, tcp) in [
+            (StagePose::PreGrasp, poses.pre_grasp),
+            (StagePose::Grasp, poses.grasp),
+            (StagePose::Lift, poses.lift),
+        ] {
+            if let Err(why) = reach.check(&tcp) {
+                drops.push(Drop {
+                    index: i,
+                    reason: DropReason::Unreachable { pose, why },
+                });
+                return false;
+            }
+        }
+        true
+    });
+    let reachable = alive.len();
+
+    alive.retain(|&i| match collision(&candidates[i], obstacles, config) {
+        Some(reason) => {
+            drops.push(Drop { index: i, reason });
+            false
+        }
+        None => true,
+    });
+    let collision_free = alive.len();
+
+    let chosen = alive
+        .iter()
+        .copied()
+        .fold(None, |best: Option<usize>, i| match best {
+            Some(b) if candidates[b].score >= candidates[i].score => Some(b),
+            _ => Some(i),
+        });
+    drops.sort_by_key(|d| d.index);
+    FilterReport {
+        candidates: candidates.len(),
+        mask_method,
+        in_mask,
+        in_dilated_mask: in_dilated,
+        reachable,
+        collision_free,
+        chosen,
+        drops,
+        sampler: None,
+    }
+}
+
+/// Step 1; returns (method, survivors, dilated survivors, surviving indices).
+fn mask_step(
+    candidates: &[GraspCandidate],
+    region: &PartRegion,
+    config: &GraspConfig,
+    drops: &mut Vec<Drop>,
+) -> (MaskMethod, usize, Option<usize>, Vec<usize>) {
+    match region {
+        PartRegion::Masks(masks, label) => {
+            let method = MaskMethod::LabelMask {
+                views: masks.len(),
+                label: *label,
+            };
+            let inside = |masks: &[PartMask], p: &Point3<f64>| masks.iter().any(|m| m.contains(p));
+            let mut alive: Vec<usize> = (0..candidates.len())
+                .filter(|&i| inside(masks, &candidates[i].point))
+                .collect();
+            let first = alive.len();
+            let mut dilated_count = None;
+            if first < config.min_in_mask {
+                let dilated: Vec<PartMask> = masks
+                    .iter()
+                    .map(|m| m.dilated(config.dilation_kernel))
+                    .collect();
+                alive = (0..candidates.len())
+                    .filter(|&i| inside(&dilated, &candidates[i].point))
+                    .collect();
+                dilated_count = Some(alive.len());
+            }
+            let mut keep = vec![false; candidates.len()];
+            for &i in &alive {
+                keep[i] = true;
+            }
+            for (i, k) in keep.iter().enumerate() {
+                if !k {
+                    drops.push(Drop {
+                        index: i,
+                        reason: DropReason::OutsideMask,
+                    });
+                }
+            }
+            (method, first, dilated_count, alive)
+        }
+        PartRegion::Model(geometry) => {
+            let mut alive = Vec::new();
+            for (i, c) in candidates.iter().enumerate() {
+                let distance = distance_to_part(geometry, &c.point);
+                if distance <= config.part_radius {
+                    alive.push(i);
+                } else {
+                    drops.push(Drop {
+                        index: i,
+                        reason: DropReason::AwayFromPart { distance },
+                    });
+                }
+            }
+            (MaskMethod::PartModel, alive.len(), None, alive)
+        }
+    }
+}
+
+/// Distance from `p` to a vector part's segment or a surface part's center.
+pub fn distance_to_part(geometry: &PartGeometry, p: &Point3<f64>) -> f64 {
+    match geometry {
+        PartGeometry::Vector { tail, head } => {
+            let d = head - tail;
+            let t = if d.norm_squared() > 0.0 {
+                ((p - tail).dot(&d) / d.norm_squared()).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            (p - (tail + d * t)).norm()
+        }
+        PartGeometry::Surface { center, .. } => (p - center).norm(),
+    }
+}
+
+/// Step 3 for one candidate: None if collision-free.
+fn collision(
+    candidate: &GraspCandidate,
+    obstacles: &Obstacles,
+    config: &GraspConfig,
+) -> Option<DropReason> {
+    let hand = obstacles.hand;
+    if candidate.width > hand.max_opening + 1e-9 {
+        return Some(DropReason::TooWide {
+            width: candidate.width,
+        });
+    }
+    let poses = stage_poses(&candidate.tcp, config);
+    for (pose, tcp) in [
+        (StagePose::PreGrasp, poses.pre_grasp),
+        (StagePose::Grasp, poses.grasp),
+    ] {
+        let height = hand.height_above(obstacles.table, &tcp, candidate.width);
+        if height < -config.sampler.collision_tolerance {
+            return Some(DropReason::HitsTable {
+                pose,
+                depth: -height,
+            });
+        }
+        if let Some(cloud) = obstacles.cloud {
+            let check = hand.check_cloud(
+                cloud,
+                &tcp,
+                candidate.width,
+                config.sampler.collision_tolerance,
+                0.0,
+            );
+            if let Some((part, _)) = check.collision {
+                return Some(DropReason::HitsCloud { pose, hand: part });
+            }
+        }
+    }
+    None
+}

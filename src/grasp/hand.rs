@@ -1,0 +1,243 @@
+//! The Panda hand as three boxes in the TCP frame, and its collision checks.
+//!
+//! All the hand's dimensions live here, in [`PandaHand::default`]. They come
+//! from REFERENCE §2 (TCP 0.1034 m beyond the hand frame, finger base at hand
+//! z = 0.0584, 0–0.04 m per finger) and the bounding boxes of the
+//! franka_description hand and finger meshes (rounded up). In the TCP frame
+//! (z = approach, y = closing) the palm spans z ∈ [−0.1034, −0.045] and each
+//! finger z ∈ [−0.045, +0.0084]: fingertips end 8.4 mm beyond the TCP.
+//! The wrist and arm are the motion planner's business, not checked here.
+
+use super::cloud::VoxelCloud;
+use crate::scene::model::Plane;
+use nalgebra::{Isometry3, Point3, Vector3};
+use serde::Serialize;
+
+/// An axis-aligned box in the TCP frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocalBox {
+    pub min: Vector3<f64>,
+    pub max: Vector3<f64>,
+}
+
+impl LocalBox {
+    /// Signed distance from a TCP-frame point (negative inside).
+    pub fn signed_distance(&self, p: &Vector3<f64>) -> f64 {
+        let center = (self.min + self.max) * 0.5;
+        let half = (self.max - self.min) * 0.5;
+        let q = (p - center).abs() - half;
+        let outside = q.map(|v| v.max(0.0)).norm();
+        outside + q.max().min(0.0)
+    }
+
+    /// The 8 corners.
+    pub fn corners(&self) -> [Vector3<f64>; 8] {
+        let (a, b) = (self.min, self.max);
+        [
+            Vector3::new(a.x, a.y, a.z),
+            Vector3::new(b.x, a.y, a.z),
+            Vector3::new(a.x, b.y, a.z),
+            Vector3::new(b.x, b.y, a.z),
+            Vector3::new(a.x, a.y, b.z),
+            Vector3::new(b.x, a.y, b.z),
+            Vector3::new(a.x, b.y, b.z),
+            Vector3::new(b.x, b.y, b.z),
+        ]
+    }
+}
+
+/// Which box of the hand hit something.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HandPart {
+    Palm,
+    LeftFinger,
+    RightFinger,
+}
+
+/// The Panda hand's geometry, metres, TCP frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PandaHand {
+    /// Largest opening between the finger pads (2 × 0.04 m).
+    pub max_opening: f64,
+    /// Half the finger's extent along TCP x (pad width 21 mm).
+    pub finger_half_width: f64,
+    /// Finger extent along the closing axis, beyond the pad.
+    pub finger_thickness: f64,
+    /// TCP-frame z of the finger base (the palm face).
+    pub finger_base_z: f64,
+    /// TCP-frame z of the fingertips.
+    pub fingertip_z: f64,
+    /// Palm half extents along TCP x and y.
+    pub palm_half_x: f64,
+    pub palm_half_y: f64,
+    /// TCP-frame z of the hand frame origin (the palm's back).
+    pub palm_back_z: f64,
+}
+
+impl Default for PandaHand {
+    fn default() -> Self {
+        PandaHand {
+            max_opening: 0.08,
+            finger_half_width: 0.0105,
+            finger_thickness: 0.012,
+            finger_base_z: 0.0584 - 0.1034,
+            fingertip_z: 0.0084,
+            palm_half_x: 0.031,
+            palm_half_y: 0.102,
+            palm_back_z: -0.1034,
+        }
+    }
+}
+
+/// Result of checking the hand against the cloud.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HandCheck {
+    /// The first box found penetrated, with the voxel index inside it.
+    pub collision: Option<(HandPart, u32)>,
+    /// Smallest distance from any box to a cloud voxel outside it, metres,
+    /// capped at the query margin.
+    pub clearance: f64,
+}
+
+impl PandaHand {
+    /// Palm box.
+    pub fn palm(&self) -> LocalBox {
+        LocalBox {
+            min: Vector3::new(-self.palm_half_x, -self.palm_half_y, self.palm_back_z),
+            max: Vector3::new(self.palm_half_x, self.palm_half_y, self.finger_base_z),
+        }
+    }
+
+    /// The two finger boxes at `opening` metres between the pads.
+    pub fn fingers(&self, opening: f64) -> [LocalBox; 2] {
+        let h = opening * 0.5;
+        let (x, t) = (self.finger_half_width, self.finger_thickness);
+        [
+            LocalBox {
+                min: Vector3::new(-x, -h - t, self.finger_base_z),
+                max: Vector3::new(x, -h, self.fingertip_z),
+            },
+            LocalBox {
+                min: Vector3::new(-x, h, self.finger_base_z),
+                max: Vector3::new(x, h + t, self.fingertip_z),
+            },
+        ]
+    }
+
+    /// The region between the pads at `opening`: what the fingers close on.
+    pub fn closing_region(&self, opening: f64) -> LocalBox {
+        LocalBox {
+            min: Vector3::new(-self.finger_half_width, -opening * 0.5, self.finger_base_z),
+            max: Vector3::new(self.finger_half_width, opening * 0.5, self.fingertip_z),
+        }
+    }
+
+    /// Palm, left and right finger boxes at `opening`.
+    pub fn boxes(&self, opening: f64) -> [(HandPart, LocalBox); 3] {
+        let [l, r] = self.fingers(opening);
+        [
+            (HandPart::Palm, self.palm()),
+            (HandPart::LeftFinger, l),
+            (HandPart::RightFinger, r),
+        ]
+    }
+
+    /// Checks the open hand at `tcp` against the cloud. A voxel centroid more
+    /// than `tolerance` inside a box is a collision (the tolerance absorbs
+    /// depth noise and voxel quantisation); `margin` bounds the clearance.
+    pub fn check_cloud(
+        &self,
+        cloud: &VoxelCloud,
+        tcp: &Isometry3<f64>,
+        opening: f64,
+        tolerance: f64,
+        margin: f64,
+    ) -> HandCheck {
+        let boxes = self.boxes(opening);
+        let (min, max) = world_aabb(tcp, boxes.iter().map(|b| &b.1), margin);
+        let mut result = HandCheck {
+            collision: None,
+            clearance: margin,
+        };
+        let inverse = tcp.inverse();
+        cloud.for_each_in_aabb(&min, &max, |i, v| {
+            if result.collision.is_some() {
+                return;
+            }
+            let local = (inverse * v.centroid).coords;
+            for (part, b) in &boxes {
+                let d = b.signed_distance(&local);
+                if d < -tolerance {
+                    result.collision = Some((*part, i));
+                    return;
+                }
+                result.clearance = result.clearance.min(d.max(0.0));
+            }
+        });
+        result
+    }
+
+    /// The lowest point of the open hand above `table`, metres (negative = below).
+    pub fn height_above(&self, table: &Plane, tcp: &Isometry3<f64>, opening: f64) -> f64 {
+        self.boxes(opening)
+            .iter()
+            .flat_map(|(_, b)| b.corners())
+            .map(|c| (tcp * Point3::from(c) - table.point).dot(&table.normal))
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// Base-frame AABB of boxes placed at `tcp`, inflated by `margin`.
+pub fn world_aabb<'a>(
+    tcp: &Isometry3<f64>,
+    boxes: impl Iterator<Item = &'a LocalBox>,
+    margin: f64,
+) -> (Point3<f64>, Point3<f64>) {
+    let mut min = Point3::from(Vector3::repeat(f64::INFINITY));
+    let mut max = Point3::from(Vector3::repeat(f64::NEG_INFINITY));
+    for b in boxes {
+        for c in b.corners() {
+            let w = tcp * Point3::from(c);
+            min = min.inf(&w);
+            max = max.sup(&w);
+        }
+    }
+    let m = Vector3::repeat(margin);
+    (min - m, max + m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::observation::CloudPoint;
+
+    #[test]
+    fn signed_distance_inside_and_outside() {
+        let b = LocalBox {
+            min: Vector3::new(-1.0, -1.0, -1.0),
+            max: Vector3::new(1.0, 1.0, 1.0),
+        };
+        assert!((b.signed_distance(&Vector3::zeros()) + 1.0).abs() < 1e-12);
+        assert!((b.signed_distance(&Vector3::new(3.0, 0.0, 0.0)) - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_point_between_the_pads_is_not_a_collision_but_one_in_a_finger_is() {
+        let hand = PandaHand::default();
+        let point = |y: f64| CloudPoint {
+            position: Point3::new(0.0, y, 0.0),
+            normal: None,
+            label: 1,
+            view: 0,
+        };
+        let tcp = Isometry3::identity();
+        let between = VoxelCloud::build(&[point(0.0)], &[], 0.004);
+        let check = hand.check_cloud(&between, &tcp, 0.04, 0.001, 0.01);
+        assert_eq!(check.collision, None);
+        assert!((check.clearance - 0.01).abs() < 1e-12);
+        let in_finger = VoxelCloud::build(&[point(0.026)], &[], 0.004);
+        let hit = hand.check_cloud(&in_finger, &tcp, 0.04, 0.001, 0.01);
+        assert_eq!(hit.collision.map(|c| c.0), Some(HandPart::RightFinger));
+    }
+}

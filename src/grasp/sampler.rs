@@ -1,0 +1,347 @@
+//! copac's built-in antipodal grasp sampler over the fused cloud.
+//!
+//! For each seed voxel on the object (drawn with a seeded RNG, so the result
+//! is deterministic per seed):
+//! 1. approach directions: the inward normal −n, plus samples tilted up to
+//!    `max_tilt` around it;
+//! 2. for each approach, `rolls` closing directions over a half turn, and
+//!    for each, `depths` (how far the TCP goes beyond the seed);
+//! 3. the points between the open pads give the contact extents along the
+//!    closing axis; the hand is centred on them, opened to the object width
+//!    plus `finger_clearance` each side (≤ the 8 cm opening);
+//! 4. the contacts are the points within `contact_band` of the extremes;
+//!    the pair is antipodal if the contact line lies inside both friction
+//!    cones (half-angle atan μ) around the inward contact normals;
+//! 5. the finger and palm boxes must be free of cloud points.
+//!
+//! Score (in [0, 1]) = 0.5 · antipodality (1 − worst cone angle / cone)
+//! + 0.25 · clearance (hand-to-cloud gap / margin)
+//! + 0.25 · stability (½ closeness of the grasp point to the object's
+//! centroid, ½ how much the approach points down, so the lift does not
+//! fight gravity on the fingers).
+
+use super::candidate::{GraspCandidate, GraspSource};
+use super::cloud::{Voxel, VoxelCloud};
+use super::hand::PandaHand;
+use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use serde::Serialize;
+
+/// Sampler parameters. SI units, angles in radians.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SamplerConfig {
+    /// Seed voxels drawn on the object.
+    pub seeds: usize,
+    /// Approach directions per seed (the first is −normal).
+    pub approaches_per_seed: usize,
+    /// Largest tilt of a sampled approach away from −normal.
+    pub max_tilt: f64,
+    /// Closing directions per approach, spread over 180°.
+    pub rolls: usize,
+    /// TCP distances beyond the seed point along the approach, metres.
+    pub depths: Vec<f64>,
+    /// Coulomb friction coefficient of the finger pads.
+    pub friction: f64,
+    /// Points within this of an extreme form a contact, metres.
+    pub contact_band: f64,
+    /// Opening added each side of the object before closing, metres.
+    pub finger_clearance: f64,
+    /// Penetration below this is noise, not a collision, metres.
+    pub collision_tolerance: f64,
+    /// Clearance beyond this scores full marks, metres.
+    pub clearance_margin: f64,
+    /// RNG seed.
+    pub seed: u64,
+}
+
+impl Default for SamplerConfig {
+    fn default() -> Self {
+        SamplerConfig {
+            seeds: 96,
+            approaches_per_seed: 3,
+            max_tilt: 25f64.to_radians(),
+            rolls: 6,
+            depths: vec![0.0, 0.012, 0.024],
+            friction: 0.5,
+            contact_band: 0.004,
+            finger_clearance: 0.005,
+            collision_tolerance: 0.002,
+            clearance_margin: 0.01,
+            seed: 1,
+        }
+    }
+}
+
+/// How many poses the sampler looked at, and why it dropped them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct SamplerStats {
+    pub seeds: usize,
+    pub poses: usize,
+    pub empty: usize,
+    pub too_wide: usize,
+    pub not_antipodal: usize,
+    pub colliding: usize,
+    pub accepted: usize,
+}
+
+/// SplitMix64: small, fast, and stable across platforms and versions.
+pub struct SplitMix64(u64);
+
+impl SplitMix64 {
+    pub fn new(seed: u64) -> Self {
+        SplitMix64(seed)
+    }
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// A unit vector perpendicular to `a` (unit), and a second completing the basis.
+fn basis(a: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    let helper = if a.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let e1 = a.cross(&helper).normalize();
+    (e1, a.cross(&e1))
+}
+
+/// A neighbour in the approach-aligned frame of one seed: (u, v) across the
+/// approach, h along it, relative to the seed.
+#[derive(Clone, Copy)]
+struct Local {
+    u: f64,
+    v: f64,
+    h: f64,
+    index: u32,
+}
+
+/// Samples antipodal grasps on the voxels `on_object` accepts.
+pub fn sample_grasps(
+    cloud: &VoxelCloud,
+    on_object: &dyn Fn(&Voxel) -> bool,
+    hand: &PandaHand,
+    config: &SamplerConfig,
+) -> (Vec<GraspCandidate>, SamplerStats) {
+    let mut stats = SamplerStats::default();
+    let object: Vec<u32> = (0..cloud.voxels.len() as u32)
+        .filter(|&i| on_object(&cloud.voxels[i as usize]))
+        .collect();
+    if object.is_empty() {
+        return (Vec::new(), stats);
+    }
+    let centroid = Point3::from(
+        object
+            .iter()
+            .map(|&i| cloud.voxels[i as usize].centroid.coords)
+            .sum::<Vector3<f64>>()
+            / object.len() as f64,
+    );
+    let radius = object
+        .iter()
+        .map(|&i| (cloud.voxels[i as usize].centroid - centroid).norm())
+        .fold(0.01, f64::max);
+
+    let mut rng = SplitMix64::new(config.seed);
+    let half_open = hand.max_opening * 0.5;
+    let reach_y = half_open + config.finger_clearance + hand.finger_thickness;
+    let max_depth = config.depths.iter().cloned().fold(0.0, f64::max);
+    let radius_query = (reach_y.powi(2) + hand.finger_half_width.powi(2)).sqrt()
+        + (hand.fingertip_z - hand.finger_base_z)
+        + max_depth;
+    let lateral2 = reach_y.powi(2) + hand.finger_half_width.powi(2);
+    let cone = config.friction.atan();
+
+    let mut out = Vec::new();
+    let mut neighbours: Vec<u32> = Vec::new();
+    let mut slab: Vec<Local> = Vec::new();
+    let mut between: Vec<(f64, f64, f64, u32)> = Vec::new();
+
+    for _ in 0..config.seeds {
+        let seed_index = object[(rng.next_u64() % object.len() as u64) as usize];
+        stats.seeds += 1;
+        let Some(normal) = cloud.normal_at(seed_index as usize) else {
+            continue;
+        };
+        let seed = cloud.voxels[seed_index as usize].centroid;
+        neighbours.clear();
+        cloud.within_radius(&seed, radius_query, &mut neighbours);
+
+        for k in 0..config.approaches_per_seed.max(1) {
+            let approach = if k == 0 {
+                -normal.into_inner()
+            } else {
+                let (e1, e2) = basis(&normal);
+                let tilt = config.max_tilt * rng.unit().sqrt();
+                let turn = rng.unit() * std::f64::consts::TAU;
+                let side = e1 * turn.cos() + e2 * turn.sin();
+                -(normal.into_inner() * tilt.cos() + side * tilt.sin())
+            };
+            let (e1, e2) = basis(&approach);
+            slab.clear();
+            for &i in &neighbours {
+                let d = cloud.voxels[i as usize].centroid - seed;
+                let (u, v, h) = (d.dot(&e1), d.dot(&e2), d.dot(&approach));
+                if u * u + v * v <= lateral2
+                    && h >= hand.finger_base_z
+                    && h <= max_depth + hand.fingertip_z
+                {
+                    slab.push(Local { u, v, h, index: i });
+                }
+            }
+            let roll_jitter = rng.unit();
+            for r in 0..config.rolls.max(1) {
+                let phi =
+                    (r as f64 + roll_jitter) * std::f64::consts::PI / config.rolls.max(1) as f64;
+                let (cos, sin) = (phi.cos(), phi.sin());
+                for &depth in &config.depths {
+                    stats.poses += 1;
+                    between.clear();
+                    for p in &slab {
+                        let z = p.h - depth;
+                        let x = p.u * sin - p.v * cos;
+                        if x.abs() <= hand.finger_half_width
+                            && z >= hand.finger_base_z
+                            && z <= hand.fingertip_z
+                        {
+                            between.push((x, p.u * cos + p.v * sin, z, p.index));
+                        }
+                    }
+                    let (mut y_min, mut y_max) = (f64::INFINITY, f64::NEG_INFINITY);
+                    for b in between.iter().filter(|b| b.1.abs() <= half_open) {
+                        y_min = y_min.min(b.1);
+                        y_max = y_max.max(b.1);
+                    }
+                    if y_min > y_max {
+                        stats.empty += 1;
+                        continue;
+                    }
+                    let opening = y_max - y_min + 2.0 * config.finger_clearance;
+                    if opening > hand.max_opening {
+                        stats.too_wide += 1;
+                        continue;
+                    }
+                    let fingers_hit = between.iter().any(|b| {
+                        let outside_left = b.1
+                            < y_min - config.finger_clearance + config.collision_tolerance
+                            && b.1 > y_min - config.finger_clearance - hand.finger_thickness;
+                        let outside_right = b.1
+                            > y_max + config.finger_clearance - config.collision_tolerance
+                            && b.1 < y_max + config.finger_clearance + hand.finger_thickness;
+                        outside_left || outside_right
+                    });
+                    if fingers_hit {
+                        stats.colliding += 1;
+                        continue;
+                    }
+                    let closing = e1 * cos + e2 * sin;
+                    let Some((contacts, worst_angle)) =
+                        contact_pair(cloud, &between, y_min, y_max, &closing, config)
+                    else {
+                        stats.not_antipodal += 1;
+                        continue;
+                    };
+                    if worst_angle > cone {
+                        stats.not_antipodal += 1;
+                        continue;
+                    }
+                    let y_center = 0.5 * (y_min + y_max);
+                    let origin = seed + approach * depth + closing * y_center;
+                    let x_axis = closing.cross(&approach);
+                    let rotation =
+                        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+                            Matrix3::from_columns(&[x_axis, closing, approach]),
+                        ));
+                    let tcp = Isometry3::from_parts(Translation3::from(origin.coords), rotation);
+                    let check = hand.check_cloud(
+                        cloud,
+                        &tcp,
+                        opening,
+                        config.collision_tolerance,
+                        config.clearance_margin,
+                    );
+                    if check.collision.is_some() {
+                        stats.colliding += 1;
+                        continue;
+                    }
+                    let point = nalgebra::center(&contacts[0], &contacts[1]);
+                    let antipodal = 1.0 - worst_angle / cone;
+                    let clearance = check.clearance / config.clearance_margin;
+                    let centred = 1.0 - ((point - centroid).norm() / radius).min(1.0);
+                    let downward = (-approach.z).max(0.0);
+                    let stability = 0.5 * centred + 0.5 * downward;
+                    stats.accepted += 1;
+                    out.push(GraspCandidate {
+                        tcp,
+                        point,
+                        score: 0.5 * antipodal + 0.25 * clearance + 0.25 * stability,
+                        width: opening,
+                        height: 2.0 * hand.finger_half_width,
+                        depth: (origin - point).dot(&approach),
+                        contacts: Some(contacts),
+                        source: GraspSource::Sampler,
+                    });
+                }
+            }
+        }
+    }
+    (out, stats)
+}
+
+/// The two contacts (base frame) and the worse of their friction-cone
+/// angles, from the points between the pads (`between`: x, y, z, voxel).
+fn contact_pair(
+    cloud: &VoxelCloud,
+    between: &[(f64, f64, f64, u32)],
+    y_min: f64,
+    y_max: f64,
+    closing: &Vector3<f64>,
+    config: &SamplerConfig,
+) -> Option<([Point3<f64>; 2], f64)> {
+    let side = |left: bool| -> Option<(Point3<f64>, Vector3<f64>)> {
+        let mut position = Vector3::zeros();
+        let mut normal = Vector3::zeros();
+        let mut count = 0usize;
+        for b in between {
+            // Only points between the pads (within [y_min, y_max]) touch them.
+            let in_band = if left {
+                b.1 >= y_min && b.1 <= y_min + config.contact_band
+            } else {
+                b.1 <= y_max && b.1 >= y_max - config.contact_band
+            };
+            if !in_band {
+                continue;
+            }
+            let voxel = &cloud.voxels[b.3 as usize];
+            position += voxel.centroid.coords;
+            count += 1;
+            if let Some(n) = cloud.normal_at(b.3 as usize) {
+                normal += n.into_inner();
+            }
+        }
+        if count == 0 || normal.norm() < 1e-6 {
+            return None;
+        }
+        Some((Point3::from(position / count as f64), normal.normalize()))
+    };
+    let (left, left_normal) = side(true)?;
+    let (right, right_normal) = side(false)?;
+    let line = right - left;
+    let line = if line.norm() > 1e-4 {
+        line.normalize()
+    } else {
+        *closing
+    };
+    // The left finger pushes along +line, into the left face (inward = −n).
+    let angle_left = (-left_normal).dot(&line).clamp(-1.0, 1.0).acos();
+    let angle_right = (-right_normal).dot(&-line).clamp(-1.0, 1.0).acos();
+    Some(([left, right], angle_left.max(angle_right)))
+}

@@ -1,0 +1,321 @@
+//! The grasp stage: candidates → filter → the chosen grasp, its waypoints,
+//! and the post-lift scene the pose solver starts from (the paper's O1).
+//!
+//! Waypoints (all configurable in [`GraspConfig`]):
+//! 1. **PreGrasp**: the grasp TCP moved `pre_grasp_distance` (0.115 m, the
+//!    paper's 11.5 cm) back along the approach; free motion, gripper open.
+//! 2. **Grasp**: the grasp TCP; straight-line approach, gripper closed once there.
+//! 3. **Lift**: the grasp TCP moved `lift_height` (0.10 m) up the table
+//!    normal; straight line, holding the object.
+//!
+//! The post-lift scene has `held` = (object, part, lift TCP), the robot TCP
+//! at the lift pose with the gripper closed, and the grasped object's parts
+//! and collision geometry moved by the lift, so they move rigidly with the
+//! TCP from there.
+
+use super::candidate::GraspCandidate;
+use super::cloud::{fuse_views, view_origins, VoxelCloud};
+use super::fallback::part_model_grasps;
+use super::filter::{filter_candidates, FilterReport, Obstacles, PartRegion};
+use super::hand::PandaHand;
+use super::mask::part_masks;
+use super::reach::Reachability;
+use super::sampler::{sample_grasps, SamplerConfig};
+use super::GraspError;
+use crate::scene::model::{CollisionGeometry, GripperState, Held, Scene};
+use crate::scene::observation::Observation;
+use crate::solve::targets::{Motion, Origin, TargetSequence, Waypoint};
+use nalgebra::{Isometry3, Translation3};
+use serde::Serialize;
+
+/// Everything the grasp stage can be told. SI units.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GraspConfig {
+    /// Pre-grasp distance back along the approach, metres (paper: 0.115).
+    pub pre_grasp_distance: f64,
+    /// Lift along the table normal after closing, metres (paper: 0.10).
+    pub lift_height: f64,
+    /// Fewer mask survivors than this triggers the one dilation (paper: 5).
+    pub min_in_mask: usize,
+    /// Dilation kernel side, pixels (paper: 5).
+    pub dilation_kernel: usize,
+    /// Voxel edge of the fused cloud, metres.
+    pub voxel_size: f64,
+    /// Use every n-th pixel row and column when fusing depth.
+    pub pixel_stride: usize,
+    /// Without an observation: grasp points within this of the part model
+    /// pass the mask step, metres.
+    pub part_radius: f64,
+    /// Part-model rule: the open hand's height above the table, metres.
+    pub table_clearance: f64,
+    pub sampler: SamplerConfig,
+    pub hand: PandaHand,
+}
+
+impl Default for GraspConfig {
+    fn default() -> Self {
+        GraspConfig {
+            pre_grasp_distance: 0.115,
+            lift_height: 0.10,
+            min_in_mask: 5,
+            dilation_kernel: 5,
+            voxel_size: 0.004,
+            pixel_stride: 1,
+            part_radius: 0.03,
+            table_clearance: 0.005,
+            sampler: SamplerConfig::default(),
+            hand: PandaHand::default(),
+        }
+    }
+}
+
+/// The three TCP poses of a grasp.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StagePoses {
+    pub pre_grasp: Isometry3<f64>,
+    pub grasp: Isometry3<f64>,
+    pub lift: Isometry3<f64>,
+}
+
+/// Pre-grasp, grasp and lift for a grasp TCP. The lift is along base +z
+/// (the table normal in copac scenes).
+pub fn stage_poses(grasp: &Isometry3<f64>, config: &GraspConfig) -> StagePoses {
+    let approach = grasp.rotation * nalgebra::Vector3::z();
+    StagePoses {
+        pre_grasp: Translation3::from(-approach * config.pre_grasp_distance) * grasp,
+        grasp: *grasp,
+        lift: Translation3::new(0.0, 0.0, config.lift_height) * grasp,
+    }
+}
+
+/// The grasp stage's result.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GraspOutcome {
+    pub grasp: GraspCandidate,
+    pub report: FilterReport,
+    /// PreGrasp, Grasp, Lift.
+    pub targets: TargetSequence,
+    /// The scene after the lift (paper's O1).
+    pub scene: Scene,
+    /// The TCP right after the lift (= `scene.held.tcp`). The object-in-gripper
+    /// transform of any post-lift part geometry X is `lift_tcp⁻¹ · X`; a
+    /// solved TCP pose T·lift_tcp carries X to T·X.
+    pub lift_tcp: Isometry3<f64>,
+}
+
+/// Chooses and stages the grasp of `object.part`.
+///
+/// Candidates: `candidates` if given (imported), else the sampler over the
+/// observation's fused cloud, else (no observation) the part-model rule.
+/// Fails if the scene already holds something, the part is unknown, or no
+/// candidate survives the filter (the error says at which step, with counts).
+pub fn grasp_stage(
+    scene: &Scene,
+    observation: Option<&Observation>,
+    object: &str,
+    part: &str,
+    candidates: Option<Vec<super::candidate::GraspCandidate>>,
+    reach: &dyn Reachability,
+    config: &GraspConfig,
+) -> Result<GraspOutcome, GraspError> {
+    if let Some(held) = &scene.held {
+        return Err(GraspError::AlreadyHolding {
+            object: held.object.clone(),
+        });
+    }
+    let target_object = scene
+        .object(object)
+        .ok_or_else(|| GraspError::UnknownObject {
+            object: object.to_string(),
+            known: scene.objects.iter().map(|o| o.name.clone()).collect(),
+        })?;
+    let target_part = target_object
+        .part(part)
+        .ok_or_else(|| GraspError::UnknownPart {
+            object: object.to_string(),
+            part: part.to_string(),
+            known: target_object.parts.iter().map(|p| p.name.clone()).collect(),
+        })?;
+
+    let cloud = observation.map(|obs| {
+        VoxelCloud::build(
+            &fuse_views(obs, config.pixel_stride),
+            &view_origins(obs),
+            config.voxel_size,
+        )
+    });
+    let label = match observation {
+        Some(obs) => Some(
+            obs.labels
+                .id_of(object, part)
+                .ok_or_else(|| GraspError::NoLabel {
+                    object: object.to_string(),
+                    part: part.to_string(),
+                })?,
+        ),
+        None => None,
+    };
+
+    let mut sampler_stats = None;
+    let candidates = match (candidates, &cloud, observation) {
+        (Some(c), _, _) => c,
+        (None, Some(cloud), Some(obs)) => {
+            let ids: Vec<u16> = obs.labels.ids_of_object(object).collect();
+            let (c, stats) = sample_grasps(
+                cloud,
+                &|v| ids.contains(&v.label),
+                &config.hand,
+                &config.sampler,
+            );
+            sampler_stats = Some(stats);
+            c
+        }
+        _ => part_model_grasps(
+            &target_part.geometry,
+            &scene.table,
+            &config.hand,
+            config.table_clearance,
+        )
+        .map_err(|why| GraspError::NoCandidates {
+            object: object.to_string(),
+            part: part.to_string(),
+            why,
+        })?,
+    };
+    if candidates.is_empty() {
+        return Err(GraspError::NoCandidates {
+            object: object.to_string(),
+            part: part.to_string(),
+            why: match sampler_stats {
+                Some(s) => format!(
+                    "the sampler found no antipodal, collision-free grasp on {object} ({} poses: {} empty, {} too wide, {} not antipodal, {} colliding)",
+                    s.poses, s.empty, s.too_wide, s.not_antipodal, s.colliding
+                ),
+                None => "the candidate list is empty".to_string(),
+            },
+        });
+    }
+
+    let masks = match (observation, label) {
+        (Some(obs), Some(id)) => part_masks(obs, id),
+        _ => Vec::new(),
+    };
+    let region = match label {
+        Some(id) if !masks.is_empty() => PartRegion::Masks(&masks, id),
+        Some(_) => {
+            return Err(GraspError::NoLabel {
+                object: object.to_string(),
+                part: part.to_string(),
+            })
+        }
+        None => PartRegion::Model(&target_part.geometry),
+    };
+    let obstacles = Obstacles {
+        cloud: cloud.as_ref(),
+        table: &scene.table,
+        hand: &config.hand,
+    };
+    let mut report = filter_candidates(&candidates, &region, reach, &obstacles, config);
+    report.sampler = sampler_stats;
+    let Some(chosen) = report.chosen else {
+        return Err(GraspError::from_report(object, part, report));
+    };
+    let grasp = candidates[chosen].clone();
+    let poses = stage_poses(&grasp.tcp, config);
+    let targets = waypoints(&poses, object);
+    let post_lift = lifted_scene(scene, object, part, &poses, config);
+    Ok(GraspOutcome {
+        grasp,
+        report,
+        targets,
+        scene: post_lift,
+        lift_tcp: poses.lift,
+    })
+}
+
+/// PreGrasp (free, open), Grasp (linear, closed once there), Lift (linear, holding).
+pub fn waypoints(poses: &StagePoses, object: &str) -> TargetSequence {
+    TargetSequence {
+        waypoints: vec![
+            Waypoint {
+                origin: Origin::PreGrasp,
+                tcp: poses.pre_grasp,
+                motion: Motion::Free,
+                gripper: GripperState::Open,
+                holding: None,
+            },
+            Waypoint {
+                origin: Origin::Grasp,
+                tcp: poses.grasp,
+                motion: Motion::Linear,
+                gripper: GripperState::Closed,
+                holding: None,
+            },
+            Waypoint {
+                origin: Origin::Lift,
+                tcp: poses.lift,
+                motion: Motion::Linear,
+                gripper: GripperState::Closed,
+                holding: Some(object.to_string()),
+            },
+        ],
+    }
+}
+
+/// The scene after the lift: the object moved with the hand, and held.
+pub fn lifted_scene(
+    scene: &Scene,
+    object: &str,
+    part: &str,
+    poses: &StagePoses,
+    config: &GraspConfig,
+) -> Scene {
+    let motion = Isometry3::from_parts(
+        Translation3::new(0.0, 0.0, config.lift_height),
+        nalgebra::UnitQuaternion::identity(),
+    );
+    let mut out = scene.clone();
+    for o in out.objects.iter_mut().filter(|o| o.name == object) {
+        for p in &mut o.parts {
+            p.geometry = p.geometry.transformed(&motion);
+        }
+        for c in &mut o.collision {
+            *c = moved(c, &motion);
+        }
+    }
+    out.robot.tcp = poses.lift;
+    out.robot.gripper = GripperState::Closed;
+    out.robot.joints = None;
+    out.held = Some(Held {
+        object: object.to_string(),
+        part: part.to_string(),
+        tcp: poses.lift,
+    });
+    out
+}
+
+fn moved(c: &CollisionGeometry, motion: &Isometry3<f64>) -> CollisionGeometry {
+    match c {
+        CollisionGeometry::Box { pose, half_extents } => CollisionGeometry::Box {
+            pose: motion * pose,
+            half_extents: *half_extents,
+        },
+        CollisionGeometry::Cylinder {
+            pose,
+            radius,
+            half_height,
+        } => CollisionGeometry::Cylinder {
+            pose: motion * pose,
+            radius: *radius,
+            half_height: *half_height,
+        },
+        CollisionGeometry::Sphere { center, radius } => CollisionGeometry::Sphere {
+            center: motion * center,
+            radius: *radius,
+        },
+        CollisionGeometry::Points { points, radius } => CollisionGeometry::Points {
+            points: points.iter().map(|p| motion * p).collect(),
+            radius: *radius,
+        },
+    }
+}
