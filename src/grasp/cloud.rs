@@ -4,9 +4,11 @@
 //! frame with the label id at that pixel ([`fuse_views`]). The points are
 //! then binned into a voxel hash ([`VoxelCloud`]): one voxel keeps the
 //! centroid, the majority label and second moments of its points, so a
-//! normal is a local PCA over the 3×3×3 voxel neighbourhood (smallest
-//! eigenvector of the pooled covariance), flipped towards the camera that saw
-//! the voxel. A coarser bucket grid answers box queries.
+//! normal is the mean of its points' depth-image normals (central
+//! differences on the organised depth image, exact on flat faces up to a
+//! pixel from an edge) or, where those disagree or are missing, a local PCA
+//! over the same-label 3×3×3 voxel neighbourhood (smallest eigenvector of
+//! the pooled covariance), flipped towards the camera that saw the voxel. A coarser bucket grid answers box queries.
 
 use crate::scene::observation::{CloudPoint, Observation};
 use nalgebra::{Matrix3, Point3, SymmetricEigen, Unit, Vector3};
@@ -14,20 +16,32 @@ use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
 /// Back-projects all valid depth pixels (every `stride`-th row and column)
-/// of all views into base-frame points with their labels.
+/// of all views into base-frame points with their labels and per-pixel
+/// normals (see [`pixel_normal`]).
 pub fn fuse_views(observation: &Observation, stride: usize) -> Vec<CloudPoint> {
     let stride = stride.max(1);
     let mut points = Vec::new();
     for (view_index, view) in observation.views.iter().enumerate() {
         let Some(depth) = &view.depth else { continue };
         let cam = &view.camera;
+        if depth.data.len() != (depth.width as usize) * (depth.height as usize) {
+            continue;
+        }
+        let origin = Point3::from(cam.base_from_camera.translation.vector);
         for y in (0..depth.height as i64).step_by(stride) {
             for x in (0..depth.width as i64).step_by(stride) {
                 let Some(d) = depth.get(x, y) else { continue };
                 let label = view.labels.as_ref().map_or(0, |l| l.get(x, y));
+                let position = cam.back_project(x as f64, y as f64, d as f64);
                 points.push(CloudPoint {
-                    position: cam.back_project(x as f64, y as f64, d as f64),
-                    normal: None,
+                    position,
+                    normal: pixel_normal(cam, depth, x, y, d).map(|n| {
+                        if n.dot(&(origin - position)) < 0.0 {
+                            -n
+                        } else {
+                            n
+                        }
+                    }),
                     label,
                     view: view_index as u16,
                 });
@@ -35,6 +49,28 @@ pub fn fuse_views(observation: &Observation, stride: usize) -> Vec<CloudPoint> {
         }
     }
     points
+}
+
+/// The surface normal at a depth pixel from central differences of its
+/// back-projected neighbours (1 px each way). None at a depth
+/// discontinuity (a neighbour missing or more than 5 mm + 2 % of the depth
+/// away): there the surface is not seen well enough to tell.
+pub fn pixel_normal(
+    cam: &crate::scene::camera::PinholeCamera,
+    depth: &crate::scene::observation::DepthImage,
+    x: i64,
+    y: i64,
+    d: f32,
+) -> Option<Unit<Vector3<f64>>> {
+    let jump = 0.005 + 0.02 * d as f64;
+    let at = |xx: i64, yy: i64| -> Option<Point3<f64>> {
+        let dd = depth.get(xx, yy)?;
+        ((dd - d).abs() as f64 <= jump).then(|| cam.back_project(xx as f64, yy as f64, dd as f64))
+    };
+    let dx = at(x + 1, y)? - at(x - 1, y)?;
+    let dy = at(x, y + 1)? - at(x, y - 1)?;
+    let n = dx.cross(&dy);
+    (n.norm() > 1e-12).then(|| Unit::new_normalize(n))
 }
 
 /// Camera centres of the observation's views, base frame, by view index.
@@ -99,6 +135,8 @@ pub struct Voxel {
 #[derive(Clone, Copy, Default)]
 struct Moments {
     sum: Vector3<f64>,
+    normal_sum: Vector3<f64>,
+    normals: u32,
     outer: [f64; 6],
     labels: [(u16, u32); 3],
 }
@@ -112,7 +150,8 @@ pub struct VoxelCloud {
     moments: Vec<Moments>,
     bucket_size: f64,
     buckets: KeyMap<Vec<u32>>,
-    origins: Vec<Point3<f64>>,
+    /// Camera centres by view index.
+    pub origins: Vec<Point3<f64>>,
 }
 
 impl VoxelCloud {
@@ -139,6 +178,10 @@ impl VoxelCloud {
             m.outer[4] += v.y * v.z;
             m.outer[5] += v.z * v.z;
             add_label(&mut m.labels, p.label);
+            if let Some(n) = p.normal {
+                m.normal_sum += n.into_inner();
+                m.normals += 1;
+            }
         }
         let voxels: Vec<Voxel> = moments
             .iter()
@@ -173,7 +216,8 @@ impl VoxelCloud {
         }
     }
 
-    /// Estimates normals (local PCA over the 3×3×3 neighbourhood) for the
+    /// Estimates normals (local PCA over the 3×3×3 neighbourhood, same
+    /// label only, so a thin part's normal does not lean into the table) for the
     /// voxels `wanted` selects; a neighbourhood of fewer than 3 voxels'
     /// worth of points, or a degenerate one, leaves the normal `None`.
     pub fn estimate_normals(&mut self, wanted: impl Fn(&Voxel) -> bool) {
@@ -186,12 +230,24 @@ impl VoxelCloud {
         }
     }
 
-    /// The normal of voxel `i`: the stored one, or a fresh local PCA.
+    /// The normal of voxel `i`: the stored one; else the mean of its
+    /// points' pixel normals when they agree (resultant ≥ 0.8 of the count);
+    /// else a fresh local PCA.
     pub fn normal_at(&self, i: usize) -> Option<Unit<Vector3<f64>>> {
         let voxel = self.voxels.get(i)?;
         if voxel.normal.is_some() {
             return voxel.normal;
         }
+        let m = self.moments.get(i)?;
+        if m.normals > 0 && m.normal_sum.norm() >= 0.8 * m.normals as f64 {
+            return Some(Unit::new_normalize(m.normal_sum));
+        }
+        self.pca_normal(i)
+    }
+
+    /// Local PCA normal over the same-label 3×3×3 neighbourhood.
+    pub fn pca_normal(&self, i: usize) -> Option<Unit<Vector3<f64>>> {
+        let voxel = self.voxels.get(i)?;
         let c = cell_of(&voxel.centroid, self.voxel_size);
         let mut sum = Vector3::zeros();
         let mut outer = [0.0; 6];
@@ -202,6 +258,9 @@ impl VoxelCloud {
                 for dz in -1..=1 {
                     let key = pack([c[0] + dx, c[1] + dy, c[2] + dz]);
                     if let Some(&j) = self.index.get(&key) {
+                        if self.voxels[j as usize].label != voxel.label {
+                            continue;
+                        }
                         let m = &self.moments[j as usize];
                         sum += m.sum;
                         for k in 0..6 {

@@ -1,7 +1,8 @@
 //! copac's built-in antipodal grasp sampler over the fused cloud.
 //!
-//! For each seed voxel on the object (drawn with a seeded RNG, so the result
-//! is deterministic per seed):
+//! Seeds are voxels of the object, drawn with a seeded RNG (deterministic
+//! per seed) in equal shares per label, so a small part (a stem, a frame)
+//! gets as many seeds as a large one. For each seed:
 //! 1. approach directions: the inward normal −n, plus samples tilted up to
 //!    `max_tilt` around it;
 //! 2. for each approach, `rolls` closing directions over a half turn, and
@@ -9,9 +10,11 @@
 //! 3. the points between the open pads give the contact extents along the
 //!    closing axis; the hand is centred on them, opened to the object width
 //!    plus `finger_clearance` each side (≤ the 8 cm opening);
-//! 4. the contacts are the points within `contact_band` of the extremes;
-//!    the pair is antipodal if the contact line lies inside both friction
-//!    cones (half-angle atan μ) around the inward contact normals;
+//! 4. the contacts are the points within 0.6 voxel of the extremes; the pair is
+//!    antipodal if both inward contact normals and the contact line lie
+//!    within the friction cone (half-angle atan μ) around the closing axis
+//!    the pads push along (a contact hidden from every camera is handled as
+//!    in [`contact_pair`]);
 //! 5. the finger and palm boxes must be free of cloud points.
 //!
 //! Score (in [0, 1]) = 0.5 · antipodality (1 − worst cone angle / cone)
@@ -41,8 +44,6 @@ pub struct SamplerConfig {
     pub depths: Vec<f64>,
     /// Coulomb friction coefficient of the finger pads.
     pub friction: f64,
-    /// Points within this of an extreme form a contact, metres.
-    pub contact_band: f64,
     /// Opening added each side of the object before closing, metres.
     pub finger_clearance: f64,
     /// Penetration below this is noise, not a collision, metres.
@@ -62,7 +63,6 @@ impl Default for SamplerConfig {
             rolls: 6,
             depths: vec![0.0, 0.012, 0.024],
             friction: 0.5,
-            contact_band: 0.004,
             finger_clearance: 0.005,
             collision_tolerance: 0.002,
             clearance_margin: 0.01,
@@ -150,6 +150,14 @@ pub fn sample_grasps(
         .map(|&i| (cloud.voxels[i as usize].centroid - centroid).norm())
         .fold(0.01, f64::max);
 
+    let mut by_label: Vec<(u16, Vec<u32>)> = Vec::new();
+    for &i in &object {
+        let label = cloud.voxels[i as usize].label;
+        match by_label.iter_mut().find(|(l, _)| *l == label) {
+            Some((_, v)) => v.push(i),
+            None => by_label.push((label, vec![i])),
+        }
+    }
     let mut rng = SplitMix64::new(config.seed);
     let half_open = hand.max_opening * 0.5;
     let reach_y = half_open + config.finger_clearance + hand.finger_thickness;
@@ -165,8 +173,9 @@ pub fn sample_grasps(
     let mut slab: Vec<Local> = Vec::new();
     let mut between: Vec<(f64, f64, f64, u32)> = Vec::new();
 
-    for _ in 0..config.seeds {
-        let seed_index = object[(rng.next_u64() % object.len() as u64) as usize];
+    for s in 0..config.seeds {
+        let pool = &by_label[s % by_label.len()].1;
+        let seed_index = pool[(rng.next_u64() % pool.len() as u64) as usize];
         stats.seeds += 1;
         let Some(normal) = cloud.normal_at(seed_index as usize) else {
             continue;
@@ -243,16 +252,12 @@ pub fn sample_grasps(
                         continue;
                     }
                     let closing = e1 * cos + e2 * sin;
-                    let Some((contacts, worst_angle)) =
-                        contact_pair(cloud, &between, y_min, y_max, &closing, config)
+                    let Some(pair) = contact_pair(cloud, &between, y_min, y_max, &closing, cone)
                     else {
                         stats.not_antipodal += 1;
                         continue;
                     };
-                    if worst_angle > cone {
-                        stats.not_antipodal += 1;
-                        continue;
-                    }
+                    let contacts = pair.contacts;
                     let y_center = 0.5 * (y_min + y_max);
                     let origin = seed + approach * depth + closing * y_center;
                     let x_axis = closing.cross(&approach);
@@ -273,7 +278,8 @@ pub fn sample_grasps(
                         continue;
                     }
                     let point = nalgebra::center(&contacts[0], &contacts[1]);
-                    let antipodal = 1.0 - worst_angle / cone;
+                    let antipodal =
+                        (1.0 - pair.worst_angle / cone) * if pair.one_sided { 0.5 } else { 1.0 };
                     let clearance = check.clearance / config.clearance_margin;
                     let centred = 1.0 - ((point - centroid).norm() / radius).min(1.0);
                     let downward = (-approach.z).max(0.0);
@@ -296,16 +302,35 @@ pub fn sample_grasps(
     (out, stats)
 }
 
-/// The two contacts (base frame) and the worse of their friction-cone
-/// angles, from the points between the pads (`between`: x, y, z, voxel).
+/// An antipodal contact pair.
+struct ContactPair {
+    contacts: [Point3<f64>; 2],
+    /// The worse friction-cone angle among the observed contacts, radians.
+    worst_angle: f64,
+    /// One contact's face is unobservable from every camera (see below).
+    one_sided: bool,
+}
+
+/// The two contacts (base frame) from the points between the pads
+/// (`between`: x, y, z, voxel), if antipodal within `cone`.
+///
+/// Partial views: the far side of an object faces away from every camera,
+/// so its extreme points are silhouette points whose normals say nothing
+/// about the hidden face. A contact that fails the cone test counts as
+/// *unobservable* when its outward closing direction points away from all
+/// camera centres; a pair with one such contact and one contact inside
+/// the cone is accepted at half the antipodality score.
 fn contact_pair(
     cloud: &VoxelCloud,
     between: &[(f64, f64, f64, u32)],
     y_min: f64,
     y_max: f64,
     closing: &Vector3<f64>,
-    config: &SamplerConfig,
-) -> Option<([Point3<f64>; 2], f64)> {
+    cone: f64,
+) -> Option<ContactPair> {
+    // Points this close to an extreme touch the pad first (centroids of
+    // face voxels scatter by well under half a voxel).
+    let band = 0.6 * cloud.voxel_size;
     let side = |left: bool| -> Option<(Point3<f64>, Vector3<f64>)> {
         let mut position = Vector3::zeros();
         let mut normal = Vector3::zeros();
@@ -313,15 +338,14 @@ fn contact_pair(
         for b in between {
             // Only points between the pads (within [y_min, y_max]) touch them.
             let in_band = if left {
-                b.1 >= y_min && b.1 <= y_min + config.contact_band
+                b.1 >= y_min && b.1 <= y_min + band
             } else {
-                b.1 <= y_max && b.1 >= y_max - config.contact_band
+                b.1 <= y_max && b.1 >= y_max - band
             };
             if !in_band {
                 continue;
             }
-            let voxel = &cloud.voxels[b.3 as usize];
-            position += voxel.centroid.coords;
+            position += cloud.voxels[b.3 as usize].centroid.coords;
             count += 1;
             if let Some(n) = cloud.normal_at(b.3 as usize) {
                 normal += n.into_inner();
@@ -334,14 +358,39 @@ fn contact_pair(
     };
     let (left, left_normal) = side(true)?;
     let (right, right_normal) = side(false)?;
+    // Parallel pads push along ±closing: each inward normal must lie in its
+    // friction cone around the closing axis, and the contact line too (else
+    // the pair twists in the grasp).
     let line = right - left;
-    let line = if line.norm() > 1e-4 {
-        line.normalize()
+    let line_angle = if line.norm() > 1e-4 {
+        line.normalize().dot(closing).clamp(-1.0, 1.0).acos()
     } else {
-        *closing
+        0.0
     };
-    // The left finger pushes along +line, into the left face (inward = −n).
-    let angle_left = (-left_normal).dot(&line).clamp(-1.0, 1.0).acos();
-    let angle_right = (-right_normal).dot(&-line).clamp(-1.0, 1.0).acos();
-    Some(([left, right], angle_left.max(angle_right)))
+    if line_angle > cone {
+        return None;
+    }
+    let angle_left = (-left_normal).dot(closing).clamp(-1.0, 1.0).acos();
+    let angle_right = right_normal.dot(closing).clamp(-1.0, 1.0).acos();
+    let unobservable = |contact: &Point3<f64>, outward: &Vector3<f64>| {
+        !cloud.origins.is_empty()
+            && cloud
+                .origins
+                .iter()
+                .all(|o| (o - contact).dot(outward) <= 0.0)
+    };
+    let left_hidden = angle_left > cone && unobservable(&left, &-closing);
+    let right_hidden = angle_right > cone && unobservable(&right, closing);
+    let worst_angle = match (left_hidden, right_hidden) {
+        (false, false) => angle_left.max(angle_right),
+        (true, false) => angle_right,
+        (false, true) => angle_left,
+        (true, true) => return None,
+    }
+    .max(line_angle);
+    (worst_angle <= cone).then_some(ContactPair {
+        contacts: [left, right],
+        worst_angle,
+        one_sided: left_hidden || right_hidden,
+    })
 }
