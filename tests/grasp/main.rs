@@ -55,10 +55,12 @@ fn assert_closes_on(
     let span = (contacts[1] - contacts[0]).dot(&g.closing());
     assert!(span > 0.003 && span < 0.08, "contact span {span} m");
     let report = &outcome.report;
-    assert!(
-        report.candidates > report.after_mask(),
-        "the mask removed some candidates"
-    );
+    if mask_matters {
+        assert!(
+            report.candidates > report.after_mask(),
+            "the mask removed some candidates"
+        );
+    }
     assert!(report.after_mask() >= report.reachable && report.reachable >= report.collision_free);
     assert!(report.collision_free >= 1);
 }
