@@ -24,7 +24,7 @@ pub mod stage;
 
 pub use candidate::{GraspCandidate, GraspSource};
 pub use filter::{DropReason, FilterReport};
-pub use reach::{Reachability, WorkspaceReach};
+pub use reach::{Reachability, RobotReach, WorkspaceReach};
 pub use stage::{grasp_stage, GraspConfig, GraspOutcome};
 
 use filter::DropReason as Reason;

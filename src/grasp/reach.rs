@@ -2,9 +2,11 @@
 //!
 //! The filter asks a [`Reachability`] about every stage pose of a candidate
 //! (pre-grasp, grasp, lift). The real answer is inverse kinematics on the
-//! robot model; [`WorkspaceReach`] is a documented necessary condition from
-//! the Panda's link lengths for when no robot model is loaded.
+//! robot model ([`RobotReach`]); [`WorkspaceReach`] is a documented
+//! necessary condition from the Panda's link lengths, for when no robot
+//! model is at hand.
 
+use crate::robot::{IkOptions, Robot};
 use nalgebra::{Isometry3, Point3, Vector3};
 
 /// Decides whether a TCP pose (base frame) is reachable.
@@ -71,6 +73,50 @@ impl Reachability for WorkspaceReach {
     }
 }
 
+/// The Panda's "ready" configuration (radians), the default IK seed.
+pub const PANDA_READY: [f64; 7] = [
+    0.0,
+    -std::f64::consts::FRAC_PI_4,
+    0.0,
+    -3.0 * std::f64::consts::FRAC_PI_4,
+    0.0,
+    std::f64::consts::FRAC_PI_2,
+    std::f64::consts::FRAC_PI_4,
+];
+
+/// Reachability by inverse kinematics within the joint limits.
+pub struct RobotReach<'a> {
+    pub robot: &'a Robot,
+    /// IK seed: the configuration the solution should stay near.
+    pub seed: Vec<f64>,
+    pub options: IkOptions,
+}
+
+impl<'a> RobotReach<'a> {
+    /// IK from `seed` (the recorded joints, or [`PANDA_READY`]) with few
+    /// numerical restarts: the analytic Panda solver answers almost every
+    /// query, and a filter asks about many candidates.
+    pub fn new(robot: &'a Robot, seed: Option<&[f64]>) -> Self {
+        RobotReach {
+            robot,
+            seed: seed.map_or_else(|| PANDA_READY.to_vec(), <[f64]>::to_vec),
+            options: IkOptions {
+                restarts: 2,
+                ..IkOptions::default()
+            },
+        }
+    }
+}
+
+impl Reachability for RobotReach<'_> {
+    fn check(&self, tcp: &Isometry3<f64>) -> Result<(), String> {
+        self.robot
+            .ik_tcp_with(tcp, &self.seed, &self.options)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -87,5 +133,16 @@ mod tests {
         let up =
             Isometry3::from_parts(Translation3::new(0.5, 0.0, 0.3), UnitQuaternion::identity());
         assert!(reach.check(&up).unwrap_err().contains("up"));
+    }
+
+    #[test]
+    fn ik_agrees_on_a_table_grasp_and_a_far_pose() {
+        let robot = Robot::panda();
+        let reach = RobotReach::new(&robot, None);
+        let down = UnitQuaternion::from_euler_angles(std::f64::consts::PI, 0.0, 0.0);
+        let near = Isometry3::from_parts(Translation3::new(0.5, 0.0, 0.05), down);
+        assert_eq!(reach.check(&near), Ok(()));
+        let far = Isometry3::from_parts(Translation3::new(1.2, 0.0, 0.05), down);
+        assert!(reach.check(&far).unwrap_err().contains("unreachable"));
     }
 }

@@ -15,14 +15,16 @@ use copac::solve::targets::{Motion, Origin};
 use fixtures::Fixture;
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 
+/// The sampler + filter with reachability by Panda IK.
 fn sampled(fixture: &Fixture, object: &str, part: &str) -> GraspOutcome {
+    let robot = copac::robot::Robot::panda();
     grasp_stage(
         &fixture.scene,
         Some(&fixture.observation),
         object,
         part,
         None,
-        &WorkspaceReach::default(),
+        &copac::grasp::RobotReach::new(&robot, None),
         &GraspConfig::default(),
     )
     .unwrap_or_else(|e| panic!("{object}.{part}: {e}"))
