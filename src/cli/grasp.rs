@@ -1,9 +1,292 @@
-//! `copac grasp`. (Owner: grasp.)
+//! `copac grasp`: choose the grasp of one part and print the filter's counts.
+//! (Owner: grasp.)
+//!
+//! Inputs: a scene (`.json`: a serialized [`Scene`]; `.mcap` needs the
+//! sensor loader of the scene phase), optionally an observation (`.json`:
+//! a serialized [`Observation`]; JSON has no NaN, so write invalid depth as
+//! 0) for the sampler and the part masks, and
+//! optionally GraspNet candidates (`.npy` / `.json`, see
+//! [`crate::grasp::import`]).
 
-use super::{CliError, CliResult, Failure};
+use super::{read_text, CliError, CliResult, Failure};
+use crate::grasp::import::{load_candidates, CandidateFrame};
+use crate::grasp::{
+    grasp_stage, DropReason, GraspConfig, GraspError, GraspOutcome, Reachability, RobotReach,
+    WorkspaceReach,
+};
+use crate::robot::Robot;
+use crate::scene::model::Scene;
+use crate::scene::observation::Observation;
+use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]
-pub struct GraspArgs {}
-pub fn run(_: GraspArgs) -> CliResult {
-    Err(CliError::new(Failure::Internal, "not built yet"))
+pub struct GraspArgs {
+    /// Scene file (.json scene model; .mcap recordings need the scene loader).
+    #[arg(long)]
+    pub scene: PathBuf,
+    /// The grasping part, `object.part`.
+    #[arg(long)]
+    pub part: String,
+    /// RGB-D observation (.json) for the sampler and the part masks.
+    #[arg(long)]
+    pub observation: Option<PathBuf>,
+    /// GraspNet / AnyGrasp candidates (.npy N×17 or .json) instead of the sampler.
+    #[arg(long)]
+    pub candidates: Option<PathBuf>,
+    /// Frame of the candidates: `base`, or `camera` (optical frame of --camera,
+    /// default the first view). Overrides what a JSON file declares.
+    #[arg(long, value_parser = ["base", "camera"])]
+    pub candidates_frame: Option<String>,
+    /// Camera whose optical frame camera-frame candidates are in.
+    #[arg(long)]
+    pub camera: Option<String>,
+    /// Reachability test: `ik` (Panda inverse kinematics) or `workspace`
+    /// (the arm's reach shell only).
+    #[arg(long, default_value = "ik", value_parser = ["ik", "workspace"])]
+    pub reach: String,
+    /// Sampler RNG seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: GraspArgs) -> CliResult {
+    let (object, part) = args
+        .part
+        .split_once('.')
+        .filter(|(o, p)| !o.is_empty() && !p.is_empty() && !p.contains('.'))
+        .ok_or_else(|| {
+            CliError::new(
+                Failure::Usage,
+                format!("error: --part must be `object.part`, got {:?}", args.part),
+            )
+        })?;
+    let scene = load_scene(&args.scene)?;
+    let observation = match &args.observation {
+        Some(path) => Some(load_observation(path)?),
+        None => None,
+    };
+    let frame = match (args.candidates_frame.as_deref(), &args.camera) {
+        (Some("base"), _) => Some(CandidateFrame::Base),
+        (Some(_), camera) | (None, camera @ Some(_)) => {
+            Some(CandidateFrame::Camera(camera.clone()))
+        }
+        (None, None) => None,
+    };
+    let candidates = match &args.candidates {
+        Some(path) => Some(
+            load_candidates(path, frame, observation.as_ref())
+                .map_err(|e| CliError::input(format!("error: {}: {e}", path.display())))?,
+        ),
+        None => None,
+    };
+    let robot;
+    let reach: Box<dyn Reachability> = if args.reach == "ik" {
+        robot = Robot::panda();
+        Box::new(RobotReach::new(
+            &robot,
+            scene.robot.joints.as_deref().filter(|j| j.len() == 7),
+        ))
+    } else {
+        Box::new(WorkspaceReach::default())
+    };
+    let mut config = GraspConfig::default();
+    config.sampler.seed = args.seed;
+    let outcome = grasp_stage(
+        &scene,
+        observation.as_ref(),
+        object,
+        part,
+        candidates,
+        reach.as_ref(),
+        &config,
+    )
+    .map_err(|e| grasp_failure(&e))?;
+    if args.json {
+        let text = serde_json::to_string_pretty(&json_summary(&args.part, &outcome))
+            .map_err(|e| CliError::new(Failure::Internal, format!("error: {e}")))?;
+        println!("{text}");
+    } else {
+        print!("{}", text_summary(&args.part, &outcome));
+    }
+    Ok(())
+}
+
+fn load_scene(path: &Path) -> Result<Scene, CliError> {
+    match extension(path).as_str() {
+        "json" => serde_json::from_str(&read_text(path)?).map_err(|e| {
+            CliError::input(format!(
+                "error: {}:{}:{}: not a scene: {e}",
+                path.display(),
+                e.line(),
+                e.column()
+            ))
+        }),
+        "mcap" => Err(CliError::input(format!(
+            "error: {}: reading MCAP recordings needs the scene phase's sensor loader, which this build does not include yet; pass a .json scene and --observation",
+            path.display()
+        ))),
+        other => Err(CliError::input(format!(
+            "error: {}: unknown scene format {other:?} (expected .json or .mcap)",
+            path.display()
+        ))),
+    }
+}
+
+fn load_observation(path: &Path) -> Result<Observation, CliError> {
+    if extension(path) != "json" {
+        return Err(CliError::input(format!(
+            "error: {}: an observation must be a .json file",
+            path.display()
+        )));
+    }
+    serde_json::from_str(&read_text(path)?).map_err(|e| {
+        CliError::input(format!(
+            "error: {}:{}:{}: not an observation: {e}",
+            path.display(),
+            e.line(),
+            e.column()
+        ))
+    })
+}
+
+fn extension(path: &Path) -> String {
+    path.extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default()
+}
+
+fn grasp_failure(e: &GraspError) -> CliError {
+    let failure = match e {
+        GraspError::UnknownObject { .. } | GraspError::UnknownPart { .. } => Failure::Usage,
+        GraspError::AlreadyHolding { .. } | GraspError::NoLabel { .. } => Failure::Input,
+        _ => Failure::NoMotion,
+    };
+    let mut message = format!("error: {e}");
+    if let Some(report) = e.report() {
+        message.push('\n');
+        message.push_str(&counts_text(report));
+    }
+    CliError::new(failure, message)
+}
+
+/// Drop reasons grouped by kind, with one example each.
+fn drop_groups(report: &crate::grasp::FilterReport) -> Vec<(String, usize, String)> {
+    let mut groups: Vec<(String, usize, String)> = Vec::new();
+    for d in &report.drops {
+        let key = match &d.reason {
+            DropReason::OutsideMask => "outside the part mask".to_string(),
+            DropReason::AwayFromPart { .. } => "away from the part model".to_string(),
+            DropReason::Unreachable { pose, .. } => format!("{pose} unreachable"),
+            DropReason::HitsCloud { pose, .. } => format!("{pose} hits the point cloud"),
+            DropReason::HitsTable { pose, .. } => format!("{pose} hits the table"),
+            DropReason::TooWide { .. } => "wider than the hand opens".to_string(),
+        };
+        match groups.iter_mut().find(|g| g.0 == key) {
+            Some(g) => g.1 += 1,
+            None => groups.push((key, 1, format!("#{}: {}", d.index, d.reason))),
+        }
+    }
+    groups
+}
+
+fn counts_text(report: &crate::grasp::FilterReport) -> String {
+    let mut s = String::new();
+    if let Some(st) = &report.sampler {
+        s.push_str(&format!(
+            "  sampler: {} seeds, {} poses: {} empty, {} too wide, {} not antipodal, {} colliding, {} accepted\n",
+            st.seeds, st.poses, st.empty, st.too_wide, st.not_antipodal, st.colliding, st.accepted
+        ));
+    }
+    s.push_str(&format!("  candidates:     {}\n", report.candidates));
+    s.push_str(&format!("  in part mask:   {}\n", report.in_mask));
+    if let Some(n) = report.in_dilated_mask {
+        s.push_str(&format!("  dilated 5x5:    {n}\n"));
+    }
+    s.push_str(&format!("  reachable:      {}\n", report.reachable));
+    s.push_str(&format!("  collision-free: {}\n", report.collision_free));
+    for (reason, count, example) in drop_groups(report) {
+        s.push_str(&format!("  dropped {count}: {reason} (e.g. {example})\n"));
+    }
+    s
+}
+
+fn text_summary(part: &str, outcome: &GraspOutcome) -> String {
+    let g = &outcome.grasp;
+    let p = g.tcp.translation.vector;
+    let q = g.tcp.rotation.coords;
+    let a = g.approach();
+    let mut s = format!("grasp {part}\n");
+    s.push_str(&counts_text(&outcome.report));
+    s.push_str(&format!(
+        "chosen: candidate #{} ({:?}), score {:.3}\n",
+        outcome.report.chosen.unwrap_or(0),
+        g.source,
+        g.score
+    ));
+    s.push_str(&format!(
+        "  TCP position:   {:.4} {:.4} {:.4} m\n",
+        p.x, p.y, p.z
+    ));
+    s.push_str(&format!(
+        "  TCP quaternion: x {:.4} y {:.4} z {:.4} w {:.4}\n",
+        q.x, q.y, q.z, q.w
+    ));
+    s.push_str(&format!(
+        "  approach:       {:.3} {:.3} {:.3}\n",
+        a.x, a.y, a.z
+    ));
+    s.push_str(&format!("  width:          {:.1} mm\n", g.width * 1000.0));
+    for w in &outcome.targets.waypoints {
+        let t = w.tcp.translation.vector;
+        s.push_str(&format!(
+            "  {:<9} {:.4} {:.4} {:.4} m  {:?}, gripper {:?}\n",
+            format!("{:?}", w.origin),
+            t.x,
+            t.y,
+            t.z,
+            w.motion,
+            w.gripper
+        ));
+    }
+    s
+}
+
+fn json_summary(part: &str, outcome: &GraspOutcome) -> serde_json::Value {
+    let g = &outcome.grasp;
+    let r = &outcome.report;
+    let p = g.tcp.translation.vector;
+    let q = g.tcp.rotation.coords;
+    let drops: Vec<serde_json::Value> = drop_groups(r)
+        .into_iter()
+        .map(|(reason, count, example)| {
+            serde_json::json!({ "reason": reason, "count": count, "example": example })
+        })
+        .collect();
+    serde_json::json!({
+        "part": part,
+        "counts": {
+            "sampler": r.sampler,
+            "candidates": r.candidates,
+            "in_mask": r.in_mask,
+            "in_dilated_mask": r.in_dilated_mask,
+            "reachable": r.reachable,
+            "collision_free": r.collision_free,
+        },
+        "mask_method": r.mask_method,
+        "drops": drops,
+        "chosen": {
+            "index": r.chosen,
+            "source": g.source,
+            "score": g.score,
+            "position_m": [p.x, p.y, p.z],
+            "quaternion_xyzw": [q.x, q.y, q.z, q.w],
+            "width_m": g.width,
+            "approach": g.approach().as_slice(),
+            "closing": g.closing().as_slice(),
+        },
+        "waypoints": outcome.targets.waypoints,
+    })
 }
