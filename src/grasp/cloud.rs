@@ -73,6 +73,36 @@ pub fn pixel_normal(
     (n.norm() > 1e-12).then(|| Unit::new_normalize(n))
 }
 
+/// The points inside the axis-aligned box around the points labelled with
+/// one of `labels`, inflated by `margin` metres. Only the neighbourhood of
+/// the object matters for grasping it; the rest of the scene is the
+/// planner's. All points are kept when none carries the labels.
+pub fn crop_around(points: Vec<CloudPoint>, labels: &[u16], margin: f64) -> Vec<CloudPoint> {
+    let mut min = Point3::from(Vector3::repeat(f64::INFINITY));
+    let mut max = Point3::from(Vector3::repeat(f64::NEG_INFINITY));
+    for p in points.iter().filter(|p| labels.contains(&p.label)) {
+        min = min.inf(&p.position);
+        max = max.sup(&p.position);
+    }
+    if min.x > max.x {
+        return points;
+    }
+    let m = Vector3::repeat(margin);
+    let (min, max) = (min - m, max + m);
+    points
+        .into_iter()
+        .filter(|p| {
+            let q = &p.position;
+            q.x >= min.x
+                && q.y >= min.y
+                && q.z >= min.z
+                && q.x <= max.x
+                && q.y <= max.y
+                && q.z <= max.z
+        })
+        .collect()
+}
+
 /// Camera centres of the observation's views, base frame, by view index.
 pub fn view_origins(observation: &Observation) -> Vec<Point3<f64>> {
     observation
@@ -97,7 +127,13 @@ impl Hasher for KeyHasher {
         }
     }
     fn write_u64(&mut self, v: u64) {
-        self.0 = (v ^ (v >> 29)).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        // murmur3's fmix64: every input bit reaches the low bits the table indexes by.
+        let mut h = v;
+        h ^= h >> 33;
+        h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
+        h ^= h >> 33;
+        h = h.wrapping_mul(0xc4ce_b9fe_1a85_ec53);
+        self.0 = h ^ (h >> 33);
     }
 }
 
@@ -190,7 +226,7 @@ impl VoxelCloud {
                 let count: u32 = m.labels.iter().map(|l| l.1).sum();
                 Voxel {
                     centroid: Point3::from(m.sum / count.max(1) as f64),
-                    normal: None,
+                    normal: agreeing_normal(m),
                     label: m.labels.iter().max_by_key(|l| l.1).map_or(0, |l| l.0),
                     count,
                     view: *view,
@@ -216,31 +252,26 @@ impl VoxelCloud {
         }
     }
 
-    /// Estimates normals (local PCA over the 3×3×3 neighbourhood, same
-    /// label only, so a thin part's normal does not lean into the table) for the
-    /// voxels `wanted` selects; a neighbourhood of fewer than 3 voxels'
+    /// Replaces the normals of the voxels `wanted` selects by local PCA
+    /// (3×3×3 neighbourhood, same label only, so a thin part's normal does
+    /// not lean into the table); a neighbourhood of fewer than 3 voxels'
     /// worth of points, or a degenerate one, leaves the normal `None`.
     pub fn estimate_normals(&mut self, wanted: impl Fn(&Voxel) -> bool) {
         for i in 0..self.voxels.len() {
             if !wanted(&self.voxels[i]) {
                 continue;
             }
-            self.voxels[i].normal = None;
-            self.voxels[i].normal = self.normal_at(i);
+            self.voxels[i].normal = self.pca_normal(i);
         }
     }
 
-    /// The normal of voxel `i`: the stored one; else the mean of its
-    /// points' pixel normals when they agree (resultant ≥ 0.8 of the count);
-    /// else a fresh local PCA.
+    /// The normal of voxel `i`: the stored one (set at build from its points'
+    /// pixel normals when they agree, resultant ≥ 0.8 of the count, or by
+    /// [`Self::estimate_normals`]); else a fresh local PCA.
     pub fn normal_at(&self, i: usize) -> Option<Unit<Vector3<f64>>> {
         let voxel = self.voxels.get(i)?;
         if voxel.normal.is_some() {
             return voxel.normal;
-        }
-        let m = self.moments.get(i)?;
-        if m.normals > 0 && m.normal_sum.norm() >= 0.8 * m.normals as f64 {
-            return Some(Unit::new_normalize(m.normal_sum));
         }
         self.pca_normal(i)
     }
@@ -350,6 +381,13 @@ impl VoxelCloud {
             }
         });
     }
+}
+
+/// The mean pixel normal of a voxel when its points agree (resultant
+/// ≥ 0.8 of their count), else None.
+fn agreeing_normal(m: &Moments) -> Option<Unit<Vector3<f64>>> {
+    (m.normals > 0 && m.normal_sum.norm() >= 0.8 * m.normals as f64)
+        .then(|| Unit::new_normalize(m.normal_sum))
 }
 
 fn add_label(labels: &mut [(u16, u32); 3], label: u16) {

@@ -11,12 +11,13 @@
 //!    [`Reachability`] check.
 //! 3. **Collision.** The open hand at the pre-grasp and grasp poses must
 //!    not penetrate the cloud (when there is one) or the table, and the
-//!    opening must fit the hand.
+//!    opening must fit the hand. (A sampled grasp pose was checked against
+//!    the same cloud by the sampler and is not checked twice.)
 //! 4. The highest score wins (ties: the earlier candidate).
 //!
 //! Every drop is recorded with its reason.
 
-use super::candidate::GraspCandidate;
+use super::candidate::{GraspCandidate, GraspSource};
 use super::cloud::VoxelCloud;
 use super::hand::{HandPart, PandaHand};
 use super::mask::PartMask;
@@ -321,7 +322,9 @@ fn collision(
                 depth: -height,
             });
         }
-        if let Some(cloud) = obstacles.cloud {
+        // The sampler checked its grasp poses against this cloud already.
+        let sampled_here = pose == StagePose::Grasp && candidate.source == GraspSource::Sampler;
+        if let (Some(cloud), false) = (obstacles.cloud, sampled_here) {
             let check = hand.check_cloud(
                 cloud,
                 &tcp,

@@ -167,6 +167,10 @@ impl PandaHand {
             }
             let local = (inverse * v.centroid).coords;
             for (part, b) in &boxes {
+                // Cheap reject: farther than the margin along some axis.
+                if (0..3).any(|k| local[k] < b.min[k] - margin || local[k] > b.max[k] + margin) {
+                    continue;
+                }
                 let d = b.signed_distance(&local);
                 if d < -tolerance {
                     result.collision = Some((*part, i));

@@ -162,16 +162,18 @@ pub fn sample_grasps(
     let half_open = hand.max_opening * 0.5;
     let reach_y = half_open + config.finger_clearance + hand.finger_thickness;
     let max_depth = config.depths.iter().cloned().fold(0.0, f64::max);
-    let radius_query = (reach_y.powi(2) + hand.finger_half_width.powi(2)).sqrt()
-        + (hand.fingertip_z - hand.finger_base_z)
-        + max_depth;
+    // The slab below spans lateral ≤ reach_y (plus the pad half-width) and
+    // h ∈ [finger_base_z, max_depth + fingertip_z] around the seed.
     let lateral2 = reach_y.powi(2) + hand.finger_half_width.powi(2);
+    let reach_h = hand.finger_base_z.abs().max(max_depth + hand.fingertip_z);
+    let radius_query = (lateral2 + reach_h * reach_h).sqrt();
     let cone = config.friction.atan();
 
     let mut out = Vec::new();
     let mut neighbours: Vec<u32> = Vec::new();
     let mut slab: Vec<Local> = Vec::new();
     let mut between: Vec<(f64, f64, f64, u32)> = Vec::new();
+    let mut strip: Vec<(f64, f64, f64, u32)> = Vec::new();
 
     for s in 0..config.seeds {
         let pool = &by_label[s % by_label.len()].1;
@@ -211,17 +213,21 @@ pub fn sample_grasps(
                 let phi =
                     (r as f64 + roll_jitter) * std::f64::consts::PI / config.rolls.max(1) as f64;
                 let (cos, sin) = (phi.cos(), phi.sin());
+                // The pad-width strip of this roll; depth only shifts z.
+                strip.clear();
+                for p in &slab {
+                    let x = p.u * sin - p.v * cos;
+                    if x.abs() <= hand.finger_half_width {
+                        strip.push((x, p.u * cos + p.v * sin, p.h, p.index));
+                    }
+                }
                 for &depth in &config.depths {
                     stats.poses += 1;
                     between.clear();
-                    for p in &slab {
-                        let z = p.h - depth;
-                        let x = p.u * sin - p.v * cos;
-                        if x.abs() <= hand.finger_half_width
-                            && z >= hand.finger_base_z
-                            && z <= hand.fingertip_z
-                        {
-                            between.push((x, p.u * cos + p.v * sin, z, p.index));
+                    for &(x, y, h, index) in &strip {
+                        let z = h - depth;
+                        if z >= hand.finger_base_z && z <= hand.fingertip_z {
+                            between.push((x, y, z, index));
                         }
                     }
                     let (mut y_min, mut y_max) = (f64::INFINITY, f64::NEG_INFINITY);

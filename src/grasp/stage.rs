@@ -14,7 +14,7 @@
 //! TCP from there.
 
 use super::candidate::GraspCandidate;
-use super::cloud::{fuse_views, view_origins, VoxelCloud};
+use super::cloud::{crop_around, fuse_views, view_origins, VoxelCloud};
 use super::fallback::part_model_grasps;
 use super::filter::{filter_candidates, FilterReport, Obstacles, PartRegion};
 use super::hand::PandaHand;
@@ -43,6 +43,9 @@ pub struct GraspConfig {
     pub voxel_size: f64,
     /// Use every n-th pixel row and column when fusing depth.
     pub pixel_stride: usize,
+    /// The fused cloud is cropped to the grasped object's box inflated by
+    /// this, metres (covers the open hand and the pre-grasp standoff).
+    pub crop_margin: f64,
     /// Without an observation: grasp points within this of the part model
     /// pass the mask step, metres.
     pub part_radius: f64,
@@ -61,6 +64,7 @@ impl Default for GraspConfig {
             dilation_kernel: 5,
             voxel_size: 0.004,
             pixel_stride: 1,
+            crop_margin: 0.25,
             part_radius: 0.03,
             table_clearance: 0.005,
             sampler: SamplerConfig::default(),
@@ -137,12 +141,16 @@ pub fn grasp_stage(
             known: target_object.parts.iter().map(|p| p.name.clone()).collect(),
         })?;
 
+    let object_ids: Vec<u16> = observation
+        .map(|obs| obs.labels.ids_of_object(object).collect())
+        .unwrap_or_default();
     let cloud = observation.map(|obs| {
-        VoxelCloud::build(
-            &fuse_views(obs, config.pixel_stride),
-            &view_origins(obs),
-            config.voxel_size,
-        )
+        let points = crop_around(
+            fuse_views(obs, config.pixel_stride),
+            &object_ids,
+            config.crop_margin,
+        );
+        VoxelCloud::build(&points, &view_origins(obs), config.voxel_size)
     });
     let label = match observation {
         Some(obs) => Some(
@@ -159,11 +167,10 @@ pub fn grasp_stage(
     let mut sampler_stats = None;
     let candidates = match (candidates, &cloud, observation) {
         (Some(c), _, _) => c,
-        (None, Some(cloud), Some(obs)) => {
-            let ids: Vec<u16> = obs.labels.ids_of_object(object).collect();
+        (None, Some(cloud), Some(_)) => {
             let (c, stats) = sample_grasps(
                 cloud,
-                &|v| ids.contains(&v.label),
+                &|v| object_ids.contains(&v.label),
                 &config.hand,
                 &config.sampler,
             );

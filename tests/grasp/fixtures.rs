@@ -428,6 +428,11 @@ const RES: (u32, u32) = (320, 240);
 
 /// A hammer: a cylinder handle along +x, a box head across it at the far end.
 pub fn hammer() -> Fixture {
+    hammer_at(RES)
+}
+
+/// [`hammer`] rendered at `resolution` (two views).
+pub fn hammer_at(resolution: (u32, u32)) -> Fixture {
     let r = 0.014;
     let prims = vec![
         Prim {
@@ -448,7 +453,7 @@ pub fn hammer() -> Fixture {
             surface("face", [0.64, 0.055, 0.016], [0.0, 1.0, 0.0]),
         ],
     )];
-    fixture(prims, parts, Point3::new(0.54, 0.0, 0.0), RES)
+    fixture(prims, parts, Point3::new(0.54, 0.0, 0.0), resolution)
 }
 
 /// A flower: thin stem lying along +x, petals (a sphere) at the near end.

@@ -1,0 +1,114 @@
+//! Grasp stage timing on a fused cloud of ~300k points (two 480×320 views of
+//! the synthetic hammer scene): voxelisation + sampler + filter, and the
+//! whole `grasp_stage` (fusion included) with workspace and IK reachability.
+
+#[path = "../tests/grasp/fixtures.rs"]
+mod fixtures;
+
+use copac::grasp::cloud::{crop_around, fuse_views, view_origins, VoxelCloud};
+use copac::grasp::filter::{filter_candidates, Obstacles, PartRegion};
+use copac::grasp::mask::part_masks;
+use copac::grasp::sampler::sample_grasps;
+use copac::grasp::{grasp_stage, GraspConfig, RobotReach, WorkspaceReach};
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+
+fn bench(c: &mut Criterion) {
+    let f = fixtures::hammer_at((480, 320));
+    let obs = &f.observation;
+    let config = GraspConfig::default();
+    let points = fuse_views(obs, 1);
+    let origins = view_origins(obs);
+    let label = obs.labels.id_of("hammer", "handle").expect("handle label");
+    let ids: Vec<u16> = obs.labels.ids_of_object("hammer").collect();
+    let masks = part_masks(obs, label);
+    let reach = WorkspaceReach::default();
+    eprintln!("fused cloud: {} points", points.len());
+
+    let mut group = c.benchmark_group("grasp");
+    group.sample_size(20);
+    group.bench_function("voxelise+sample+filter (300k points)", |b| {
+        b.iter(|| {
+            let cropped = crop_around(black_box(points.clone()), &ids, config.crop_margin);
+            let cloud = VoxelCloud::build(&cropped, &origins, config.voxel_size);
+            let (candidates, _) = sample_grasps(
+                &cloud,
+                &|v| ids.contains(&v.label),
+                &config.hand,
+                &config.sampler,
+            );
+            let obstacles = Obstacles {
+                cloud: Some(&cloud),
+                table: &f.scene.table,
+                hand: &config.hand,
+            };
+            let report = filter_candidates(
+                &candidates,
+                &PartRegion::Masks(&masks, label),
+                &reach,
+                &obstacles,
+                &config,
+            );
+            black_box(report.chosen)
+        })
+    });
+    let cropped = crop_around(points.clone(), &ids, config.crop_margin);
+    eprintln!("cropped cloud: {} points", cropped.len());
+    let cloud = VoxelCloud::build(&cropped, &origins, config.voxel_size);
+    eprintln!("voxels: {}", cloud.voxels.len());
+    group.bench_function("voxelise only", |b| {
+        b.iter(|| {
+            black_box(
+                VoxelCloud::build(black_box(&points), &origins, config.voxel_size)
+                    .voxels
+                    .len(),
+            )
+        })
+    });
+    group.bench_function("sample only", |b| {
+        b.iter(|| {
+            black_box(
+                sample_grasps(
+                    &cloud,
+                    &|v| ids.contains(&v.label),
+                    &config.hand,
+                    &config.sampler,
+                )
+                .0
+                .len(),
+            )
+        })
+    });
+    group.bench_function("grasp_stage, workspace reach (incl. fusion)", |b| {
+        b.iter(|| {
+            black_box(
+                grasp_stage(
+                    &f.scene,
+                    Some(obs),
+                    "hammer",
+                    "handle",
+                    None,
+                    &reach,
+                    &config,
+                )
+                .map(|o| o.report.chosen)
+                .ok(),
+            )
+        })
+    });
+    let robot = copac::robot::Robot::panda();
+    let ik = RobotReach::new(&robot, None);
+    group.bench_function("grasp_stage, IK reach (incl. fusion)", |b| {
+        b.iter(|| {
+            black_box(
+                grasp_stage(&f.scene, Some(obs), "hammer", "handle", None, &ik, &config)
+                    .map(|o| o.report.chosen)
+                    .ok(),
+            )
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
