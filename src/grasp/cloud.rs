@@ -197,13 +197,22 @@ impl VoxelCloud {
         let mut index: KeyMap<u32> = KeyMap::default();
         let mut moments: Vec<Moments> = Vec::new();
         let mut first_view: Vec<u16> = Vec::new();
+        // Neighbouring pixels mostly share a voxel: remember the last one.
+        let mut last: Option<(u64, usize)> = None;
         for p in points {
             let key = pack(cell_of(&p.position, voxel_size));
-            let i = *index.entry(key).or_insert_with(|| {
-                moments.push(Moments::default());
-                first_view.push(p.view);
-                (moments.len() - 1) as u32
-            }) as usize;
+            let i = match last {
+                Some((k, i)) if k == key => i,
+                _ => {
+                    let i = *index.entry(key).or_insert_with(|| {
+                        moments.push(Moments::default());
+                        first_view.push(p.view);
+                        (moments.len() - 1) as u32
+                    }) as usize;
+                    last = Some((key, i));
+                    i
+                }
+            };
             let m = &mut moments[i];
             let v = p.position.coords;
             m.sum += v;

@@ -154,31 +154,34 @@ impl PandaHand {
         tolerance: f64,
         margin: f64,
     ) -> HandCheck {
-        let boxes = self.boxes(opening);
-        let (min, max) = world_aabb(tcp, boxes.iter().map(|b| &b.1), margin);
         let mut result = HandCheck {
             collision: None,
             clearance: margin,
         };
         let inverse = tcp.inverse();
-        cloud.for_each_in_aabb(&min, &max, |i, v| {
-            if result.collision.is_some() {
-                return;
-            }
-            let local = (inverse * v.centroid).coords;
-            for (part, b) in &boxes {
-                // Cheap reject: farther than the margin along some axis.
+        // One query per box: their separate AABBs are far smaller than the
+        // AABB of the whole (rotated) hand.
+        for (part, b) in self.boxes(opening) {
+            let (min, max) = world_aabb(tcp, std::iter::once(&b), margin);
+            cloud.for_each_in_aabb(&min, &max, |i, v| {
+                if result.collision.is_some() {
+                    return;
+                }
+                let local = (inverse * v.centroid).coords;
                 if (0..3).any(|k| local[k] < b.min[k] - margin || local[k] > b.max[k] + margin) {
-                    continue;
+                    return;
                 }
                 let d = b.signed_distance(&local);
                 if d < -tolerance {
-                    result.collision = Some((*part, i));
-                    return;
+                    result.collision = Some((part, i));
+                } else {
+                    result.clearance = result.clearance.min(d.max(0.0));
                 }
-                result.clearance = result.clearance.min(d.max(0.0));
+            });
+            if result.collision.is_some() {
+                break;
             }
-        });
+        }
         result
     }
 
