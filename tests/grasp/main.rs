@@ -585,3 +585,45 @@ fn cli_prints_counts_and_the_chosen_grasp() {
     ]);
     assert_eq!(code, 4, "{stderr}");
 }
+
+/// Every candidate file under tests/grasp/candidates/ goes through import
+/// and the filter on the hammer fixture (handle requested); the snapshot
+/// holds the counts, each drop's reason and the choice, or the error.
+/// (Workspace reachability keeps the snapshots independent of IK internals.)
+#[test]
+fn candidate_files() {
+    let f = fixtures::hammer();
+    let reach = WorkspaceReach::default();
+    insta::glob!("candidates/*.json", |path| {
+        let result = copac::grasp::import::load_candidates(path, None, Some(&f.observation))
+            .and_then(|c| {
+                grasp_stage(
+                    &f.scene,
+                    Some(&f.observation),
+                    "hammer",
+                    "handle",
+                    Some(c),
+                    &reach,
+                    &GraspConfig::default(),
+                )
+                .map_err(|e| e.to_string())
+            });
+        let summary = match result {
+            Ok(o) => {
+                let p = o.grasp.tcp.translation.vector;
+                let r = &o.report;
+                let mut s = format!(
+                    "candidates {} | in mask {} | dilated {:?} | reachable {} | collision-free {}\nchosen #{} score {:.2} tcp [{:.4}, {:.4}, {:.4}] m width {:.1} mm\n",
+                    r.candidates, r.in_mask, r.in_dilated_mask, r.reachable, r.collision_free,
+                    r.chosen.unwrap_or(usize::MAX), o.grasp.score, p.x, p.y, p.z, o.grasp.width * 1e3
+                );
+                for d in &r.drops {
+                    s.push_str(&format!("drop #{}: {}\n", d.index, d.reason));
+                }
+                s
+            }
+            Err(e) => format!("error: {e}\n"),
+        };
+        insta::assert_snapshot!(summary);
+    });
+}
