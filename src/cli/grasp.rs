@@ -178,6 +178,7 @@ fn drop_groups(report: &crate::grasp::FilterReport) -> Vec<(String, usize, Strin
     for d in &report.drops {
         let key = match &d.reason {
             DropReason::OutsideMask => "outside the part mask".to_string(),
+            DropReason::ContactsOffPart { .. } => "fingers not both on the part".to_string(),
             DropReason::AwayFromPart { .. } => "away from the part model".to_string(),
             DropReason::Unreachable { pose, .. } => format!("{pose} unreachable"),
             DropReason::HitsCloud { pose, .. } => format!("{pose} hits the point cloud"),

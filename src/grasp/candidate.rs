@@ -47,6 +47,8 @@ pub struct GraspCandidate {
     pub depth: f64,
     /// The two finger contact points (base frame), when known.
     pub contacts: Option<[Point3<f64>; 2]>,
+    /// The label id under each contact (majority of its voxels), when known.
+    pub contact_labels: Option<[u16; 2]>,
     pub source: GraspSource,
 }
 
@@ -126,6 +128,7 @@ impl GraspNetGrasp {
             height: self.height,
             depth: self.depth,
             contacts: None,
+            contact_labels: None,
             source: GraspSource::Imported,
         })
     }

@@ -84,6 +84,7 @@ pub fn part_model_grasps(
             height: 2.0 * hand.finger_half_width,
             depth: (Point3::from(tcp.translation.vector) - center).dot(&approach),
             contacts: None,
+            contact_labels: None,
             source: GraspSource::PartModel,
         });
     }

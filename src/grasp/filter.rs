@@ -4,7 +4,10 @@
 //! 1. **Mask.** Keep candidates whose grasp point projects inside the
 //!    grasping part's mask in at least one view. If fewer than
 //!    `min_in_mask` (5) survive, dilate every mask once (5×5) and rerun on
-//!    all candidates. Without an observation there is no mask; the part model
+//!    all candidates. Beyond the paper, a candidate that knows the labels
+//!    under its finger contacts (the sampler's) must have both on the part,
+//!    so the fingers close on it rather than merely around it. Without an
+//!    observation there is no mask; the part model
 //!    stands in: keep grasp points within `part_radius` of the part (its
 //!    segment for a vector, its center for a surface).
 //! 2. **Reach.** Pre-grasp, grasp and lift poses must all pass the
@@ -53,6 +56,10 @@ impl std::fmt::Display for StagePose {
 pub enum DropReason {
     /// The grasp point is outside the part mask in every view (after dilation if any).
     OutsideMask,
+    /// A finger contact lies on another label (`labels`: left, right).
+    ContactsOffPart {
+        labels: [u16; 2],
+    },
     /// Without an observation: the grasp point is too far from the part model.
     AwayFromPart {
         distance: f64,
@@ -81,6 +88,11 @@ impl std::fmt::Display for DropReason {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             DropReason::OutsideMask => write!(f, "grasp point outside the part mask"),
+            DropReason::ContactsOffPart { labels } => write!(
+                f,
+                "finger contacts on labels {} and {}, not both on the part",
+                labels[0], labels[1]
+            ),
             DropReason::AwayFromPart { distance } => {
                 write!(f, "grasp point {:.1} cm from the part", distance * 100.0)
             }
@@ -234,9 +246,12 @@ fn mask_step(
                 views: masks.len(),
                 label: *label,
             };
-            let inside = |masks: &[PartMask], p: &Point3<f64>| masks.iter().any(|m| m.contains(p));
+            let on_part = |c: &GraspCandidate| c.contact_labels.is_none_or(|l| l == [*label; 2]);
+            let inside = |masks: &[PartMask], c: &GraspCandidate| {
+                on_part(c) && masks.iter().any(|m| m.contains(&c.point))
+            };
             let mut alive: Vec<usize> = (0..candidates.len())
-                .filter(|&i| inside(masks, &candidates[i].point))
+                .filter(|&i| inside(masks, &candidates[i]))
                 .collect();
             let first = alive.len();
             let mut dilated_count = None;
@@ -246,7 +261,7 @@ fn mask_step(
                     .map(|m| m.dilated(config.dilation_kernel))
                     .collect();
                 alive = (0..candidates.len())
-                    .filter(|&i| inside(&dilated, &candidates[i].point))
+                    .filter(|&i| inside(&dilated, &candidates[i]))
                     .collect();
                 dilated_count = Some(alive.len());
             }
@@ -256,10 +271,13 @@ fn mask_step(
             }
             for (i, k) in keep.iter().enumerate() {
                 if !k {
-                    drops.push(Drop {
-                        index: i,
-                        reason: DropReason::OutsideMask,
-                    });
+                    let reason = match candidates[i].contact_labels {
+                        Some(labels) if !on_part(&candidates[i]) => {
+                            DropReason::ContactsOffPart { labels }
+                        }
+                        _ => DropReason::OutsideMask,
+                    };
+                    drops.push(Drop { index: i, reason });
                 }
             }
             (method, first, dilated_count, alive)

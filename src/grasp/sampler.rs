@@ -83,6 +83,9 @@ pub struct SamplerStats {
     pub accepted: usize,
 }
 
+/// cos 75°: faces seen more obliquely than this count as unobservable.
+const GRAZING_COS: f64 = 0.2588;
+
 /// SplitMix64: small, fast, and stable across platforms and versions.
 pub struct SplitMix64(u64);
 
@@ -284,8 +287,8 @@ pub fn sample_grasps(
                         continue;
                     }
                     let point = nalgebra::center(&contacts[0], &contacts[1]);
-                    let antipodal =
-                        (1.0 - pair.worst_angle / cone) * if pair.one_sided { 0.5 } else { 1.0 };
+                    // Unseen faces are trusted less: ½ for one, ¼ for both.
+                    let antipodal = (1.0 - pair.worst_angle / cone) / f64::from(1u8 << pair.hidden);
                     let clearance = check.clearance / config.clearance_margin;
                     let centred = 1.0 - ((point - centroid).norm() / radius).min(1.0);
                     let downward = (-approach.z).max(0.0);
@@ -299,6 +302,7 @@ pub fn sample_grasps(
                         height: 2.0 * hand.finger_half_width,
                         depth: (origin - point).dot(&approach),
                         contacts: Some(contacts),
+                        contact_labels: Some(pair.labels),
                         source: GraspSource::Sampler,
                     });
                 }
@@ -311,21 +315,24 @@ pub fn sample_grasps(
 /// An antipodal contact pair.
 struct ContactPair {
     contacts: [Point3<f64>; 2],
+    /// Majority label of each contact's voxels.
+    labels: [u16; 2],
     /// The worse friction-cone angle among the observed contacts, radians.
     worst_angle: f64,
-    /// One contact's face is unobservable from every camera (see below).
-    one_sided: bool,
+    /// How many of the two contact faces no camera could see (see below).
+    hidden: u8,
 }
 
 /// The two contacts (base frame) from the points between the pads
 /// (`between`: x, y, z, voxel), if antipodal within `cone`.
 ///
 /// Partial views: the far side of an object faces away from every camera,
-/// so its extreme points are silhouette points whose normals say nothing
-/// about the hidden face. A contact that fails the cone test counts as
-/// *unobservable* when its outward closing direction points away from all
-/// camera centres; a pair with one such contact and one contact inside
-/// the cone is accepted at half the antipodality score.
+/// and a face seen edge-on returns next to no depth, so the extreme points
+/// there are silhouette points whose normals say nothing about the face. A
+/// contact that fails the cone test counts as *unobservable* when every
+/// camera would see its face (outward = ∓closing) from behind or at more
+/// than 75° incidence; such a contact is judged by the contact line alone,
+/// at half the antipodality score (a quarter if both are unobservable).
 fn contact_pair(
     cloud: &VoxelCloud,
     between: &[(f64, f64, f64, u32)],
@@ -337,7 +344,8 @@ fn contact_pair(
     // Points this close to an extreme touch the pad first (centroids of
     // face voxels scatter by well under half a voxel).
     let band = 0.6 * cloud.voxel_size;
-    let side = |left: bool| -> Option<(Point3<f64>, Vector3<f64>)> {
+    let side = |left: bool| -> Option<(Point3<f64>, Vector3<f64>, u16)> {
+        let mut labels: Vec<(u16, usize)> = Vec::new();
         let mut position = Vector3::zeros();
         let mut normal = Vector3::zeros();
         let mut count = 0usize;
@@ -351,8 +359,13 @@ fn contact_pair(
             if !in_band {
                 continue;
             }
-            position += cloud.voxels[b.3 as usize].centroid.coords;
+            let voxel = &cloud.voxels[b.3 as usize];
+            position += voxel.centroid.coords;
             count += 1;
+            match labels.iter_mut().find(|l| l.0 == voxel.label) {
+                Some(l) => l.1 += 1,
+                None => labels.push((voxel.label, 1)),
+            }
             if let Some(n) = cloud.normal_at(b.3 as usize) {
                 normal += n.into_inner();
             }
@@ -360,10 +373,15 @@ fn contact_pair(
         if count == 0 || normal.norm() < 1e-6 {
             return None;
         }
-        Some((Point3::from(position / count as f64), normal.normalize()))
+        let label = labels.iter().max_by_key(|l| l.1).map_or(0, |l| l.0);
+        Some((
+            Point3::from(position / count as f64),
+            normal.normalize(),
+            label,
+        ))
     };
-    let (left, left_normal) = side(true)?;
-    let (right, right_normal) = side(false)?;
+    let (left, left_normal, left_label) = side(true)?;
+    let (right, right_normal, right_label) = side(false)?;
     // Parallel pads push along ±closing: each inward normal must lie in its
     // friction cone around the closing axis, and the contact line too (else
     // the pair twists in the grasp).
@@ -378,12 +396,14 @@ fn contact_pair(
     }
     let angle_left = (-left_normal).dot(closing).clamp(-1.0, 1.0).acos();
     let angle_right = right_normal.dot(closing).clamp(-1.0, 1.0).acos();
+    // Seen at more than 75° incidence (or from behind) by every camera: a
+    // depth camera returns next to nothing from such a face.
     let unobservable = |contact: &Point3<f64>, outward: &Vector3<f64>| {
         !cloud.origins.is_empty()
-            && cloud
-                .origins
-                .iter()
-                .all(|o| (o - contact).dot(outward) <= 0.0)
+            && cloud.origins.iter().all(|o| {
+                let to_camera = o - contact;
+                to_camera.dot(outward) <= GRAZING_COS * to_camera.norm()
+            })
     };
     let left_hidden = angle_left > cone && unobservable(&left, &-closing);
     let right_hidden = angle_right > cone && unobservable(&right, closing);
@@ -391,12 +411,14 @@ fn contact_pair(
         (false, false) => angle_left.max(angle_right),
         (true, false) => angle_right,
         (false, true) => angle_left,
-        (true, true) => return None,
+        (true, true) => 0.0,
     }
     .max(line_angle);
+    let hidden = left_hidden as u8 + right_hidden as u8;
     (worst_angle <= cone).then_some(ContactPair {
         contacts: [left, right],
+        labels: [left_label, right_label],
         worst_angle,
-        one_sided: left_hidden || right_hidden,
+        hidden,
     })
 }

@@ -242,7 +242,13 @@ pub fn look_at(
     f: f64,
 ) -> PinholeCamera {
     let z = (target - eye).normalize();
-    let x = z.cross(&Vector3::z()).normalize();
+    let x = z.cross(&Vector3::z());
+    // Looking straight down: image right = −y (the robot's right).
+    let x = if x.norm() < 1e-6 {
+        -Vector3::y()
+    } else {
+        x.normalize()
+    };
     let y = z.cross(&x);
     PinholeCamera {
         name: name.into(),
@@ -314,6 +320,27 @@ pub fn render(prims: &[Prim], camera: &PinholeCamera, labels: &LabelMap) -> Came
             data: depth,
         }),
         labels: Some(label),
+    }
+}
+
+/// This fixture re-rendered from one camera `height` metres straight above
+/// `look` (the other common tabletop setup).
+pub fn overhead(fixture: &Fixture, look: Point3<f64>, height: f64) -> Fixture {
+    let first = &fixture.observation.views[0].camera;
+    let camera = look_at(
+        "overhead",
+        look + Vector3::new(0.0, 0.0, height),
+        look,
+        first.width,
+        first.height,
+        first.fx,
+    );
+    let mut observation = fixture.observation.clone();
+    observation.views = vec![render(&fixture.prims, &camera, &observation.labels)];
+    Fixture {
+        scene: fixture.scene.clone(),
+        observation,
+        prims: fixture.prims.clone(),
     }
 }
 

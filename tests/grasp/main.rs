@@ -521,10 +521,19 @@ fn cli_prints_counts_and_the_chosen_grasp() {
         "hammer.handle"
     );
     assert!(v["counts"]["candidates"].as_u64().unwrap() > v["counts"]["in_mask"].as_u64().unwrap());
-    assert!(v["drops"][0]["reason"]
-        .as_str()
+    let reasons: Vec<&str> = v["drops"]
+        .as_array()
         .unwrap()
-        .contains("outside the part mask"));
+        .iter()
+        .map(|d| d["reason"].as_str().unwrap())
+        .collect();
+    assert!(
+        reasons
+            .iter()
+            .any(|r| r.contains("outside the part mask")
+                || r.contains("fingers not both on the part")),
+        "{reasons:?}"
+    );
 
     let (code, stdout, _) = copac(&[
         "grasp",
@@ -626,4 +635,57 @@ fn candidate_files() {
         };
         insta::assert_snapshot!(summary);
     });
+}
+
+/// The same five parts seen by one camera only: each of the two oblique
+/// views alone, and a camera straight overhead.
+#[test]
+fn one_camera_is_enough() {
+    let cases = [
+        (
+            fixtures::hammer(),
+            "hammer",
+            "handle",
+            Point3::new(0.54, 0.0, 0.0),
+        ),
+        (
+            fixtures::flower(),
+            "flower",
+            "stem",
+            Point3::new(0.52, 0.05, 0.0),
+        ),
+        (
+            fixtures::glasses(),
+            "glasses",
+            "frame",
+            Point3::new(0.56, -0.05, 0.0),
+        ),
+        (
+            fixtures::eraser(),
+            "eraser",
+            "cover",
+            Point3::new(0.5, 0.1, 0.0),
+        ),
+        (
+            fixtures::spoon(),
+            "spoon",
+            "handle",
+            Point3::new(0.5, -0.1, 0.0),
+        ),
+    ];
+    for (f, object, part, look) in cases {
+        for keep in 0..2 {
+            let mut single = Fixture {
+                scene: f.scene.clone(),
+                observation: f.observation.clone(),
+                prims: f.prims.clone(),
+            };
+            single.observation.views = vec![f.observation.views[keep].clone()];
+            let outcome = sampled(&single, object, part);
+            assert_closes_on(&single, &outcome, object, part, false);
+        }
+        let above = fixtures::overhead(&f, look, 0.6);
+        let outcome = sampled(&above, object, part);
+        assert_closes_on(&above, &outcome, object, part, false);
+    }
 }
