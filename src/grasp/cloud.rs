@@ -1,0 +1,444 @@
+//! The fused point cloud the sampler and the collision checks work on.
+//!
+//! Every valid depth pixel of every view is back-projected into the base
+//! frame with the label id at that pixel ([`fuse_views`]). The points are
+//! then binned into a voxel hash ([`VoxelCloud`]): one voxel keeps the
+//! centroid, the majority label and second moments of its points, so a
+//! normal is the mean of its points' depth-image normals (central
+//! differences on the organised depth image, exact on flat faces up to a
+//! pixel from an edge) or, where those disagree or are missing, a local PCA
+//! over the same-label 3×3×3 voxel neighbourhood (smallest eigenvector of
+//! the pooled covariance), flipped towards the camera that saw the voxel. A coarser bucket grid answers box queries.
+
+use crate::scene::observation::{CloudPoint, Observation};
+use nalgebra::{Matrix3, Point3, SymmetricEigen, Unit, Vector3};
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// Back-projects all valid depth pixels (every `stride`-th row and column)
+/// of all views into base-frame points with their labels and per-pixel
+/// normals (see [`pixel_normal`]).
+pub fn fuse_views(observation: &Observation, stride: usize) -> Vec<CloudPoint> {
+    let stride = stride.max(1);
+    let mut points = Vec::new();
+    for (view_index, view) in observation.views.iter().enumerate() {
+        let Some(depth) = &view.depth else { continue };
+        let cam = &view.camera;
+        if depth.data.len() != (depth.width as usize) * (depth.height as usize) {
+            continue;
+        }
+        let origin = Point3::from(cam.base_from_camera.translation.vector);
+        for y in (0..depth.height as i64).step_by(stride) {
+            for x in (0..depth.width as i64).step_by(stride) {
+                let Some(d) = depth.get(x, y) else { continue };
+                let label = view.labels.as_ref().map_or(0, |l| l.get(x, y));
+                let position = cam.back_project(x as f64, y as f64, d as f64);
+                points.push(CloudPoint {
+                    position,
+                    normal: pixel_normal(cam, depth, x, y, d).map(|n| {
+                        if n.dot(&(origin - position)) < 0.0 {
+                            -n
+                        } else {
+                            n
+                        }
+                    }),
+                    label,
+                    view: view_index as u16,
+                });
+            }
+        }
+    }
+    points
+}
+
+/// The surface normal at a depth pixel from central differences of its
+/// back-projected neighbours (1 px each way). None at a depth
+/// discontinuity (a neighbour missing or more than 5 mm + 2 % of the depth
+/// away): there the surface is not seen well enough to tell.
+pub fn pixel_normal(
+    cam: &crate::scene::camera::PinholeCamera,
+    depth: &crate::scene::observation::DepthImage,
+    x: i64,
+    y: i64,
+    d: f32,
+) -> Option<Unit<Vector3<f64>>> {
+    let jump = 0.005 + 0.02 * d as f64;
+    let at = |xx: i64, yy: i64| -> Option<Point3<f64>> {
+        let dd = depth.get(xx, yy)?;
+        ((dd - d).abs() as f64 <= jump).then(|| cam.back_project(xx as f64, yy as f64, dd as f64))
+    };
+    let dx = at(x + 1, y)? - at(x - 1, y)?;
+    let dy = at(x, y + 1)? - at(x, y - 1)?;
+    let n = dx.cross(&dy);
+    (n.norm() > 1e-12).then(|| Unit::new_normalize(n))
+}
+
+/// The points inside the axis-aligned box around the points labelled with
+/// one of `labels`, inflated by `margin` metres. Only the neighbourhood of
+/// the object matters for grasping it; the rest of the scene is the
+/// planner's. All points are kept when none carries the labels.
+pub fn crop_around(points: Vec<CloudPoint>, labels: &[u16], margin: f64) -> Vec<CloudPoint> {
+    let mut min = Point3::from(Vector3::repeat(f64::INFINITY));
+    let mut max = Point3::from(Vector3::repeat(f64::NEG_INFINITY));
+    for p in points.iter().filter(|p| labels.contains(&p.label)) {
+        min = min.inf(&p.position);
+        max = max.sup(&p.position);
+    }
+    if min.x > max.x {
+        return points;
+    }
+    let m = Vector3::repeat(margin);
+    let (min, max) = (min - m, max + m);
+    points
+        .into_iter()
+        .filter(|p| {
+            let q = &p.position;
+            q.x >= min.x
+                && q.y >= min.y
+                && q.z >= min.z
+                && q.x <= max.x
+                && q.y <= max.y
+                && q.z <= max.z
+        })
+        .collect()
+}
+
+/// Camera centres of the observation's views, base frame, by view index.
+pub fn view_origins(observation: &Observation) -> Vec<Point3<f64>> {
+    observation
+        .views
+        .iter()
+        .map(|v| Point3::from(v.camera.base_from_camera.translation.vector))
+        .collect()
+}
+
+/// A multiplicative hash for packed voxel keys (std's SipHash is 5× slower
+/// here and DoS resistance is not needed for geometry).
+#[derive(Default, Clone, Copy)]
+pub struct KeyHasher(u64);
+
+impl Hasher for KeyHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 = (self.0 ^ *b as u64).wrapping_mul(0x100_0000_01b3);
+        }
+    }
+    fn write_u64(&mut self, v: u64) {
+        // murmur3's fmix64: every input bit reaches the low bits the table indexes by.
+        let mut h = v;
+        h ^= h >> 33;
+        h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
+        h ^= h >> 33;
+        h = h.wrapping_mul(0xc4ce_b9fe_1a85_ec53);
+        self.0 = h ^ (h >> 33);
+    }
+}
+
+type KeyMap<V> = HashMap<u64, V, BuildHasherDefault<KeyHasher>>;
+
+/// Packs integer cell coordinates (±2²⁰ cells) into one key.
+fn pack(c: [i64; 3]) -> u64 {
+    const OFFSET: i64 = 1 << 20;
+    const MASK: u64 = (1 << 21) - 1;
+    let f = |v: i64| ((v + OFFSET) as u64) & MASK;
+    (f(c[0]) << 42) | (f(c[1]) << 21) | f(c[2])
+}
+
+fn cell_of(p: &Point3<f64>, size: f64) -> [i64; 3] {
+    [
+        (p.x / size).floor() as i64,
+        (p.y / size).floor() as i64,
+        (p.z / size).floor() as i64,
+    ]
+}
+
+/// One occupied voxel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Voxel {
+    pub centroid: Point3<f64>,
+    /// Unit normal facing the camera that saw the voxel, once estimated.
+    pub normal: Option<Unit<Vector3<f64>>>,
+    /// Majority label of the voxel's points (0 = none).
+    pub label: u16,
+    pub count: u32,
+    /// View index of the voxel's first point.
+    pub view: u16,
+}
+
+#[derive(Clone, Copy, Default)]
+struct Moments {
+    sum: Vector3<f64>,
+    normal_sum: Vector3<f64>,
+    normals: u32,
+    outer: [f64; 6],
+    labels: [(u16, u32); 3],
+}
+
+/// A voxel-hashed cloud with per-voxel normals and a bucket grid for box queries.
+pub struct VoxelCloud {
+    /// Voxel edge, metres.
+    pub voxel_size: f64,
+    pub voxels: Vec<Voxel>,
+    index: KeyMap<u32>,
+    moments: Vec<Moments>,
+    bucket_size: f64,
+    buckets: KeyMap<Vec<u32>>,
+    /// Camera centres by view index.
+    pub origins: Vec<Point3<f64>>,
+}
+
+impl VoxelCloud {
+    /// Bins `points` into voxels of `voxel_size` metres; `origins` are the
+    /// camera centres by view index (for orienting normals).
+    pub fn build(points: &[CloudPoint], origins: &[Point3<f64>], voxel_size: f64) -> Self {
+        let mut index: KeyMap<u32> = KeyMap::default();
+        let mut moments: Vec<Moments> = Vec::new();
+        let mut first_view: Vec<u16> = Vec::new();
+        // Neighbouring pixels mostly share a voxel: remember the last one.
+        let mut last: Option<(u64, usize)> = None;
+        for p in points {
+            let key = pack(cell_of(&p.position, voxel_size));
+            let i = match last {
+                Some((k, i)) if k == key => i,
+                _ => {
+                    let i = *index.entry(key).or_insert_with(|| {
+                        moments.push(Moments::default());
+                        first_view.push(p.view);
+                        (moments.len() - 1) as u32
+                    }) as usize;
+                    last = Some((key, i));
+                    i
+                }
+            };
+            let m = &mut moments[i];
+            let v = p.position.coords;
+            m.sum += v;
+            m.outer[0] += v.x * v.x;
+            m.outer[1] += v.x * v.y;
+            m.outer[2] += v.x * v.z;
+            m.outer[3] += v.y * v.y;
+            m.outer[4] += v.y * v.z;
+            m.outer[5] += v.z * v.z;
+            add_label(&mut m.labels, p.label);
+            if let Some(n) = p.normal {
+                m.normal_sum += n.into_inner();
+                m.normals += 1;
+            }
+        }
+        let voxels: Vec<Voxel> = moments
+            .iter()
+            .zip(&first_view)
+            .map(|(m, view)| {
+                let count: u32 = m.labels.iter().map(|l| l.1).sum();
+                Voxel {
+                    centroid: Point3::from(m.sum / count.max(1) as f64),
+                    normal: agreeing_normal(m),
+                    label: m.labels.iter().max_by_key(|l| l.1).map_or(0, |l| l.0),
+                    count,
+                    view: *view,
+                }
+            })
+            .collect();
+        let bucket_size = voxel_size * 5.0;
+        let mut buckets: KeyMap<Vec<u32>> = KeyMap::default();
+        for (i, v) in voxels.iter().enumerate() {
+            buckets
+                .entry(pack(cell_of(&v.centroid, bucket_size)))
+                .or_default()
+                .push(i as u32);
+        }
+        VoxelCloud {
+            voxel_size,
+            voxels,
+            index,
+            moments,
+            bucket_size,
+            buckets,
+            origins: origins.to_vec(),
+        }
+    }
+
+    /// Replaces the normals of the voxels `wanted` selects by local PCA
+    /// (3×3×3 neighbourhood, same label only, so a thin part's normal does
+    /// not lean into the table); a neighbourhood of fewer than 3 voxels'
+    /// worth of points, or a degenerate one, leaves the normal `None`.
+    pub fn estimate_normals(&mut self, wanted: impl Fn(&Voxel) -> bool) {
+        for i in 0..self.voxels.len() {
+            if !wanted(&self.voxels[i]) {
+                continue;
+            }
+            self.voxels[i].normal = self.pca_normal(i);
+        }
+    }
+
+    /// The normal of voxel `i`: the stored one (set at build from its points'
+    /// pixel normals when they agree, resultant ≥ 0.8 of the count, or by
+    /// [`Self::estimate_normals`]); else a fresh local PCA.
+    pub fn normal_at(&self, i: usize) -> Option<Unit<Vector3<f64>>> {
+        let voxel = self.voxels.get(i)?;
+        if voxel.normal.is_some() {
+            return voxel.normal;
+        }
+        self.pca_normal(i)
+    }
+
+    /// Local PCA normal over the same-label 3×3×3 neighbourhood.
+    pub fn pca_normal(&self, i: usize) -> Option<Unit<Vector3<f64>>> {
+        let voxel = self.voxels.get(i)?;
+        let c = cell_of(&voxel.centroid, self.voxel_size);
+        let mut sum = Vector3::zeros();
+        let mut outer = [0.0; 6];
+        let mut count = 0u32;
+        let mut cells = 0;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let key = pack([c[0] + dx, c[1] + dy, c[2] + dz]);
+                    if let Some(&j) = self.index.get(&key) {
+                        if self.voxels[j as usize].label != voxel.label {
+                            continue;
+                        }
+                        let m = &self.moments[j as usize];
+                        sum += m.sum;
+                        for k in 0..6 {
+                            outer[k] += m.outer[k];
+                        }
+                        count += self.voxels[j as usize].count;
+                        cells += 1;
+                    }
+                }
+            }
+        }
+        if cells < 3 || count < 3 {
+            return None;
+        }
+        let n = count as f64;
+        let mean = sum / n;
+        let cov = Matrix3::new(
+            outer[0] / n - mean.x * mean.x,
+            outer[1] / n - mean.x * mean.y,
+            outer[2] / n - mean.x * mean.z,
+            outer[1] / n - mean.x * mean.y,
+            outer[3] / n - mean.y * mean.y,
+            outer[4] / n - mean.y * mean.z,
+            outer[2] / n - mean.x * mean.z,
+            outer[4] / n - mean.y * mean.z,
+            outer[5] / n - mean.z * mean.z,
+        );
+        let eig = SymmetricEigen::new(cov);
+        let (min_i, _) = eig
+            .eigenvalues
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(b.1))?;
+        let mut normal = eig.eigenvectors.column(min_i).into_owned();
+        if !normal.iter().all(|v| v.is_finite()) || normal.norm() < 0.5 {
+            return None;
+        }
+        if let Some(origin) = self.origins.get(voxel.view as usize) {
+            if normal.dot(&(origin - voxel.centroid)) < 0.0 {
+                normal = -normal;
+            }
+        }
+        Some(Unit::new_normalize(normal))
+    }
+
+    /// Calls `visit` with every voxel index whose centroid lies in the
+    /// axis-aligned box [min, max].
+    pub fn for_each_in_aabb(
+        &self,
+        min: &Point3<f64>,
+        max: &Point3<f64>,
+        mut visit: impl FnMut(u32, &Voxel),
+    ) {
+        let lo = cell_of(min, self.bucket_size);
+        let hi = cell_of(max, self.bucket_size);
+        for x in lo[0]..=hi[0] {
+            for y in lo[1]..=hi[1] {
+                for z in lo[2]..=hi[2] {
+                    let Some(bucket) = self.buckets.get(&pack([x, y, z])) else {
+                        continue;
+                    };
+                    for &i in bucket {
+                        let v = &self.voxels[i as usize];
+                        let p = &v.centroid;
+                        if p.x >= min.x
+                            && p.y >= min.y
+                            && p.z >= min.z
+                            && p.x <= max.x
+                            && p.y <= max.y
+                            && p.z <= max.z
+                        {
+                            visit(i, v);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Indices of voxels within `radius` of `center`, appended to `out`.
+    pub fn within_radius(&self, center: &Point3<f64>, radius: f64, out: &mut Vec<u32>) {
+        let r = Vector3::repeat(radius);
+        let r2 = radius * radius;
+        self.for_each_in_aabb(&(center - r), &(center + r), |i, v| {
+            if (v.centroid - center).norm_squared() <= r2 {
+                out.push(i);
+            }
+        });
+    }
+}
+
+/// The mean pixel normal of a voxel when its points agree (resultant
+/// ≥ 0.8 of their count), else None.
+fn agreeing_normal(m: &Moments) -> Option<Unit<Vector3<f64>>> {
+    (m.normals > 0 && m.normal_sum.norm() >= 0.8 * m.normals as f64)
+        .then(|| Unit::new_normalize(m.normal_sum))
+}
+
+fn add_label(labels: &mut [(u16, u32); 3], label: u16) {
+    if let Some(slot) = labels.iter_mut().find(|l| l.0 == label && l.1 > 0) {
+        slot.1 += 1;
+    } else if let Some(slot) = labels.iter_mut().find(|l| l.1 == 0) {
+        *slot = (label, 1);
+    } else if let Some(slot) = labels.iter_mut().min_by_key(|l| l.1) {
+        // A fourth label in one voxel: replace the rarest (voxels are mm-sized).
+        *slot = (label, 1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plane_normals_face_the_camera() {
+        let mut points = Vec::new();
+        for i in 0..40 {
+            for j in 0..40 {
+                points.push(CloudPoint {
+                    position: Point3::new(i as f64 * 0.002, j as f64 * 0.002, 0.1),
+                    normal: None,
+                    label: 7,
+                    view: 0,
+                });
+            }
+        }
+        let mut cloud = VoxelCloud::build(&points, &[Point3::new(0.0, 0.0, 1.0)], 0.004);
+        cloud.estimate_normals(|v| v.label == 7);
+        let mut seen = 0;
+        for v in &cloud.voxels {
+            let n = v.normal.expect("interior plane voxels get normals");
+            assert!(n.z > 0.99, "{n:?}");
+            assert_eq!(v.label, 7);
+            seen += 1;
+        }
+        assert_eq!(seen, 400);
+        let mut near = Vec::new();
+        cloud.within_radius(&Point3::new(0.04, 0.04, 0.1), 0.01, &mut near);
+        assert!(!near.is_empty() && near.len() < 40);
+    }
+}
