@@ -15,6 +15,7 @@ pub mod cli;
 pub mod diag;
 pub mod grasp;
 pub mod ir;
+pub mod pipeline;
 pub mod plan;
 pub mod robot;
 pub mod scene;

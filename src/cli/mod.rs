@@ -13,6 +13,7 @@
 //! - 70: internal error (a bug in copac)
 
 pub mod grasp;
+pub mod inputs;
 pub mod lang;
 pub mod plan;
 pub mod robot;

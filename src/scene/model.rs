@@ -110,6 +110,35 @@ pub enum CollisionGeometry {
     },
 }
 
+impl CollisionGeometry {
+    /// This geometry moved by a rigid motion.
+    pub fn transformed(&self, motion: &Isometry3<f64>) -> CollisionGeometry {
+        match self {
+            CollisionGeometry::Box { pose, half_extents } => CollisionGeometry::Box {
+                pose: motion * pose,
+                half_extents: *half_extents,
+            },
+            CollisionGeometry::Cylinder {
+                pose,
+                radius,
+                half_height,
+            } => CollisionGeometry::Cylinder {
+                pose: motion * pose,
+                radius: *radius,
+                half_height: *half_height,
+            },
+            CollisionGeometry::Sphere { center, radius } => CollisionGeometry::Sphere {
+                center: motion * center,
+                radius: *radius,
+            },
+            CollisionGeometry::Points { points, radius } => CollisionGeometry::Points {
+                points: points.iter().map(|p| motion * p).collect(),
+                radius: *radius,
+            },
+        }
+    }
+}
+
 /// An object in the scene.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Object {

@@ -1,0 +1,262 @@
+//! The whole job: a checked program and a scene → grasp, poses, trajectory.
+//!
+//! This is the paper's loop made explicit. For every step (one `grasp` and
+//! its pose blocks) of the program:
+//! 1. if the scene holds nothing, the grasp stage picks a grasp on the
+//!    step's grasping part ([`crate::grasp::grasp_stage`]) and yields the
+//!    post-lift scene (the paper's O1) plus pre-grasp, grasp and lift;
+//! 2. the pose solver solves the step's pose blocks against that scene;
+//! 3. the scene is advanced: the held object ends where the last waypoint
+//!    leaves it and is released if the step opened the gripper.
+//!
+//! The concatenated waypoints then go to the motion planner once, from the
+//! robot's recorded (or IK-derived) configuration. A step that ends with the
+//! gripper closed while a later step grasps something else is an error.
+
+use crate::check::hir::{self, PartRef};
+use crate::diag::{Diagnostic, Span};
+use crate::grasp::reach::RobotReach;
+use crate::grasp::{self, GraspCandidate, GraspConfig, GraspOutcome};
+use crate::plan::{self, PlanError, PlanOptions, PlanOutput};
+use crate::robot::collision::World;
+use crate::robot::Robot;
+use crate::scene::model::{GripperState, Scene};
+use crate::scene::observation::Observation;
+use crate::solve::targets::TargetSequence;
+use crate::solve::{self, SolveOptions, SolveOutcome};
+use nalgebra::Isometry3;
+
+/// Everything the job can be told.
+#[derive(Clone, Debug)]
+pub struct JobOptions {
+    pub solve: SolveOptions,
+    pub grasp: GraspConfig,
+    pub plan: PlanOptions,
+    /// Clearance between robot and obstacles, metres.
+    pub margin: f64,
+    /// Stop after the poses: no trajectory.
+    pub skip_motion: bool,
+}
+
+impl Default for JobOptions {
+    fn default() -> Self {
+        JobOptions {
+            solve: SolveOptions::default(),
+            grasp: GraspConfig::default(),
+            plan: PlanOptions::default(),
+            margin: 0.01,
+            skip_motion: false,
+        }
+    }
+}
+
+/// One step's results.
+#[derive(Clone, Debug)]
+pub struct StepResult {
+    /// The grasp stage, when this step had to grasp.
+    pub grasp: Option<GraspOutcome>,
+    pub solve: SolveOutcome,
+}
+
+/// The job's results. `motion` is None when skipped or when a pose was not
+/// solved (the planner only runs on a fully solved sequence).
+#[derive(Clone, Debug)]
+pub struct JobResult {
+    pub task: String,
+    pub steps: Vec<StepResult>,
+    /// All waypoints: grasp stages and solved poses, in order.
+    pub targets: TargetSequence,
+    pub start: Vec<f64>,
+    pub motion: Option<Result<PlanOutput, PlanError>>,
+}
+
+impl JobResult {
+    /// True when every pose of every step is solved.
+    pub fn all_solved(&self) -> bool {
+        self.steps.iter().all(|s| s.solve.all_solved())
+    }
+}
+
+/// Why the job could not run to the end (an unmet pose is not an error:
+/// it is reported in the result).
+#[derive(Debug)]
+pub enum JobError {
+    /// Diagnostics pointing into the program.
+    Program(Vec<Diagnostic>),
+    /// The grasp stage found no feasible grasp for a step.
+    Grasp {
+        step: usize,
+        span: Span,
+        error: grasp::GraspError,
+    },
+    /// No start configuration for the planner.
+    Start(String),
+}
+
+/// The grasp candidates a user supplied, by step.
+pub type Candidates = Option<Vec<GraspCandidate>>;
+
+/// Runs the whole job; see the module docs.
+pub fn run_job(
+    program: &hir::Program,
+    scene: &Scene,
+    observation: Option<&Observation>,
+    candidates: Candidates,
+    robot: &Robot,
+    options: &JobOptions,
+) -> Result<JobResult, JobError> {
+    let start = start_configuration(robot, scene)?;
+    let reach = RobotReach::new(robot, Some(&start));
+    let mut current = scene.clone();
+    let mut moved: Vec<String> = Vec::new();
+    let mut steps = Vec::new();
+    let mut targets = TargetSequence::default();
+    let mut candidates = candidates;
+    for (si, step) in program.steps.iter().enumerate() {
+        let (object, part) = resolve_grasp(&current, &step.grasp)
+            .ok_or_else(|| JobError::Program(vec![unknown_grasp(step)]))?;
+        let grasp_outcome = if current.held.is_none() {
+            // A recording only shows objects where they were recorded.
+            let obs = observation.filter(|_| !moved.contains(&object));
+            let outcome = grasp::grasp_stage(
+                &current,
+                obs,
+                &object,
+                &part,
+                candidates.take(),
+                &reach,
+                &options.grasp,
+            )
+            .map_err(|error| JobError::Grasp {
+                step: si,
+                span: step.grasp_span.clone(),
+                error,
+            })?;
+            targets
+                .waypoints
+                .extend(outcome.targets.waypoints.iter().cloned());
+            current = outcome.scene.clone();
+            Some(outcome)
+        } else {
+            None
+        };
+        let single = single_step(program, si);
+        let outcome =
+            solve::solve_program(&single, &current, &options.solve).map_err(|e| match e {
+                solve::SolveError::Program(d) => JobError::Program(d),
+            })?;
+        targets
+            .waypoints
+            .extend(outcome.targets.waypoints.iter().cloned());
+        let solved = outcome.all_solved();
+        current = advance(&current, &outcome.targets);
+        if !moved.contains(&object) {
+            moved.push(object.clone());
+        }
+        steps.push(StepResult {
+            grasp: grasp_outcome,
+            solve: outcome,
+        });
+        if !solved {
+            break;
+        }
+        if let (Some(held), Some(next)) = (&current.held, program.steps.get(si + 1)) {
+            return Err(JobError::Program(vec![Diagnostic::error(
+                "copac::still-holding",
+                format!(
+                    "step {} ends still holding `{}`, so step {} cannot grasp",
+                    si + 1,
+                    held.object,
+                    si + 2
+                ),
+                next.grasp_span.clone(),
+                "this grasp needs an empty hand",
+            )
+            .with_help("end the previous step with `then open gripper`")]));
+        }
+    }
+    let all_solved =
+        steps.iter().all(|s| s.solve.all_solved()) && steps.len() == program.steps.len();
+    let motion = (all_solved && !options.skip_motion).then(|| {
+        let world = World::from_scene(scene, options.margin);
+        plan::plan_targets(robot, &world, &start, &targets, &options.plan)
+    });
+    Ok(JobResult {
+        task: program.task.clone(),
+        steps,
+        targets,
+        start,
+        motion,
+    })
+}
+
+/// The planner's start: the recorded joints, else IK of the recorded TCP
+/// near the Panda's ready pose.
+pub fn start_configuration(robot: &Robot, scene: &Scene) -> Result<Vec<f64>, JobError> {
+    if let Some(q) = &scene.robot.joints {
+        robot
+            .check_configuration(q, 1e-6)
+            .map_err(|e| JobError::Start(format!("the recorded joints are invalid: {e}")))?;
+        return Ok(q.clone());
+    }
+    let seed = grasp::reach::PANDA_READY;
+    robot
+        .ik_tcp(&scene.robot.tcp, &seed)
+        .map_err(|e| JobError::Start(format!("the scene's TCP pose is not reachable: {e}")))
+}
+
+/// `(object, part)` of a grasp reference in this scene.
+fn resolve_grasp(scene: &Scene, grasp: &PartRef) -> Option<(String, String)> {
+    let found = match grasp {
+        PartRef::Named { object, part } => scene.part(object, part),
+        PartRef::Mark(n) => scene.part_by_mark(*n),
+    }?;
+    Some((found.object.name.clone(), found.part.name.clone()))
+}
+
+fn unknown_grasp(step: &hir::Step) -> Diagnostic {
+    Diagnostic::error(
+        "copac::unknown-grasp",
+        format!("the grasped part `{}` is not in the scene", step.grasp),
+        step.grasp_span.clone(),
+        "not in the scene",
+    )
+}
+
+/// The program with only step `index` (constraint indices stay valid).
+fn single_step(program: &hir::Program, index: usize) -> hir::Program {
+    let mut single = program.clone();
+    single.steps = vec![program.steps[index].clone()];
+    single
+}
+
+/// The scene after a step's waypoints: the held object moved rigidly with
+/// the TCP to the last waypoint, released if the gripper ended open.
+fn advance(scene: &Scene, targets: &TargetSequence) -> Scene {
+    let mut next = scene.clone();
+    let Some(last) = targets.waypoints.last() else {
+        return next;
+    };
+    if let Some(held) = &scene.held {
+        let motion: Isometry3<f64> = last.tcp * held.tcp.inverse();
+        if let Some(object) = next.objects.iter_mut().find(|o| o.name == held.object) {
+            for part in &mut object.parts {
+                part.geometry = part.geometry.transformed(&motion);
+            }
+            for g in &mut object.collision {
+                *g = g.transformed(&motion);
+            }
+        }
+        next.held = match last.gripper {
+            GripperState::Closed => Some(crate::scene::model::Held {
+                tcp: last.tcp,
+                ..held.clone()
+            }),
+            GripperState::Open => None,
+        };
+    }
+    next.robot.tcp = last.tcp;
+    next.robot.gripper = last.gripper;
+    next.robot.joints = None;
+    next
+}
