@@ -36,7 +36,7 @@ pub const PRIMITIVES: &[(&str, usize, &str, &str)] = &[
 
 pub use super::types::a;
 
-impl Cx<'_> {
+impl<'a> Cx<'a> {
     /// Elaborates an expression.
     pub fn expr(&mut self, e: &ast::Expr, env: &Env) -> Val {
         match &e.kind {
@@ -363,7 +363,8 @@ impl Cx<'_> {
             let Some(ids) = ids else { return Val::Error };
             return self.primitive(&name.name, &ids, span, sig);
         }
-        let Some(def) = self.defs.find(&name.name, self.visible) else {
+        let defs: &'a super::defs::Defs = self.defs;
+        let Some(def) = defs.find(&name.name, self.visible) else {
             let mut all: Vec<&str> = self.defs.names(self.visible);
             all.extend(PRIMITIVES.iter().map(|p| p.0));
             let help = match suggest(&name.name, all.iter().copied()) {
@@ -379,7 +380,6 @@ impl Cx<'_> {
             );
             return Val::Error;
         };
-        let def = def.clone();
         match &def.kind {
             DefKind::Constraint(_) => {
                 self.error(
@@ -492,7 +492,6 @@ impl Cx<'_> {
         span: &Span,
         env: &Env,
     ) -> Option<Vec<(String, Val)>> {
-        let sig = def.signature();
         let mut slots: Vec<Option<Val>> = vec![None; def.params.len()];
         let mut ok = true;
         let mut named_seen = false;
@@ -504,7 +503,7 @@ impl Cx<'_> {
                         "a positional argument after a named one",
                         &arg.value.span,
                         "positional",
-                        Some(format!("expected `{sig}`")),
+                        Some(format!("expected `{}`", def.signature())),
                     );
                     ok = false;
                     continue;
@@ -521,7 +520,7 @@ impl Cx<'_> {
                         ),
                         &arg.value.span,
                         "extra argument",
-                        Some(format!("expected `{sig}`")),
+                        Some(format!("expected `{}`", def.signature())),
                     );
                     ok = false;
                     continue;
@@ -536,8 +535,10 @@ impl Cx<'_> {
                                 &n.name,
                                 def.params.iter().map(|p| p.name.as_str()),
                             ) {
-                                Some(s) => format!("did you mean `{s}:`? expected `{sig}`"),
-                                None => format!("expected `{sig}`"),
+                                Some(s) => {
+                                    format!("did you mean `{s}:`? expected `{}`", def.signature())
+                                }
+                                None => format!("expected `{}`", def.signature()),
                             };
                             self.error(
                                 "copa::arity",
@@ -560,7 +561,7 @@ impl Cx<'_> {
                     format!("argument `{}` is given twice", p.name),
                     &arg.value.span,
                     "again here",
-                    Some(format!("expected `{sig}`")),
+                    Some(format!("expected `{}`", def.signature())),
                 );
                 ok = false;
                 continue;
@@ -591,7 +592,7 @@ impl Cx<'_> {
                             ),
                             span,
                             "missing argument",
-                            Some(format!("expected `{sig}`")),
+                            Some(format!("expected `{}`", def.signature())),
                         );
                         ok = false;
                     }

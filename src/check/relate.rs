@@ -46,7 +46,7 @@ fn combine(outer: Strength, inner: Strength) -> Strength {
     }
 }
 
-impl Cx<'_> {
+impl<'a> Cx<'a> {
     /// The relations of one statement, or an empty list after reporting errors.
     pub fn relations(&mut self, c: &ast::ConstraintStmt, env: &Env, outer: Strength) -> Vec<Rel> {
         let Some(own) = self.strength(c, env) else {
@@ -255,8 +255,9 @@ impl Cx<'_> {
             );
             return Vec::new();
         }
-        let def = match self.defs.find(&name.name, self.visible) {
-            Some(d) if d.is_constraint() => d.clone(),
+        let defs: &'a super::defs::Defs = self.defs;
+        let def = match defs.find(&name.name, self.visible) {
+            Some(d) if d.is_constraint() => d,
             Some(d) => {
                 let sig = d.signature();
                 self.error(

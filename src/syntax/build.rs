@@ -69,22 +69,7 @@ impl Builder<'_> {
     }
 
     pub fn string(&self, pair: Pair<'_, Rule>) -> String {
-        let inner = pair.into_inner().next().map(|p| p.as_str()).unwrap_or("");
-        let mut out = String::with_capacity(inner.len());
-        let mut chars = inner.chars();
-        while let Some(c) = chars.next() {
-            if c == '\\' {
-                match chars.next() {
-                    Some('n') => out.push('\n'),
-                    Some('t') => out.push('\t'),
-                    Some(other) => out.push(other),
-                    None => {}
-                }
-            } else {
-                out.push(c);
-            }
-        }
-        out
+        unescape(pair.into_inner().next().map(|p| p.as_str()).unwrap_or(""))
     }
 
     pub fn part_ref(&mut self, pair: Pair<'_, Rule>) -> Option<PartRef> {
@@ -122,10 +107,10 @@ impl Builder<'_> {
         for p in pair.into_inner() {
             match p.as_rule() {
                 Rule::neg => negs.push(self.span(&p)),
-                Rule::add | Rule::sub | Rule::mul | Rule::div => ops.push(match p.as_rule() {
-                    Rule::add => BinOp::Add,
-                    Rule::sub => BinOp::Sub,
-                    Rule::mul => BinOp::Mul,
+                Rule::infix => ops.push(match p.as_str() {
+                    "+" => BinOp::Add,
+                    "-" | "−" => BinOp::Sub,
+                    "*" | "×" => BinOp::Mul,
                     _ => BinOp::Div,
                 }),
                 _ => {
@@ -155,13 +140,16 @@ impl Builder<'_> {
                 ExprKind::Number { value, unit }
             }
             Rule::vector_lit => {
+                // The rule's span may end in skipped whitespace: trim it.
+                let trimmed = pair.as_str().trim_end().len();
+                let span = span.start..span.start + trimmed;
                 let mut components = [0.0; 3];
                 let mut unit = None;
                 let mut k = 0;
                 for p in pair.into_inner() {
                     if p.as_rule() == Rule::signed {
-                        let text = p.as_str().replace('−', "-");
-                        if let (Some(slot), Ok(v)) = (components.get_mut(k), text.parse::<f64>()) {
+                        let v = self.finite(&p)?;
+                        if let Some(slot) = components.get_mut(k) {
                             *slot = v;
                         }
                         k += 1;
@@ -169,27 +157,65 @@ impl Builder<'_> {
                         unit = Some(self.ident(p));
                     }
                 }
-                ExprKind::Vector { components, unit }
+                return Some(Expr {
+                    kind: ExprKind::Vector { components, unit },
+                    span,
+                });
             }
-            Rule::call => {
+            Rule::reference => {
                 let mut inner = pair.into_inner();
-                let name = self.ident(inner.next()?);
-                let mut args = Vec::new();
-                for a in inner {
-                    let mut parts = a.into_inner();
-                    let first = parts.next()?;
-                    let (name, value) = if first.as_rule() == Rule::arg_name {
-                        let id = self.ident(first.into_inner().next()?);
-                        (Some(id), parts.next()?)
-                    } else {
-                        (None, first)
-                    };
-                    args.push(Arg {
-                        name,
-                        value: self.expr(value)?,
+                let path = inner.next()?;
+                let path_span = self.span(&path);
+                let ids: Vec<Ident> = path.into_inner().map(|p| self.ident(p)).collect();
+                // The rule's own span may end in skipped whitespace.
+                let Some(args) = inner.next() else {
+                    return Some(Expr {
+                        kind: ExprKind::Path(ids),
+                        span: path_span,
                     });
+                };
+                let span = path_span.start..self.span(&args).end;
+                if ids.len() != 1 {
+                    self.diagnostics.push(
+                        Diagnostic::error(
+                            "copa::syntax",
+                            "only a plain name can be called",
+                            path_span,
+                            "not a function name",
+                        )
+                        .with_help("write `f(x)`; views are written without parentheses: `spoon.handle.head`"),
+                    );
+                    return None;
                 }
-                ExprKind::Call { name, args }
+                let name = ids.into_iter().next()?;
+                let mut out = Vec::new();
+                for a in args.into_inner() {
+                    let mut parts = a.into_inner();
+                    let first = self.expr(parts.next()?)?;
+                    match parts.next() {
+                        None => out.push(Arg {
+                            name: None,
+                            value: first,
+                        }),
+                        Some(value) => {
+                            let value = self.expr(value)?;
+                            let ExprKind::Path(mut names) = first.kind else {
+                                return self.bad_arg_name(first.span);
+                            };
+                            if names.len() != 1 {
+                                return self.bad_arg_name(first.span);
+                            }
+                            out.push(Arg {
+                                name: names.pop(),
+                                value,
+                            });
+                        }
+                    }
+                }
+                return Some(Expr {
+                    kind: ExprKind::Call { name, args: out },
+                    span,
+                });
             }
             Rule::mark => {
                 let mut inner = pair.into_inner();
@@ -197,7 +223,6 @@ impl Builder<'_> {
                 let view = inner.next().map(|v| self.ident(v));
                 ExprKind::Mark { number, view }
             }
-            Rule::path => ExprKind::Path(pair.into_inner().map(|p| self.ident(p)).collect()),
             Rule::paren => {
                 let inner = pair.into_inner().next()?;
                 let mut e = self.expr(inner)?;
@@ -207,6 +232,19 @@ impl Builder<'_> {
             _ => return None,
         };
         Some(Expr { kind, span })
+    }
+
+    fn bad_arg_name<T>(&mut self, span: Span) -> Option<T> {
+        self.diagnostics.push(
+            Diagnostic::error(
+                "copa::syntax",
+                "an argument name is one word",
+                span,
+                "not an argument name",
+            )
+            .with_help("write `name: value`, e.g. `along: table.normal`"),
+        );
+        None
     }
 
     /// `relation`: the first expression and the comparisons after it.
@@ -290,8 +328,27 @@ impl Builder<'_> {
     }
 }
 
+/// The text of a string literal with its escapes resolved.
+pub fn unescape(inner: &str) -> String {
+    let mut out = String::with_capacity(inner.len());
+    let mut chars = inner.chars();
+    while let Some(c) = chars.next() {
+        if c == '\\' {
+            match chars.next() {
+                Some('n') => out.push('\n'),
+                Some('t') => out.push('\t'),
+                Some(other) => out.push(other),
+                None => {}
+            }
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
 /// Builds a left-associative tree from operands and the operators between them.
-fn climb(operands: Vec<Expr>, ops: Vec<BinOp>) -> Option<Expr> {
+pub(super) fn climb(operands: Vec<Expr>, ops: Vec<BinOp>) -> Option<Expr> {
     let mut operands = operands.into_iter();
     let mut ops = ops.into_iter().peekable();
     let first = operands.next()?;

@@ -167,6 +167,39 @@ pub fn pieces(source: &str) -> Vec<Piece> {
     out
 }
 
+/// The statement text with `// comments` blanked out (same byte length, so
+/// spans stay valid). Comments only reach a statement when it continues over
+/// several lines inside brackets; the grammar itself has no comment rule.
+pub fn without_comments(text: &str) -> std::borrow::Cow<'_, str> {
+    if !text.contains("//") {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let mut out = text.as_bytes().to_vec();
+    let mut in_string = false;
+    let mut i = 0;
+    while i < out.len() {
+        match out[i] {
+            b'\\' if in_string => i += 1,
+            b'"' => in_string = !in_string,
+            b'\n' => in_string = false,
+            b'/' if !in_string && out.get(i + 1) == Some(&b'/') => {
+                while i < out.len() && out[i] != b'\n' {
+                    out[i] = b' ';
+                    i += 1;
+                }
+                continue;
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    // Only whole characters were replaced by ASCII spaces.
+    std::borrow::Cow::Owned(
+        String::from_utf8(out)
+            .unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned()),
+    )
+}
+
 /// True if the line after an open bracket continues the statement.
 fn continues(rest: &str) -> bool {
     let line = rest.split('\n').next().unwrap_or("").trim();

@@ -16,6 +16,7 @@ pub mod ast;
 mod build;
 mod errors;
 pub mod extract;
+mod fast;
 pub mod fmt;
 pub mod import;
 pub mod layout;
@@ -35,7 +36,18 @@ pub struct CopaParser;
 /// to parse are left out of the tree; the rest are kept, so the checker can
 /// still report their errors.
 pub fn parse(source: &str) -> (Option<ast::File>, Vec<Diagnostic>) {
-    let (file, mut diagnostics) = parse::parse_file(source);
+    parse_with(source, true)
+}
+
+/// [`parse`] using only the pest grammar, never the hand-written fast path.
+/// Tests use it to check that both give the same tree and diagnostics.
+#[doc(hidden)]
+pub fn parse_with_pest_only(source: &str) -> (Option<ast::File>, Vec<Diagnostic>) {
+    parse_with(source, false)
+}
+
+fn parse_with(source: &str, fast: bool) -> (Option<ast::File>, Vec<Diagnostic>) {
+    let (file, mut diagnostics) = parse::parse_file(source, fast);
     diagnostics.sort_by_key(|d| d.labels.first().map_or(0, |l| l.span.start));
     if file.items.is_empty() && diagnostics.is_empty() && source.trim().is_empty() {
         return (None, diagnostics);

@@ -54,6 +54,8 @@ enum Pending {
 }
 
 struct State<'s> {
+    /// Try [`super::fast`] before pest (off only to test that both agree).
+    fast: bool,
     source: &'s str,
     items: Vec<Item>,
     diagnostics: Vec<Diagnostic>,
@@ -64,8 +66,9 @@ struct State<'s> {
 }
 
 /// Parses a whole source text. Never panics; see [`super::parse`].
-pub fn parse_file(source: &str) -> (File, Vec<Diagnostic>) {
+pub fn parse_file(source: &str, fast: bool) -> (File, Vec<Diagnostic>) {
     let mut st = State {
+        fast,
         source,
         items: Vec::new(),
         diagnostics: Vec::new(),
@@ -155,6 +158,16 @@ impl State<'_> {
                 return;
             }
         };
+        let clean = super::layout::without_comments(text);
+        let text = clean.as_ref();
+        if let Some(fast) = self
+            .fast
+            .then(|| super::fast::statement(word, text, offset))
+            .flatten()
+        {
+            self.accept_fast(fast, docs, span, blank);
+            return;
+        }
         let pairs = match CopaParser::parse(rule, text) {
             Ok(p) => p,
             Err(e) => {
@@ -237,6 +250,33 @@ impl State<'_> {
         }
     }
 
+    /// Takes a statement read by the fast path (see [`super::fast`]).
+    fn accept_fast(&mut self, fast: super::fast::Fast, docs: Vec<String>, span: Span, blank: bool) {
+        use super::fast::Fast;
+        match fast {
+            Fast::Item(kind) => self.push_item(kind, span, blank),
+            Fast::Pose(name) => self.pending = Some(Pending::Pose { name, span }),
+            Fast::Def(name, params) => {
+                self.pending = Some(Pending::Def {
+                    doc: docs,
+                    name,
+                    params,
+                    span,
+                })
+            }
+            Fast::Fn(name, params, ret, value) => {
+                let def = Definition {
+                    doc: docs,
+                    name,
+                    params,
+                    body: DefBody::Function { ret, value },
+                    span: span.clone(),
+                };
+                self.push_item(ItemKind::Def(def), span, blank);
+            }
+        }
+    }
+
     /// A statement the grammar accepted but the builder could not use: never
     /// drop it silently.
     fn unreadable(&mut self, before: usize, span: Span) {
@@ -252,6 +292,23 @@ impl State<'_> {
 
     fn constraint(&mut self, span: Span, blank: bool) {
         let text = &self.source[span.clone()];
+        let clean = super::layout::without_comments(text);
+        let text = clean.as_ref();
+        let fast = self
+            .fast
+            .then(|| super::fast::constraint(text, span.start))
+            .flatten()
+            .map(|(strength, first, rest, weight)| ConstraintStmt {
+                strength,
+                first,
+                rest,
+                weight,
+                span: span.clone(),
+            });
+        if let Some(c) = fast {
+            self.push_constraint(Some(c), span, blank);
+            return;
+        }
         let stmt = match CopaParser::parse(Rule::constraint_stmt, text) {
             Ok(mut pairs) => pairs.next(),
             Err(e) => {
@@ -290,6 +347,11 @@ impl State<'_> {
         if parsed.is_none() && was_parsed {
             self.unreadable(before, span.clone());
         }
+        self.push_constraint(parsed, span, blank);
+    }
+
+    /// Adds a parsed constraint to the open block, or reports it outside one.
+    fn push_constraint(&mut self, parsed: Option<ConstraintStmt>, span: Span, blank: bool) {
         let body_item = parsed.map(|c| BodyItem {
             kind: BodyKind::Constraint(c),
             span: span.clone(),
