@@ -128,8 +128,13 @@ impl<'a> Cx<'a> {
             source,
             scene,
             defs,
-            prog: hir::Program::default(),
-            motion: Vec::new(),
+            prog: hir::Program {
+                exprs: Vec::with_capacity(128),
+                types: Vec::with_capacity(128),
+                expr_spans: Vec::with_capacity(128),
+                ..hir::Program::default()
+            },
+            motion: Vec::with_capacity(128),
             diags: Vec::new(),
             held: Held::Nothing,
             site: None,

@@ -262,7 +262,7 @@ impl<'a> Cx<'a> {
             ("world", WORLD_VIEWS),
             ("gripper", GRIPPER_VIEWS),
         ] {
-            if suggest(&first.name, [ns]).is_some() && views.contains(&second.name.as_str()) {
+            if views.contains(&second.name.as_str()) && suggest(&first.name, [ns]).is_some() {
                 self.error(
                     "copa::unknown-name",
                     format!("unknown name `{}`", first.name),
