@@ -41,8 +41,7 @@ pub fn load(name: &str, text: &str, scene: Option<&Scene>) -> Loaded {
 /// [`load`] with options.
 pub fn load_with(name: &str, text: &str, scene: Option<&Scene>, options: &LoadOptions) -> Loaded {
     let extraction = extract::extract(text);
-    let fenced = extraction.range != (0..text.len()) && is_fenced(&extraction);
-    if !fenced && import::is_copa_response(text) {
+    if !extraction.fenced && import::is_copa_response(text) {
         return load_response(name, text, scene, options);
     }
     let range = extraction.range.clone();
@@ -67,10 +66,6 @@ pub fn load_with(name: &str, text: &str, scene: Option<&Scene>, options: &LoadOp
         program,
         diagnostics,
     }
-}
-
-fn is_fenced(e: &extract::Extraction) -> bool {
-    e.diagnostics.iter().any(|d| d.message.contains("fence"))
 }
 
 fn load_response(name: &str, text: &str, scene: Option<&Scene>, options: &LoadOptions) -> Loaded {

@@ -23,6 +23,8 @@ use crate::diag::{Diagnostic, Span};
 #[derive(Clone, Debug, PartialEq)]
 pub struct Extraction {
     pub range: Span,
+    /// The program came from a ``` fence.
+    pub fenced: bool,
     pub diagnostics: Vec<Diagnostic>,
 }
 
@@ -128,6 +130,7 @@ pub fn extract(text: &str) -> Extraction {
         }
         return Extraction {
             range: first.content.clone(),
+            fenced: true,
             diagnostics: diags,
         };
     }
@@ -189,6 +192,7 @@ pub fn extract(text: &str) -> Extraction {
     }
     Extraction {
         range,
+        fenced: false,
         diagnostics: diags,
     }
 }
@@ -196,6 +200,7 @@ pub fn extract(text: &str) -> Extraction {
 fn whole(text: &str) -> Extraction {
     Extraction {
         range: 0..text.len(),
+        fenced: false,
         diagnostics: Vec::new(),
     }
 }
