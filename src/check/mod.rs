@@ -14,6 +14,7 @@
 //! (constraints), [`program`] (statements, steps, actions, rigidity),
 //! [`defs`] (stdlib and user definitions), [`types`] and [`units`].
 
+mod args;
 mod cx;
 pub mod defs;
 mod docs;

@@ -458,7 +458,7 @@ impl Cx<'_> {
         let id = self.value(e, &[])?;
         let have = self.ty(id);
         if have != want {
-            let help = super::elab::unitless_help(e, have, want)
+            let help = super::args::unitless_help(e, have, want)
                 .unwrap_or_else(|| format!("write e.g. `{example}`"));
             self.error(
                 "copa::type",

@@ -7,9 +7,10 @@
 //! flipped `<=`; `<` and `>` mean `<=` and `>=` (a solver cannot tell them
 //! apart).
 
+use super::args::unitless_help;
 use super::cx::{Cx, Motion};
 use super::defs::DefKind;
-use super::elab::{a, unitless_help, Env, PRIMITIVES};
+use super::elab::{a, Env, PRIMITIVES};
 use super::hir::{ExprId, Relation, Strength, Ty};
 use super::types::{eq_compatible, is_number, ty_name};
 use crate::diag::Span;

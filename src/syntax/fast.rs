@@ -132,6 +132,17 @@ impl<'s> Cur<'s> {
             span: self.span(start, self.pos),
         })
     }
+    /// A unit after `skip`, or nothing (and the position unchanged).
+    fn optional_unit(&mut self, skip: impl Fn(&mut Self)) -> Option<Ident> {
+        let save = self.pos;
+        skip(self);
+        let unit = self.unit();
+        if unit.is_none() {
+            self.pos = save;
+        }
+        unit
+    }
+
     fn end(&mut self) -> bool {
         self.ws();
         self.pos == self.s.len()
@@ -203,14 +214,12 @@ fn primary(c: &mut Cur<'_>) -> Option<Expr> {
         b'0'..=b'9' | b'.' => {
             let text = c.number()?;
             let value = finite(text)?;
-            let after = c.pos;
-            while c.peek() == Some(b' ') {
-                c.pos += 1;
-            }
-            let unit = c.unit();
-            if unit.is_none() {
-                c.pos = after;
-            }
+            // `quantity` allows only spaces before its unit.
+            let unit = c.optional_unit(|c| {
+                while c.peek() == Some(b' ') {
+                    c.pos += 1;
+                }
+            });
             Some(Expr {
                 kind: ExprKind::Number { value, unit },
                 span: c.span(start, c.pos),
@@ -254,12 +263,7 @@ fn primary(c: &mut Cur<'_>) -> Option<Expr> {
                     return None;
                 }
             }
-            let close = c.pos;
-            c.ws();
-            let unit = c.unit();
-            if unit.is_none() {
-                c.pos = close;
-            }
+            let unit = c.optional_unit(Cur::ws);
             Some(Expr {
                 kind: ExprKind::Vector { components, unit },
                 span: c.span(start, c.pos),
