@@ -279,6 +279,21 @@ impl<'a> Cx<'a> {
 
     fn too_long(&mut self, ids: &[Ident], span: &Span) -> Val {
         let text: Vec<&str> = ids.iter().map(|i| i.name.as_str()).collect();
+        if let Some(axis) = text.last().filter(|l| matches!(**l, "x" | "y" | "z")) {
+            let point = text[..text.len() - 1].join(".");
+            self.error(
+                "copa::unknown-name",
+                format!("`{}` has no coordinate views", point),
+                span,
+                "not a value",
+                Some(format!(
+                    "measure along an axis instead: `offset({point}, world.origin, world.{axis})`, \
+                     or compare two points: `offset({point}, q, world.{axis}) >= 5 cm`; heights: \
+                     `height_above_table({point})`"
+                )),
+            );
+            return Val::Error;
+        }
         self.error("copa::unknown-name", format!("`{}` has too many parts", text.join(".")), span, "expected object.part.view", Some("names are `object.part`, `object.part.view`, `table.normal`, `world.z`, `gripper.approach`".into()));
         Val::Error
     }

@@ -96,7 +96,18 @@ pub fn pest_error(
     }
     let (found, len) = found_at(text, pos);
     let span = offset + pos..offset + pos + len;
-    let help = statement_form(rule);
+    let mut help = statement_form(rule).to_string();
+    let after_keyword = text
+        .trim_start_matches(|c: char| c.is_ascii_alphabetic())
+        .trim_start();
+    if rule == Rule::constraint_stmt
+        && after_keyword.starts_with('(')
+        && ["<", ">", "=="].iter().any(|op| text.contains(op))
+    {
+        help = "a comparison cannot be inside parentheses: write `require angle(a, b) <= 3 deg`, \
+                not `require(angle(a, b) <= 3 deg)`"
+            .into();
+    }
     let next = text.get(pos..).and_then(|r| r.chars().next());
     if let Some(c) = next.filter(|c| !c.is_ascii()) {
         return Diagnostic::error(

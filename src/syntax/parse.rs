@@ -54,6 +54,9 @@ enum Pending {
 }
 
 struct State<'s> {
+    /// The open (or pending) block's header already failed to parse: do not
+    /// also report its missing braces.
+    quiet_block: bool,
     /// Try [`super::fast`] before pest (off only to test that both agree).
     fast: bool,
     source: &'s str,
@@ -68,6 +71,7 @@ struct State<'s> {
 /// Parses a whole source text. Never panics; see [`super::parse`].
 pub fn parse_file(source: &str, fast: bool) -> (File, Vec<Diagnostic>) {
     let mut st = State {
+        quiet_block: false,
         fast,
         source,
         items: Vec::new(),
@@ -175,8 +179,10 @@ impl State<'_> {
                 if rule == Rule::pose_head {
                     // Keep checking the body as an unnamed pose.
                     self.pending = Some(Pending::Pose { name: None, span });
+                    self.quiet_block = true;
                 } else if rule == Rule::def_head {
                     self.pending = Some(Pending::Broken);
+                    self.quiet_block = true;
                 }
                 return;
             }
@@ -205,6 +211,7 @@ impl State<'_> {
             Rule::pose_head => {
                 let name = inner.next().map(|p| b.ident(p));
                 self.pending = Some(Pending::Pose { name, span });
+                self.quiet_block = false;
                 return;
             }
             Rule::def_head => {
@@ -215,6 +222,7 @@ impl State<'_> {
                 let Some(params) = b.params(params) else {
                     return;
                 };
+                self.quiet_block = false;
                 self.pending = Some(Pending::Def {
                     doc: docs,
                     name,
@@ -255,8 +263,12 @@ impl State<'_> {
         use super::fast::Fast;
         match fast {
             Fast::Item(kind) => self.push_item(kind, span, blank),
-            Fast::Pose(name) => self.pending = Some(Pending::Pose { name, span }),
+            Fast::Pose(name) => {
+                self.pending = Some(Pending::Pose { name, span });
+                self.quiet_block = false;
+            }
             Fast::Def(name, params) => {
+                self.quiet_block = false;
                 self.pending = Some(Pending::Def {
                     doc: docs,
                     name,
@@ -451,6 +463,7 @@ impl State<'_> {
     }
 
     fn close_block(&mut self, open: Open, end: usize) {
+        self.quiet_block = false;
         match open {
             Open::Broken { .. } => {}
             Open::Pose {
@@ -537,6 +550,9 @@ impl State<'_> {
     }
 
     fn report_missing_brace(&mut self, pending: &Pending) {
+        if self.quiet_block {
+            return;
+        }
         let (span, what) = match pending {
             Pending::Broken => return,
             Pending::Pose { span, .. } => (span.clone(), "pose"),
@@ -554,6 +570,9 @@ impl State<'_> {
     }
 
     fn unclosed(&mut self, open: &Open, why: &str, at: usize) {
+        if self.quiet_block {
+            return;
+        }
         let (brace, what) = match open {
             Open::Broken { brace, .. } => (brace.clone(), "block"),
             Open::Pose { brace, .. } => (brace.clone(), "pose block"),
