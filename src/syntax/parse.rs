@@ -54,6 +54,11 @@ enum Pending {
 }
 
 struct State<'s> {
+    /// The open (or pending) block's header already failed to parse: do not
+    /// also report its missing braces.
+    quiet_block: bool,
+    /// Try [`super::fast`] before pest (off only to test that both agree).
+    fast: bool,
     source: &'s str,
     items: Vec<Item>,
     diagnostics: Vec<Diagnostic>,
@@ -64,8 +69,10 @@ struct State<'s> {
 }
 
 /// Parses a whole source text. Never panics; see [`super::parse`].
-pub fn parse_file(source: &str) -> (File, Vec<Diagnostic>) {
+pub fn parse_file(source: &str, fast: bool) -> (File, Vec<Diagnostic>) {
     let mut st = State {
+        quiet_block: false,
+        fast,
         source,
         items: Vec::new(),
         diagnostics: Vec::new(),
@@ -155,6 +162,16 @@ impl State<'_> {
                 return;
             }
         };
+        let clean = super::layout::without_comments(text);
+        let text = clean.as_ref();
+        if let Some(fast) = self
+            .fast
+            .then(|| super::fast::statement(word, text, offset))
+            .flatten()
+        {
+            self.accept_fast(fast, docs, span, blank);
+            return;
+        }
         let pairs = match CopaParser::parse(rule, text) {
             Ok(p) => p,
             Err(e) => {
@@ -162,8 +179,10 @@ impl State<'_> {
                 if rule == Rule::pose_head {
                     // Keep checking the body as an unnamed pose.
                     self.pending = Some(Pending::Pose { name: None, span });
+                    self.quiet_block = true;
                 } else if rule == Rule::def_head {
                     self.pending = Some(Pending::Broken);
+                    self.quiet_block = true;
                 }
                 return;
             }
@@ -192,6 +211,7 @@ impl State<'_> {
             Rule::pose_head => {
                 let name = inner.next().map(|p| b.ident(p));
                 self.pending = Some(Pending::Pose { name, span });
+                self.quiet_block = false;
                 return;
             }
             Rule::def_head => {
@@ -202,6 +222,7 @@ impl State<'_> {
                 let Some(params) = b.params(params) else {
                     return;
                 };
+                self.quiet_block = false;
                 self.pending = Some(Pending::Def {
                     doc: docs,
                     name,
@@ -237,6 +258,37 @@ impl State<'_> {
         }
     }
 
+    /// Takes a statement read by the fast path (see [`super::fast`]).
+    fn accept_fast(&mut self, fast: super::fast::Fast, docs: Vec<String>, span: Span, blank: bool) {
+        use super::fast::Fast;
+        match fast {
+            Fast::Item(kind) => self.push_item(kind, span, blank),
+            Fast::Pose(name) => {
+                self.pending = Some(Pending::Pose { name, span });
+                self.quiet_block = false;
+            }
+            Fast::Def(name, params) => {
+                self.quiet_block = false;
+                self.pending = Some(Pending::Def {
+                    doc: docs,
+                    name,
+                    params,
+                    span,
+                })
+            }
+            Fast::Fn(name, params, ret, value) => {
+                let def = Definition {
+                    doc: docs,
+                    name,
+                    params,
+                    body: DefBody::Function { ret, value },
+                    span: span.clone(),
+                };
+                self.push_item(ItemKind::Def(def), span, blank);
+            }
+        }
+    }
+
     /// A statement the grammar accepted but the builder could not use: never
     /// drop it silently.
     fn unreadable(&mut self, before: usize, span: Span) {
@@ -252,6 +304,23 @@ impl State<'_> {
 
     fn constraint(&mut self, span: Span, blank: bool) {
         let text = &self.source[span.clone()];
+        let clean = super::layout::without_comments(text);
+        let text = clean.as_ref();
+        let fast = self
+            .fast
+            .then(|| super::fast::constraint(text, span.start))
+            .flatten()
+            .map(|(strength, first, rest, weight)| ConstraintStmt {
+                strength,
+                first,
+                rest,
+                weight,
+                span: span.clone(),
+            });
+        if let Some(c) = fast {
+            self.push_constraint(Some(c), span, blank);
+            return;
+        }
         let stmt = match CopaParser::parse(Rule::constraint_stmt, text) {
             Ok(mut pairs) => pairs.next(),
             Err(e) => {
@@ -290,6 +359,11 @@ impl State<'_> {
         if parsed.is_none() && was_parsed {
             self.unreadable(before, span.clone());
         }
+        self.push_constraint(parsed, span, blank);
+    }
+
+    /// Adds a parsed constraint to the open block, or reports it outside one.
+    fn push_constraint(&mut self, parsed: Option<ConstraintStmt>, span: Span, blank: bool) {
         let body_item = parsed.map(|c| BodyItem {
             kind: BodyKind::Constraint(c),
             span: span.clone(),
@@ -389,6 +463,7 @@ impl State<'_> {
     }
 
     fn close_block(&mut self, open: Open, end: usize) {
+        self.quiet_block = false;
         match open {
             Open::Broken { .. } => {}
             Open::Pose {
@@ -475,6 +550,9 @@ impl State<'_> {
     }
 
     fn report_missing_brace(&mut self, pending: &Pending) {
+        if self.quiet_block {
+            return;
+        }
         let (span, what) = match pending {
             Pending::Broken => return,
             Pending::Pose { span, .. } => (span.clone(), "pose"),
@@ -492,6 +570,9 @@ impl State<'_> {
     }
 
     fn unclosed(&mut self, open: &Open, why: &str, at: usize) {
+        if self.quiet_block {
+            return;
+        }
         let (brace, what) = match open {
             Open::Broken { brace, .. } => (brace.clone(), "block"),
             Open::Pose { brace, .. } => (brace.clone(), "pose block"),
