@@ -1,62 +1,76 @@
-//! Compile (lower) + solve per shipped example, median per pose.
+//! Compile + solve per shipped example; medians per pose.
 //!
-//! Every `examples/<stem>.copa` with a matching `.yaml` scene is checked once,
-//! then the bench measures `solve_program` (lowering and solving every pose
-//! block, all starts it needs). The iteration counts are printed once per
-//! example. Run: `CARGO_TARGET_DIR=/work/target-release cargo bench --bench solve`.
+//! For every `examples/<stem>.copa` (with its `.yaml` scene) three figures:
+//! `check+solve` (parse, check, lower and solve: the whole compile), `solve`
+//! (lower and solve every pose block of the checked program) and
+//! `solve_pose` (the numerical solve of the first pose alone). The LM
+//! iteration counts are printed once per example. Run:
+//! `CARGO_TARGET_DIR=/work/target-release cargo bench --bench solve`.
 
 use copac::solve::{solve_program, SolveOptions};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 
-#[path = "../tests/common/mod.rs"]
-mod hand;
-
-fn examples() -> Vec<(
-    String,
-    copac::check::hir::Program,
-    copac::scene::model::Scene,
-)> {
-    hand::tasks::STEMS
-        .iter()
-        .map(|stem| {
-            (
-                format!("{stem} (hand-built)"),
-                hand::tasks::program(stem),
-                hand::scene(stem),
-            )
-        })
-        .collect()
-}
-
 fn bench(c: &mut Criterion) {
     let options = SolveOptions::default();
-    for (name, program, scene) in examples() {
-        let Ok(out) = solve_program(&program, &scene, &options) else {
-            eprintln!("{name}: does not solve; skipped");
+    let root = env!("CARGO_MANIFEST_DIR");
+    let mut stems: Vec<String> = std::fs::read_dir(format!("{root}/examples"))
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .filter_map(|e| {
+                    e.file_name()
+                        .to_str()
+                        .and_then(|n| n.strip_suffix(".copa"))
+                        .map(String::from)
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    stems.sort();
+    for stem in stems {
+        let (Ok(source), Ok(scene_text)) = (
+            std::fs::read_to_string(format!("{root}/examples/{stem}.copa")),
+            std::fs::read_to_string(format!("{root}/examples/{stem}.yaml")),
+        ) else {
             continue;
         };
-        let poses = out.poses.len().max(1);
+        let Ok(scene) = copac::scene::file::load_scene_yaml(&stem, &scene_text) else {
+            eprintln!("{stem}: bad scene; skipped");
+            continue;
+        };
+        let Some(program) = copac::check::load(&stem, &source, Some(&scene)).program else {
+            eprintln!("{stem}: does not check; skipped");
+            continue;
+        };
+        let Ok(out) = solve_program(&program, &scene, &options) else {
+            eprintln!("{stem}: does not solve; skipped");
+            continue;
+        };
         let iterations: Vec<usize> = out.poses.iter().map(|p| p.iterations).collect();
         eprintln!(
-            "{name}: {poses} pose(s), LM iterations {iterations:?}, all solved: {}",
+            "{stem}: {} pose(s), LM iterations {iterations:?}, all solved: {}",
+            out.poses.len(),
             out.all_solved()
         );
+        c.bench_function(&format!("check+solve/{stem}"), |b| {
+            b.iter(|| {
+                let loaded = copac::check::load(&stem, black_box(&source), Some(&scene));
+                loaded.program.map(|p| solve_program(&p, &scene, &options))
+            })
+        });
+        c.bench_function(&format!("solve/{stem}"), |b| {
+            b.iter(|| {
+                black_box(solve_program(
+                    black_box(&program),
+                    black_box(&scene),
+                    &options,
+                ))
+            })
+        });
         if let Some(start) = copac::ir::StartState::after_grasp(&scene) {
-            c.bench_function(&format!("lower/{name} (first pose)"), |b| {
-                b.iter(|| {
-                    black_box(copac::ir::lower(
-                        black_box(&program),
-                        black_box(&scene),
-                        0,
-                        0,
-                        &start,
-                    ))
-                })
-            });
             if let Ok(loss) = copac::ir::lower(&program, &scene, 0, 0, &start) {
                 let limits = options.limits;
-                c.bench_function(&format!("solve_pose/{name} (first pose)"), |b| {
+                c.bench_function(&format!("solve_pose/{stem}"), |b| {
                     b.iter(|| {
                         black_box(copac::solve::pose::solve_pose(
                             black_box(&loss),
@@ -67,15 +81,6 @@ fn bench(c: &mut Criterion) {
                 });
             }
         }
-        c.bench_function(&format!("solve/{name} ({poses} poses)"), |b| {
-            b.iter(|| {
-                black_box(solve_program(
-                    black_box(&program),
-                    black_box(&scene),
-                    &options,
-                ))
-            })
-        });
     }
 }
 

@@ -86,3 +86,20 @@ fn the_same_input_gives_the_same_answer() {
     let b = solve_program(&program, &scene, &SolveOptions::default()).expect("solves");
     assert_eq!(a.targets, b.targets);
 }
+
+/// For load-independent profiling: `COPAC_REPEAT=10000 perf stat -e
+/// instructions:u cargo test --release --test solve_examples -- --ignored`.
+#[test]
+#[ignore]
+fn repeat_for_profiling() {
+    let n: usize = std::env::var("COPAC_REPEAT")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1000);
+    let loaded: Vec<_> = common::tasks::STEMS.iter().map(|s| load(s)).collect();
+    for _ in 0..n {
+        for (program, scene, _) in &loaded {
+            std::hint::black_box(solve_program(program, scene, &SolveOptions::default()).is_ok());
+        }
+    }
+}

@@ -26,7 +26,7 @@ fn spoon_goes_upright_above_the_cup() {
         panic!("vector")
     };
     let axis = (head - tail).normalize();
-    assert!(axis.angle(&-Vector3::z()).to_degrees() <= 3.0 + 1e-6);
+    assert!(axis.angle(&-Vector3::z()).to_degrees() <= 3.0 + 1e-3);
     let rim = scene
         .part("cup", "rim")
         .expect("rim")

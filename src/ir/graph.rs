@@ -10,6 +10,30 @@
 
 use super::num::{self, Num};
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// FNV-1a: the interning keys are a few machine words, where SipHash's
+/// flood resistance buys nothing and costs a third of the lowering time.
+#[derive(Default)]
+struct Fnv(u64);
+
+impl Hasher for Fnv {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        let mut h = if self.0 == 0 {
+            0xcbf29ce484222325
+        } else {
+            self.0
+        };
+        for b in bytes {
+            h ^= u64::from(*b);
+            h = h.wrapping_mul(0x100000001b3);
+        }
+        self.0 = h;
+    }
+}
 
 /// Handle of a node in [`Graph::nodes`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -208,21 +232,24 @@ impl Graph {
     /// Evaluates every node at `pose` into `out` (reused between calls).
     pub fn eval<T: Num>(&self, pose: &LeafPose, out: &mut Vec<Value<T>>) {
         out.clear();
-        out.reserve(self.nodes.len());
-        for node in &self.nodes {
-            let value = match node {
-                Node::Scalar(v) => Value::S(T::constant(*v)),
-                Node::Vec3(v) => Value::V(v.map(T::constant)),
+        out.resize(self.nodes.len(), Value::S(T::constant(0.0)));
+        for (i, node) in self.nodes.iter().enumerate() {
+            // Operands come first, so they are all in `done`; writing the
+            // result in place avoids copying 6-wide dual vectors around.
+            let (done, rest) = out.split_at_mut(i);
+            let Some(slot) = rest.first_mut() else { break };
+            match node {
+                Node::Scalar(v) => *slot = Value::S(T::constant(*v)),
+                Node::Vec3(v) => *slot = Value::V(v.map(T::constant)),
                 Node::MovingPoint { offset, .. } => {
                     let q = pose.rotate(*offset);
                     let p = [0, 1, 2].map(|k| pose.pivot[k] + q[k]);
-                    Value::V(T::point_leaf(p, q))
+                    *slot = Value::V(T::point_leaf(p, q));
                 }
-                Node::MovingDir { dir, .. } => Value::V(T::dir_leaf(pose.rotate(*dir))),
-                Node::Unary(op, a) => apply1(*op, &out[a.index()]),
-                Node::Binary(op, a, b) => apply2(*op, &out[a.index()], &out[b.index()]),
-            };
-            out.push(value);
+                Node::MovingDir { dir, .. } => *slot = Value::V(T::dir_leaf(pose.rotate(*dir))),
+                Node::Unary(op, a) => *slot = apply1(*op, &done[a.index()]),
+                Node::Binary(op, a, b) => *slot = apply2(*op, &done[a.index()], &done[b.index()]),
+            }
         }
     }
 }
@@ -290,7 +317,7 @@ pub fn apply2<T: Num>(op: Op2, a: &Value<T>, b: &Value<T>) -> Value<T> {
 #[derive(Debug, Default)]
 pub struct GraphBuilder {
     graph: Graph,
-    interned: HashMap<NodeKey, NodeId>,
+    interned: HashMap<NodeKey, NodeId, BuildHasherDefault<Fnv>>,
 }
 
 impl GraphBuilder {

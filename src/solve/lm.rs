@@ -20,8 +20,9 @@
 //! diagonal of `JᵀJ`, accepted by the ratio of actual to predicted decrease;
 //! the damping (an implicit trust radius) shrinks by `max(1/3, 1 − (2ρ−1)³)`
 //! after a good step and doubles with growing factor after a rejected one
-//! (Nielsen's update). Each trial step gets a second-order correction that
-//! puts the active hard rows back on their linear prediction, so steps can
+//! (Nielsen's update). A trial step the model mispredicts gets a
+//! second-order correction that puts the active hard rows back on their
+//! linear prediction, so steps can
 //! slide along curved constraints. The inner loop stops when a nearly
 //! undamped step promises less than 10⁻⁴ (tolerance units²). Outer loop:
 //! first-order multiplier updates, penalty ×10 when the violation did not
@@ -268,10 +269,13 @@ impl<'a> Solver<'a> {
             }
             let mut trial = motion.step(&[step[0], step[1], step[2], step[3], step[4], step[5]]);
             let mut trial_cost = self.cost(&trial);
-            if let Some(corrected) = self.second_order_correction(&trial, &step) {
-                let corrected_cost = self.cost(&corrected);
-                if corrected_cost < trial_cost {
-                    (trial, trial_cost) = (corrected, corrected_cost);
+            // Correct only steps the model mispredicts (ratio below ½).
+            if cost - trial_cost < 0.5 * predicted {
+                if let Some(corrected) = self.second_order_correction(&trial, &step) {
+                    let corrected_cost = self.cost(&corrected);
+                    if corrected_cost < trial_cost {
+                        (trial, trial_cost) = (corrected, corrected_cost);
+                    }
                 }
             }
             let actual = cost - trial_cost;

@@ -3,7 +3,7 @@
 
 use super::lm::{Limits, Role, Solution, Solver, Term};
 use super::motion::PivotMotion;
-use super::report::{constraint_reports, ConstraintReport};
+use super::report::{all_met, constraint_reports, ConstraintReport};
 use crate::check::hir::Strength;
 use crate::ir::{LossGraph, Value};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -121,15 +121,23 @@ fn reports_at(loss: &LossGraph, motion: &PivotMotion) -> Vec<ConstraintReport> {
     constraint_reports(loss, &values)
 }
 
+/// Whether the constraints `active` (all if `None`) are met at `motion`;
+/// `values` is a reusable buffer.
+fn met_at(
+    loss: &LossGraph,
+    motion: &PivotMotion,
+    active: Option<&[usize]>,
+    values: &mut Vec<Value<f64>>,
+) -> bool {
+    loss.graph.eval(&motion.leaf_pose(), values);
+    all_met(loss, values, active)
+}
+
 /// Whether the hard constraints `subset` can all be met together.
 fn feasible(loss: &LossGraph, subset: &[usize], limits: &Limits) -> bool {
     let terms = terms(loss, subset, true);
-    let mut met = |s: &Solution| {
-        reports_at(loss, &s.motion)
-            .iter()
-            .enumerate()
-            .all(|(ci, r)| r.met || !subset.contains(&ci))
-    };
+    let mut values = Vec::new();
+    let mut met = |s: &Solution| met_at(loss, &s.motion, Some(subset), &mut values);
     let (s, _, _) = multi_start(loss, terms, limits, false, &mut met);
     met(&s)
 }
@@ -156,7 +164,8 @@ fn minimal_conflict(loss: &LossGraph, limits: &Limits) -> Option<Vec<usize>> {
 /// Solves one pose block.
 pub fn solve_pose(loss: &LossGraph, limits: &Limits, exhaustive: bool) -> PoseSolve {
     let all: Vec<usize> = (0..loss.constraints.len()).collect();
-    let mut met = |s: &Solution| reports_at(loss, &s.motion).iter().all(|r| r.met);
+    let mut values = Vec::new();
+    let mut met = |s: &Solution| met_at(loss, &s.motion, None, &mut values);
     let (solution, start, iterations) =
         multi_start(loss, terms(loss, &all, false), limits, exhaustive, &mut met);
     let constraints = reports_at(loss, &solution.motion);

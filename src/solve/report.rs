@@ -65,6 +65,15 @@ pub fn to_report_unit(quantity: Quantity, si: f64) -> (f64, ReportUnit) {
     }
 }
 
+/// Whether every constraint in `active` (indices into `loss.constraints`;
+/// `None` for all) is met at the evaluated `values`. No allocation.
+pub fn all_met(loss: &LossGraph, values: &[Value<f64>], active: Option<&[usize]>) -> bool {
+    loss.constraints.iter().enumerate().all(|(i, c)| {
+        active.is_some_and(|a| !a.contains(&i))
+            || violation(loss, values, c.rows.clone()) <= c.quantity.tolerance() * (1.0 + 1e-9)
+    })
+}
+
 /// Reports every constraint of `loss` at the evaluated `values`.
 pub fn constraint_reports(loss: &LossGraph, values: &[Value<f64>]) -> Vec<ConstraintReport> {
     loss.constraints

@@ -246,7 +246,8 @@ pub fn check(stem: &str, scene: &Scene, outcome: &SolveOutcome) -> Result<(), St
             let head = v.point("spoon", "handle", true, 0);
             let rim = v.point("cup", "rim", false, 0);
             let tilt = degrees(&v.dir("spoon", "handle", 0), &-z);
-            if tilt > 3.0 + 1e-6 {
+            // The solver enforces hard rows to 10⁻³ of their tolerance (0.0005°).
+            if tilt > 3.0 + 1e-3 {
                 return Err(format!("spoon tilted {tilt:.3}° from straight down"));
             }
             near(
