@@ -96,7 +96,12 @@ fn repeat_for_profiling() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(1000);
-    let loaded: Vec<_> = common::tasks::STEMS.iter().map(|s| load(s)).collect();
+    let only = std::env::var("COPAC_STEM").ok();
+    let loaded: Vec<_> = common::tasks::STEMS
+        .iter()
+        .filter(|s| only.as_deref().is_none_or(|o| o == **s))
+        .map(|s| load(s))
+        .collect();
     for _ in 0..n {
         for (program, scene, _) in &loaded {
             std::hint::black_box(solve_program(program, scene, &SolveOptions::default()).is_ok());

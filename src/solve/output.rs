@@ -179,12 +179,12 @@ pub fn to_text(outcome: &SolveOutcome) -> String {
             };
             let _ = writeln!(
                 out,
-                "  {} {:<48} {:<14} residual {:>9.3} {unit:<2} (tolerance {:.1} {unit})",
+                "  {} {:<14} {:>9.3} {unit:<2} (tol {:.1}) {}",
                 if c.met { "met  " } else { "UNMET" },
-                c.label,
                 strength,
                 c.residual,
-                c.tolerance
+                c.tolerance,
+                c.label
             );
         }
     }
