@@ -37,12 +37,37 @@ impl<'a> Checker<'a> {
         let sets = &robot.spheres.links;
         let n_obs = world.obstacles.len();
         let mut skip = vec![false; sets.len() * n_obs];
+        // Frame 1's origin lies on the first joint's axis, so it never moves
+        // when that joint is revolute: a link beyond it stays within a ball
+        // around it, and obstacles outside that ball are never checked.
+        let pivot = robot
+            .joints
+            .first()
+            .filter(|j| j.kind == crate::robot::JointKind::Revolute)
+            .map(|j| Point3::from(j.origin.translation.vector));
+        let offsets: Vec<f64> = robot
+            .joints
+            .iter()
+            .map(|j| j.origin.translation.vector.norm())
+            .collect();
         for (i, set) in sets.iter().enumerate() {
+            let ball = pivot.filter(|_| set.frame >= 1).map(|p| {
+                let inside = set
+                    .spheres
+                    .iter()
+                    .map(|s| s.center.coords.norm() + s.radius)
+                    .fold(0.0, f64::max);
+                (p, offsets[1..set.frame].iter().sum::<f64>() + inside)
+            });
             for (j, o) in world.obstacles.iter().enumerate() {
-                skip[i * n_obs + j] = match &o.solid {
-                    Solid::HalfSpace { normal, .. } => plane_invariant(robot, set.frame, normal),
-                    _ => false,
-                };
+                let out_of_reach = ball.is_some_and(|(p, r)| !o.solid.hits(&p, r + world.margin));
+                skip[i * n_obs + j] = out_of_reach
+                    || match &o.solid {
+                        Solid::HalfSpace { normal, .. } => {
+                            plane_invariant(robot, set.frame, normal)
+                        }
+                        _ => false,
+                    };
             }
         }
         let reach = reach(robot, world);
