@@ -145,7 +145,7 @@ impl<'a> Checker<'a> {
                     continue;
                 }
                 let b = self.bounds[i];
-                let near = o.solid.hits(&b.center, b.radius + margin);
+                let near = o.near(&b.center, b.radius + margin);
                 if !near {
                     continue;
                 }
@@ -196,7 +196,7 @@ impl<'a> Checker<'a> {
         let mut placed = false;
         if att.check_environment {
             for o in self.world.obstacles.iter().filter(|o| o.enabled) {
-                let near = o.solid.hits(&bound.center, bound.radius + margin);
+                let near = o.near(&bound.center, bound.radius + margin);
                 if !near {
                     continue;
                 }

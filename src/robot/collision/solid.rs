@@ -46,8 +46,35 @@ impl Solid {
         )
     }
 
+    /// The axis-aligned bounds (lower, upper corner) of a bounded solid.
+    pub fn aabb(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        match self {
+            Solid::Box { rt, t, half } => {
+                let extent = rt.transpose().abs() * half;
+                Some((t - extent, t + extent))
+            }
+            Solid::Cylinder {
+                rt,
+                t,
+                radius,
+                half_height,
+            } => {
+                let axis = rt.row(2).transpose();
+                let extent =
+                    axis.map(|a| a.abs() * half_height + radius * (1.0 - a * a).max(0.0).sqrt());
+                Some((t - extent, t + extent))
+            }
+            Solid::Ball { center, radius } => Some((
+                center.coords - Vector3::repeat(*radius),
+                center.coords + Vector3::repeat(*radius),
+            )),
+            Solid::HalfSpace { .. } => None,
+            Solid::Points(grid) => grid.aabb(),
+        }
+    }
+
     /// Whether the ball (c, r) overlaps the solid.
-    #[inline]
+    #[inline(always)]
     pub fn hits(&self, c: &Point3<f64>, r: f64) -> bool {
         match self {
             Solid::Box { rt, t, half } => {
@@ -64,7 +91,7 @@ impl Solid {
                 half_height,
             } => {
                 let l = rt * (c.coords - t);
-                let radial = (l.x.hypot(l.y) - radius).max(0.0);
+                let radial = ((l.x * l.x + l.y * l.y).sqrt() - radius).max(0.0);
                 let axial = (l.z.abs() - half_height).max(0.0);
                 radial * radial + axial * axial < r * r
             }
@@ -113,6 +140,23 @@ impl PointGrid {
             (p.y / cell).floor() as i32,
             (p.z / cell).floor() as i32,
         )
+    }
+
+    fn aabb(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let mut points = self.points().peekable();
+        points.peek()?;
+        let (mut lo, mut hi) = (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        );
+        for p in points {
+            lo = lo.inf(&p.coords);
+            hi = hi.sup(&p.coords);
+        }
+        Some((
+            lo - Vector3::repeat(self.radius),
+            hi + Vector3::repeat(self.radius),
+        ))
     }
 
     /// The points (for the exact checker).

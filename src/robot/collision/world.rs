@@ -22,6 +22,8 @@ pub struct Obstacle {
     /// The scene geometry it came from (None for the table plane).
     pub geometry: Option<CollisionGeometry>,
     pub(crate) solid: Solid,
+    /// Axis-aligned bounds for a quick reject (None: unbounded).
+    pub(crate) aabb: Option<(Vector3<f64>, Vector3<f64>)>,
     /// Disabled obstacles are skipped by every check.
     pub enabled: bool,
 }
@@ -96,6 +98,7 @@ impl World {
         self.obstacles.push(Obstacle {
             name: name.to_string(),
             geometry: None,
+            aabb: None,
             solid,
             enabled: true,
         });
@@ -136,6 +139,7 @@ impl World {
         self.obstacles.push(Obstacle {
             name: name.to_string(),
             geometry: Some(geometry.clone()),
+            aabb: solid.aabb(),
             solid,
             enabled: true,
         });
@@ -294,5 +298,24 @@ impl World {
                 self.add(&att.name, &transform_geometry(g, tcp));
             }
         }
+    }
+}
+
+impl Obstacle {
+    /// Whether the ball (c, r) may touch the obstacle: its bounds first,
+    /// then the exact solid test.
+    #[inline(always)]
+    pub(crate) fn near(&self, c: &nalgebra::Point3<f64>, r: f64) -> bool {
+        if let Some((lo, hi)) = &self.aabb {
+            let mut d2 = 0.0;
+            for k in 0..3 {
+                let d = (lo[k] - c[k]).max(c[k] - hi[k]).max(0.0);
+                d2 += d * d;
+            }
+            if d2 >= r * r {
+                return false;
+            }
+        }
+        self.solid.hits(c, r)
     }
 }
