@@ -19,8 +19,28 @@ fn random_configs(robot: &Robot, n: usize) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// Success rate of IK on poses of random in-limit configurations (so every
+/// pose is reachable), from a fixed seed; printed with the timings.
+fn ik_success_rate(robot: &Robot, n: usize) -> f64 {
+    let seed = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+    let ok = random_configs(robot, n)
+        .iter()
+        .filter(|q| robot.ik_tcp(&robot.fk_tcp(q), &seed).is_ok())
+        .count();
+    ok as f64 / n as f64
+}
+
 fn kinematics(c: &mut Criterion) {
     let robot = Robot::panda();
+    let rate = ik_success_rate(&robot, 10_000);
+    println!(
+        "ik_tcp success on 10000 reachable poses (panda): {:.2}%",
+        100.0 * rate
+    );
+    println!(
+        "ik_tcp success on 10000 reachable poses (panda_mbm): {:.2}%",
+        100.0 * ik_success_rate(&Robot::panda_mbm(), 10_000)
+    );
     let qs = random_configs(&robot, 1000);
     let mut i = 0;
     c.bench_function("fk_tcp", |b| {

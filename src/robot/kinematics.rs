@@ -56,11 +56,14 @@ impl Robot {
     /// The TCP pose in the base frame at `q` (see [`Robot::fk_frames_into`]
     /// for the length of `q`).
     pub fn fk_tcp(&self, q: &[f64]) -> Isometry3<f64> {
-        let mut pose = Isometry3::identity();
-        for (k, joint) in self.joints.iter().enumerate() {
-            pose = pose * joint.origin * joint.motion(q.get(k).copied().unwrap_or(0.0));
-        }
-        pose * self.tip_offset
+        let mut frames = [(Matrix3::identity(), Vector3::zeros()); MAX_JOINTS + 1];
+        self.fk_rt_into(q, &mut frames);
+        let (r, t) = frames[self.joints.len()];
+        let rotation = nalgebra::UnitQuaternion::from_rotation_matrix(
+            &nalgebra::Rotation3::from_matrix_unchecked(r),
+        );
+        let flange = Isometry3::from_parts(t.into(), rotation);
+        flange * self.tip_offset
     }
 
     /// The TCP pose and the geometric Jacobian of the TCP at `q`: column k
