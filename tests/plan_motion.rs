@@ -214,22 +214,17 @@ fn pick_and_place_sequence_is_collision_free_and_within_limits() {
 fn plans_are_deterministic() {
     let robot = Robot::panda();
     let world = World::from_scene(&block_scene(), 0.01);
-    let a = plan_targets(
-        &robot,
-        &world,
-        &READY,
-        &pick_and_place(),
-        &PlanOptions::default(),
-    )
-    .unwrap();
-    let b = plan_targets(
-        &robot,
-        &world,
-        &READY,
-        &pick_and_place(),
-        &PlanOptions::default(),
-    )
-    .unwrap();
+    let plan = || {
+        plan_targets(
+            &robot,
+            &world,
+            &READY,
+            &pick_and_place(),
+            &PlanOptions::default(),
+        )
+        .unwrap()
+    };
+    let (a, b) = (plan(), plan());
     assert_eq!(a.trajectory, b.trajectory);
 }
 
