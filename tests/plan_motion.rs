@@ -293,3 +293,73 @@ fn bad_start_is_rejected() {
     .unwrap_err();
     assert!(err.to_string().contains("panda_joint4"), "{err}");
 }
+
+#[test]
+fn trajectory_round_trips_through_a_ros2_mcap() {
+    let robot = Robot::panda();
+    let world = World::from_scene(&block_scene(), 0.01);
+    let out = plan_targets(
+        &robot,
+        &world,
+        &READY,
+        &pick_and_place(),
+        &PlanOptions::default(),
+    )
+    .unwrap();
+    let bytes = copac::plan::ros::trajectory_mcap(&out.trajectory, "panda_link0").unwrap();
+    let messages: Vec<_> = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .collect::<Result<_, _>>()
+        .unwrap();
+    assert_eq!(messages.len(), 1);
+    let m = &messages[0];
+    assert_eq!(m.channel.topic, copac::plan::ros::TOPIC);
+    assert_eq!(m.channel.message_encoding, "cdr");
+    let schema = m.channel.schema.as_ref().unwrap();
+    assert_eq!(schema.name, "trajectory_msgs/msg/JointTrajectory");
+    // Decode the CDR: header, joint names, then every point.
+    let d = &m.data[..];
+    assert_eq!(&d[..4], &[0, 1, 0, 0]);
+    let mut at = 4usize;
+    let align = |at: &mut usize, n: usize| *at += (n - (*at - 4) % n) % n;
+    let u32_at = |at: &mut usize| {
+        align(at, 4);
+        let v = u32::from_le_bytes(d[*at..*at + 4].try_into().unwrap());
+        *at += 4;
+        v
+    };
+    let string_at = |at: &mut usize| {
+        let n = u32_at(at) as usize;
+        let s = std::str::from_utf8(&d[*at..*at + n - 1])
+            .unwrap()
+            .to_string();
+        *at += n;
+        s
+    };
+    let f64s_at = |at: &mut usize| {
+        let n = u32_at(at) as usize;
+        if n > 0 {
+            align(at, 8);
+        }
+        let v: Vec<f64> = (0..n)
+            .map(|k| f64::from_le_bytes(d[*at + 8 * k..*at + 8 * k + 8].try_into().unwrap()))
+            .collect();
+        *at += 8 * n;
+        v
+    };
+    assert_eq!((u32_at(&mut at), u32_at(&mut at)), (0, 0));
+    assert_eq!(string_at(&mut at), "panda_link0");
+    let names: Vec<String> = (0..u32_at(&mut at)).map(|_| string_at(&mut at)).collect();
+    assert_eq!(names, robot.joint_names());
+    let count = u32_at(&mut at) as usize;
+    assert_eq!(count, out.trajectory.points.len());
+    for p in &out.trajectory.points {
+        assert_eq!(f64s_at(&mut at), p.positions);
+        assert_eq!(f64s_at(&mut at), p.velocities);
+        assert_eq!(f64s_at(&mut at), p.accelerations);
+        assert!(f64s_at(&mut at).is_empty());
+        let (sec, nsec) = (u32_at(&mut at), u32_at(&mut at));
+        assert!((sec as f64 + nsec as f64 * 1e-9 - p.time).abs() < 1e-9);
+    }
+    assert_eq!(at, d.len());
+}

@@ -26,6 +26,32 @@ pub enum RobotCommand {
     Ik(IkArgs),
     /// Collisions at a configuration (self, and a MoveIt scene if given).
     Check(CheckArgs),
+    /// Plan a MoveIt problem (scene + request YAML) and write the trajectory.
+    Plan(PlanProblemArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct PlanProblemArgs {
+    /// URDF file or embedded model.
+    #[arg(long, default_value = "panda_mbm")]
+    pub robot: String,
+    /// MoveIt planning scene YAML.
+    #[arg(long)]
+    pub scene: PathBuf,
+    /// MoveIt motion plan request YAML.
+    #[arg(long)]
+    pub request: PathBuf,
+    /// Write the joint trajectory JSON here (default: print it).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Also write a ROS 2 MCAP with a trajectory_msgs/JointTrajectory.
+    #[arg(long)]
+    pub mcap: Option<PathBuf>,
+    /// Safety margin to obstacles, metres.
+    #[arg(long, default_value_t = 0.0)]
+    pub margin: f64,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
 }
 
 #[derive(clap::Args, Debug)]
@@ -196,6 +222,7 @@ pub fn run(args: RobotArgs) -> CliResult {
                 Err(e) => Err(CliError::new(Failure::NoMotion, format!("error: {e}"))),
             }
         }
+        RobotCommand::Plan(a) => plan_problem(a),
         RobotCommand::Check(a) => {
             let robot = load_robot(&a.robot.robot)?;
             let q = parse_q(&robot, &a.q)?;
@@ -238,6 +265,72 @@ pub fn run(args: RobotArgs) -> CliResult {
             }
         }
     }
+}
+
+fn plan_problem(a: PlanProblemArgs) -> CliResult {
+    use crate::plan::moveit::request_problem;
+    use crate::plan::timing::{rest, time_path};
+    use crate::plan::trajectory::JointTrajectory;
+    use crate::plan::validate::{check_path, VALIDATION_RESOLUTION};
+    let robot = load_robot(&a.robot)?;
+    let scene_text = super::read_text(&a.scene)?;
+    let world = scene_world(&scene_text, a.margin)
+        .map_err(|e| CliError::input(format!("error: {}: {e}", a.scene.display())))?;
+    let request_text = super::read_text(&a.request)?;
+    let problem = request_problem(&request_text, &robot)
+        .map_err(|e| CliError::input(format!("error: {}: {e}", a.request.display())))?;
+    for (what, q) in [("start", &problem.start), ("goal", &problem.goal)] {
+        robot
+            .check_configuration(q, 1e-9)
+            .map_err(|e| CliError::input(format!("error: {}: {what}: {e}", a.request.display())))?;
+    }
+    let mut options = PlanOptions::default();
+    options.rrt.seed = a.seed;
+    let mut checker = Checker::new(&robot, &world);
+    let plan = crate::plan::plan_motion(
+        &mut checker,
+        &problem.start,
+        &problem.goal,
+        &options.rrt,
+        &options.simplify,
+    )
+    .map_err(|e| CliError::new(Failure::NoMotion, format!("error: no motion: {e:?}")))?;
+    check_path(
+        &robot,
+        &ExactChecker::new(&robot, &world),
+        &plan.path,
+        VALIDATION_RESOLUTION,
+    )
+    .map_err(|e| {
+        CliError::new(
+            Failure::Internal,
+            format!("error: the planned path fails the dense re-check: {e}"),
+        )
+    })?;
+    let mut traj = JointTrajectory {
+        joint_names: robot.joint_names().to_vec(),
+        points: vec![rest(0.0, &problem.start)],
+    };
+    let duration = time_path(&plan.path, robot.limits(), &options.timing, 0.0, &mut traj);
+    let json = crate::plan::trajectory_json(&traj);
+    if let Some(path) = &a.mcap {
+        let bytes = crate::plan::ros::trajectory_mcap(&traj, robot.base_and_tip().0)
+            .map_err(|e| CliError::new(Failure::Internal, format!("error: {e}")))?;
+        super::write_atomic(path, &bytes)?;
+    }
+    match &a.out {
+        Some(path) => super::write_atomic(path, json.as_bytes())?,
+        None => println!("{json}"),
+    }
+    eprintln!(
+        "planned in {} + simplified in {}: {} vertices, {:.2} s trajectory, {} points",
+        micros(plan.planning_time),
+        micros(plan.simplify_time),
+        plan.path.len(),
+        duration,
+        traj.points.len()
+    );
+    Ok(())
 }
 
 fn micros(v: f64) -> String {

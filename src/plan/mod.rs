@@ -17,6 +17,7 @@ pub mod cartesian;
 pub mod edge;
 mod motion;
 pub mod moveit;
+pub mod ros;
 pub mod rrt;
 pub mod simplify;
 mod targets;

@@ -15,6 +15,7 @@ pub mod geometry;
 mod ik;
 pub mod kinematics;
 pub mod limits;
+mod link_geometry;
 pub mod mesh;
 mod model;
 pub mod panda_ik;
