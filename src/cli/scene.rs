@@ -202,13 +202,26 @@ fn load(path: &std::path::Path, sensors: &SensorArgs) -> Result<SensorScene, Cli
     load_mcap(path, &sensors.options()?).map_err(input)
 }
 
+/// `v` with `decimals`, never printing a negative zero.
+fn num(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
+    match s.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+        _ => s,
+    }
+}
+
 fn cm(p: &nalgebra::Point3<f64>) -> String {
     format!(
-        "({:.1}, {:.1}, {:.1}) cm",
-        p.x * 100.0,
-        p.y * 100.0,
-        p.z * 100.0
+        "({}, {}, {}) cm",
+        num(p.x * 100.0, 1),
+        num(p.y * 100.0, 1),
+        num(p.z * 100.0, 1)
     )
+}
+
+fn unit(v: &nalgebra::Vector3<f64>) -> String {
+    format!("({}, {}, {})", num(v.x, 3), num(v.y, 3), num(v.z, 3))
 }
 
 fn run_inspect(a: InspectArgs) -> CliResult {
@@ -236,12 +249,10 @@ fn run_inspect(a: InspectArgs) -> CliResult {
     }
     let t = &s.scene.table;
     println!(
-        "table: point {}, normal ({:.3}, {:.3}, {:.3}), tilt {:.2}°",
+        "table: point {}, normal {}, tilt {}°",
         cm(&t.point),
-        t.normal.x,
-        t.normal.y,
-        t.normal.z,
-        t.normal.z.clamp(-1.0, 1.0).acos().to_degrees()
+        unit(&t.normal),
+        num(t.normal.z.clamp(-1.0, 1.0).acos().to_degrees(), 2)
     );
     println!("parts:");
     for r in &s.parts {
@@ -252,13 +263,9 @@ fn run_inspect(a: InspectArgs) -> CliResult {
                 cm(head),
                 (head - tail).norm() * 100.0
             ),
-            Some(PartGeometry::Surface { center, normal }) => format!(
-                "surface center {}, normal ({:.3}, {:.3}, {:.3})",
-                cm(center),
-                normal.x,
-                normal.y,
-                normal.z
-            ),
+            Some(PartGeometry::Surface { center, normal }) => {
+                format!("surface center {}, normal {}", cm(center), unit(normal))
+            }
             None => "not modeled".into(),
         };
         let mark = s
@@ -295,12 +302,10 @@ fn run_inspect(a: InspectArgs) -> CliResult {
             pts
         );
     }
-    let tcp = s.scene.robot.tcp.translation.vector;
+    let tcp = nalgebra::Point3::from(s.scene.robot.tcp.translation.vector);
     println!(
-        "robot: tcp at ({:.1}, {:.1}, {:.1}) cm, joints {}",
-        tcp.x * 100.0,
-        tcp.y * 100.0,
-        tcp.z * 100.0,
+        "robot: tcp at {}, joints {}",
+        cm(&tcp),
         if s.scene.robot.joints.is_some() {
             "recorded"
         } else {
