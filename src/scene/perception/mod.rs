@@ -480,23 +480,34 @@ fn ransac_table(
     )
 }
 
-/// One point per occupied voxel (the mean of its points).
+/// One point per occupied voxel (the mean of its points), in voxel order.
 pub fn voxel_downsample(points: &[Point3<f64>], voxel: f64) -> Vec<Point3<f64>> {
-    let mut cells: BTreeMap<(i64, i64, i64), (Vector3<f64>, usize)> = BTreeMap::new();
-    for p in points {
-        let k = (
+    let key = |p: &Point3<f64>| {
+        (
             (p.x / voxel).floor() as i64,
             (p.y / voxel).floor() as i64,
             (p.z / voxel).floor() as i64,
-        );
-        let e = cells.entry(k).or_insert((Vector3::zeros(), 0));
-        e.0 += p.coords;
-        e.1 += 1;
+        )
+    };
+    let mut keyed: Vec<((i64, i64, i64), usize)> = points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (key(p), i))
+        .collect();
+    keyed.sort_unstable();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < keyed.len() {
+        let mut j = i;
+        let mut sum = Vector3::zeros();
+        while j < keyed.len() && keyed[j].0 == keyed[i].0 {
+            sum += points[keyed[j].1].coords;
+            j += 1;
+        }
+        out.push(Point3::from(sum / (j - i) as f64));
+        i = j;
     }
-    cells
-        .values()
-        .map(|(s, n)| Point3::from(s / *n as f64))
-        .collect()
+    out
 }
 
 /// Set-of-Mark numbers: objects and (separately) parts, largest mask in

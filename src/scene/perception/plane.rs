@@ -4,6 +4,9 @@
 use super::rng::Rng;
 use nalgebra::{Matrix3, Point3, SymmetricEigen, Unit, Vector3};
 
+/// Fewest RANSAC draws even when the first ones look perfect.
+const MIN_RANSAC_DRAWS: usize = 20;
+
 /// A fitted plane and how well it explains the points.
 #[derive(Clone, Debug)]
 pub struct PlaneFit {
@@ -67,7 +70,8 @@ pub fn fit_line(
     Unit::try_new(eigen_extreme(&e, true), 1e-12).map(|d| (c, d))
 }
 
-/// RANSAC plane: `iterations` random triples, the largest consensus set
+/// RANSAC plane: up to `iterations` random triples (fewer once the best
+/// consensus makes a better one unlikely), the largest consensus set
 /// within `threshold` metres wins, then a least-squares refit on it and a
 /// final inlier pass. `accept` can reject candidate normals (e.g. the
 /// table must be roughly horizontal). Deterministic for a given `seed`.
@@ -87,7 +91,12 @@ pub fn ransac_plane(
     let sample: Vec<usize> = (0..n).step_by(stride).collect();
     let mut rng = Rng::new(seed);
     let mut best: Option<(usize, Point3<f64>, Unit<Vector3<f64>>)> = None;
-    for _ in 0..iterations {
+    // Adaptive stop: enough draws that an all-inlier triple was drawn with
+    // 99.9% probability at the best inlier fraction seen so far.
+    let mut needed = iterations;
+    let mut k = 0;
+    while k < needed.min(iterations) {
+        k += 1;
         let (a, b, c) = (
             points[rng.below(n)],
             points[rng.below(n)],
@@ -105,6 +114,13 @@ pub fn ransac_plane(
             .count();
         if best.as_ref().is_none_or(|b| count > b.0) {
             best = Some((count, a, normal));
+            let w = count as f64 / sample.len() as f64;
+            let miss = 1.0 - w * w * w;
+            if miss <= 1e-12 {
+                needed = MIN_RANSAC_DRAWS;
+            } else if miss < 1.0 {
+                needed = ((0.001f64.ln() / miss.ln()).ceil() as usize).max(MIN_RANSAC_DRAWS);
+            }
         }
     }
     let (_, p0, n0) = best?;

@@ -115,23 +115,42 @@ fn trimmed_extent(values: &mut [f64], trim: f64) -> f64 {
 }
 
 /// Minimum-area rectangle of 2D points (metres), robust to stray points:
-/// orientations come from the convex hull's edges, and each side is the
-/// extent between the `trim` and `1 − trim` quantiles along it.
+/// two candidate orientations — the coordinate axes (callers pass points
+/// in their principal axes) and the exact minimum-area orientation of the
+/// convex hull — each measured between the `trim` and `1 − trim`
+/// quantiles along its sides; the smaller area wins.
 pub fn min_area_rect_points(pts: &[(f64, f64)], trim: f64) -> Option<MinAreaRect> {
     if pts.len() < 3 {
         return None;
     }
     let hull = convex_hull(pts.to_vec());
-    let mut best: Option<(f64, f64, f64)> = None;
-    let mut s = vec![0.0; pts.len()];
-    let mut t = vec![0.0; pts.len()];
+    let mut candidates = vec![(1.0, 0.0)];
+    let mut best_hull: Option<(f64, (f64, f64))> = None;
     for i in 0..hull.len() {
         let (a, b) = (hull[i], hull[(i + 1) % hull.len()]);
         let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
         if len < 1e-12 {
             continue;
         }
-        let (ux, uy) = ((b.0 - a.0) / len, (b.1 - a.1) / len);
+        let u = ((b.0 - a.0) / len, (b.1 - a.1) / len);
+        let (mut s0, mut s1, mut t0, mut t1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for p in &hull {
+            let (s, t) = (p.0 * u.0 + p.1 * u.1, -p.0 * u.1 + p.1 * u.0);
+            s0 = s0.min(s);
+            s1 = s1.max(s);
+            t0 = t0.min(t);
+            t1 = t1.max(t);
+        }
+        let area = (s1 - s0) * (t1 - t0);
+        if best_hull.is_none_or(|b| area < b.0) {
+            best_hull = Some((area, u));
+        }
+    }
+    candidates.extend(best_hull.map(|b| b.1));
+    let mut s = vec![0.0; pts.len()];
+    let mut t = vec![0.0; pts.len()];
+    let mut best: Option<(f64, f64, f64)> = None;
+    for (ux, uy) in candidates {
         for (k, p) in pts.iter().enumerate() {
             s[k] = p.0 * ux + p.1 * uy;
             t[k] = -p.0 * uy + p.1 * ux;
