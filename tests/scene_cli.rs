@@ -121,3 +121,80 @@ fn inspect_independent_bag() {
         insta::assert_snapshot!("inspect_python_ros2", text);
     });
 }
+
+/// `copac scene label`: masks saved as PNGs by a user's script, plus a
+/// label table, are added to a recording and read back.
+#[test]
+fn label_command_adds_segmentation() {
+    use copac::scene::sensors::{load_mcap, SensorOptions};
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).to_string_lossy().to_string();
+    let original = load_mcap(
+        Path::new(&data("python_ros2.mcap")),
+        &SensorOptions::default(),
+    )
+    .unwrap();
+    let mut args = vec![
+        "scene".to_string(),
+        "label".into(),
+        data("python_ros2.mcap"),
+    ];
+    for (i, v) in original.observation.views.iter().enumerate() {
+        let l = v.labels.as_ref().unwrap();
+        let png = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(
+            l.width,
+            l.height,
+            l.data.clone(),
+        )
+        .unwrap();
+        let file = p(&format!("mask{i}.png"));
+        png.save(&file).unwrap();
+        let prefix = v
+            .camera
+            .name
+            .trim_end_matches("/color/image_raw")
+            .to_string();
+        args.extend(["--mask".into(), format!("{prefix}={file}")]);
+    }
+    std::fs::write(p("table.json"), r#"{"objects":[{"name":"crate","label":1,"parts":[{"name":"lid","label":2}]},{"name":"rod","parts":[{"name":"shaft","label":3}]}]}"#).unwrap();
+    args.extend([
+        "--table".into(),
+        p("table.json"),
+        "-o".into(),
+        p("labelled.mcap"),
+    ]);
+    ok(&Command::new(env!("CARGO_BIN_EXE_copac"))
+        .args(&args)
+        .output()
+        .unwrap());
+    let relabelled = load_mcap(Path::new(&p("labelled.mcap")), &SensorOptions::default()).unwrap();
+    let lid = relabelled
+        .scene
+        .part("crate", "lid")
+        .unwrap()
+        .part
+        .geometry
+        .clone();
+    assert_eq!(
+        lid,
+        original.scene.part("box", "top").unwrap().part.geometry
+    );
+    assert!(relabelled.scene.part("rod", "shaft").is_some());
+    // A mask label the table does not name is an error, with no output.
+    std::fs::write(
+        p("short.json"),
+        r#"{"objects":[{"name":"crate","label":1}]}"#,
+    )
+    .unwrap();
+    let n = args.len();
+    args[n - 3] = p("short.json");
+    args[n - 1] = p("bad.mcap");
+    let out = Command::new(env!("CARGO_BIN_EXE_copac"))
+        .args(&args)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(4));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("which the label table does not name"), "{err}");
+    assert!(!Path::new(&p("bad.mcap")).exists());
+}

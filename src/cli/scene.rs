@@ -79,6 +79,23 @@ pub enum SceneCommand {
     /// Write the perceived scene (fused cloud, modeled parts) as a
     /// Foxglove MCAP.
     Export(ExportArgs),
+    /// Add segmentation (label PNGs + label table) to a recording.
+    Label(LabelArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct LabelArgs {
+    /// The recording to copy.
+    pub mcap: PathBuf,
+    /// Label table JSON (copac.segmentation/1).
+    #[arg(long)]
+    pub table: PathBuf,
+    /// PREFIX=mask.png: 8/16-bit grayscale label PNG for the camera under
+    /// PREFIX (e.g. /camera/camera=mask.png); repeatable.
+    #[arg(long = "mask", value_name = "PREFIX=PNG", required = true)]
+    pub masks: Vec<String>,
+    #[arg(short, long)]
+    pub output: PathBuf,
 }
 
 #[derive(clap::Args, Debug)]
@@ -148,7 +165,41 @@ pub fn run(args: SceneArgs) -> CliResult {
         SceneCommand::Synth(a) => run_synth(a),
         SceneCommand::Inspect(a) => run_inspect(a),
         SceneCommand::Export(a) => run_export(a),
+        SceneCommand::Label(a) => run_label(a),
     }
+}
+
+fn run_label(a: LabelArgs) -> CliResult {
+    use crate::scene::label_writer::{add_segmentation, label_image_from_png};
+    let table_text = super::read_text(&a.table)?;
+    let table = crate::scene::segmentation::SegmentationTable::from_json(&table_text)
+        .map_err(|e| CliError::input(format!("error: {}: {e}", a.table.display())))?;
+    let mut masks = Vec::new();
+    for spec in &a.masks {
+        let Some((prefix, png)) = spec.split_once('=') else {
+            return Err(CliError::new(
+                Failure::Usage,
+                format!("error: --mask `{spec}`: expected PREFIX=PNG"),
+            ));
+        };
+        let bytes = std::fs::read(png)
+            .map_err(|e| CliError::input(format!("error: cannot read {png}: {e}")))?;
+        masks.push((
+            prefix.trim_end_matches('/').to_string(),
+            label_image_from_png(&bytes, png).map_err(input)?,
+        ));
+    }
+    let bytes = std::fs::read(&a.mcap)
+        .map_err(|e| CliError::input(format!("error: cannot read {}: {e}", a.mcap.display())))?;
+    let out = add_segmentation(&bytes, &a.mcap, &table, &masks).map_err(input)?;
+    write_atomic(&a.output, &out)?;
+    println!(
+        "wrote {} with {} label image(s) and {} labelled object(s)",
+        a.output.display(),
+        masks.len(),
+        table.objects.len()
+    );
+    Ok(())
 }
 
 fn run_export(a: ExportArgs) -> CliResult {

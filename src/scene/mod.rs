@@ -15,6 +15,7 @@ pub mod annotate;
 pub mod camera;
 pub mod error;
 pub mod export;
+pub mod label_writer;
 pub mod mcap;
 pub mod model;
 pub mod observation;

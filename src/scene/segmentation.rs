@@ -26,8 +26,13 @@
 //! marks its pixels that belong to no named part. The object mask is the
 //! union of both, so a SAM script writes the object mask first and then
 //! paints each part mask over it. Names must be non-empty.
-//! [`SegmentationTable::to_json`] and [`crate::scene::synth`]'s bag writer
-//! are the reference writers.
+//!
+//! Writers: `copac scene label REC.mcap --table labels.json --mask
+//! /camera/camera=mask.png -o out.mcap` adds 8/16-bit grayscale label PNGs
+//! and the table to an existing recording
+//! ([`crate::scene::label_writer`]); [`crate::scene::synth::bag`] writes
+//! whole recordings; `tests/scene/data/make_python_bag.py` shows a Python
+//! script writing both messages with `mcap-ros2-support`.
 
 use crate::scene::error::SceneError;
 use crate::scene::observation::{LabelEntry, LabelMap};

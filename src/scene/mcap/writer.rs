@@ -61,6 +61,26 @@ impl McapOut {
             .map_err(mcap_err)
     }
 
+    /// A channel with the same topic, schema and encoding as `channel` of
+    /// another file (for copying recordings).
+    pub fn copy_channel(&mut self, channel: &mcap::Channel) -> Result<u16, SceneError> {
+        let schema = match &channel.schema {
+            Some(s) => self
+                .writer
+                .add_schema(&s.name, &s.encoding, &s.data)
+                .map_err(mcap_err)?,
+            None => 0,
+        };
+        self.writer
+            .add_channel(
+                schema,
+                &channel.topic,
+                &channel.message_encoding,
+                &channel.metadata,
+            )
+            .map_err(mcap_err)
+    }
+
     /// One message at `time_ns` (log and publish time).
     pub fn write(&mut self, channel: u16, time_ns: u64, data: &[u8]) -> Result<(), SceneError> {
         self.sequence += 1;
