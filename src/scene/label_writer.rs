@@ -131,19 +131,7 @@ pub fn add_segmentation(
             )
         } else {
             (
-                out.json_channel(
-                    &topic,
-                    "foxglove.RawImage",
-                    &[
-                        "timestamp",
-                        "frame_id",
-                        "width",
-                        "height",
-                        "encoding",
-                        "step",
-                        "data",
-                    ],
-                )?,
+                out.json_channel(&topic, "foxglove.RawImage", foxglove::RAW_IMAGE_FIELDS)?,
                 foxglove::encode_raw_image(&raw, color.log_time),
             )
         };

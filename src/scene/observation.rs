@@ -47,6 +47,17 @@ pub struct CameraView {
     pub labels: Option<LabelImage>,
 }
 
+impl CameraView {
+    /// Label at row-major pixel index `i` (0 without labels or outside).
+    pub fn label_at(&self, i: usize) -> u16 {
+        self.labels
+            .as_ref()
+            .and_then(|l| l.data.get(i))
+            .copied()
+            .unwrap_or(0)
+    }
+}
+
 /// What a label id means: a part of an object, or a whole object.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct LabelEntry {

@@ -132,12 +132,7 @@ pub fn coloured_cloud(obs: &Observation, stride: usize) -> Vec<(CloudPoint, [u8;
                 .as_ref()
                 .and_then(|c| c.data.get(i * 3..i * 3 + 3))
                 .map_or([200, 200, 200], |p| [p[0], p[1], p[2]]);
-            let label = v
-                .labels
-                .as_ref()
-                .and_then(|l| l.data.get(i))
-                .copied()
-                .unwrap_or(0);
+            let label = v.label_at(i);
             let position =
                 v.camera
                     .back_project((i % w) as f64 + 0.5, (i / w) as f64 + 0.5, d as f64);

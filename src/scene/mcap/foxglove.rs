@@ -8,6 +8,17 @@ use super::messages::{Calibration, FrameTransform, RawImage};
 use base64::Engine;
 use serde_json::{json, Value};
 
+/// Top-level fields of `foxglove.RawImage` (for its schema text).
+pub const RAW_IMAGE_FIELDS: &[&str] = &[
+    "timestamp",
+    "frame_id",
+    "width",
+    "height",
+    "encoding",
+    "step",
+    "data",
+];
+
 fn err(field: &str, detail: impl Into<String>) -> FieldError {
     FieldError {
         field: field.into(),

@@ -196,12 +196,7 @@ pub fn fused_cloud(
             {
                 continue;
             }
-            let label = v
-                .labels
-                .as_ref()
-                .and_then(|l| l.data.get(i))
-                .copied()
-                .unwrap_or(0);
+            let label = v.label_at(i);
             if label == 0 && i % background_stride.max(1) != 0 {
                 continue;
             }

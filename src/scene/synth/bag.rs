@@ -69,15 +69,7 @@ impl Out {
             topic,
             "sensor_msgs/msg/Image",
             "foxglove.RawImage",
-            &[
-                "timestamp",
-                "frame_id",
-                "width",
-                "height",
-                "encoding",
-                "step",
-                "data",
-            ],
+            foxglove::RAW_IMAGE_FIELDS,
         )?;
         let data = match self.flavor {
             Flavor::Ros2 => ros2::encode_image(img, t),
