@@ -10,6 +10,7 @@
 //! a real ROS 2 bag.
 
 pub mod bag;
+pub mod builder;
 pub mod objects;
 pub mod panda;
 pub mod render;
