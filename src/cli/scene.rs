@@ -79,6 +79,23 @@ pub enum SceneCommand {
     /// Write the perceived scene (fused cloud, modeled parts) as a
     /// Foxglove MCAP.
     Export(ExportArgs),
+    /// Add segmentation (label PNGs + label table) to a recording.
+    Label(LabelArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct LabelArgs {
+    /// The recording to copy.
+    pub mcap: PathBuf,
+    /// Label table JSON (copac.segmentation/1).
+    #[arg(long)]
+    pub table: PathBuf,
+    /// PREFIX=mask.png: 8/16-bit grayscale label PNG for the camera under
+    /// PREFIX (e.g. /camera/camera=mask.png); repeatable.
+    #[arg(long = "mask", value_name = "PREFIX=PNG", required = true)]
+    pub masks: Vec<String>,
+    #[arg(short, long)]
+    pub output: PathBuf,
 }
 
 #[derive(clap::Args, Debug)]
@@ -148,7 +165,41 @@ pub fn run(args: SceneArgs) -> CliResult {
         SceneCommand::Synth(a) => run_synth(a),
         SceneCommand::Inspect(a) => run_inspect(a),
         SceneCommand::Export(a) => run_export(a),
+        SceneCommand::Label(a) => run_label(a),
     }
+}
+
+fn run_label(a: LabelArgs) -> CliResult {
+    use crate::scene::label_writer::{add_segmentation, label_image_from_png};
+    let table_text = super::read_text(&a.table)?;
+    let table = crate::scene::segmentation::SegmentationTable::from_json(&table_text)
+        .map_err(|e| CliError::input(format!("error: {}: {e}", a.table.display())))?;
+    let mut masks = Vec::new();
+    for spec in &a.masks {
+        let Some((prefix, png)) = spec.split_once('=') else {
+            return Err(CliError::new(
+                Failure::Usage,
+                format!("error: --mask `{spec}`: expected PREFIX=PNG"),
+            ));
+        };
+        let bytes = std::fs::read(png)
+            .map_err(|e| CliError::input(format!("error: cannot read {png}: {e}")))?;
+        masks.push((
+            prefix.trim_end_matches('/').to_string(),
+            label_image_from_png(&bytes, png).map_err(input)?,
+        ));
+    }
+    let bytes = std::fs::read(&a.mcap)
+        .map_err(|e| CliError::input(format!("error: cannot read {}: {e}", a.mcap.display())))?;
+    let out = add_segmentation(&bytes, &a.mcap, &table, &masks).map_err(input)?;
+    write_atomic(&a.output, &out)?;
+    println!(
+        "wrote {} with {} label image(s) and {} labelled object(s)",
+        a.output.display(),
+        masks.len(),
+        table.objects.len()
+    );
+    Ok(())
 }
 
 fn run_export(a: ExportArgs) -> CliResult {
@@ -202,13 +253,26 @@ fn load(path: &std::path::Path, sensors: &SensorArgs) -> Result<SensorScene, Cli
     load_mcap(path, &sensors.options()?).map_err(input)
 }
 
+/// `v` with `decimals`, never printing a negative zero.
+fn num(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
+    match s.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+        _ => s,
+    }
+}
+
 fn cm(p: &nalgebra::Point3<f64>) -> String {
     format!(
-        "({:.1}, {:.1}, {:.1}) cm",
-        p.x * 100.0,
-        p.y * 100.0,
-        p.z * 100.0
+        "({}, {}, {}) cm",
+        num(p.x * 100.0, 1),
+        num(p.y * 100.0, 1),
+        num(p.z * 100.0, 1)
     )
+}
+
+fn unit(v: &nalgebra::Vector3<f64>) -> String {
+    format!("({}, {}, {})", num(v.x, 3), num(v.y, 3), num(v.z, 3))
 }
 
 fn run_inspect(a: InspectArgs) -> CliResult {
@@ -236,12 +300,10 @@ fn run_inspect(a: InspectArgs) -> CliResult {
     }
     let t = &s.scene.table;
     println!(
-        "table: point {}, normal ({:.3}, {:.3}, {:.3}), tilt {:.2}°",
+        "table: point {}, normal {}, tilt {}°",
         cm(&t.point),
-        t.normal.x,
-        t.normal.y,
-        t.normal.z,
-        t.normal.z.clamp(-1.0, 1.0).acos().to_degrees()
+        unit(&t.normal),
+        num(t.normal.z.clamp(-1.0, 1.0).acos().to_degrees(), 2)
     );
     println!("parts:");
     for r in &s.parts {
@@ -252,13 +314,9 @@ fn run_inspect(a: InspectArgs) -> CliResult {
                 cm(head),
                 (head - tail).norm() * 100.0
             ),
-            Some(PartGeometry::Surface { center, normal }) => format!(
-                "surface center {}, normal ({:.3}, {:.3}, {:.3})",
-                cm(center),
-                normal.x,
-                normal.y,
-                normal.z
-            ),
+            Some(PartGeometry::Surface { center, normal }) => {
+                format!("surface center {}, normal {}", cm(center), unit(normal))
+            }
             None => "not modeled".into(),
         };
         let mark = s
@@ -295,12 +353,10 @@ fn run_inspect(a: InspectArgs) -> CliResult {
             pts
         );
     }
-    let tcp = s.scene.robot.tcp.translation.vector;
+    let tcp = nalgebra::Point3::from(s.scene.robot.tcp.translation.vector);
     println!(
-        "robot: tcp at ({:.1}, {:.1}, {:.1}) cm, joints {}",
-        tcp.x * 100.0,
-        tcp.y * 100.0,
-        tcp.z * 100.0,
+        "robot: tcp at {}, joints {}",
+        cm(&tcp),
         if s.scene.robot.joints.is_some() {
             "recorded"
         } else {

@@ -17,6 +17,7 @@ pub mod camera;
 pub mod error;
 pub mod export;
 pub mod file;
+pub mod label_writer;
 pub mod mcap;
 pub mod model;
 pub mod observation;
