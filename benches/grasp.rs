@@ -34,6 +34,7 @@ fn bench(c: &mut Criterion) {
             let (candidates, _) = sample_grasps(
                 &cloud,
                 &|v| ids.contains(&v.label),
+                Some(&f.scene.table),
                 &config.hand,
                 &config.sampler,
             );
@@ -71,6 +72,7 @@ fn bench(c: &mut Criterion) {
                 sample_grasps(
                     &cloud,
                     &|v| ids.contains(&v.label),
+                    Some(&f.scene.table),
                     &config.hand,
                     &config.sampler,
                 )

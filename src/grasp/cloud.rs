@@ -52,9 +52,11 @@ pub fn fuse_views(observation: &Observation, stride: usize) -> Vec<CloudPoint> {
 }
 
 /// The surface normal at a depth pixel from central differences of its
-/// back-projected neighbours (1 px each way). None at a depth
-/// discontinuity (a neighbour missing or more than 5 mm + 2 % of the depth
-/// away): there the surface is not seen well enough to tell.
+/// back-projected neighbours, `NORMAL_BASELINE` (3 mm) to each side (in
+/// pixels at this depth, at least 1), which keeps depth noise of ~1 mm from
+/// swamping the difference. None at a depth discontinuity (a neighbour
+/// missing or more than 5 mm + 2 % of the depth away): there the surface
+/// is not seen well enough to tell.
 pub fn pixel_normal(
     cam: &crate::scene::camera::PinholeCamera,
     depth: &crate::scene::observation::DepthImage,
@@ -62,13 +64,14 @@ pub fn pixel_normal(
     y: i64,
     d: f32,
 ) -> Option<Unit<Vector3<f64>>> {
+    let step = ((NORMAL_BASELINE * cam.fx / d as f64).round() as i64).max(1);
     let jump = 0.005 + 0.02 * d as f64;
     let at = |xx: i64, yy: i64| -> Option<Point3<f64>> {
         let dd = depth.get(xx, yy)?;
         ((dd - d).abs() as f64 <= jump).then(|| cam.back_project(xx as f64, yy as f64, dd as f64))
     };
-    let dx = at(x + 1, y)? - at(x - 1, y)?;
-    let dy = at(x, y + 1)? - at(x, y - 1)?;
+    let dx = at(x + step, y)? - at(x - step, y)?;
+    let dy = at(x, y + step)? - at(x, y - step)?;
     let n = dx.cross(&dy);
     (n.norm() > 1e-12).then(|| Unit::new_normalize(n))
 }
@@ -102,6 +105,9 @@ pub fn crop_around(points: Vec<CloudPoint>, labels: &[u16], margin: f64) -> Vec<
         })
         .collect()
 }
+
+/// Half the baseline of a pixel normal's central differences, metres.
+pub const NORMAL_BASELINE: f64 = 0.003;
 
 /// Camera centres of the observation's views, base frame, by view index.
 pub fn view_origins(observation: &Observation) -> Vec<Point3<f64>> {

@@ -349,6 +349,7 @@ fn collision(
                 candidate.width,
                 config.sampler.collision_tolerance,
                 0.0,
+                Some((obstacles.table, config.sampler.table_band)),
             );
             if let Some((part, _)) = check.collision {
                 return Some(DropReason::HitsCloud { pose, hand: part });

@@ -8,7 +8,7 @@
 //! finger z ∈ [−0.045, +0.0084]: fingertips end 8.4 mm beyond the TCP.
 //! The wrist and arm are the motion planner's business, not checked here.
 
-use super::cloud::VoxelCloud;
+use super::cloud::{Voxel, VoxelCloud};
 use crate::scene::model::Plane;
 use nalgebra::{Isometry3, Point3, Vector3};
 use serde::Serialize;
@@ -146,6 +146,9 @@ impl PandaHand {
     /// Checks the open hand at `tcp` against the cloud. A voxel centroid more
     /// than `tolerance` inside a box is a collision (the tolerance absorbs
     /// depth noise and voxel quantisation); `margin` bounds the clearance.
+    /// `floor` = (table, band): unlabelled voxels less than `band` above the
+    /// table are its noisy samples and skipped; check the plane itself with
+    /// [`Self::height_above`].
     pub fn check_cloud(
         &self,
         cloud: &VoxelCloud,
@@ -153,6 +156,7 @@ impl PandaHand {
         opening: f64,
         tolerance: f64,
         margin: f64,
+        floor: Option<(&Plane, f64)>,
     ) -> HandCheck {
         let mut result = HandCheck {
             collision: None,
@@ -164,7 +168,7 @@ impl PandaHand {
         for (part, b) in self.boxes(opening) {
             let (min, max) = world_aabb(tcp, std::iter::once(&b), margin);
             cloud.for_each_in_aabb(&min, &max, |i, v| {
-                if result.collision.is_some() {
+                if result.collision.is_some() || near_floor(floor, v) {
                     return;
                 }
                 let local = (inverse * v.centroid).coords;
@@ -193,6 +197,14 @@ impl PandaHand {
             .map(|c| (tcp * Point3::from(c) - table.point).dot(&table.normal))
             .fold(f64::INFINITY, f64::min)
     }
+}
+
+/// True if `voxel` is unlabelled and less than `band` above the table of
+/// `floor`: a noisy sample of the table, which the plane stands in for.
+pub fn near_floor(floor: Option<(&Plane, f64)>, voxel: &Voxel) -> bool {
+    voxel.label == 0
+        && floor
+            .is_some_and(|(table, band)| (voxel.centroid - table.point).dot(&table.normal) < band)
 }
 
 /// Base-frame AABB of boxes placed at `tcp`, inflated by `margin`.
@@ -240,11 +252,11 @@ mod tests {
         };
         let tcp = Isometry3::identity();
         let between = VoxelCloud::build(&[point(0.0)], &[], 0.004);
-        let check = hand.check_cloud(&between, &tcp, 0.04, 0.001, 0.01);
+        let check = hand.check_cloud(&between, &tcp, 0.04, 0.001, 0.01, None);
         assert_eq!(check.collision, None);
         assert!((check.clearance - 0.01).abs() < 1e-12);
         let in_finger = VoxelCloud::build(&[point(0.026)], &[], 0.004);
-        let hit = hand.check_cloud(&in_finger, &tcp, 0.04, 0.001, 0.01);
+        let hit = hand.check_cloud(&in_finger, &tcp, 0.04, 0.001, 0.01, None);
         assert_eq!(hit.collision.map(|c| c.0), Some(HandPart::RightFinger));
     }
 }

@@ -4,9 +4,12 @@
 //! per seed) in equal shares per label, so a small part (a stem, a frame)
 //! gets as many seeds as a large one. For each seed:
 //! 1. approach directions: the inward normal −n, plus samples tilted up to
-//!    `max_tilt` around it;
+//!    `max_tilt` around it (one of them exactly top-down when the table is
+//!    known and n is within 45° of its normal);
 //! 2. for each approach, `rolls` closing directions over a half turn, and
-//!    for each, `depths` (how far the TCP goes beyond the seed);
+//!    for each, `depths` (how far the TCP goes beyond the seed), plus, when
+//!    the table is known, the depth that leaves the fingertips `table_gap`
+//!    above it (see [`skim_depth`]);
 //! 3. the points between the open pads give the contact extents along the
 //!    closing axis; the hand is centred on them, opened to the object width
 //!    plus `finger_clearance` each side (≤ the 8 cm opening);
@@ -15,7 +18,10 @@
 //!    within the friction cone (half-angle atan μ) around the closing axis
 //!    the pads push along (a contact hidden from every camera is handled as
 //!    in [`contact_pair`]);
-//! 5. the finger and palm boxes must be free of cloud points.
+//! 5. the finger and palm boxes must be free of cloud points and above the
+//!    table plane. With a known table, unlabelled cloud points within
+//!    `table_band` of it are taken as the table's noisy samples and left to
+//!    the plane test, so that thin parts lying flat can be pinched.
 //!
 //! Score (in [0, 1]) = 0.5 · antipodality (1 − worst cone angle / cone)
 //! + 0.25 · clearance (hand-to-cloud gap / margin)
@@ -25,7 +31,8 @@
 
 use super::candidate::{GraspCandidate, GraspSource};
 use super::cloud::{Voxel, VoxelCloud};
-use super::hand::PandaHand;
+use super::hand::{near_floor, PandaHand};
+use crate::scene::model::Plane;
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use serde::Serialize;
 
@@ -50,6 +57,14 @@ pub struct SamplerConfig {
     pub collision_tolerance: f64,
     /// Clearance beyond this scores full marks, metres.
     pub clearance_margin: f64,
+    /// Gap kept between the fingertips and the table by the extra
+    /// table-skimming depth, metres.
+    pub table_gap: f64,
+    /// With a known table, unlabelled voxels less than this above it are
+    /// its noisy samples: the plane stands in for them (the hand must stay
+    /// above it), metres. 8 mm is 8σ of a D435's depth noise at 0.6 m; a
+    /// lone noisy point makes a voxel of its own, so the band must be wide.
+    pub table_band: f64,
     /// RNG seed.
     pub seed: u64,
 }
@@ -66,6 +81,8 @@ impl Default for SamplerConfig {
             finger_clearance: 0.005,
             collision_tolerance: 0.002,
             clearance_margin: 0.01,
+            table_gap: 0.002,
+            table_band: 0.008,
             seed: 1,
         }
     }
@@ -82,6 +99,10 @@ pub struct SamplerStats {
     pub colliding: usize,
     pub accepted: usize,
 }
+
+/// cos 45°: seeds whose normal is this close to the table normal also get
+/// the exact top-down approach (flat parts on a table are pinched from above).
+const TOP_DOWN_COS: f64 = std::f64::consts::FRAC_1_SQRT_2;
 
 /// cos 75°: faces seen more obliquely than this count as unobservable.
 const GRAZING_COS: f64 = 0.2588;
@@ -131,6 +152,7 @@ struct Local {
 pub fn sample_grasps(
     cloud: &VoxelCloud,
     on_object: &dyn Fn(&Voxel) -> bool,
+    table: Option<&Plane>,
     hand: &PandaHand,
     config: &SamplerConfig,
 ) -> (Vec<GraspCandidate>, SamplerStats) {
@@ -165,10 +187,15 @@ pub fn sample_grasps(
     let half_open = hand.max_opening * 0.5;
     let reach_y = half_open + config.finger_clearance + hand.finger_thickness;
     let max_depth = config.depths.iter().cloned().fold(0.0, f64::max);
+    // A table-skimming depth may put the TCP up to the fingertip length
+    // above the seed (the seed then sits at the fingertips).
+    let min_depth = -hand.fingertip_z;
     // The slab below spans lateral ≤ reach_y (plus the pad half-width) and
-    // h ∈ [finger_base_z, max_depth + fingertip_z] around the seed.
+    // h ∈ [finger_base_z + min_depth, max_depth + fingertip_z] around the seed.
     let lateral2 = reach_y.powi(2) + hand.finger_half_width.powi(2);
-    let reach_h = hand.finger_base_z.abs().max(max_depth + hand.fingertip_z);
+    let reach_h = (hand.finger_base_z + min_depth)
+        .abs()
+        .max(max_depth + hand.fingertip_z);
     let radius_query = (lateral2 + reach_h * reach_h).sqrt();
     let cone = config.friction.atan();
 
@@ -177,6 +204,8 @@ pub fn sample_grasps(
     let mut slab: Vec<Local> = Vec::new();
     let mut between: Vec<(f64, f64, f64, u32)> = Vec::new();
     let mut strip: Vec<(f64, f64, f64, u32)> = Vec::new();
+    let mut depths: Vec<f64> = Vec::new();
+    let floor = table.map(|t| (t, config.table_band));
 
     for s in 0..config.seeds {
         let pool = &by_label[s % by_label.len()].1;
@@ -190,8 +219,13 @@ pub fn sample_grasps(
         cloud.within_radius(&seed, radius_query, &mut neighbours);
 
         for k in 0..config.approaches_per_seed.max(1) {
+            let top_down = table
+                .map(|t| t.normal.into_inner())
+                .filter(|up| k == 1 && normal.dot(up) > TOP_DOWN_COS);
             let approach = if k == 0 {
                 -normal.into_inner()
+            } else if let Some(up) = top_down {
+                -up
             } else {
                 let (e1, e2) = basis(&normal);
                 let tilt = config.max_tilt * rng.unit().sqrt();
@@ -202,10 +236,14 @@ pub fn sample_grasps(
             let (e1, e2) = basis(&approach);
             slab.clear();
             for &i in &neighbours {
-                let d = cloud.voxels[i as usize].centroid - seed;
+                let voxel = &cloud.voxels[i as usize];
+                if near_floor(floor, voxel) {
+                    continue;
+                }
+                let d = voxel.centroid - seed;
                 let (u, v, h) = (d.dot(&e1), d.dot(&e2), d.dot(&approach));
                 if u * u + v * v <= lateral2
-                    && h >= hand.finger_base_z
+                    && h >= hand.finger_base_z + min_depth
                     && h <= max_depth + hand.fingertip_z
                 {
                     slab.push(Local { u, v, h, index: i });
@@ -224,7 +262,19 @@ pub fn sample_grasps(
                         strip.push((x, p.u * cos + p.v * sin, p.h, p.index));
                     }
                 }
-                for &depth in &config.depths {
+                let closing = e1 * cos + e2 * sin;
+                let rotation =
+                    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+                        Matrix3::from_columns(&[closing.cross(&approach), closing, approach]),
+                    ));
+                depths.clear();
+                depths.extend_from_slice(&config.depths);
+                if let Some(d) = table.and_then(|t| skim_depth(t, hand, &seed, &rotation, config)) {
+                    if d >= min_depth && d < max_depth {
+                        depths.push(d);
+                    }
+                }
+                for &depth in &depths {
                     stats.poses += 1;
                     between.clear();
                     for &(x, y, h, index) in &strip {
@@ -260,7 +310,6 @@ pub fn sample_grasps(
                         stats.colliding += 1;
                         continue;
                     }
-                    let closing = e1 * cos + e2 * sin;
                     let Some(pair) = contact_pair(cloud, &between, y_min, y_max, &closing, cone)
                     else {
                         stats.not_antipodal += 1;
@@ -269,18 +318,18 @@ pub fn sample_grasps(
                     let contacts = pair.contacts;
                     let y_center = 0.5 * (y_min + y_max);
                     let origin = seed + approach * depth + closing * y_center;
-                    let x_axis = closing.cross(&approach);
-                    let rotation =
-                        UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
-                            Matrix3::from_columns(&[x_axis, closing, approach]),
-                        ));
                     let tcp = Isometry3::from_parts(Translation3::from(origin.coords), rotation);
+                    if table.is_some_and(|t| hand.height_above(t, &tcp, opening) < 0.0) {
+                        stats.colliding += 1;
+                        continue;
+                    }
                     let check = hand.check_cloud(
                         cloud,
                         &tcp,
                         opening,
                         config.collision_tolerance,
                         config.clearance_margin,
+                        floor,
                     );
                     if check.collision.is_some() {
                         stats.colliding += 1;
@@ -310,6 +359,27 @@ pub fn sample_grasps(
         }
     }
     (out, stats)
+}
+
+/// The depth (TCP beyond the seed along the approach) at which the open
+/// hand's lowest point is `table_gap` above the table, for approaches that
+/// descend (at least 60° towards the table); None otherwise. This is how
+/// thin parts lying flat (a spoon handle, a glasses frame) get pinched.
+fn skim_depth(
+    table: &Plane,
+    hand: &PandaHand,
+    seed: &Point3<f64>,
+    rotation: &UnitQuaternion<f64>,
+    config: &SamplerConfig,
+) -> Option<f64> {
+    let approach = rotation * Vector3::z();
+    let descent = -approach.dot(&table.normal);
+    if descent < 0.5 {
+        return None;
+    }
+    let at_seed = Isometry3::from_parts(Translation3::from(seed.coords), *rotation);
+    let height = hand.height_above(table, &at_seed, hand.max_opening);
+    Some((height - config.table_gap) / descent)
 }
 
 /// An antipodal contact pair.

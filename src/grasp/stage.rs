@@ -171,6 +171,7 @@ pub fn grasp_stage(
             let (c, stats) = sample_grasps(
                 cloud,
                 &|v| object_ids.contains(&v.label),
+                Some(&scene.table),
                 &config.hand,
                 &config.sampler,
             );

@@ -689,3 +689,4 @@ fn one_camera_is_enough() {
         assert_closes_on(&above, &outcome, object, part, false);
     }
 }
+mod synth;
