@@ -129,12 +129,12 @@ impl<'a> Cx<'a> {
             scene,
             defs,
             prog: hir::Program {
-                exprs: Vec::with_capacity(128),
-                types: Vec::with_capacity(128),
-                expr_spans: Vec::with_capacity(128),
+                exprs: Vec::with_capacity(48),
+                types: Vec::with_capacity(48),
+                expr_spans: Vec::with_capacity(48),
                 ..hir::Program::default()
             },
-            motion: Vec::with_capacity(128),
+            motion: Vec::with_capacity(48),
             diags: Vec::new(),
             held: Held::Nothing,
             site: None,

@@ -329,11 +329,12 @@ impl<'a> Cx<'a> {
     pub fn relation_text(&self, c: &ast::ConstraintStmt) -> (Span, String) {
         let end = c.rest.last().map_or(c.first.span.end, |(_, e)| e.span.end);
         let span = c.first.span.start..end;
-        let text: String = self
-            .text(&span)
-            .split_whitespace()
-            .collect::<Vec<_>>()
-            .join(" ");
+        let raw = self.text(&span);
+        let text = if raw.contains(['\n', '\t', '\r']) || raw.contains("  ") {
+            raw.split_whitespace().collect::<Vec<_>>().join(" ")
+        } else {
+            raw.to_string()
+        };
         (span, text)
     }
 }

@@ -150,16 +150,27 @@ impl<'s> Cur<'s> {
 }
 
 fn finite(text: &str) -> Option<f64> {
-    text.replace('−', "-")
-        .parse::<f64>()
-        .ok()
-        .filter(|v| v.is_finite())
+    let value = if text.contains('−') {
+        text.replace('−', "-").parse::<f64>()
+    } else {
+        text.parse::<f64>()
+    };
+    value.ok().filter(|v| v.is_finite())
 }
 
 fn expr(c: &mut Cur<'_>) -> Option<Expr> {
-    let mut operands = Vec::new();
+    let first = negated(c)?;
+    // Most expressions are one operand: no lists needed.
+    let save = c.pos;
+    c.ws();
+    let more = matches!(c.peek(), Some(b'+' | b'-' | b'*' | b'/'))
+        || c.rest().starts_with(['−', '×', '÷']);
+    c.pos = save;
+    if !more {
+        return Some(first);
+    }
+    let mut operands = vec![first];
     let mut ops = Vec::new();
-    operands.push(negated(c)?);
     loop {
         let save = c.pos;
         c.ws();
