@@ -138,9 +138,10 @@ pub fn extract(text: &str) -> Extraction {
     let Some(version) = lines.iter().position(|l| is_version_line(&text[l.clone()])) else {
         return whole(text);
     };
+    // Comments before the version line are part of the program, not prose.
     let before_has_text = lines[..version]
         .iter()
-        .any(|l| !text[l.clone()].trim().is_empty());
+        .any(|l| !looks_like_copa(text[l.clone()].trim()));
     // The last line that still belongs to the program.
     let mut depth: i64 = 0;
     let mut last = version;
@@ -169,7 +170,12 @@ pub fn extract(text: &str) -> Extraction {
     } else {
         text.len()
     };
-    let range = lines[version].start..end;
+    let start = if before_has_text {
+        lines[version].start
+    } else {
+        0
+    };
+    let range = start..end;
     let mut diags = Vec::new();
     if before_has_text {
         diags.push(
@@ -252,6 +258,13 @@ mod tests {
             "copa 1\npose a {\n  require x\n}\nthen open gripper"
         );
         assert_eq!(e.diagnostics.len(), 2);
+    }
+
+    #[test]
+    fn leading_comments_are_not_prose() {
+        let t = "// my program\ncopa 1\ntask \"x\"\n";
+        assert_eq!(extract(t).range, 0..t.len());
+        assert!(extract(t).diagnostics.is_empty());
     }
 
     #[test]
