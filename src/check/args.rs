@@ -16,13 +16,13 @@ use crate::syntax::suggest;
 
 impl Cx<'_> {
     /// Binds call arguments to a definition's parameters and checks their types.
-    pub fn bind_args(
+    pub fn bind_args<'d>(
         &mut self,
-        def: &Def,
+        def: &'d Def,
         args: &[Arg],
         span: &Span,
-        env: &Env,
-    ) -> Option<Vec<(String, Val)>> {
+        env: &Env<'_>,
+    ) -> Option<Vec<(&'d str, Val)>> {
         let mut slots: Vec<Option<Val>> = vec![None; def.params.len()];
         let mut ok = true;
         let mut named_seen = false;
@@ -105,12 +105,12 @@ impl Cx<'_> {
         let mut bound = Vec::with_capacity(slots.len());
         for (p, slot) in def.params.iter().zip(slots) {
             match slot {
-                Some(v) => bound.push((p.name.clone(), v)),
+                Some(v) => bound.push((p.name.as_str(), v)),
                 None if !ok => {}
                 None => match &p.default {
                     Some(d) => {
                         let v = self.inlined(&def.name, span, |cx| cx.expr(d, &[]));
-                        bound.push((p.name.clone(), v));
+                        bound.push((p.name.as_str(), v));
                     }
                     None => {
                         self.error(

@@ -323,7 +323,7 @@ fn check_body(
             let dv = cx.expr(default, &[]);
             cx.expect_param(&dv, p, &def.name, default);
         }
-        env.push((p.name.clone(), val));
+        env.push((p.name.as_str(), val));
     }
     match &def.kind {
         DefKind::Constraint(stmts) => {

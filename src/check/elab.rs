@@ -19,7 +19,7 @@ use crate::syntax::ast::{self, Arg, ExprKind, Ident};
 use crate::syntax::suggest;
 
 /// Parameter bindings of the definition being inlined.
-pub type Env = [(String, Val)];
+pub type Env<'n> = [(&'n str, Val)];
 
 /// Primitive functions: name, arity, signature for help.
 pub const PRIMITIVES: &[(&str, usize, &str, &str)] = &[
@@ -39,7 +39,7 @@ pub use super::types::a;
 
 impl<'a> Cx<'a> {
     /// Elaborates an expression.
-    pub fn expr(&mut self, e: &ast::Expr, env: &Env) -> Val {
+    pub fn expr(&mut self, e: &ast::Expr, env: &Env<'_>) -> Val {
         match &e.kind {
             ExprKind::Number { value, unit } => self.number(*value, unit.as_ref(), &e.span),
             ExprKind::Vector { components, unit } => {
@@ -135,7 +135,7 @@ impl<'a> Cx<'a> {
     }
 
     /// Elaborates an expression that must be a typed value (not a part or plane).
-    pub fn value(&mut self, e: &ast::Expr, env: &Env) -> Option<ExprId> {
+    pub fn value(&mut self, e: &ast::Expr, env: &Env<'_>) -> Option<ExprId> {
         match self.expr(e, env) {
             Val::Expr(id) => Some(id),
             Val::Error => None,
@@ -178,7 +178,7 @@ impl<'a> Cx<'a> {
         Val::Error
     }
 
-    fn path(&mut self, ids: &[Ident], span: &Span, env: &Env) -> Val {
+    fn path(&mut self, ids: &[Ident], span: &Span, env: &Env<'_>) -> Val {
         let Some(first) = ids.first() else {
             return Val::Error;
         };
@@ -298,7 +298,7 @@ impl<'a> Cx<'a> {
         Val::Error
     }
 
-    fn lone_name(&mut self, name: &Ident, env: &Env) -> Val {
+    fn lone_name(&mut self, name: &Ident, env: &Env<'_>) -> Val {
         if let Some(scene) = self.scene {
             if let Some(obj) = scene.object(&name.name) {
                 let parts: Vec<String> = obj
@@ -328,7 +328,7 @@ impl<'a> Cx<'a> {
             );
             return Val::Error;
         }
-        let mut candidates: Vec<&str> = env.iter().map(|(n, _)| n.as_str()).collect();
+        let mut candidates: Vec<&str> = env.iter().map(|(n, _)| *n).collect();
         candidates.push("table");
         if let Some(scene) = self.scene {
             candidates.extend(scene.objects.iter().map(|o| o.name.as_str()));
@@ -347,7 +347,7 @@ impl<'a> Cx<'a> {
         Val::Error
     }
 
-    fn call(&mut self, name: &Ident, args: &[Arg], span: &Span, env: &Env) -> Val {
+    fn call(&mut self, name: &Ident, args: &[Arg], span: &Span, env: &Env<'_>) -> Val {
         if let Some(&(_, arity, sig, _)) = PRIMITIVES.iter().find(|p| p.0 == name.name) {
             if let Some(named) = args.iter().find_map(|a| a.name.as_ref()) {
                 self.error(

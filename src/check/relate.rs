@@ -49,7 +49,12 @@ fn combine(outer: Strength, inner: Strength) -> Strength {
 
 impl<'a> Cx<'a> {
     /// The relations of one statement, or an empty list after reporting errors.
-    pub fn relations(&mut self, c: &ast::ConstraintStmt, env: &Env, outer: Strength) -> Vec<Rel> {
+    pub fn relations(
+        &mut self,
+        c: &ast::ConstraintStmt,
+        env: &Env<'_>,
+        outer: Strength,
+    ) -> Vec<Rel> {
         let Some(own) = self.strength(c, env) else {
             return Vec::new();
         };
@@ -164,7 +169,7 @@ impl<'a> Cx<'a> {
         }]
     }
 
-    fn strength(&mut self, c: &ast::ConstraintStmt, env: &Env) -> Option<Strength> {
+    fn strength(&mut self, c: &ast::ConstraintStmt, env: &Env<'_>) -> Option<Strength> {
         match (c.strength, &c.weight) {
             (StrengthKw::Require, None) => Some(Strength::Hard),
             (StrengthKw::Require, Some(w)) => {
@@ -241,7 +246,7 @@ impl<'a> Cx<'a> {
     }
 
     /// `require name(args)` with no comparison: a constraint definition.
-    fn constraint_call(&mut self, e: &ast::Expr, env: &Env, strength: Strength) -> Vec<Rel> {
+    fn constraint_call(&mut self, e: &ast::Expr, env: &Env<'_>, strength: Strength) -> Vec<Rel> {
         let ExprKind::Call { name, args } = &e.kind else {
             self.error("copa::relation", "a constraint needs a comparison or a constraint call", &e.span, "this is a value", Some("compare it (`==`, `<=`, `>=`), e.g. `require angle(a, b) <= 5 deg`, or call a constraint like `require parallel(a, b)`".into()));
             return Vec::new();
