@@ -549,6 +549,11 @@ impl State<'_> {
         }
     }
 
+    fn unbalanced(&mut self, message: String, span: Span, label: &str, help: String) {
+        self.diagnostics
+            .push(Diagnostic::error("copa::unbalanced", message, span, label).with_help(help));
+    }
+
     fn report_missing_brace(&mut self, pending: &Pending) {
         if self.quiet_block {
             return;
@@ -558,14 +563,12 @@ impl State<'_> {
             Pending::Pose { span, .. } => (span.clone(), "pose"),
             Pending::Def { span, .. } => (span.clone(), "constraint"),
         };
-        self.diagnostics.push(
-            Diagnostic::error(
-                "copa::unbalanced",
-                format!("this {what} has no `{{`"),
-                span.end..span.end,
-                "expected `{` here",
-            )
-            .with_help(format!("write `{}` {{ ... }}", &self.source[span])),
+        let help = format!("write `{}` {{ ... }}", &self.source[span.clone()]);
+        self.unbalanced(
+            format!("this {what} has no `{{`"),
+            span.end..span.end,
+            "expected `{` here",
+            help,
         );
     }
 
@@ -578,16 +581,18 @@ impl State<'_> {
             Open::Pose { brace, .. } => (brace.clone(), "pose block"),
             Open::Def { brace, .. } => (brace.clone(), "constraint definition"),
         };
-        self.diagnostics.push(
-            Diagnostic::error(
-                "copa::unbalanced",
-                format!("this {what} is never closed"),
-                brace,
-                "opened here",
-            )
-            .with_label(at..at, why)
-            .with_help("add `}` at the end of the block"),
+        self.unbalanced(
+            format!("this {what} is never closed"),
+            brace,
+            "opened here",
+            "add `}` at the end of the block".into(),
         );
+        if let Some(d) = self.diagnostics.last_mut() {
+            d.labels.push(crate::diag::Label {
+                span: at..at,
+                message: why.to_string(),
+            });
+        }
     }
 
     fn finish(&mut self) {

@@ -52,15 +52,7 @@ pub fn tokens(sentence: &str, offset: usize) -> Vec<Token> {
     while let Some(&(i, c)) = chars.peek() {
         if c.is_ascii_digit() || (c == '.' && next_is_digit(sentence, i)) {
             let start = i;
-            let mut end = i;
-            while let Some(&(j, d)) = chars.peek() {
-                if d.is_ascii_digit() || (d == '.' && next_is_digit(sentence, j)) {
-                    end = j + d.len_utf8();
-                    chars.next();
-                } else {
-                    break;
-                }
-            }
+            let end = take_number(&mut chars, sentence, i);
             out.push(Token {
                 text: sentence[start..end].to_string(),
                 span: offset + start..offset + end,
@@ -94,15 +86,7 @@ pub fn tokens(sentence: &str, offset: usize) -> Vec<Token> {
             // A sign belongs to the number that follows.
             chars.next();
             if let Some(&(j, _)) = chars.peek() {
-                let mut end = j;
-                while let Some(&(k, d)) = chars.peek() {
-                    if d.is_ascii_digit() || (d == '.' && next_is_digit(sentence, k)) {
-                        end = k + d.len_utf8();
-                        chars.next();
-                    } else {
-                        break;
-                    }
-                }
+                let end = take_number(&mut chars, sentence, j);
                 out.push(Token {
                     text: format!("-{}", &sentence[j..end]),
                     span: offset + i..offset + end,
@@ -113,6 +97,24 @@ pub fn tokens(sentence: &str, offset: usize) -> Vec<Token> {
         }
     }
     out
+}
+
+/// Consumes digits and decimal points from `chars`; returns the end offset.
+fn take_number(
+    chars: &mut std::iter::Peekable<std::str::CharIndices<'_>>,
+    sentence: &str,
+    start: usize,
+) -> usize {
+    let mut end = start;
+    while let Some(&(j, d)) = chars.peek() {
+        if d.is_ascii_digit() || (d == '.' && next_is_digit(sentence, j)) {
+            end = j + d.len_utf8();
+            chars.next();
+        } else {
+            break;
+        }
+    }
+    end
 }
 
 fn starts_value(prev: &[Token]) -> bool {
