@@ -203,3 +203,33 @@ proptest! {
         round_trips(&s);
     }
 }
+
+/// Statements at the size limits parse, check and format without exhausting
+/// a test thread's stack; beyond them they are one clear error.
+#[test]
+fn size_limits_keep_recursion_shallow() {
+    let wrap =
+        |body: &str| format!("copa 1\ntask \"t\"\ngrasp a.b\npose p {{\n  require {body}\n}}\n");
+    let nested = format!("{}a.b.head{} == a.b.tail", "(".repeat(32), ")".repeat(32));
+    let negations = format!("{}1 cm == a.b.head - a.b.tail", "-".repeat(254));
+    let sum = format!(
+        "norm({}) <= 1 cm",
+        vec!["a.b.head - a.b.tail"; 128].join(" + ")
+    );
+    let calls = format!(
+        "{}a.b.dir{} == a.b.dir",
+        "normalize(".repeat(31),
+        ")".repeat(31)
+    );
+    for body in [nested, negations, sum, calls] {
+        let source = wrap(&body);
+        never_panics(&source);
+        round_trips(&source);
+    }
+    let too_deep = wrap(&format!("{}1{} == 1", "(".repeat(33), ")".repeat(33)));
+    let checked = check(&too_deep, None);
+    assert!(checked
+        .diagnostics
+        .iter()
+        .any(|d| d.code == "copa::too-complex"));
+}

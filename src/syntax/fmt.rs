@@ -203,9 +203,9 @@ pub fn expr(e: &Expr) -> String {
         }
         ExprKind::Neg(inner) => match inner.kind {
             ExprKind::Binary { .. } => format!("-({})", expr(inner)),
-            // `- -x` would read as a typo; `-(-x)` is explicit.
-            ExprKind::Neg(_) => format!("-({})", expr(inner)),
-            ExprKind::Number { value, .. } if value < 0.0 => format!("-({})", expr(inner)),
+            // A space keeps `- -x` from reading as one token, without the
+            // extra bracket level `-(-x)` would add.
+            ExprKind::Neg(_) => format!("- {}", expr(inner)),
             _ => format!("-{}", expr(inner)),
         },
         ExprKind::Binary { op, lhs, rhs } => {

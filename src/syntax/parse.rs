@@ -115,6 +115,11 @@ impl State<'_> {
 
     fn segment(&mut self, span: Span, blank: bool) {
         let text = &self.source[span.clone()];
+        if let Some(d) = too_complex(text, span.start) {
+            // Bounded size keeps every recursive pass (parse, check, fmt) shallow.
+            self.diagnostics.push(d);
+            return;
+        }
         let word: String = text
             .chars()
             .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
@@ -610,4 +615,50 @@ impl State<'_> {
             self.close_block(open, end);
         }
     }
+}
+
+/// Limits on one statement, so that no recursive pass can exhaust the stack.
+pub const MAX_STATEMENT_BYTES: usize = 8192;
+pub const MAX_NESTING: usize = 32;
+pub const MAX_OPERATORS: usize = 256;
+
+fn too_complex(text: &str, offset: usize) -> Option<Diagnostic> {
+    let span = offset..offset + text.len();
+    let fail = |message: String, help: &str| {
+        Some(
+            Diagnostic::error("copa::too-complex", message, span.clone(), "this statement")
+                .with_help(help.to_string()),
+        )
+    };
+    if text.len() > MAX_STATEMENT_BYTES {
+        return fail(
+            format!("a statement longer than {MAX_STATEMENT_BYTES} bytes"),
+            "split it into several statements",
+        );
+    }
+    let (mut depth, mut deepest, mut operators) = (0usize, 0usize, 0usize);
+    for c in text.chars() {
+        match c {
+            '(' | '[' => {
+                depth += 1;
+                deepest = deepest.max(depth);
+            }
+            ')' | ']' => depth = depth.saturating_sub(1),
+            '+' | '-' | '*' | '/' | '−' | '×' | '÷' => operators += 1,
+            _ => {}
+        }
+    }
+    if deepest > MAX_NESTING {
+        return fail(
+            format!("brackets nested more than {MAX_NESTING} deep"),
+            "write it with fewer nested brackets, or define a `fn` for a part of it",
+        );
+    }
+    if operators > MAX_OPERATORS {
+        return fail(
+            format!("more than {MAX_OPERATORS} operators in one statement"),
+            "split it into several statements, or define a `fn` for a part of it",
+        );
+    }
+    None
 }
