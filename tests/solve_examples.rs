@@ -5,7 +5,7 @@
 
 mod common;
 
-use copac::solve::{output, solve_program, PoseStatus, SolveOptions};
+use copac::solve::{output, solve_program, SolveOptions};
 use serde_json::Value;
 
 fn load(
@@ -54,24 +54,10 @@ fn all_ten_examples_solve_and_mean_what_they_say() {
     let mut failures = Vec::new();
     for stem in common::tasks::STEMS {
         let (program, scene, source) = load(stem);
-        let out = match solve_program(&program, &scene, &SolveOptions::default()) {
-            Ok(out) => out,
-            Err(e) => {
-                failures.push(format!("{stem}: {e:?}"));
-                continue;
-            }
+        let Some(out) = common::meaning::solve_and_check(stem, &program, &scene, &mut failures)
+        else {
+            continue;
         };
-        for p in &out.poses {
-            if p.status != PoseStatus::Solved {
-                failures.push(format!(
-                    "{stem}: pose {} is {:?}: {:?}",
-                    p.name, p.status, p.constraints
-                ));
-            }
-        }
-        if let Err(e) = common::meaning::check(stem, &scene, &out) {
-            failures.push(format!("{stem}: {e}"));
-        }
         let diags = copac::diag::to_json(stem, &source, &out.diagnostics);
         let json = rounded(output::to_json(&out, diags));
         insta::assert_json_snapshot!(format!("result_{stem}"), json);

@@ -284,3 +284,31 @@ pub fn check(stem: &str, scene: &Scene, outcome: &SolveOutcome) -> Result<(), St
     }
     Ok(())
 }
+
+/// Solves `program`, records every pose that is not solved and every
+/// meaning check that fails in `failures`, and returns the outcome.
+pub fn solve_and_check(
+    stem: &str,
+    program: &copac::check::hir::Program,
+    scene: &Scene,
+    failures: &mut Vec<String>,
+) -> Option<SolveOutcome> {
+    use copac::solve::{solve_program, PoseStatus, SolveOptions};
+    let out = match solve_program(program, scene, &SolveOptions::default()) {
+        Ok(out) => out,
+        Err(e) => {
+            failures.push(format!("{stem}: {e:?}"));
+            return None;
+        }
+    };
+    for p in out.poses.iter().filter(|p| p.status != PoseStatus::Solved) {
+        failures.push(format!(
+            "{stem}: pose {} is {:?}: {:?}",
+            p.name, p.status, p.constraints
+        ));
+    }
+    if let Err(e) = check(stem, scene, &out) {
+        failures.push(format!("{stem}: {e}"));
+    }
+    Some(out)
+}
