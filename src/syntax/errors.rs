@@ -39,14 +39,14 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         Rule::expr | Rule::primary | Rule::paren | Rule::neg => "an expression",
         Rule::quantity | Rule::number | Rule::signed => "a number",
         Rule::unit => "a unit",
-        Rule::ident | Rule::path | Rule::arg_name => "a name",
+        Rule::ident | Rule::path | Rule::reference => "a name",
         Rule::mark | Rule::mark_number => "a mark like `#3`",
         Rule::part_ref => "a part like `spoon.handle` or `#3`",
-        Rule::call | Rule::arg => "an argument",
+        Rule::args | Rule::arg => "an argument",
         Rule::vector_lit => "a vector like `[0, 0, 1]`",
         Rule::string => "a quoted string",
-        Rule::cmp_op | Rule::bad_eq => "`==`, `<=` or `>=`",
-        Rule::add | Rule::sub | Rule::mul | Rule::div => "an operator",
+        Rule::cmp_op => "`==`, `<=` or `>=`",
+        Rule::infix => "an operator",
         Rule::kw_weight | Rule::weight_clause => "`weight`",
         Rule::kw_along => "`along`",
         Rule::kw_gripper => "`gripper`",
@@ -96,7 +96,18 @@ pub fn pest_error(
     }
     let (found, len) = found_at(text, pos);
     let span = offset + pos..offset + pos + len;
-    let help = statement_form(rule);
+    let mut help = statement_form(rule).to_string();
+    let after_keyword = text
+        .trim_start_matches(|c: char| c.is_ascii_alphabetic())
+        .trim_start();
+    if rule == Rule::constraint_stmt
+        && after_keyword.starts_with('(')
+        && ["<", ">", "=="].iter().any(|op| text.contains(op))
+    {
+        help = "a comparison cannot be inside parentheses: write `require angle(a, b) <= 3 deg`, \
+                not `require(angle(a, b) <= 3 deg)`"
+            .into();
+    }
     let next = text.get(pos..).and_then(|r| r.chars().next());
     if let Some(c) = next.filter(|c| !c.is_ascii()) {
         return Diagnostic::error(

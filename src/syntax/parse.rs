@@ -54,6 +54,11 @@ enum Pending {
 }
 
 struct State<'s> {
+    /// The open (or pending) block's header already failed to parse: do not
+    /// also report its missing braces.
+    quiet_block: bool,
+    /// Try [`super::fast`] before pest (off only to test that both agree).
+    fast: bool,
     source: &'s str,
     items: Vec<Item>,
     diagnostics: Vec<Diagnostic>,
@@ -64,8 +69,10 @@ struct State<'s> {
 }
 
 /// Parses a whole source text. Never panics; see [`super::parse`].
-pub fn parse_file(source: &str) -> (File, Vec<Diagnostic>) {
+pub fn parse_file(source: &str, fast: bool) -> (File, Vec<Diagnostic>) {
     let mut st = State {
+        quiet_block: false,
+        fast,
         source,
         items: Vec::new(),
         diagnostics: Vec::new(),
@@ -96,10 +103,12 @@ pub fn parse_file(source: &str) -> (File, Vec<Diagnostic>) {
 
 impl State<'_> {
     fn push_item(&mut self, kind: ItemKind, span: Span, blank: bool) {
+        // A blank line only separates items; none is kept before the first.
+        let blank_before = blank && !self.items.is_empty();
         self.items.push(Item {
             kind,
             span,
-            blank_before: blank,
+            blank_before,
             trailing_comment: None,
         });
     }
@@ -153,6 +162,16 @@ impl State<'_> {
                 return;
             }
         };
+        let clean = super::layout::without_comments(text);
+        let text = clean.as_ref();
+        if let Some(fast) = self
+            .fast
+            .then(|| super::fast::statement(word, text, offset))
+            .flatten()
+        {
+            self.accept_fast(fast, docs, span, blank);
+            return;
+        }
         let pairs = match CopaParser::parse(rule, text) {
             Ok(p) => p,
             Err(e) => {
@@ -160,8 +179,10 @@ impl State<'_> {
                 if rule == Rule::pose_head {
                     // Keep checking the body as an unnamed pose.
                     self.pending = Some(Pending::Pose { name: None, span });
+                    self.quiet_block = true;
                 } else if rule == Rule::def_head {
                     self.pending = Some(Pending::Broken);
+                    self.quiet_block = true;
                 }
                 return;
             }
@@ -169,6 +190,7 @@ impl State<'_> {
         let Some(stmt) = pairs.into_iter().next() else {
             return;
         };
+        let before = self.diagnostics.len();
         let mut b = Builder {
             offset,
             diagnostics: &mut self.diagnostics,
@@ -189,6 +211,7 @@ impl State<'_> {
             Rule::pose_head => {
                 let name = inner.next().map(|p| b.ident(p));
                 self.pending = Some(Pending::Pose { name, span });
+                self.quiet_block = false;
                 return;
             }
             Rule::def_head => {
@@ -199,6 +222,7 @@ impl State<'_> {
                 let Some(params) = b.params(params) else {
                     return;
                 };
+                self.quiet_block = false;
                 self.pending = Some(Pending::Def {
                     doc: docs,
                     name,
@@ -228,13 +252,75 @@ impl State<'_> {
             }
             _ => None,
         };
-        if let Some(kind) = kind {
-            self.push_item(kind, span, blank);
+        match kind {
+            Some(kind) => self.push_item(kind, span, blank),
+            None => self.unreadable(before, span),
+        }
+    }
+
+    /// Takes a statement read by the fast path (see [`super::fast`]).
+    fn accept_fast(&mut self, fast: super::fast::Fast, docs: Vec<String>, span: Span, blank: bool) {
+        use super::fast::Fast;
+        match fast {
+            Fast::Item(kind) => self.push_item(kind, span, blank),
+            Fast::Pose(name) => {
+                self.pending = Some(Pending::Pose { name, span });
+                self.quiet_block = false;
+            }
+            Fast::Def(name, params) => {
+                self.quiet_block = false;
+                self.pending = Some(Pending::Def {
+                    doc: docs,
+                    name,
+                    params,
+                    span,
+                })
+            }
+            Fast::Fn(name, params, ret, value) => {
+                let def = Definition {
+                    doc: docs,
+                    name,
+                    params,
+                    body: DefBody::Function { ret, value },
+                    span: span.clone(),
+                };
+                self.push_item(ItemKind::Def(def), span, blank);
+            }
+        }
+    }
+
+    /// A statement the grammar accepted but the builder could not use: never
+    /// drop it silently.
+    fn unreadable(&mut self, before: usize, span: Span) {
+        if self.diagnostics.len() == before {
+            self.diagnostics.push(Diagnostic::error(
+                "copa::syntax",
+                "this statement could not be read",
+                span,
+                "not understood",
+            ));
         }
     }
 
     fn constraint(&mut self, span: Span, blank: bool) {
         let text = &self.source[span.clone()];
+        let clean = super::layout::without_comments(text);
+        let text = clean.as_ref();
+        let fast = self
+            .fast
+            .then(|| super::fast::constraint(text, span.start))
+            .flatten()
+            .map(|(strength, first, rest, weight)| ConstraintStmt {
+                strength,
+                first,
+                rest,
+                weight,
+                span: span.clone(),
+            });
+        if let Some(c) = fast {
+            self.push_constraint(Some(c), span, blank);
+            return;
+        }
         let stmt = match CopaParser::parse(Rule::constraint_stmt, text) {
             Ok(mut pairs) => pairs.next(),
             Err(e) => {
@@ -243,6 +329,8 @@ impl State<'_> {
                 None
             }
         };
+        let before = self.diagnostics.len();
+        let was_parsed = stmt.is_some();
         let parsed = stmt.and_then(|stmt| {
             let mut b = Builder {
                 offset: span.start,
@@ -268,6 +356,14 @@ impl State<'_> {
                 span: span.clone(),
             })
         });
+        if parsed.is_none() && was_parsed {
+            self.unreadable(before, span.clone());
+        }
+        self.push_constraint(parsed, span, blank);
+    }
+
+    /// Adds a parsed constraint to the open block, or reports it outside one.
+    fn push_constraint(&mut self, parsed: Option<ConstraintStmt>, span: Span, blank: bool) {
         let body_item = parsed.map(|c| BodyItem {
             kind: BodyKind::Constraint(c),
             span: span.clone(),
@@ -278,7 +374,11 @@ impl State<'_> {
             Some(Open::Pose { body, .. })
             | Some(Open::Def { body, .. })
             | Some(Open::Broken { body, .. }) => {
-                body.extend(body_item);
+                let first = body.is_empty();
+                body.extend(body_item.map(|mut b| {
+                    b.blank_before &= !first;
+                    b
+                }));
             }
             None => {
                 self.diagnostics.push(
@@ -363,6 +463,7 @@ impl State<'_> {
     }
 
     fn close_block(&mut self, open: Open, end: usize) {
+        self.quiet_block = false;
         match open {
             Open::Broken { .. } => {}
             Open::Pose {
@@ -419,7 +520,9 @@ impl State<'_> {
                 {
                     body.last_mut().map(|b| &mut b.trailing_comment)
                 }
-                _ => self.items.last_mut().map(|i| &mut i.trailing_comment),
+                // After `{` of a block: the first line of its body.
+                Some(_) => None,
+                None => self.items.last_mut().map(|i| &mut i.trailing_comment),
             };
             if let Some(slot) = target {
                 if slot.is_none() {
@@ -434,7 +537,7 @@ impl State<'_> {
             | Some(Open::Broken { body, .. }) => body.push(BodyItem {
                 kind: BodyKind::Comment(text),
                 span,
-                blank_before: blank,
+                blank_before: blank && !body.is_empty(),
                 trailing_comment: None,
             }),
             None => {
@@ -447,6 +550,9 @@ impl State<'_> {
     }
 
     fn report_missing_brace(&mut self, pending: &Pending) {
+        if self.quiet_block {
+            return;
+        }
         let (span, what) = match pending {
             Pending::Broken => return,
             Pending::Pose { span, .. } => (span.clone(), "pose"),
@@ -464,6 +570,9 @@ impl State<'_> {
     }
 
     fn unclosed(&mut self, open: &Open, why: &str, at: usize) {
+        if self.quiet_block {
+            return;
+        }
         let (brace, what) = match open {
             Open::Broken { brace, .. } => (brace.clone(), "block"),
             Open::Pose { brace, .. } => (brace.clone(), "pose block"),
