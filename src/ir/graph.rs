@@ -201,17 +201,17 @@ impl Graph {
             }
         }
         let mut new_id = vec![NodeId(0); self.nodes.len()];
-        let mut nodes = Vec::new();
-        let mut shapes = Vec::new();
-        for (i, node) in self.nodes.iter().enumerate() {
+        let mut nodes = Vec::with_capacity(self.nodes.len());
+        let mut shapes = Vec::with_capacity(self.nodes.len());
+        for (i, node) in std::mem::take(&mut self.nodes).into_iter().enumerate() {
             if !live[i] {
                 continue;
             }
             new_id[i] = NodeId(nodes.len() as u32);
             nodes.push(match node {
-                Node::Unary(op, a) => Node::Unary(*op, new_id[a.index()]),
-                Node::Binary(op, a, b) => Node::Binary(*op, new_id[a.index()], new_id[b.index()]),
-                other => other.clone(),
+                Node::Unary(op, a) => Node::Unary(op, new_id[a.index()]),
+                Node::Binary(op, a, b) => Node::Binary(op, new_id[a.index()], new_id[b.index()]),
+                other => other,
             });
             shapes.push(self.shapes[i]);
         }

@@ -15,7 +15,7 @@ use crate::check::hir::{
     Ty, UnaryOp, WorldAxis,
 };
 use crate::diag::{Diagnostic, Span};
-use crate::scene::model::{PartGeometry, Scene};
+use crate::scene::model::{PartGeometry, PartLookup, Scene};
 use nalgebra::{Isometry3, Point3, Vector3};
 use std::ops::Range;
 
@@ -417,7 +417,7 @@ impl<'a> Lowering<'a> {
         &self,
         id: ExprId,
         part: &PartRef,
-    ) -> Result<(PartGeometry, bool, String), Diagnostic> {
+    ) -> Result<(PartGeometry, bool, PartLookup<'a>), Diagnostic> {
         let found = match part {
             PartRef::Named { object, part } => self.scene.part(object, part),
             PartRef::Mark(n) => self.scene.part_by_mark(*n),
@@ -430,12 +430,11 @@ impl<'a> Lowering<'a> {
                 "not in the scene",
             )
         })?;
-        let name = format!("{}.{}", found.object.name, found.part.name);
         if Some(found.object.name.as_str()) == self.held {
             let moved = found.part.geometry.transformed(&self.start.object_motion);
-            Ok((moved, self.start.holding, name))
+            Ok((moved, self.start.holding, found))
         } else {
-            Ok((found.part.geometry.clone(), false, name))
+            Ok((found.part.geometry.clone(), false, found))
         }
     }
 
@@ -462,8 +461,8 @@ impl<'a> Lowering<'a> {
                 ))
             }
         };
-        let name = format!("{name}.{what}");
         Ok(if moving {
+            let name = format!("{}.{}.{what}", name.object.name, name.part.name);
             self.moving_point(arr(p), name)
         } else {
             self.builder.vec3(arr(p))
@@ -507,7 +506,8 @@ impl<'a> Lowering<'a> {
         };
         let dir = varr(d.into_inner());
         Ok(if moving {
-            self.builder.moving_dir(dir, format!("{name}.{what}"))
+            let name = format!("{}.{}.{what}", name.object.name, name.part.name);
+            self.builder.moving_dir(dir, name)
         } else {
             self.builder.vec3(dir)
         })
