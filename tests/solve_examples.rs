@@ -94,3 +94,17 @@ fn repeat_for_profiling() {
         }
     }
 }
+
+#[test]
+fn every_start_mode_also_solves_all_ten() {
+    let options = SolveOptions {
+        exhaustive_starts: true,
+        ..SolveOptions::default()
+    };
+    for stem in common::tasks::STEMS {
+        let (program, scene, _) = load(stem);
+        let out = solve_program(&program, &scene, &options).expect("solves");
+        assert!(out.all_solved(), "{stem}");
+        common::meaning::check(stem, &scene, &out).unwrap_or_else(|e| panic!("{stem}: {e}"));
+    }
+}
