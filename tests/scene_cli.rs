@@ -203,8 +203,20 @@ fn label_command_adds_segmentation() {
 #[test]
 fn inspect_synthetic_hammer_nail() {
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("hammer_nail.mcap").to_string_lossy().to_string();
-    ok(&copac(&["scene", "synth", "hammer_nail", "--seed", "1", "-o", &path]));
+    let path = dir
+        .path()
+        .join("hammer_nail.mcap")
+        .to_string_lossy()
+        .to_string();
+    ok(&copac(&[
+        "scene",
+        "synth",
+        "hammer_nail",
+        "--seed",
+        "1",
+        "-o",
+        &path,
+    ]));
     let text = ok(&copac(&["scene", "inspect", &path])).replace(&path, "<file>");
     insta::with_settings!({snapshot_path => "scene/snapshots", prepend_module_to_snapshot => false}, {
         insta::assert_snapshot!("inspect_synth_hammer_nail", text);

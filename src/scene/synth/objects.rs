@@ -79,13 +79,18 @@ pub fn nail(l: &mut Labels) -> Vec<ObjectSpec> {
 pub fn scissors(l: &mut Labels) -> ObjectSpec {
     let mut s = Spec::new("scissors", l, 0.12);
     let t = 0.006;
-    let handle = s.part("handle", l, up_surface(-0.05, 0.0, t));
-    s.add(cuboid(
-        at(-0.05, 0.0, t / 2.0),
-        [0.06, 0.07, t],
-        [0.8, 0.15, 0.15],
-        handle,
-    ));
+    // Two finger loops, 1 cm tall: something a gripper can close on.
+    let loop_h = 0.01;
+    let handle = s.part("handle", l, up_surface(-0.05, 0.0, loop_h));
+    for y in [-0.02, 0.02] {
+        s.add(disc(
+            at(-0.05, y, loop_h / 2.0),
+            0.019,
+            loop_h,
+            [0.8, 0.15, 0.15],
+            handle,
+        ));
+    }
     let blades = s.part(
         "blades",
         l,
@@ -314,7 +319,7 @@ pub fn eraser(l: &mut Labels) -> ObjectSpec {
 /// Flower lying on the table: petals at −x, the cut end of the stem at +x.
 pub fn flower(l: &mut Labels) -> ObjectSpec {
     let mut s = Spec::new("flower", l, 0.15);
-    let r = 0.005;
+    let r = 0.007;
     let stem = s.part("stem", l, vector([-0.09, 0.0, r], [0.14, 0.0, r]));
     s.add(rod(
         Point3::new(-0.09, 0.0, r),
@@ -323,11 +328,11 @@ pub fn flower(l: &mut Labels) -> ObjectSpec {
         [0.2, 0.55, 0.15],
         stem,
     ));
-    let petals = s.part("petals", l, up_surface(-0.12, 0.0, 0.02));
+    let petals = s.part("petals", l, up_surface(-0.12, 0.0, 0.012));
     s.add(disc(
-        at(-0.12, 0.0, 0.01),
+        at(-0.12, 0.0, 0.006),
         0.035,
-        0.02,
+        0.012,
         [0.9, 0.3, 0.6],
         petals,
     ));
@@ -354,27 +359,38 @@ pub fn vase(l: &mut Labels) -> ObjectSpec {
     s.done()
 }
 
-/// Glasses lying flat: two lenses and the top bar along x.
+/// Glasses set down open, resting on their temples: lenses and the top
+/// bar (along x) 3 cm above the table.
 pub fn glasses(l: &mut Labels) -> ObjectSpec {
-    let mut s = Spec::new("glasses", l, 0.09);
-    let lenses = s.part("lenses", l, up_surface(0.0, 0.0, 0.004));
+    let mut s = Spec::new("glasses", l, 0.12);
+    let z = 0.03;
+    let lenses = s.part("lenses", l, up_surface(0.0, 0.0, z));
     for x in [-0.035, 0.035] {
         s.add(disc(
-            at(x, 0.0, 0.002),
+            at(x, 0.0, z - 0.002),
             0.028,
             0.004,
             [0.55, 0.75, 0.8],
             lenses,
         ));
     }
-    let z = 0.004;
     let frame = s.part("frame", l, vector([-0.068, 0.034, z], [0.068, 0.034, z]));
-    s.add(cuboid(
-        at(0.0, 0.034, z),
-        [0.136, 0.008, 0.008],
+    s.add(rod(
+        Point3::new(-0.068, 0.034, z),
+        Point3::new(0.068, 0.034, z),
+        0.005,
         DARK,
         frame,
     ));
+    for x in [-0.066, 0.066] {
+        s.add(rod(
+            Point3::new(x, 0.03, z),
+            Point3::new(x, -0.1, 0.003),
+            0.003,
+            DARK,
+            s.body(),
+        ));
+    }
     s.done()
 }
 
@@ -394,18 +410,15 @@ pub fn shelf(l: &mut Labels) -> ObjectSpec {
     s.done()
 }
 
-/// Spoon: flat handle towards +x, bowl at the +x end.
+/// Spoon: round handle towards +x, bowl at the +x end.
 pub fn spoon(l: &mut Labels) -> ObjectSpec {
     let mut s = Spec::new("spoon", l, 0.11);
-    let t = 0.006;
-    let handle = s.part(
-        "handle",
-        l,
-        vector([-0.1, 0.0, t / 2.0], [0.04, 0.0, t / 2.0]),
-    );
-    s.add(cuboid(
-        at(-0.03, 0.0, t / 2.0),
-        [0.14, 0.014, t],
+    let r = 0.007;
+    let handle = s.part("handle", l, vector([-0.1, 0.0, r], [0.04, 0.0, r]));
+    s.add(rod(
+        Point3::new(-0.1, 0.0, r),
+        Point3::new(0.04, 0.0, r),
+        r,
         STEEL,
         handle,
     ));
