@@ -6,7 +6,9 @@
 //! 1. approach directions: the inward normal −n, plus samples tilted up to
 //!    `max_tilt` around it (one of them exactly top-down when the table is
 //!    known and n is within 45° of its normal);
-//! 2. for each approach, `rolls` closing directions over a half turn, and
+//! 2. for each approach, `rolls` closing directions over a half turn (plus
+//!    the seed part's two main principal axes, projected, so the fingers
+//!    can close exactly across or along it), and
 //!    for each, `depths` (how far the TCP goes beyond the seed), plus, when
 //!    the table is known, the depth that leaves the fingertips `table_gap`
 //!    above it (see [`skim_depth`]);
@@ -15,9 +17,9 @@
 //!    plus `finger_clearance` each side (≤ the 8 cm opening);
 //! 4. the contacts are the points within 0.6 voxel of the extremes; the pair is
 //!    antipodal if both inward contact normals and the contact line lie
-//!    within the friction cone (half-angle atan μ) around the closing axis
-//!    the pads push along (a contact hidden from every camera is handled as
-//!    in [`contact_pair`]);
+//!    within the friction cone (half-angle atan μ) around
+//!    the closing axis the pads push along (details, and contacts hidden
+//!    from every camera, in [`contact_pair`]);
 //! 5. the finger and palm boxes must be free of cloud points and above the
 //!    table plane. With a known table, unlabelled cloud points within
 //!    `table_band` of it are taken as the table's noisy samples and left to
@@ -76,7 +78,7 @@ impl Default for SamplerConfig {
             approaches_per_seed: 3,
             max_tilt: 25f64.to_radians(),
             rolls: 6,
-            depths: vec![0.0, 0.012, 0.024],
+            depths: vec![-0.005, 0.0, 0.012, 0.024],
             friction: 0.5,
             finger_clearance: 0.005,
             collision_tolerance: 0.002,
@@ -103,6 +105,14 @@ pub struct SamplerStats {
 /// cos 45°: seeds whose normal is this close to the table normal also get
 /// the exact top-down approach (flat parts on a table are pinched from above).
 const TOP_DOWN_COS: f64 = std::f64::consts::FRAC_1_SQRT_2;
+
+/// How far a contact normal may lean along the approach axis in a
+/// top-down squeeze (see [`contact_pair`]).
+const MAX_APPROACH_LEAN: f64 = std::f64::consts::FRAC_PI_3;
+
+/// cos 30°: an approach this close to straight down onto the table is a
+/// top-down squeeze.
+const TOP_DOWN_SQUEEZE_COS: f64 = 0.866;
 
 /// cos 75°: faces seen more obliquely than this count as unobservable.
 const GRAZING_COS: f64 = 0.2588;
@@ -183,6 +193,12 @@ pub fn sample_grasps(
             None => by_label.push((label, vec![i])),
         }
     }
+    // Each labelled part's principal axes (largest first), for rolls that
+    // close across or along the part.
+    let axes: Vec<(u16, [Vector3<f64>; 2])> = by_label
+        .iter()
+        .map(|(label, voxels)| (*label, principal_axes(cloud, voxels)))
+        .collect();
     let mut rng = SplitMix64::new(config.seed);
     let half_open = hand.max_opening * 0.5;
     let reach_y = half_open + config.finger_clearance + hand.finger_thickness;
@@ -205,6 +221,7 @@ pub fn sample_grasps(
     let mut between: Vec<(f64, f64, f64, u32)> = Vec::new();
     let mut strip: Vec<(f64, f64, f64, u32)> = Vec::new();
     let mut depths: Vec<f64> = Vec::new();
+    let mut phis: Vec<f64> = Vec::new();
     let floor = table.map(|t| (t, config.table_band));
 
     for s in 0..config.seeds {
@@ -250,9 +267,21 @@ pub fn sample_grasps(
                 }
             }
             let roll_jitter = rng.unit();
-            for r in 0..config.rolls.max(1) {
-                let phi =
-                    (r as f64 + roll_jitter) * std::f64::consts::PI / config.rolls.max(1) as f64;
+            phis.clear();
+            let rolls = config.rolls.max(1);
+            phis.extend(
+                (0..rolls).map(|r| (r as f64 + roll_jitter) * std::f64::consts::PI / rolls as f64),
+            );
+            let seed_label = cloud.voxels[seed_index as usize].label;
+            if let Some((_, part_axes)) = axes.iter().find(|(l, _)| *l == seed_label) {
+                for axis in part_axes {
+                    let (p, q) = (axis.dot(&e1), axis.dot(&e2));
+                    if p.hypot(q) > 0.3 {
+                        phis.push(q.atan2(p));
+                    }
+                }
+            }
+            for &phi in &phis {
                 let (cos, sin) = (phi.cos(), phi.sin());
                 // The pad-width strip of this roll; depth only shifts z.
                 strip.clear();
@@ -310,8 +339,17 @@ pub fn sample_grasps(
                         stats.colliding += 1;
                         continue;
                     }
-                    let Some(pair) = contact_pair(cloud, &between, y_min, y_max, &closing, cone)
-                    else {
+                    let Some(pair) = contact_pair(
+                        cloud,
+                        &between,
+                        y_min,
+                        y_max,
+                        &closing,
+                        &approach,
+                        table.map(|t| t.normal.into_inner()),
+                        (hand.finger_base_z, hand.fingertip_z),
+                        cone,
+                    ) else {
                         stats.not_antipodal += 1;
                         continue;
                     };
@@ -361,6 +399,33 @@ pub fn sample_grasps(
     (out, stats)
 }
 
+/// The two largest principal axes of a set of voxels (unit; zero if degenerate).
+fn principal_axes(cloud: &VoxelCloud, voxels: &[u32]) -> [Vector3<f64>; 2] {
+    let n = voxels.len().max(1) as f64;
+    let mean = voxels
+        .iter()
+        .map(|&i| cloud.voxels[i as usize].centroid.coords)
+        .sum::<Vector3<f64>>()
+        / n;
+    let mut cov = Matrix3::zeros();
+    for &i in voxels {
+        let d = cloud.voxels[i as usize].centroid.coords - mean;
+        cov += d * d.transpose();
+    }
+    let eig = nalgebra::SymmetricEigen::new(cov / n);
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|a, b| eig.eigenvalues[*b].total_cmp(&eig.eigenvalues[*a]));
+    let axis = |k: usize| {
+        let v = eig.eigenvectors.column(order[k]).into_owned();
+        if v.iter().all(|x| x.is_finite()) {
+            v
+        } else {
+            Vector3::zeros()
+        }
+    };
+    [axis(0), axis(1)]
+}
+
 /// The depth (TCP beyond the seed along the approach) at which the open
 /// hand's lowest point is `table_gap` above the table, for approaches that
 /// descend (at least 60° towards the table); None otherwise. This is how
@@ -394,14 +459,20 @@ struct ContactPair {
 }
 
 /// The two contacts (base frame) from the points between the pads
-/// (`between`: x, y, z, voxel), if antipodal within `cone`.
+/// (`between`: x, y, z, voxel), if antipodal within `cone`: each inward
+/// normal within `cone` of the closing axis (in a top-down squeeze, an
+/// inward normal leaning down along the approach by up to 60° is judged by
+/// its projection across the approach), and the contact line within `cone`
+/// of the closing axis.
 ///
 /// Partial views: the far side of an object faces away from every camera,
 /// and a face seen edge-on returns next to no depth, so the extreme points
 /// there are silhouette points whose normals say nothing about the face. A
 /// contact that fails the cone test counts as *unobservable* when every
 /// camera would see its face (outward = ∓closing) from behind or at more
-/// than 75° incidence; such a contact is judged by the contact line alone,
+/// than 75° incidence, unless all its points lie on the pads' fingertip or
+/// base edge (then the part merely continues past the pads: a cut, not a
+/// face); such a contact is judged by the contact line alone,
 /// at half the antipodality score (a quarter if both are unobservable).
 fn contact_pair(
     cloud: &VoxelCloud,
@@ -409,16 +480,22 @@ fn contact_pair(
     y_min: f64,
     y_max: f64,
     closing: &Vector3<f64>,
+    approach: &Vector3<f64>,
+    up: Option<Vector3<f64>>,
+    z_window: (f64, f64),
     cone: f64,
 ) -> Option<ContactPair> {
     // Points this close to an extreme touch the pad first (centroids of
     // face voxels scatter by well under half a voxel).
     let band = 0.6 * cloud.voxel_size;
-    let side = |left: bool| -> Option<(Point3<f64>, Vector3<f64>, u16)> {
+    let side = |left: bool| -> Option<(Point3<f64>, Vector3<f64>, u16, bool)> {
         let mut labels: Vec<(u16, usize)> = Vec::new();
         let mut position = Vector3::zeros();
         let mut normal = Vector3::zeros();
         let mut count = 0usize;
+        // Does the contact lie only on the pads' fingertip or base edge (the
+        // part continues past the window: a cut, not a face)?
+        let mut on_window_edge = true;
         for b in between {
             // Only points between the pads (within [y_min, y_max]) touch them.
             let in_band = if left {
@@ -432,6 +509,7 @@ fn contact_pair(
             let voxel = &cloud.voxels[b.3 as usize];
             position += voxel.centroid.coords;
             count += 1;
+            on_window_edge &= b.2 < z_window.0 + band || b.2 > z_window.1 - band;
             match labels.iter_mut().find(|l| l.0 == voxel.label) {
                 Some(l) => l.1 += 1,
                 None => labels.push((voxel.label, 1)),
@@ -448,10 +526,11 @@ fn contact_pair(
             Point3::from(position / count as f64),
             normal.normalize(),
             label,
+            on_window_edge,
         ))
     };
-    let (left, left_normal, left_label) = side(true)?;
-    let (right, right_normal, right_label) = side(false)?;
+    let (left, left_normal, left_label, left_cut) = side(true)?;
+    let (right, right_normal, right_label, right_cut) = side(false)?;
     // Parallel pads push along ±closing: each inward normal must lie in its
     // friction cone around the closing axis, and the contact line too (else
     // the pair twists in the grasp).
@@ -464,8 +543,23 @@ fn contact_pair(
     if line_angle > cone {
         return None;
     }
-    let angle_left = (-left_normal).dot(closing).clamp(-1.0, 1.0).acos();
-    let angle_right = right_normal.dot(closing).clamp(-1.0, 1.0).acos();
+    // A top-down squeeze on a part resting on the table may be judged across
+    // the approach: a face leaning up pushes the part down into the table,
+    // which backs it, and on a thin part (a 6 mm spoon handle) any normal
+    // estimate leans up by 30–45°. The lean is bounded by MAX_APPROACH_LEAN;
+    // other approaches use the full 3-D cone.
+    let top_down = up.is_some_and(|u| -approach.dot(&u) >= TOP_DOWN_SQUEEZE_COS);
+    let cone_angle = |inward: Vector3<f64>, target: Vector3<f64>| {
+        let along = inward.dot(approach);
+        let judged = if top_down && along > 0.0 && along <= MAX_APPROACH_LEAN.sin() {
+            (inward - approach * along).normalize()
+        } else {
+            inward
+        };
+        judged.dot(&target).clamp(-1.0, 1.0).acos()
+    };
+    let angle_left = cone_angle(-left_normal, *closing);
+    let angle_right = cone_angle(right_normal, *closing);
     // Seen at more than 75° incidence (or from behind) by every camera: a
     // depth camera returns next to nothing from such a face.
     let unobservable = |contact: &Point3<f64>, outward: &Vector3<f64>| {
@@ -475,8 +569,8 @@ fn contact_pair(
                 to_camera.dot(outward) <= GRAZING_COS * to_camera.norm()
             })
     };
-    let left_hidden = angle_left > cone && unobservable(&left, &-closing);
-    let right_hidden = angle_right > cone && unobservable(&right, closing);
+    let left_hidden = angle_left > cone && !left_cut && unobservable(&left, &-closing);
+    let right_hidden = angle_right > cone && !right_cut && unobservable(&right, closing);
     let worst_angle = match (left_hidden, right_hidden) {
         (false, false) => angle_left.max(angle_right),
         (true, false) => angle_right,

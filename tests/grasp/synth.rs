@@ -1,11 +1,14 @@
-//! The grasp stage on the scene phase's synthetic task scenes.
+//! The grasp stage on the scene phase's synthetic task scenes
+//! (`copac::scene::synth`: two noisy 640×480 D435-like views, exact labels).
 
 use copac::grasp::filter::distance_to_part;
-use copac::grasp::{grasp_stage, GraspConfig, RobotReach};
+use copac::grasp::{grasp_stage, GraspConfig, GraspOutcome, RobotReach};
+use copac::scene::model::{PartGeometry, Scene};
+use copac::scene::observation::Observation;
 use copac::scene::synth;
 
 /// The grasping part of each task (examples/TASKS.md).
-const GRASPS: [(&str, &str, &str); 10] = [
+pub const GRASPS: [(&str, &str, &str); 10] = [
     ("hammer_nail", "hammer", "handle"),
     ("find_scissors", "scissors", "handle"),
     ("press_button", "stick", "shaft"),
@@ -18,30 +21,83 @@ const GRASPS: [(&str, &str, &str); 10] = [
     ("sweep_nuts", "rasp", "handle"),
 ];
 
-#[test]
-fn zz_synth_report() {
+fn grasp(scene: &Scene, obs: &Observation, object: &str, part: &str) -> GraspOutcome {
     let robot = copac::robot::Robot::panda();
-    for (task, object, part) in GRASPS {
-        let t = std::time::Instant::now();
-        let out = synth::generate(task, 1).unwrap();
-        let gen = t.elapsed();
-        let reach = RobotReach::new(&robot, None);
-        let id = out.observation.labels.id_of(object, part);
-        match grasp_stage(
-            &out.ground_truth,
-            Some(&out.observation),
-            object,
-            part,
-            None,
-            &reach,
-            &GraspConfig::default(),
-        ) {
-            Ok(o) => {
-                let geometry = &out.ground_truth.part(object, part).unwrap().part.geometry;
-                let c = o.grasp.contacts.unwrap();
-                eprintln!("{task}: OK id {id:?} labels {:?} dist {:.3} {:.3} cands {} mask {} reach {} free {} ({:?} gen {:?})", o.grasp.contact_labels, distance_to_part(geometry, &c[0]), distance_to_part(geometry, &c[1]), o.report.candidates, o.report.after_mask(), o.report.reachable, o.report.collision_free, t.elapsed() - gen, gen);
-            }
-            Err(e) => eprintln!("{task}: ERR {e}"),
+    let reach = RobotReach::new(&robot, None);
+    grasp_stage(
+        scene,
+        Some(obs),
+        object,
+        part,
+        None,
+        &reach,
+        &GraspConfig::default(),
+    )
+    .unwrap_or_else(|e| panic!("{object}.{part}: {e}"))
+}
+
+/// Both fingers on the part's label (exact synthetic labels); for a vector
+/// part, both contacts within 3 cm of its axis and the fingers closing
+/// across it (closing axis within 45° of perpendicular to the part).
+fn assert_on_part(
+    scene: &Scene,
+    obs: &Observation,
+    outcome: &GraspOutcome,
+    object: &str,
+    part: &str,
+) {
+    let id = obs.labels.id_of(object, part).expect("part label");
+    let g = &outcome.grasp;
+    assert_eq!(
+        g.contact_labels,
+        Some([id, id]),
+        "{object}.{part}: fingers on other labels"
+    );
+    let geometry = &scene.part(object, part).expect("part").part.geometry;
+    if let PartGeometry::Vector { .. } = geometry {
+        for c in g.contacts.expect("contacts") {
+            let d = distance_to_part(geometry, &c);
+            assert!(d < 0.03, "{object}.{part}: contact {d} m from the axis");
+        }
+        let across = g.closing().dot(&geometry.direction()).abs();
+        assert!(
+            across < std::f64::consts::FRAC_1_SQRT_2,
+            "{object}.{part}: closing along the part (|cos| = {across})"
+        );
+    }
+}
+
+#[test]
+fn all_ten_tasks_grasp_the_intended_part() {
+    for seed in [1, 2] {
+        for (task, object, part) in GRASPS {
+            let out = synth::generate(task, seed).unwrap();
+            let outcome = grasp(&out.ground_truth, &out.observation, object, part);
+            assert_on_part(&out.ground_truth, &out.observation, &outcome, object, part);
         }
     }
+}
+
+/// Through a real ROS 2 bag: write it, read it back with the scene phase's
+/// loader and perception, and grasp on the perceived scene.
+#[test]
+fn from_a_recorded_bag() {
+    let out = synth::generate("hammer_nail", 4).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("hammer.mcap");
+    std::fs::write(&path, out.to_ros2_bag().unwrap()).unwrap();
+    let loaded = copac::scene::sensors::load_mcap(&path, &Default::default()).unwrap();
+    let outcome = grasp(&loaded.scene, &loaded.observation, "hammer", "handle");
+    assert_on_part(
+        &loaded.scene,
+        &loaded.observation,
+        &outcome,
+        "hammer",
+        "handle",
+    );
+    let held = outcome.scene.held.as_ref().unwrap();
+    assert_eq!(
+        (held.object.as_str(), held.part.as_str()),
+        ("hammer", "handle")
+    );
 }
