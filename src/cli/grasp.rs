@@ -1,8 +1,9 @@
 //! `copac grasp`: choose the grasp of one part and print the filter's counts.
 //! (Owner: grasp.)
 //!
-//! Inputs: a scene (`.json`: a serialized [`Scene`]; `.mcap` needs the
-//! sensor loader of the scene phase), optionally an observation (`.json`:
+//! Inputs: a scene (`.mcap`: a recording read and perceived by
+//! [`crate::scene::sensors::load_mcap`], which also gives the observation;
+//! `.json`: a serialized [`Scene`]), optionally an observation (`.json`:
 //! a serialized [`Observation`]; JSON has no NaN, so write invalid depth as
 //! 0) for the sampler and the part masks, and
 //! optionally GraspNet candidates (`.npy` / `.json`, see
@@ -17,17 +18,19 @@ use crate::grasp::{
 use crate::robot::Robot;
 use crate::scene::model::Scene;
 use crate::scene::observation::Observation;
+use crate::scene::sensors::{load_mcap, SensorOptions};
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]
 pub struct GraspArgs {
-    /// Scene file (.json scene model; .mcap recordings need the scene loader).
+    /// Scene: an .mcap recording (RealSense topics, see `copac scene`), or a .json scene model.
     #[arg(long)]
     pub scene: PathBuf,
     /// The grasping part, `object.part`.
     #[arg(long)]
     pub part: String,
-    /// RGB-D observation (.json) for the sampler and the part masks.
+    /// RGB-D observation (.json) for the sampler and the part masks; replaces
+    /// the one recorded in an .mcap scene.
     #[arg(long)]
     pub observation: Option<PathBuf>,
     /// GraspNet / AnyGrasp candidates (.npy N×17 or .json) instead of the sampler.
@@ -63,10 +66,10 @@ pub fn run(args: GraspArgs) -> CliResult {
                 format!("error: --part must be `object.part`, got {:?}", args.part),
             )
         })?;
-    let scene = load_scene(&args.scene)?;
+    let (scene, recorded) = load_scene(&args.scene)?;
     let observation = match &args.observation {
         Some(path) => Some(load_observation(path)?),
-        None => None,
+        None => recorded,
     };
     let frame = match (args.candidates_frame.as_deref(), &args.camera) {
         (Some("base"), _) => Some(CandidateFrame::Base),
@@ -114,22 +117,29 @@ pub fn run(args: GraspArgs) -> CliResult {
     Ok(())
 }
 
-fn load_scene(path: &Path) -> Result<Scene, CliError> {
+/// The scene, and the observation when the file records one.
+fn load_scene(path: &Path) -> Result<(Scene, Option<Observation>), CliError> {
     match extension(path).as_str() {
-        "json" => serde_json::from_str(&read_text(path)?).map_err(|e| {
-            CliError::input(format!(
-                "error: {}:{}:{}: not a scene: {e}",
-                path.display(),
-                e.line(),
-                e.column()
-            ))
-        }),
-        "mcap" => Err(CliError::input(format!(
-            "error: {}: reading MCAP recordings needs the scene phase's sensor loader, which this build does not include yet; pass a .json scene and --observation",
-            path.display()
-        ))),
+        "json" => serde_json::from_str(&read_text(path)?)
+            .map(|scene| (scene, None))
+            .map_err(|e| {
+                CliError::input(format!(
+                    "error: {}:{}:{}: not a scene: {e}",
+                    path.display(),
+                    e.line(),
+                    e.column()
+                ))
+            }),
+        "mcap" => {
+            let loaded = load_mcap(path, &SensorOptions::default())
+                .map_err(|e| CliError::input(format!("error: {}: {e}", path.display())))?;
+            for w in &loaded.warnings {
+                eprintln!("warning: {}: {w}", path.display());
+            }
+            Ok((loaded.scene, Some(loaded.observation)))
+        }
         other => Err(CliError::input(format!(
-            "error: {}: unknown scene format {other:?} (expected .json or .mcap)",
+            "error: {}: unknown scene format {other:?} (expected .mcap or .json)",
             path.display()
         ))),
     }

@@ -101,3 +101,44 @@ fn from_a_recorded_bag() {
         ("hammer", "handle")
     );
 }
+
+/// `copac grasp --scene bag.mcap --part …` end to end.
+#[test]
+fn cli_on_a_recorded_bag() {
+    let out = synth::generate("spoon_cup", 1).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("spoon.mcap");
+    std::fs::write(&path, out.to_ros2_bag().unwrap()).unwrap();
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_copac"))
+        .args([
+            "grasp",
+            "--scene",
+            path.to_str().unwrap(),
+            "--part",
+            "spoon.handle",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(0), "{stderr}");
+    let v: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(v["part"], "spoon.handle");
+    assert!(v["counts"]["collision_free"].as_u64().unwrap() >= 1);
+    let width = v["chosen"]["width_m"].as_f64().unwrap();
+    assert!(width > 0.01 && width <= 0.08, "{width} m");
+    let bad = dir.path().join("bad.mcap");
+    std::fs::write(&bad, b"not an mcap").unwrap();
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_copac"))
+        .args([
+            "grasp",
+            "--scene",
+            bad.to_str().unwrap(),
+            "--part",
+            "spoon.handle",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(4));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("bad.mcap"));
+}
