@@ -1,6 +1,7 @@
 //! Grasp stage timing on a fused cloud of ~300k points (two 480×320 views of
 //! the synthetic hammer scene): voxelisation + sampler + filter, and the
-//! whole `grasp_stage` (fusion included) with workspace and IK reachability.
+//! whole `grasp_stage` (fusion included) with workspace and IK reachability,
+//! also on the scene phase's synthetic hammer_nail scene.
 
 #[path = "../tests/grasp/fixtures.rs"]
 mod fixtures;
@@ -24,6 +25,41 @@ fn bench(c: &mut Criterion) {
     let masks = part_masks(obs, label);
     let reach = WorkspaceReach::default();
     eprintln!("fused cloud: {} points", points.len());
+
+    // CPU time (not wall time) of the same work: the bench machine is shared,
+    // so wall-clock medians include waiting for a core.
+    if let Some(start) = cpu_seconds() {
+        let runs = 20;
+        for _ in 0..runs {
+            let cropped = crop_around(points.clone(), &ids, config.crop_margin);
+            let cloud = VoxelCloud::build(&cropped, &origins, config.voxel_size);
+            let (candidates, _) = sample_grasps(
+                &cloud,
+                &|v| ids.contains(&v.label),
+                Some(&f.scene.table),
+                &config.hand,
+                &config.sampler,
+            );
+            let obstacles = Obstacles {
+                cloud: Some(&cloud),
+                table: &f.scene.table,
+                hand: &config.hand,
+            };
+            black_box(filter_candidates(
+                &candidates,
+                &PartRegion::Masks(&masks, label),
+                &reach,
+                &obstacles,
+                &config,
+            ));
+        }
+        if let Some(end) = cpu_seconds() {
+            eprintln!(
+                "voxelise+sample+filter: {:.1} ms CPU time per run (mean of {runs})",
+                (end - start) * 1e3 / runs as f64
+            );
+        }
+    }
 
     let mut group = c.benchmark_group("grasp");
     group.sample_size(20);
@@ -109,7 +145,41 @@ fn bench(c: &mut Criterion) {
             )
         })
     });
+    let synth = copac::scene::synth::generate("hammer_nail", 1).expect("synth scene");
+    eprintln!(
+        "synth hammer_nail: {} fused points",
+        fuse_views(&synth.observation, 1).len()
+    );
+    group.bench_function(
+        "grasp_stage, IK reach, synth hammer_nail (2x640x480)",
+        |b| {
+            b.iter(|| {
+                black_box(
+                    grasp_stage(
+                        &synth.ground_truth,
+                        Some(&synth.observation),
+                        "hammer",
+                        "handle",
+                        None,
+                        &ik,
+                        &config,
+                    )
+                    .map(|o| o.report.chosen)
+                    .ok(),
+                )
+            })
+        },
+    );
     group.finish();
+}
+
+/// User + system CPU seconds of this process (Linux /proc), if available.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let after = &stat[stat.rfind(')')? + 2..];
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    let ticks: f64 = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
 }
 
 criterion_group!(benches, bench);
