@@ -175,8 +175,8 @@ impl Num for Dual {
         // ∂p/∂ω_i = e_i × q
         let cross = [[0.0, -q[2], q[1]], [q[2], 0.0, -q[0]], [-q[1], q[0], 0.0]];
         for (k, o) in out.iter_mut().enumerate() {
-            for i in 0..3 {
-                o.d[i] = cross[i][k];
+            for (slot, row) in o.d.iter_mut().zip(&cross) {
+                *slot = row[k];
             }
             o.d[3 + k] = 1.0;
         }
@@ -186,8 +186,8 @@ impl Num for Dual {
         let mut out = d.map(Dual::constant);
         let cross = [[0.0, -d[2], d[1]], [d[2], 0.0, -d[0]], [-d[1], d[0], 0.0]];
         for (k, o) in out.iter_mut().enumerate() {
-            for i in 0..3 {
-                o.d[i] = cross[i][k];
+            for (slot, row) in o.d.iter_mut().zip(&cross) {
+                *slot = row[k];
             }
         }
         out

@@ -132,7 +132,7 @@ pub fn to_text(outcome: &SolveOutcome) -> String {
     let _ = writeln!(out, "task: {}", outcome.task);
     let _ = writeln!(
         out,
-        "\n{:<28} {:>8} {:>8} {:>8}   {:>7} {:>7} {:>7} {:>7}   {:>7} {:>7} {:>7}  {:<8} {}",
+        "\n{:<28} {:>8} {:>8} {:>8}   {:>7} {:>7} {:>7} {:>7}   {:>7} {:>7} {:>7}  {:<8} gripper",
         "waypoint",
         "x m",
         "y m",
@@ -145,7 +145,6 @@ pub fn to_text(outcome: &SolveOutcome) -> String {
         "pitch°",
         "yaw°",
         "motion",
-        "gripper"
     );
     for w in &outcome.targets.waypoints {
         let (p, q, r) = pose_parts(&w.tcp);
