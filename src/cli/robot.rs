@@ -113,6 +113,15 @@ pub struct BenchMotionArgs {
     /// Print every problem's result as JSON lines.
     #[arg(long)]
     pub json: bool,
+    /// RRT-Connect extension range, radians.
+    #[arg(long)]
+    pub range: Option<f64>,
+    /// Edge check resolution, metres of robot motion.
+    #[arg(long)]
+    pub resolution: Option<f64>,
+    /// Random shortcut attempts in simplification.
+    #[arg(long)]
+    pub shortcuts: Option<usize>,
 }
 
 fn load_robot(choice: &str) -> Result<Robot, CliError> {
@@ -342,6 +351,16 @@ pub fn run_bench_motion(args: BenchMotionArgs) -> CliResult {
     let mut options = PlanOptions::default();
     options.rrt.seed = args.seed;
     options.simplify.seed = args.seed.wrapping_add(1);
+    if let Some(r) = args.range {
+        options.rrt.range = r;
+    }
+    if let Some(r) = args.resolution {
+        options.rrt.resolution = r;
+        options.simplify.resolution = r;
+    }
+    if let Some(n) = args.shortcuts {
+        options.simplify.shortcuts = n;
+    }
     let mut all: Vec<ProblemResult> = Vec::new();
     for dir in &args.dirs {
         let problems = problems_in(dir).map_err(|e| CliError::input(format!("error: {e}")))?;

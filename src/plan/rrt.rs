@@ -27,7 +27,7 @@ pub struct RrtOptions {
 impl Default for RrtOptions {
     fn default() -> Self {
         RrtOptions {
-            range: 1.0,
+            range: 0.5,
             resolution: super::edge::PLANNING_RESOLUTION,
             max_iterations: 20_000,
             seed: 1,

@@ -23,7 +23,7 @@ pub struct SimplifyOptions {
 impl Default for SimplifyOptions {
     fn default() -> Self {
         SimplifyOptions {
-            shortcuts: 20,
+            shortcuts: 10,
             resolution: super::edge::PLANNING_RESOLUTION,
             seed: 2,
         }
