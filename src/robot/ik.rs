@@ -60,6 +60,20 @@ impl Robot {
         options: &IkOptions,
     ) -> Result<Vec<f64>, IkError> {
         let n = self.dof();
+        let finite = target
+            .translation
+            .vector
+            .iter()
+            .chain(target.rotation.coords.iter())
+            .all(|v| v.is_finite());
+        if !finite {
+            return Err(IkError {
+                failure: IkFailure::Position,
+                position_error: f64::INFINITY,
+                orientation_error: f64::INFINITY,
+                closest: seed.to_vec(),
+            });
+        }
         let seed: Vec<f64> = (0..n)
             .map(|i| self.limits[i].clamp(seed.get(i).copied().unwrap_or(0.0)))
             .collect();
