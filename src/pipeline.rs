@@ -44,7 +44,7 @@ impl Default for JobOptions {
             solve: SolveOptions::default(),
             grasp: GraspConfig::default(),
             plan: PlanOptions::default(),
-            margin: 0.01,
+            margin: 0.0,
             skip_motion: false,
         }
     }

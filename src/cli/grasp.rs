@@ -1,9 +1,8 @@
 //! `copac grasp`: choose the grasp of one part and print the filter's counts.
 //! (Owner: grasp.)
 //!
-//! Inputs: a scene (`.mcap`: a recording read and perceived by
-//! [`crate::scene::sensors::load_mcap`], which also gives the observation;
-//! `.json`: a serialized [`Scene`]), optionally an observation (`.json`:
+//! Inputs: a scene (any format of [`super::inputs`]; an `.mcap` recording
+//! also gives the observation), optionally an observation (`.json`:
 //! a serialized [`Observation`]; JSON has no NaN, so write invalid depth as
 //! 0) for the sampler and the part masks, and
 //! optionally GraspNet candidates (`.npy` / `.json`, see
@@ -18,7 +17,7 @@ use crate::grasp::{
 use crate::robot::Robot;
 use crate::scene::model::Scene;
 use crate::scene::observation::Observation;
-use crate::scene::sensors::{load_mcap, SensorOptions};
+use super::inputs::extension;
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]
@@ -119,30 +118,11 @@ pub fn run(args: GraspArgs) -> CliResult {
 
 /// The scene, and the observation when the file records one.
 fn load_scene(path: &Path) -> Result<(Scene, Option<Observation>), CliError> {
-    match extension(path).as_str() {
-        "json" => serde_json::from_str(&read_text(path)?)
-            .map(|scene| (scene, None))
-            .map_err(|e| {
-                CliError::input(format!(
-                    "error: {}:{}:{}: not a scene: {e}",
-                    path.display(),
-                    e.line(),
-                    e.column()
-                ))
-            }),
-        "mcap" => {
-            let loaded = load_mcap(path, &SensorOptions::default())
-                .map_err(|e| CliError::input(format!("error: {}: {e}", path.display())))?;
-            for w in &loaded.warnings {
-                eprintln!("warning: {}: {w}", path.display());
-            }
-            Ok((loaded.scene, Some(loaded.observation)))
-        }
-        other => Err(CliError::input(format!(
-            "error: {}: unknown scene format {other:?} (expected .mcap or .json)",
-            path.display()
-        ))),
+    let loaded = super::inputs::load_scene_file(path)?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {}: {w}", path.display());
     }
+    Ok((loaded.scene, loaded.observation))
 }
 
 fn load_observation(path: &Path) -> Result<Observation, CliError> {
@@ -162,13 +142,8 @@ fn load_observation(path: &Path) -> Result<Observation, CliError> {
     })
 }
 
-fn extension(path: &Path) -> String {
-    path.extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default()
-}
 
-fn grasp_failure(e: &GraspError) -> CliError {
+pub(super) fn grasp_failure(e: &GraspError) -> CliError {
     let failure = match e {
         GraspError::UnknownObject { .. } | GraspError::UnknownPart { .. } => Failure::Usage,
         GraspError::AlreadyHolding { .. } | GraspError::NoLabel { .. } => Failure::Input,
@@ -224,7 +199,7 @@ fn counts_text(report: &crate::grasp::FilterReport) -> String {
     s
 }
 
-fn text_summary(part: &str, outcome: &GraspOutcome) -> String {
+pub(super) fn text_summary(part: &str, outcome: &GraspOutcome) -> String {
     let g = &outcome.grasp;
     let p = g.tcp.translation.vector;
     let q = g.tcp.rotation.coords;
@@ -265,7 +240,7 @@ fn text_summary(part: &str, outcome: &GraspOutcome) -> String {
     s
 }
 
-fn json_summary(part: &str, outcome: &GraspOutcome) -> serde_json::Value {
+pub(super) fn json_summary(part: &str, outcome: &GraspOutcome) -> serde_json::Value {
     let g = &outcome.grasp;
     let r = &outcome.report;
     let p = g.tcp.translation.vector;

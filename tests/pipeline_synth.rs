@@ -1,0 +1,84 @@
+//! End to end on synthetic recordings: for each of the ten paper tasks, a
+//! synthetic ROS 2 bag is read back, perceived, checked against the shipped
+//! program, grasped (on the intended part), solved and planned.
+//!
+//! The checks do not trust the solver or the planner: the grasp is judged
+//! against the generator's ground truth, every pose's hard constraints are
+//! required to be reported met, and the trajectory is re-validated for limits.
+
+use copac::pipeline::{run_job, JobOptions};
+use copac::robot::Robot;
+use copac::scene::mcap::reader::Recording;
+use copac::scene::model::Scene;
+use copac::scene::sensors::{from_recording, SensorOptions};
+use copac::scene::synth;
+use std::path::Path;
+
+/// Distance from a point to a part's ground-truth geometry (segment or center).
+fn distance_to_part(scene: &Scene, object: &str, part: &str, p: &nalgebra::Point3<f64>) -> f64 {
+    use copac::scene::model::PartGeometry;
+    let Some(found) = scene.part(object, part) else { return f64::INFINITY };
+    match &found.part.geometry {
+        PartGeometry::Vector { tail, head } => {
+            let d = head - tail;
+            let t = ((p - tail).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
+            (p - (tail + d * t)).norm()
+        }
+        PartGeometry::Surface { center, .. } => (p - center).norm(),
+    }
+}
+
+fn run_task(task: &str) {
+    let synth = synth::generate(task, 1).expect("synthetic scene");
+    let bytes = synth.to_ros2_bag().expect("bag");
+    let recording = Recording::from_bytes(&bytes, Path::new("synth.mcap")).expect("read bag");
+    let sensed = from_recording(&recording, &SensorOptions::default()).expect("perceive");
+    let path = format!("examples/{task}.copa");
+    let text = std::fs::read_to_string(&path).expect("example");
+    let loaded = copac::check::load(&path, &text, Some(&sensed.scene));
+    let program = loaded.program.unwrap_or_else(|| panic!("{task}: program does not check: {:?}", loaded.diagnostics));
+    let robot = Robot::panda();
+    let result = run_job(&program, &sensed.scene, Some(&sensed.observation), None, &robot, &JobOptions::default())
+        .unwrap_or_else(|e| panic!("{task}: job failed: {e:?}"));
+
+    // The grasp lands on the intended part (judged on ground truth).
+    let grasp = result.steps[0].grasp.as_ref().expect("a grasp stage ran");
+    let copac::check::hir::PartRef::Named { object, part } = &program.steps[0].grasp else { panic!("named grasp") };
+    let point = grasp.grasp.point;
+    let on_target = distance_to_part(&synth.ground_truth, object, part, &point);
+    let nearest_other = synth
+        .ground_truth
+        .objects
+        .iter()
+        .flat_map(|o| o.parts.iter().map(move |p| (o.name.clone(), p.name.clone())))
+        .filter(|(o, p)| !(o == object && p == part))
+        .map(|(o, p)| distance_to_part(&synth.ground_truth, &o, &p, &point))
+        .fold(f64::INFINITY, f64::min);
+    assert!(on_target < nearest_other, "{task}: grasp point {point:?} is nearer another part ({on_target} m vs {nearest_other} m)");
+    assert!(on_target < 0.02, "{task}: grasp point {on_target} m from {object}.{part}");
+
+    for step in &result.steps {
+        for pose in &step.solve.poses {
+            assert_eq!(pose.status, copac::solve::PoseStatus::Solved, "{task}: pose {} not solved: {:?}", pose.name, pose.constraints);
+        }
+    }
+    let motion = result.motion.as_ref().expect("motion planned").as_ref().unwrap_or_else(|e| panic!("{task}: planning failed: {e}"));
+    let traj = &motion.trajectory;
+    assert!(traj.points.len() > 2 && traj.points.last().map_or(0.0, |p| p.time) > 0.0);
+    let limits = robot.limits();
+    for p in &traj.points {
+        for (j, l) in limits.iter().enumerate() {
+            assert!(p.positions[j] >= l.lower - 1e-6 && p.positions[j] <= l.upper + 1e-6, "{task}: joint {j} out of range");
+            assert!(p.velocities[j].abs() <= l.velocity + 1e-6, "{task}: joint {j} too fast");
+        }
+    }
+}
+
+macro_rules! task_tests {
+    ($($name:ident),*) => { $( #[test] fn $name() { run_task(stringify!($name)); } )* };
+}
+
+task_tests!(
+    hammer_nail, find_scissors, press_button, open_drawer, pour_water,
+    eraser_drawer, flower_vase, glasses_shelf, spoon_cup, sweep_nuts
+);
