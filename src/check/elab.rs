@@ -411,7 +411,7 @@ impl<'a> Cx<'a> {
                 Val::Error
             }
             DefKind::Function { value, .. } => {
-                let Some(bound) = self.bind_args(&def, args, span, env) else {
+                let Some(bound) = self.bind_args(def, args, span, env) else {
                     return Val::Error;
                 };
                 if !def.ok {

@@ -315,7 +315,7 @@ impl<'a> Cx<'a> {
         if !def.ok {
             return Vec::new();
         }
-        let Some(bound) = self.bind_args(&def, args, &e.span, env) else {
+        let Some(bound) = self.bind_args(def, args, &e.span, env) else {
             return Vec::new();
         };
         let DefKind::Constraint(body) = &def.kind else {

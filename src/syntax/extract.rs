@@ -148,10 +148,8 @@ pub fn extract(text: &str) -> Extraction {
     for (k, l) in lines.iter().enumerate().skip(version) {
         let line = &text[l.clone()];
         let t = line.trim();
-        if depth > 0 || looks_like_copa(t) {
-            if !t.is_empty() {
-                last = k;
-            }
+        if (depth > 0 || looks_like_copa(t)) && !t.is_empty() {
+            last = k;
         }
         depth += t.matches('{').count() as i64 - t.matches('}').count() as i64;
         depth = depth.max(0);

@@ -298,7 +298,8 @@ fn primary(c: &mut Cur<'_>) -> Option<Expr> {
 /// `path args?`
 fn reference(c: &mut Cur<'_>) -> Option<Expr> {
     let start = c.pos;
-    let mut ids = vec![c.ident()?];
+    let mut ids = Vec::with_capacity(3);
+    ids.push(c.ident()?);
     loop {
         let save = c.pos;
         if !c.eat(".") {
@@ -326,7 +327,7 @@ fn reference(c: &mut Cur<'_>) -> Option<Expr> {
         return None;
     }
     let name = ids.pop()?;
-    let mut args = Vec::new();
+    let mut args = Vec::with_capacity(4);
     c.ws();
     if !c.eat(")") {
         loop {
@@ -395,11 +396,12 @@ fn cur(text: &str, offset: usize) -> Cur<'_> {
     }
 }
 
+/// The parts of a `require`/`prefer` statement: strength, first expression,
+/// comparisons, weight.
+pub type ConstraintParts = (StrengthKw, Expr, Vec<(CmpOp, Expr)>, Option<Expr>);
+
 /// `require`/`prefer` statements.
-pub fn constraint(
-    text: &str,
-    offset: usize,
-) -> Option<(StrengthKw, Expr, Vec<(CmpOp, Expr)>, Option<Expr>)> {
+pub fn constraint(text: &str, offset: usize) -> Option<ConstraintParts> {
     let mut c = cur(text, offset);
     let strength = if c.kw("require") {
         StrengthKw::Require

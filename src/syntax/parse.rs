@@ -120,11 +120,11 @@ impl State<'_> {
             self.diagnostics.push(d);
             return;
         }
-        let word: String = text
-            .chars()
-            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
-            .collect();
-        let is_constraint = matches!(word.as_str(), "require" | "prefer");
+        let word = &text[..text
+            .bytes()
+            .position(|c| !(c.is_ascii_alphanumeric() || c == b'_'))
+            .unwrap_or(text.len())];
+        let is_constraint = matches!(word, "require" | "prefer");
         if let Some(pending) = self.pending.take() {
             self.report_missing_brace(&pending);
             if is_constraint {
@@ -133,7 +133,7 @@ impl State<'_> {
             }
         }
         const TOP: &[&str] = &["copa", "task", "grasp", "pose", "then", "constraint", "fn"];
-        match word.as_str() {
+        match word {
             "require" | "prefer" => self.constraint(span, blank),
             // An unknown line inside a block is reported but does not end the block.
             w if self.open.is_some() && !TOP.contains(&w) => {
@@ -145,7 +145,7 @@ impl State<'_> {
                     self.unclosed(&open, "the next statement starts here", span.start);
                     self.close_block(open, span.start);
                 }
-                self.top_level(&word, span, blank);
+                self.top_level(word, span, blank);
             }
         }
     }
