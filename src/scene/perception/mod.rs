@@ -476,18 +476,14 @@ fn ransac_table(
 }
 
 /// One point per occupied voxel (the mean of its points), in voxel order.
+/// Voxel indices are packed 21 bits per axis (±10 km at 1 cm voxels).
 pub fn voxel_downsample(points: &[Point3<f64>], voxel: f64) -> Vec<Point3<f64>> {
-    let key = |p: &Point3<f64>| {
-        (
-            (p.x / voxel).floor() as i64,
-            (p.y / voxel).floor() as i64,
-            (p.z / voxel).floor() as i64,
-        )
-    };
-    let mut keyed: Vec<((i64, i64, i64), usize)> = points
+    let axis =
+        |v: f64| (((v / voxel).floor() as i64).clamp(-(1 << 20), (1 << 20) - 1) + (1 << 20)) as u64;
+    let mut keyed: Vec<(u64, u32)> = points
         .iter()
         .enumerate()
-        .map(|(i, p)| (key(p), i))
+        .map(|(i, p)| ((axis(p.x) << 42) | (axis(p.y) << 21) | axis(p.z), i as u32))
         .collect();
     keyed.sort_unstable();
     let mut out = Vec::new();
@@ -496,7 +492,7 @@ pub fn voxel_downsample(points: &[Point3<f64>], voxel: f64) -> Vec<Point3<f64>> 
         let mut j = i;
         let mut sum = Vector3::zeros();
         while j < keyed.len() && keyed[j].0 == keyed[i].0 {
-            sum += points[keyed[j].1].coords;
+            sum += points[keyed[j].1 as usize].coords;
             j += 1;
         }
         out.push(Point3::from(sum / (j - i) as f64));

@@ -119,9 +119,10 @@ fn shape_aspect(all: &[Point3<f64>]) -> f64 {
     min_area_rect_points(&flat, 0.02).map_or(1.0, |r| r.aspect())
 }
 
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    let i = ((sorted.len() - 1) as f64 * q).round() as usize;
-    sorted[i.min(sorted.len() - 1)]
+/// The `q` quantile of `values` (reorders them; O(n) selection).
+fn quantile(values: &mut [f64], q: f64) -> f64 {
+    let i = (((values.len() - 1) as f64 * q).round() as usize).min(values.len() - 1);
+    *values.select_nth_unstable_by(i, f64::total_cmp).1
 }
 
 fn model_vector(input: &PartInput, aspect: f64, opts: &PerceptionOptions) -> PartModel {
@@ -138,8 +139,7 @@ fn model_vector(input: &PartInput, aspect: f64, opts: &PerceptionOptions) -> Par
         (v - d.as_ref() * v.dot(d)).norm()
     };
     let mut res: Vec<f64> = all.iter().map(|&i| residual(i, &c0, &d0)).collect();
-    res.sort_by(f64::total_cmp);
-    let cut = (3.0 * quantile(&res, 0.5)).max(0.005);
+    let cut = (3.0 * quantile(&mut res, 0.5)).max(0.005);
     let kept: Vec<usize> = all
         .iter()
         .copied()
@@ -147,8 +147,7 @@ fn model_vector(input: &PartInput, aspect: f64, opts: &PerceptionOptions) -> Par
         .collect();
     let (c, d) = fit_line(pts, &kept).unwrap_or((c0, d0));
     let mut t: Vec<f64> = kept.iter().map(|&i| (pts[i] - c).dot(&d)).collect();
-    t.sort_by(f64::total_cmp);
-    let (t0, t1) = (quantile(&t, 0.01), quantile(&t, 0.99));
+    let (t0, t1) = (quantile(&mut t, 0.01), quantile(&mut t, 0.99));
     let pull = (t1 - t0) * opts.endpoint_pull;
     let (a, b) = (c + d.as_ref() * (t0 + pull), c + d.as_ref() * (t1 - pull));
     let mut warnings = Vec::new();
