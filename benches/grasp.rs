@@ -26,32 +26,38 @@ fn bench(c: &mut Criterion) {
     let reach = WorkspaceReach::default();
     eprintln!("fused cloud: {} points", points.len());
 
+    // The measured work: crop + voxelise the fused cloud, sample, filter.
+    let pipeline = |points: Vec<copac::scene::observation::CloudPoint>| {
+        let cropped = crop_around(points, &ids, config.crop_margin);
+        let cloud = VoxelCloud::build(&cropped, &origins, config.voxel_size);
+        let (candidates, _) = sample_grasps(
+            &cloud,
+            &|v| ids.contains(&v.label),
+            Some(&f.scene.table),
+            &config.hand,
+            &config.sampler,
+        );
+        let obstacles = Obstacles {
+            cloud: Some(&cloud),
+            table: &f.scene.table,
+            hand: &config.hand,
+        };
+        filter_candidates(
+            &candidates,
+            &PartRegion::Masks(&masks, label),
+            &reach,
+            &obstacles,
+            &config,
+        )
+        .chosen
+    };
+
     // CPU time (not wall time) of the same work: the bench machine is shared,
     // so wall-clock medians include waiting for a core.
     if let Some(start) = cpu_seconds() {
         let runs = 20;
         for _ in 0..runs {
-            let cropped = crop_around(points.clone(), &ids, config.crop_margin);
-            let cloud = VoxelCloud::build(&cropped, &origins, config.voxel_size);
-            let (candidates, _) = sample_grasps(
-                &cloud,
-                &|v| ids.contains(&v.label),
-                Some(&f.scene.table),
-                &config.hand,
-                &config.sampler,
-            );
-            let obstacles = Obstacles {
-                cloud: Some(&cloud),
-                table: &f.scene.table,
-                hand: &config.hand,
-            };
-            black_box(filter_candidates(
-                &candidates,
-                &PartRegion::Masks(&masks, label),
-                &reach,
-                &obstacles,
-                &config,
-            ));
+            black_box(pipeline(points.clone()));
         }
         if let Some(end) = cpu_seconds() {
             eprintln!(
@@ -64,30 +70,7 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("grasp");
     group.sample_size(20);
     group.bench_function("voxelise+sample+filter (300k points)", |b| {
-        b.iter(|| {
-            let cropped = crop_around(black_box(points.clone()), &ids, config.crop_margin);
-            let cloud = VoxelCloud::build(&cropped, &origins, config.voxel_size);
-            let (candidates, _) = sample_grasps(
-                &cloud,
-                &|v| ids.contains(&v.label),
-                Some(&f.scene.table),
-                &config.hand,
-                &config.sampler,
-            );
-            let obstacles = Obstacles {
-                cloud: Some(&cloud),
-                table: &f.scene.table,
-                hand: &config.hand,
-            };
-            let report = filter_candidates(
-                &candidates,
-                &PartRegion::Masks(&masks, label),
-                &reach,
-                &obstacles,
-                &config,
-            );
-            black_box(report.chosen)
-        })
+        b.iter(|| black_box(pipeline(black_box(points.clone()))))
     });
     let cropped = crop_around(points.clone(), &ids, config.crop_margin);
     eprintln!("cropped cloud: {} points", cropped.len());
@@ -96,7 +79,7 @@ fn bench(c: &mut Criterion) {
     group.bench_function("voxelise only", |b| {
         b.iter(|| {
             black_box(
-                VoxelCloud::build(black_box(&points), &origins, config.voxel_size)
+                VoxelCloud::build(black_box(&cropped), &origins, config.voxel_size)
                     .voxels
                     .len(),
             )

@@ -73,16 +73,9 @@ impl Reachability for WorkspaceReach {
     }
 }
 
-/// The Panda's "ready" configuration (radians), the default IK seed.
-pub const PANDA_READY: [f64; 7] = [
-    0.0,
-    -std::f64::consts::FRAC_PI_4,
-    0.0,
-    -3.0 * std::f64::consts::FRAC_PI_4,
-    0.0,
-    std::f64::consts::FRAC_PI_2,
-    std::f64::consts::FRAC_PI_4,
-];
+/// The Panda's "ready" configuration (radians), the default IK seed: the
+/// pose the synthetic scenes put the arm in.
+pub use crate::scene::synth::panda::READY as PANDA_READY;
 
 /// Reachability by inverse kinematics within the joint limits.
 pub struct RobotReach<'a> {

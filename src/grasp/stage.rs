@@ -22,7 +22,8 @@ use super::mask::part_masks;
 use super::reach::Reachability;
 use super::sampler::{sample_grasps, SamplerConfig};
 use super::GraspError;
-use crate::scene::model::{CollisionGeometry, GripperState, Held, Scene};
+use crate::robot::collision::transform_geometry;
+use crate::scene::model::{GripperState, Held, Scene};
 use crate::scene::observation::Observation;
 use crate::solve::targets::{Motion, Origin, TargetSequence, Waypoint};
 use nalgebra::{Isometry3, Translation3};
@@ -288,7 +289,7 @@ pub fn lifted_scene(
             p.geometry = p.geometry.transformed(&motion);
         }
         for c in &mut o.collision {
-            *c = moved(c, &motion);
+            *c = transform_geometry(c, &motion);
         }
     }
     out.robot.tcp = poses.lift;
@@ -300,30 +301,4 @@ pub fn lifted_scene(
         tcp: poses.lift,
     });
     out
-}
-
-fn moved(c: &CollisionGeometry, motion: &Isometry3<f64>) -> CollisionGeometry {
-    match c {
-        CollisionGeometry::Box { pose, half_extents } => CollisionGeometry::Box {
-            pose: motion * pose,
-            half_extents: *half_extents,
-        },
-        CollisionGeometry::Cylinder {
-            pose,
-            radius,
-            half_height,
-        } => CollisionGeometry::Cylinder {
-            pose: motion * pose,
-            radius: *radius,
-            half_height: *half_height,
-        },
-        CollisionGeometry::Sphere { center, radius } => CollisionGeometry::Sphere {
-            center: motion * center,
-            radius: *radius,
-        },
-        CollisionGeometry::Points { points, radius } => CollisionGeometry::Points {
-            points: points.iter().map(|p| motion * p).collect(),
-            radius: *radius,
-        },
-    }
 }

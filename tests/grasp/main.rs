@@ -259,6 +259,22 @@ fn hammer_rows(frame_from_base: &Isometry3<f64>) -> Vec<f64> {
     rows
 }
 
+/// Imports `path` and runs the stage on the hammer handle.
+fn stage_file(f: &Fixture, path: &std::path::Path) -> GraspOutcome {
+    let candidates =
+        copac::grasp::import::load_candidates(path, None, Some(&f.observation)).unwrap();
+    grasp_stage(
+        &f.scene,
+        Some(&f.observation),
+        "hammer",
+        "handle",
+        Some(candidates),
+        &WorkspaceReach::default(),
+        &GraspConfig::default(),
+    )
+    .unwrap()
+}
+
 fn check_imported(outcome: &GraspOutcome) {
     let r = &outcome.report;
     assert_eq!(r.candidates, 5);
@@ -297,19 +313,7 @@ fn imported_npy_in_camera_frame_is_filtered() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("grasps.npy");
     std::fs::write(&path, write_npy_f64(5, 17, &data)).unwrap();
-    let candidates =
-        copac::grasp::import::load_candidates(&path, None, Some(&f.observation)).unwrap();
-    let outcome = grasp_stage(
-        &f.scene,
-        Some(&f.observation),
-        "hammer",
-        "handle",
-        Some(candidates),
-        &WorkspaceReach::default(),
-        &GraspConfig::default(),
-    )
-    .unwrap();
-    check_imported(&outcome);
+    check_imported(&stage_file(&f, &path));
 }
 
 #[test]
@@ -330,19 +334,7 @@ fn imported_json_in_base_frame_is_filtered() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("grasps.json");
     std::fs::write(&path, text).unwrap();
-    let candidates =
-        copac::grasp::import::load_candidates(&path, None, Some(&f.observation)).unwrap();
-    let outcome = grasp_stage(
-        &f.scene,
-        Some(&f.observation),
-        "hammer",
-        "handle",
-        Some(candidates),
-        &WorkspaceReach::default(),
-        &GraspConfig::default(),
-    )
-    .unwrap();
-    check_imported(&outcome);
+    check_imported(&stage_file(&f, &path));
 }
 
 fn imported(f: &Fixture, rows: &[f64]) -> Vec<copac::grasp::GraspCandidate> {
