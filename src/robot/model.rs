@@ -99,6 +99,8 @@ pub struct Robot {
     passive: Vec<(String, f64)>,
     pub(crate) spheres: super::collision::RobotSpheres,
     pub(crate) analytic_panda: bool,
+    /// The chain joints in matrix form for the fast checker.
+    pub(crate) joint_rt: Vec<super::kinematics::JointRt>,
 }
 
 /// Text inputs of a model, with names for error messages.
@@ -281,10 +283,14 @@ impl Robot {
             }
         }
         if joint_names.is_empty() {
-            return Err(model_err(format!(
-                "no movable joint between `{}` and `{}`",
-                urdf.links[root].name, urdf.links[tip].name
-            )));
+            return Err(model_err(if root == tip {
+                "no movable (revolute, continuous or prismatic) joint".to_string()
+            } else {
+                format!(
+                    "no movable joint between `{}` and `{}`",
+                    urdf.links[root].name, urdf.links[tip].name
+                )
+            }));
         }
         if joint_names.len() > MAX_JOINTS {
             return Err(model_err(format!(
@@ -320,6 +326,7 @@ impl Robot {
             passive,
             spheres: Default::default(),
             analytic_panda: false,
+            joint_rt: Vec::new(),
         };
         robot.rebuild(root, &parent_joint, tip).map_err(model_err)?;
         let pairs = match src.srdf {
@@ -393,6 +400,11 @@ impl Robot {
             .into_iter()
             .collect::<Option<Vec<_>>>()
             .ok_or("a chain joint was not reached")?;
+        self.joint_rt = self
+            .joints
+            .iter()
+            .map(super::kinematics::JointRt::new)
+            .collect();
         let (tip_frame, tip_offset) = mount[tip].ok_or("the TCP link is not connected")?;
         if tip_frame != self.joints.len() {
             return Err("internal: the TCP link is not at the end of the chain".into());
@@ -440,6 +452,11 @@ impl Robot {
                 // Links on one frame never move relative to each other.
                 allowed[i * n + j] = i == j || self.links[i].frame == self.links[j].frame;
             }
+        }
+        // Links joined by a joint touch at it by design (MoveIt's "Adjacent").
+        for t in &self.tree {
+            allowed[t.parent * n + t.child] = true;
+            allowed[t.child * n + t.parent] = true;
         }
         for (a, b) in pairs {
             let ia = self.links.iter().position(|l| &l.name == a);

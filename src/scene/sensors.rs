@@ -11,6 +11,7 @@
 //! [`CameraTopics`]. Every camera's pose comes from /tf and /tf_static
 //! (`base_frame` ← image `frame_id`), so clouds fuse in the base frame.
 
+use crate::robot::Robot;
 use crate::scene::camera::{LabelImage, PinholeCamera};
 use crate::scene::error::SceneError;
 use crate::scene::mcap::messages::{Calibration, RawImage};
@@ -56,6 +57,10 @@ pub struct SensorOptions {
     pub joint_state_topic: String,
     /// Frame of the TCP on /tf, if the robot publishes it.
     pub tcp_frame: String,
+    /// Use the embedded Panda model (`Robot::panda`) with the recorded
+    /// joint state for the arm's collision capsules and, when /tf has no
+    /// TCP frame, the TCP pose.
+    pub use_robot_model: bool,
     pub perception: PerceptionOptions,
 }
 
@@ -67,6 +72,7 @@ impl Default for SensorOptions {
             labels_topic: segmentation::LABELS_TOPIC.into(),
             joint_state_topic: "/joint_states".into(),
             tcp_frame: "panda_hand_tcp".into(),
+            use_robot_model: true,
             perception: PerceptionOptions::default(),
         }
     }
@@ -182,30 +188,30 @@ pub fn read_observation(
             LabelMap::default()
         }
     };
-    let joints = rec.joint_state(&options.joint_state_topic)?.map(|js| {
-        let mut q = Vec::new();
-        for i in 1..=7 {
-            let name = format!("panda_joint{i}");
-            if let Some(k) = js.names.iter().position(|n| *n == name) {
-                if let Some(&v) = js.positions.get(k) {
-                    q.push(v);
-                }
-            }
-        }
-        if q.len() == 7 {
-            q
-        } else {
-            js.positions.iter().take(7).copied().collect()
-        }
-    });
+    let robot = options.use_robot_model.then(Robot::panda);
+    let joints = match rec.joint_state(&options.joint_state_topic)? {
+        Some(js) => arm_joints(
+            &js,
+            robot.as_ref(),
+            &options.joint_state_topic,
+            &mut warnings,
+        ),
+        None => None,
+    };
+    let model_q = robot
+        .as_ref()
+        .zip(joints.as_ref())
+        .filter(|(r, q)| q.len() == r.dof());
     let tcp = if tf.has(&options.tcp_frame) {
         Some(tf.lookup(base, &options.tcp_frame)?)
     } else if tf.has("panda_hand") {
         Some(tf.lookup(base, "panda_hand")? * Translation3::new(0.0, 0.0, 0.1034))
     } else {
-        None
+        model_q.map(|(r, q)| r.fk_tcp(q))
     };
-    let capsules = if tf.has("panda_link1") {
+    let capsules = if let Some((r, q)) = model_q {
+        r.collision_capsules(q)
+    } else if tf.has("panda_link1") {
         arm::panda_capsules_from_frames(|link| {
             tf.has(link).then(|| tf.lookup(base, link).ok()).flatten()
         })
@@ -213,7 +219,7 @@ pub fn read_observation(
         Vec::new()
     };
     if capsules.is_empty() {
-        warnings.push("no robot link frames on /tf: robot-arm pixels are not filtered".into());
+        warnings.push("no joint state for the robot model and no robot link frames on /tf: robot-arm pixels are not filtered".into());
     }
     Ok((
         Observation {
@@ -226,6 +232,46 @@ pub fn read_observation(
         capsules,
         warnings,
     ))
+}
+
+/// The arm's joint positions in the robot model's order, from a
+/// JointState (matched by name; the first positions if names don't match).
+fn arm_joints(
+    js: &crate::scene::mcap::messages::JointStateMsg,
+    robot: Option<&Robot>,
+    topic: &str,
+    warnings: &mut Vec<String>,
+) -> Option<Vec<f64>> {
+    let names: Vec<String> = match robot {
+        Some(r) => r.joint_names().to_vec(),
+        None => (1..=7).map(|i| format!("panda_joint{i}")).collect(),
+    };
+    let by_name: Option<Vec<f64>> = names
+        .iter()
+        .map(|n| {
+            let k = js.names.iter().position(|m| m == n)?;
+            js.positions.get(k).copied()
+        })
+        .collect();
+    match by_name {
+        Some(q) if q.iter().all(|v| v.is_finite()) => Some(q),
+        _ if js.positions.len() >= names.len() && js.positions.iter().all(|v| v.is_finite()) => {
+            warnings.push(format!(
+                "{topic}: joint names {:?} do not match the robot's; taking the first {} positions in order",
+                js.names,
+                names.len()
+            ));
+            Some(js.positions[..names.len()].to_vec())
+        }
+        _ => {
+            warnings.push(format!(
+                "{topic}: joint state has {} positions for {} joints (or non-finite values); ignored",
+                js.positions.len(),
+                names.len()
+            ));
+            None
+        }
+    }
 }
 
 fn read_view(

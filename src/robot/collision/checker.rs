@@ -9,7 +9,6 @@
 use super::solid::Solid;
 use super::world::{plane_invariant, World};
 use crate::robot::geometry::Sphere;
-use crate::robot::kinematics::Frames;
 use crate::robot::Robot;
 use nalgebra::{Matrix3, Point3, Vector3};
 
@@ -17,7 +16,6 @@ use nalgebra::{Matrix3, Point3, Vector3};
 pub struct Checker<'a> {
     robot: &'a Robot,
     world: &'a World,
-    frames: Frames,
     rot: Vec<(Matrix3<f64>, Vector3<f64>)>,
     /// World spheres per link set, valid when `moved[i]`.
     world_spheres: Vec<Vec<Sphere>>,
@@ -27,6 +25,9 @@ pub struct Checker<'a> {
     /// approach or leave (its base).
     skip: Vec<bool>,
     attached_world: Vec<Sphere>,
+    /// Per joint: a bound on the distance from its axis to any sphere point
+    /// it moves (revolute), or 1 (prismatic).
+    reach: Vec<f64>,
     /// Configurations checked so far.
     pub checks: u64,
 }
@@ -44,10 +45,11 @@ impl<'a> Checker<'a> {
                 };
             }
         }
+        let reach = reach(robot, world);
         Checker {
+            reach,
             robot,
             world,
-            frames: Frames::default(),
             rot: vec![(Matrix3::identity(), Vector3::zeros()); robot.dof() + 1],
             world_spheres: sets.iter().map(|s| s.spheres.clone()).collect(),
             moved: vec![false; sets.len()],
@@ -60,6 +62,17 @@ impl<'a> Checker<'a> {
                 .unwrap_or_default(),
             checks: 0,
         }
+    }
+
+    /// A bound on how far any point of the robot (or the attached object)
+    /// moves on the straight joint motion `a → b`, metres: Σⱼ |Δqⱼ|·Rⱼ with
+    /// Rⱼ bounding the distance from joint j's axis to the geometry it moves.
+    pub fn displacement_bound(&self, a: &[f64], b: &[f64]) -> f64 {
+        a.iter()
+            .zip(b)
+            .zip(&self.reach)
+            .map(|((x, y), r)| (y - x).abs() * r)
+            .sum()
     }
 
     pub fn robot(&self) -> &'a Robot {
@@ -92,13 +105,7 @@ impl<'a> Checker<'a> {
     /// attached object). `q` must have [`Robot::dof`] entries.
     pub fn is_free(&mut self, q: &[f64]) -> bool {
         self.checks += 1;
-        self.robot.fk_frames_into(q, &mut self.frames);
-        for (k, f) in self.frames.as_slice().iter().enumerate() {
-            self.rot[k] = (
-                *f.rotation.to_rotation_matrix().matrix(),
-                f.translation.vector,
-            );
-        }
+        self.robot.fk_rt_into(q, &mut self.rot);
         let sets = &self.robot.spheres.links;
         for i in 0..sets.len() {
             self.moved[i] = false;
@@ -106,20 +113,14 @@ impl<'a> Checker<'a> {
         }
         let margin = self.world.margin;
         let n_obs = self.world.obstacles.len();
-        // Environment.
-        for i in 0..sets.len() {
+        // Environment, distal links first: they collide most often.
+        for i in (0..sets.len()).rev() {
             for (j, o) in self.world.obstacles.iter().enumerate() {
                 if !o.enabled || self.skip[i * n_obs + j] {
                     continue;
                 }
                 let b = self.bounds[i];
-                let near = match &o.bound {
-                    Some(ob) => {
-                        (b.center - ob.center).norm_squared()
-                            < (b.radius + ob.radius + margin).powi(2)
-                    }
-                    None => o.solid.hits(&b.center, b.radius + margin),
-                };
+                let near = o.solid.hits(&b.center, b.radius + margin);
                 if !near {
                     continue;
                 }
@@ -156,10 +157,11 @@ impl<'a> Checker<'a> {
             return true;
         };
         let n = self.robot.dof();
-        let tcp = self.frames.as_slice()[n] * self.robot.tip_offset;
+        let (rf, tf) = self.rot[n];
+        let tip = &self.robot.tip_offset;
         let (r, t) = (
-            *tcp.rotation.to_rotation_matrix().matrix(),
-            tcp.translation.vector,
+            rf * tip.rotation.to_rotation_matrix().matrix(),
+            rf * tip.translation.vector + tf,
         );
         let bound = Sphere {
             center: Point3::from(r * att.bound.center.coords + t),
@@ -169,12 +171,7 @@ impl<'a> Checker<'a> {
         let mut placed = false;
         if att.check_environment {
             for o in self.world.obstacles.iter().filter(|o| o.enabled) {
-                let near = match &o.bound {
-                    Some(ob) => {
-                        (bound.center - ob.center).norm() < bound.radius + ob.radius + margin
-                    }
-                    None => o.solid.hits(&bound.center, bound.radius + margin),
-                };
+                let near = o.solid.hits(&bound.center, bound.radius + margin);
                 if !near {
                     continue;
                 }
@@ -220,4 +217,38 @@ impl<'a> Checker<'a> {
         }
         true
     }
+}
+
+/// Rⱼ of [`Checker::displacement_bound`]: for each link set on a frame f
+/// beyond joint j, the chain offsets from joint j's frame to frame f plus
+/// the farthest sphere point in frame f.
+fn reach(robot: &Robot, world: &World) -> Vec<f64> {
+    let n = robot.dof();
+    let offsets: Vec<f64> = robot
+        .joints
+        .iter()
+        .map(|j| j.origin.translation.vector.norm())
+        .collect();
+    let mut far_in_frame = vec![0.0f64; n + 1];
+    for set in &robot.spheres.links {
+        for s in &set.spheres {
+            far_in_frame[set.frame] =
+                far_in_frame[set.frame].max(s.center.coords.norm() + s.radius);
+        }
+    }
+    if let Some(att) = &world.attached {
+        let tip = &robot.tip_offset;
+        for s in &att.spheres {
+            let c = tip * s.center;
+            far_in_frame[n] = far_in_frame[n].max(c.coords.norm() + s.radius);
+        }
+    }
+    (0..n)
+        .map(|j| match robot.joints[j].kind {
+            crate::robot::JointKind::Prismatic => 1.0,
+            crate::robot::JointKind::Revolute => (j + 1..=n)
+                .map(|f| offsets[j + 1..f].iter().sum::<f64>() + far_in_frame[f])
+                .fold(0.0, f64::max),
+        })
+        .collect()
 }

@@ -196,12 +196,7 @@ pub fn fused_cloud(
             {
                 continue;
             }
-            let label = v
-                .labels
-                .as_ref()
-                .and_then(|l| l.data.get(i))
-                .copied()
-                .unwrap_or(0);
+            let label = v.label_at(i);
             if label == 0 && i % background_stride.max(1) != 0 {
                 continue;
             }
@@ -480,23 +475,30 @@ fn ransac_table(
     )
 }
 
-/// One point per occupied voxel (the mean of its points).
+/// One point per occupied voxel (the mean of its points), in voxel order.
+/// Voxel indices are packed 21 bits per axis (±10 km at 1 cm voxels).
 pub fn voxel_downsample(points: &[Point3<f64>], voxel: f64) -> Vec<Point3<f64>> {
-    let mut cells: BTreeMap<(i64, i64, i64), (Vector3<f64>, usize)> = BTreeMap::new();
-    for p in points {
-        let k = (
-            (p.x / voxel).floor() as i64,
-            (p.y / voxel).floor() as i64,
-            (p.z / voxel).floor() as i64,
-        );
-        let e = cells.entry(k).or_insert((Vector3::zeros(), 0));
-        e.0 += p.coords;
-        e.1 += 1;
+    let axis =
+        |v: f64| (((v / voxel).floor() as i64).clamp(-(1 << 20), (1 << 20) - 1) + (1 << 20)) as u64;
+    let mut keyed: Vec<(u64, u32)> = points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| ((axis(p.x) << 42) | (axis(p.y) << 21) | axis(p.z), i as u32))
+        .collect();
+    keyed.sort_unstable();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < keyed.len() {
+        let mut j = i;
+        let mut sum = Vector3::zeros();
+        while j < keyed.len() && keyed[j].0 == keyed[i].0 {
+            sum += points[keyed[j].1 as usize].coords;
+            j += 1;
+        }
+        out.push(Point3::from(sum / (j - i) as f64));
+        i = j;
     }
-    cells
-        .values()
-        .map(|(s, n)| Point3::from(s / *n as f64))
-        .collect()
+    out
 }
 
 /// Set-of-Mark numbers: objects and (separately) parts, largest mask in

@@ -3,171 +3,12 @@
 //! z up, and local +x pointing at the labelled ("head") end of its
 //! vector parts, so placement can keep heads away from the robot.
 
+use super::builder::*;
 use super::shapes::{Face, Primitive, Solid};
 use crate::scene::model::PartGeometry;
-use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Point3, Unit, Vector3};
 
-/// An object before placement.
-#[derive(Clone, Debug)]
-pub struct ObjectSpec {
-    pub name: String,
-    /// Label of the object's pixels outside its parts.
-    pub body_label: u16,
-    /// (part name, label, ground-truth geometry in the object frame).
-    pub parts: Vec<(String, u16, PartGeometry)>,
-    pub prims: Vec<Primitive>,
-    /// Footprint radius for non-overlapping placement, m.
-    pub footprint: f64,
-    /// Yaw rule: Some((min, max)) turns local +x between min and max rad
-    /// (either side) off the radial direction away from the robot, so
-    /// heads point away from it; None = free yaw.
-    pub head_yaw: Option<(f64, f64)>,
-    /// Fixed yaw (rad) and minimum |y| (m), e.g. a drawer facing the robot.
-    pub fixed_yaw: Option<f64>,
-    pub min_abs_y: f64,
-    /// Minimum x (m): keeps a robot-facing front far enough from the
-    /// cameras to be seen at a usable angle.
-    pub min_x: f64,
-}
-
-/// Hands out label ids in order.
-pub struct Labels(pub u16);
-
-impl Labels {
-    pub fn next(&mut self) -> u16 {
-        self.0 += 1;
-        self.0
-    }
-}
-
-fn at(x: f64, y: f64, z: f64) -> Isometry3<f64> {
-    Isometry3::from_parts(Translation3::new(x, y, z), UnitQuaternion::identity())
-}
-
-fn rotated(x: f64, y: f64, z: f64, axis: Vector3<f64>, angle: f64) -> Isometry3<f64> {
-    Isometry3::from_parts(
-        Translation3::new(x, y, z),
-        UnitQuaternion::from_axis_angle(&Unit::new_normalize(axis), angle),
-    )
-}
-
-/// A cylinder whose axis runs from `a` to `b`.
-fn rod(a: Point3<f64>, b: Point3<f64>, radius: f64, color: [f64; 3], label: u16) -> Primitive {
-    let axis = b - a;
-    let rot = UnitQuaternion::rotation_between(&Vector3::z(), &axis).unwrap_or_else(|| {
-        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
-    });
-    let c = nalgebra::center(&a, &b);
-    Primitive::new(
-        Isometry3::from_parts(Translation3::from(c.coords), rot),
-        Solid::Cylinder {
-            radius,
-            half_height: axis.norm() / 2.0,
-        },
-        color,
-        label,
-    )
-}
-
-fn cuboid(pose: Isometry3<f64>, size: [f64; 3], color: [f64; 3], label: u16) -> Primitive {
-    Primitive::new(
-        pose,
-        Solid::Box {
-            half: Vector3::new(size[0], size[1], size[2]) / 2.0,
-        },
-        color,
-        label,
-    )
-}
-
-fn disc(pose: Isometry3<f64>, radius: f64, height: f64, color: [f64; 3], label: u16) -> Primitive {
-    Primitive::new(
-        pose,
-        Solid::Cylinder {
-            radius,
-            half_height: height / 2.0,
-        },
-        color,
-        label,
-    )
-}
-
-fn tube(
-    x: f64,
-    y: f64,
-    z0: f64,
-    outer: f64,
-    inner: f64,
-    height: f64,
-    color: [f64; 3],
-    label: u16,
-) -> Primitive {
-    Primitive::new(
-        at(x, y, z0 + height / 2.0),
-        Solid::Tube {
-            outer,
-            inner,
-            half_height: height / 2.0,
-            floor: 0.005,
-        },
-        color,
-        label,
-    )
-}
-
-fn up_surface(x: f64, y: f64, z: f64) -> PartGeometry {
-    PartGeometry::Surface {
-        center: Point3::new(x, y, z),
-        normal: Vector3::z_axis(),
-    }
-}
-
-fn vector(tail: [f64; 3], head: [f64; 3]) -> PartGeometry {
-    PartGeometry::Vector {
-        tail: Point3::from(tail),
-        head: Point3::from(head),
-    }
-}
-
-struct Spec(ObjectSpec);
-
-impl Spec {
-    fn new(name: &str, labels: &mut Labels, footprint: f64) -> Self {
-        Spec(ObjectSpec {
-            name: name.into(),
-            body_label: labels.next(),
-            parts: Vec::new(),
-            prims: Vec::new(),
-            footprint,
-            head_yaw: Some((0.0, 45f64.to_radians())),
-            fixed_yaw: None,
-            min_abs_y: 0.0,
-            min_x: 0.0,
-        })
-    }
-    fn part(&mut self, name: &str, labels: &mut Labels, g: PartGeometry) -> u16 {
-        let id = labels.next();
-        self.0.parts.push((name.into(), id, g));
-        id
-    }
-    fn body(&self) -> u16 {
-        self.0.body_label
-    }
-    fn add(&mut self, p: Primitive) {
-        self.0.prims.push(p);
-    }
-    fn free_yaw(mut self) -> Self {
-        self.0.head_yaw = None;
-        self
-    }
-    fn done(self) -> ObjectSpec {
-        self.0
-    }
-}
-
-const WOOD: [f64; 3] = [0.55, 0.38, 0.2];
-const STEEL: [f64; 3] = [0.62, 0.64, 0.68];
-const DARK: [f64; 3] = [0.2, 0.2, 0.22];
+pub use super::builder::{Labels, ObjectSpec};
 
 /// Hammer: handle along +x, head a cylinder across it at the +x end;
 /// the striking face is the head's end cap on `face_side` (±1) of y.
@@ -238,13 +79,18 @@ pub fn nail(l: &mut Labels) -> Vec<ObjectSpec> {
 pub fn scissors(l: &mut Labels) -> ObjectSpec {
     let mut s = Spec::new("scissors", l, 0.12);
     let t = 0.006;
-    let handle = s.part("handle", l, up_surface(-0.05, 0.0, t));
-    s.add(cuboid(
-        at(-0.05, 0.0, t / 2.0),
-        [0.06, 0.07, t],
-        [0.8, 0.15, 0.15],
-        handle,
-    ));
+    // Two finger loops, 1 cm tall: something a gripper can close on.
+    let loop_h = 0.01;
+    let handle = s.part("handle", l, up_surface(-0.05, 0.0, loop_h));
+    for y in [-0.02, 0.02] {
+        s.add(disc(
+            at(-0.05, y, loop_h / 2.0),
+            0.019,
+            loop_h,
+            [0.8, 0.15, 0.15],
+            handle,
+        ));
+    }
     let blades = s.part(
         "blades",
         l,
@@ -473,7 +319,7 @@ pub fn eraser(l: &mut Labels) -> ObjectSpec {
 /// Flower lying on the table: petals at −x, the cut end of the stem at +x.
 pub fn flower(l: &mut Labels) -> ObjectSpec {
     let mut s = Spec::new("flower", l, 0.15);
-    let r = 0.005;
+    let r = 0.007;
     let stem = s.part("stem", l, vector([-0.09, 0.0, r], [0.14, 0.0, r]));
     s.add(rod(
         Point3::new(-0.09, 0.0, r),
@@ -482,11 +328,11 @@ pub fn flower(l: &mut Labels) -> ObjectSpec {
         [0.2, 0.55, 0.15],
         stem,
     ));
-    let petals = s.part("petals", l, up_surface(-0.12, 0.0, 0.02));
+    let petals = s.part("petals", l, up_surface(-0.12, 0.0, 0.012));
     s.add(disc(
-        at(-0.12, 0.0, 0.01),
+        at(-0.12, 0.0, 0.006),
         0.035,
-        0.02,
+        0.012,
         [0.9, 0.3, 0.6],
         petals,
     ));
@@ -513,27 +359,38 @@ pub fn vase(l: &mut Labels) -> ObjectSpec {
     s.done()
 }
 
-/// Glasses lying flat: two lenses and the top bar along x.
+/// Glasses set down open, resting on their temples: lenses and the top
+/// bar (along x) 3 cm above the table.
 pub fn glasses(l: &mut Labels) -> ObjectSpec {
-    let mut s = Spec::new("glasses", l, 0.09);
-    let lenses = s.part("lenses", l, up_surface(0.0, 0.0, 0.004));
+    let mut s = Spec::new("glasses", l, 0.12);
+    let z = 0.03;
+    let lenses = s.part("lenses", l, up_surface(0.0, 0.0, z));
     for x in [-0.035, 0.035] {
         s.add(disc(
-            at(x, 0.0, 0.002),
+            at(x, 0.0, z - 0.002),
             0.028,
             0.004,
             [0.55, 0.75, 0.8],
             lenses,
         ));
     }
-    let z = 0.004;
     let frame = s.part("frame", l, vector([-0.068, 0.034, z], [0.068, 0.034, z]));
-    s.add(cuboid(
-        at(0.0, 0.034, z),
-        [0.136, 0.008, 0.008],
+    s.add(rod(
+        Point3::new(-0.068, 0.034, z),
+        Point3::new(0.068, 0.034, z),
+        0.005,
         DARK,
         frame,
     ));
+    for x in [-0.066, 0.066] {
+        s.add(rod(
+            Point3::new(x, 0.03, z),
+            Point3::new(x, -0.1, 0.003),
+            0.003,
+            DARK,
+            s.body(),
+        ));
+    }
     s.done()
 }
 
@@ -553,18 +410,15 @@ pub fn shelf(l: &mut Labels) -> ObjectSpec {
     s.done()
 }
 
-/// Spoon: flat handle towards +x, bowl at the +x end.
+/// Spoon: round handle towards +x, bowl at the +x end.
 pub fn spoon(l: &mut Labels) -> ObjectSpec {
     let mut s = Spec::new("spoon", l, 0.11);
-    let t = 0.006;
-    let handle = s.part(
-        "handle",
-        l,
-        vector([-0.1, 0.0, t / 2.0], [0.04, 0.0, t / 2.0]),
-    );
-    s.add(cuboid(
-        at(-0.03, 0.0, t / 2.0),
-        [0.14, 0.014, t],
+    let r = 0.007;
+    let handle = s.part("handle", l, vector([-0.1, 0.0, r], [0.04, 0.0, r]));
+    s.add(rod(
+        Point3::new(-0.1, 0.0, r),
+        Point3::new(0.04, 0.0, r),
+        r,
         STEEL,
         handle,
     ));
