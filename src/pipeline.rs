@@ -260,3 +260,34 @@ fn advance(scene: &Scene, targets: &TargetSequence) -> Scene {
     next.robot.joints = None;
     next
 }
+
+/// All steps' pose results as one outcome (poses numbered by step, every
+/// waypoint including the grasp stages), for printing and JSON.
+pub fn merged_outcome(result: &JobResult) -> SolveOutcome {
+    let mut merged = SolveOutcome {
+        task: result.task.clone(),
+        poses: Vec::new(),
+        targets: result.targets.clone(),
+        diagnostics: Vec::new(),
+    };
+    for (si, step) in result.steps.iter().enumerate() {
+        merged.poses.extend(step.solve.poses.iter().cloned().map(|mut p| {
+            p.step = si;
+            p
+        }));
+        merged.diagnostics.extend(step.solve.diagnostics.iter().cloned());
+    }
+    merged
+}
+
+/// World poses of every robot link at `q`, for visualisation.
+pub fn link_poses(robot: &Robot, q: &[f64]) -> Vec<(String, Isometry3<f64>)> {
+    let mut frames = crate::robot::kinematics::Frames::default();
+    robot.fk_frames_into(q, &mut frames);
+    let frames = frames.as_slice();
+    robot
+        .links()
+        .iter()
+        .filter_map(|l| frames.get(l.frame).map(|f| (l.name.clone(), f * l.offset)))
+        .collect()
+}

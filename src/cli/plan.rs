@@ -1,24 +1,34 @@
 //! `copac plan` (the default command) and `copac ir`.
 //!
-//! `copac plan FILE --scene S [--json] [-o OUT]` checks the program (copa or
-//! a CoPa-format response) against the YAML scene, solves every pose block
-//! and prints the pose table and report (or the JSON result of
-//! `docs/result-format.md`). `-o` writes the result to a file atomically
-//! instead of printing it. Exit code 3 when any pose is unmet or infeasible.
+//! `copac plan FILE --scene S [--json] [-o OUT]` runs the whole job
+//! ([`crate::pipeline`]): it checks the program (copa, a fenced answer or a
+//! CoPa-format response) against the scene (YAML, JSON or an MCAP
+//! recording), runs the grasp stage when nothing is held yet, solves every
+//! pose block and plans the Panda trajectory. It prints the waypoint table,
+//! the grasp and pose reports and the trajectory summary (or the JSON result
+//! of `docs/result-format.md`). `-o` writes the result to a file atomically
+//! instead of printing it; `--trajectory` and `--mcap` write the trajectory
+//! JSON and a Foxglove results file, also atomically, and only on success.
+//!
+//! Exit codes: 1 program errors, 3 a pose unmet/infeasible/unreachable,
+//! 4 bad input, 5 no grasp or no motion.
 //! `copac ir FILE --scene S` prints the loss graph of every pose block.
 
 use super::{read_text, write_atomic, CliError, CliResult, Failure};
 use crate::check::hir;
 use crate::diag::{render_text, to_json};
+use crate::pipeline::{self, JobError, JobOptions, JobResult};
+use crate::robot::Robot;
 use crate::scene::model::Scene;
 use crate::solve::{self, SolveError, SolveOptions};
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]
 pub struct PlanArgs {
-    /// The program: a .copa file or a CoPa-format response.
+    /// The program: a .copa file, a chatty answer with a ```copa fence, or a CoPa-format response.
     pub file: PathBuf,
-    /// The scene (YAML, see docs/scene-format.md).
+    /// The scene: .yaml (docs/scene-format.md), .json (scene model) or .mcap recording (docs/recordings.md).
     #[arg(long)]
     pub scene: PathBuf,
     /// Print the JSON result instead of the table.
@@ -30,6 +40,24 @@ pub struct PlanArgs {
     /// Try every deterministic start and keep the best solution.
     #[arg(long)]
     pub all_starts: bool,
+    /// Robot model (URDF); default: the built-in Panda.
+    #[arg(long)]
+    pub robot: Option<PathBuf>,
+    /// GraspNet / AnyGrasp candidates (.npy N×17 or .json, base frame or the first camera's) for the grasp stage.
+    #[arg(long)]
+    pub candidates: Option<PathBuf>,
+    /// Solve the poses only; plan no trajectory.
+    #[arg(long)]
+    pub no_motion: bool,
+    /// Clearance between the robot and obstacles in free motions, metres.
+    #[arg(long, default_value_t = 0.0)]
+    pub margin: f64,
+    /// Also write the joint trajectory as JSON to this file.
+    #[arg(long)]
+    pub trajectory: Option<PathBuf>,
+    /// Also write a Foxglove results MCAP (cloud, parts, poses, robot motion, trajectory).
+    #[arg(long)]
+    pub mcap: Option<PathBuf>,
 }
 
 #[derive(clap::Args, Debug)]
@@ -43,12 +71,9 @@ fn display(path: &Path) -> String {
     path.display().to_string()
 }
 
-/// Loads and validates the scene file.
+/// Loads and validates a YAML scene file.
 pub fn load_scene(path: &Path) -> Result<Scene, CliError> {
-    let text = read_text(path)?;
-    let name = display(path);
-    crate::scene::file::load_scene_yaml(&name, &text)
-        .map_err(|d| CliError::input(render_text(&name, &text, &[d])))
+    Ok(super::inputs::load_scene_file(path)?.scene)
 }
 
 /// Reads and checks the program (copa, a fenced answer or a CoPa-format
@@ -72,52 +97,183 @@ fn load_program(path: &Path, scene: &Scene) -> Result<(hir::Program, String), Cl
 
 fn solve_error(name: &str, text: &str, e: SolveError) -> CliError {
     match e {
-        SolveError::Program(diags) => {
-            CliError::new(Failure::Diagnostics, render_text(name, text, &diags))
-        }
+        SolveError::Program(diags) => CliError::new(Failure::Diagnostics, render_text(name, text, &diags)),
     }
 }
 
+fn job_error(name: &str, text: &str, e: JobError) -> CliError {
+    match e {
+        JobError::Program(diags) => CliError::new(Failure::Diagnostics, render_text(name, text, &diags)),
+        JobError::Grasp { span, error, .. } => {
+            let mut cli = super::grasp::grasp_failure(&error);
+            let d = crate::diag::Diagnostic::error("copac::no-grasp", error.to_string(), span, "this grasp");
+            cli.message = format!("{}{}", render_text(name, text, &[d]), cli.message);
+            cli
+        }
+        JobError::Start(why) => CliError::new(Failure::NoMotion, format!("error: {why}")),
+    }
+}
+
+fn encode(value: &serde_json::Value) -> Result<String, CliError> {
+    let mut s = serde_json::to_string_pretty(value)
+        .map_err(|e| CliError::new(Failure::Internal, format!("error: cannot encode the result: {e}")))?;
+    s.push('\n');
+    Ok(s)
+}
+
+/// The trajectory summary under the pose report.
+fn motion_text(result: &JobResult) -> String {
+    let mut s = String::new();
+    match &result.motion {
+        None if result.all_solved() => s.push_str("motion: not planned (--no-motion)\n"),
+        None => s.push_str("motion: not planned (a pose is not solved)\n"),
+        Some(Err(e)) => {
+            let _ = writeln!(s, "motion: failed: {e}");
+        }
+        Some(Ok(out)) => {
+            let t = &out.trajectory;
+            let duration = t.points.last().map_or(0.0, |p| p.time);
+            let _ = writeln!(
+                s,
+                "motion: {} segments, {} trajectory points, {:.2} s, collision-free and within limits (re-checked)",
+                out.segments.len(),
+                t.points.len(),
+                duration
+            );
+        }
+    }
+    s
+}
+
+fn result_json(result: &JobResult, name: &str, text: &str) -> serde_json::Value {
+    let merged = pipeline::merged_outcome(result);
+    let diags = to_json(name, text, &merged.diagnostics);
+    let mut value = solve::output::to_json(&merged, diags);
+    let grasps: Vec<serde_json::Value> = result
+        .steps
+        .iter()
+        .filter_map(|s| s.grasp.as_ref())
+        .map(|g| {
+            let part = g.scene.held.as_ref().map_or(String::new(), |h| format!("{}.{}", h.object, h.part));
+            super::grasp::json_summary(&part, g)
+        })
+        .collect();
+    if let Some(obj) = value.as_object_mut() {
+        obj.insert("grasps".into(), serde_json::Value::Array(grasps));
+        obj.insert("start_joints_rad".into(), serde_json::json!(result.start));
+        let (trajectory, motion_error) = match &result.motion {
+            Some(Ok(out)) => (serde_json::to_value(&out.trajectory).unwrap_or_default(), serde_json::Value::Null),
+            Some(Err(e)) => (serde_json::Value::Null, serde_json::Value::String(e.to_string())),
+            None => (serde_json::Value::Null, serde_json::Value::Null),
+        };
+        obj.insert("trajectory".into(), trajectory);
+        obj.insert("motion_error".into(), motion_error);
+    }
+    value
+}
+
+fn results_mcap(
+    robot: &Robot,
+    loaded: &super::inputs::LoadedScene,
+    result: &JobResult,
+    trajectory: &crate::plan::trajectory::JointTrajectory,
+) -> Result<Vec<u8>, CliError> {
+    use crate::scene::export::{coloured_cloud, write_results, Results};
+    let cloud = loaded.observation.as_ref().map(|o| coloured_cloud(o, 4)).unwrap_or_default();
+    let solved = result
+        .targets
+        .waypoints
+        .iter()
+        .enumerate()
+        .map(|(i, w)| (format!("{i:02}_{}", crate::plan::describe(&w.origin)), w.tcp))
+        .collect();
+    let stride = (trajectory.points.len() / 400).max(1);
+    let links = trajectory
+        .points
+        .iter()
+        .step_by(stride)
+        .map(|p| (p.time, pipeline::link_poses(robot, &p.positions)))
+        .collect();
+    let results = Results { scene: Some(&loaded.scene), cloud, solved, links, trajectory: Some(trajectory) };
+    write_results(&loaded.scene.frame, &results)
+        .map_err(|e| CliError::new(Failure::Internal, format!("error: cannot write the results MCAP: {e}")))
+}
+
 pub fn run_plan(args: PlanArgs) -> CliResult {
-    let scene = load_scene(&args.scene)?;
-    let (program, text) = load_program(&args.file, &scene)?;
+    let loaded = super::inputs::load_scene_file(&args.scene)?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {}: {w}", args.scene.display());
+    }
+    let (program, text) = load_program(&args.file, &loaded.scene)?;
     let name = display(&args.file);
-    let options = SolveOptions {
-        exhaustive_starts: args.all_starts,
-        ..SolveOptions::default()
+    let robot = match &args.robot {
+        Some(path) => Robot::from_urdf_file(path).map_err(|e| CliError::input(format!("error: {e}")))?,
+        None => Robot::panda(),
     };
-    let outcome = solve::solve_program(&program, &scene, &options)
-        .map_err(|e| solve_error(&name, &text, e))?;
+    let candidates = match &args.candidates {
+        Some(path) => Some(
+            crate::grasp::import::load_candidates(path, None, loaded.observation.as_ref())
+                .map_err(|e| CliError::input(format!("error: {}: {e}", path.display())))?,
+        ),
+        None => None,
+    };
+    let options = JobOptions {
+        solve: SolveOptions { exhaustive_starts: args.all_starts, ..SolveOptions::default() },
+        margin: args.margin.max(0.0),
+        skip_motion: args.no_motion,
+        ..JobOptions::default()
+    };
+    let result = pipeline::run_job(&program, &loaded.scene, loaded.observation.as_ref(), candidates, &robot, &options)
+        .map_err(|e| job_error(&name, &text, e))?;
+
     let rendered = if args.json {
-        let diags = to_json(&name, &text, &outcome.diagnostics);
-        let mut s = serde_json::to_string_pretty(&solve::output::to_json(&outcome, diags))
-            .map_err(|e| {
-                CliError::new(
-                    Failure::Internal,
-                    format!("error: cannot encode the result: {e}"),
-                )
-            })?;
-        s.push('\n');
-        s
+        encode(&result_json(&result, &name, &text))?
     } else {
-        solve::output::to_text(&outcome)
+        let mut s = solve::output::to_text(&pipeline::merged_outcome(&result));
+        for g in result.steps.iter().filter_map(|s| s.grasp.as_ref()) {
+            let part = g.scene.held.as_ref().map_or(String::new(), |h| format!("{}.{}", h.object, h.part));
+            s.push('\n');
+            s.push_str(&super::grasp::text_summary(&part, g));
+        }
+        s.push('\n');
+        s.push_str(&motion_text(&result));
+        s
     };
+    let trajectory = match &result.motion {
+        Some(Ok(out)) => Some(&out.trajectory),
+        _ => None,
+    };
+    // Side files first, so a failure to write them leaves nothing half-done.
+    if let Some(traj) = trajectory {
+        if let Some(path) = &args.trajectory {
+            write_atomic(path, crate::plan::trajectory_json(traj).as_bytes())?;
+        }
+        if let Some(path) = &args.mcap {
+            write_atomic(path, &results_mcap(&robot, &loaded, &result, traj)?)?;
+        }
+    }
     match &args.output {
         Some(path) => write_atomic(path, rendered.as_bytes())?,
         None => print!("{rendered}"),
     }
-    if outcome.all_solved() {
-        return Ok(());
+
+    let merged = pipeline::merged_outcome(&result);
+    if !merged.all_solved() || result.steps.len() < program.steps.len() {
+        return Err(unmet_error(&name, &text, &merged));
     }
+    match &result.motion {
+        Some(Err(e)) => Err(CliError::new(Failure::NoMotion, format!("error: no motion: {e}"))),
+        _ => Ok(()),
+    }
+}
+
+/// One line per pose that is not solved, naming each unmet constraint.
+fn unmet_error(name: &str, text: &str, outcome: &solve::SolveOutcome) -> CliError {
     let mut message = String::new();
     if !outcome.diagnostics.is_empty() {
-        message.push_str(&render_text(&name, &text, &outcome.diagnostics));
+        message.push_str(&render_text(name, text, &outcome.diagnostics));
     }
-    for p in outcome
-        .poses
-        .iter()
-        .filter(|p| p.status != solve::PoseStatus::Solved)
-    {
+    for p in outcome.poses.iter().filter(|p| p.status != solve::PoseStatus::Solved) {
         let unmet: Vec<String> = p
             .constraints
             .iter()
@@ -130,25 +286,18 @@ pub fn run_plan(args: PlanArgs) -> CliResult {
                 format!("`{}` off by {:.3} {unit}", c.label, c.residual)
             })
             .collect();
-        let status = match p.status {
-            solve::PoseStatus::Infeasible => "infeasible",
-            _ => "unmet",
-        };
-        message.push_str(&format!(
-            "error: pose `{}` is {status}: {}\n",
-            p.name,
-            unmet.join(", ")
-        ));
+        let status = serde_json::to_value(p.status).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default();
+        let _ = writeln!(message, "error: pose `{}` is {status}: {}", p.name, unmet.join(", "));
     }
-    Err(CliError::new(Failure::Unmet, message))
+    CliError::new(Failure::Unmet, message)
 }
 
 pub fn run_ir(args: IrArgs) -> CliResult {
     let scene = load_scene(&args.scene)?;
     let (program, text) = load_program(&args.file, &scene)?;
     let name = display(&args.file);
-    let dumps = solve::dump_ir(&program, &scene, &SolveOptions::default())
-        .map_err(|e| solve_error(&name, &text, e))?;
+    let dumps =
+        solve::dump_ir(&program, &scene, &SolveOptions::default()).map_err(|e| solve_error(&name, &text, e))?;
     print!("{dumps}");
     Ok(())
 }

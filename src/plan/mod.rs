@@ -26,4 +26,4 @@ pub mod trajectory;
 pub mod validate;
 
 pub use motion::{plan_motion, MotionPlan};
-pub use targets::{plan_targets, trajectory_json, PlanError, PlanOptions, PlanOutput, SegmentInfo};
+pub use targets::{describe, plan_targets, trajectory_json, PlanError, PlanOptions, PlanOutput, SegmentInfo};
