@@ -22,7 +22,8 @@ use crate::robot::collision::World;
 use crate::robot::Robot;
 use crate::scene::model::{GripperState, Scene};
 use crate::scene::observation::Observation;
-use crate::solve::targets::TargetSequence;
+use crate::robot::collision::Checker;
+use crate::solve::targets::{Motion, TargetSequence, Waypoint};
 use crate::solve::{self, SolveOptions, SolveOutcome};
 use nalgebra::Isometry3;
 
@@ -141,8 +142,11 @@ pub fn run_job(
             None
         };
         let single = single_step(program, si);
-        let outcome =
-            solve::solve_program(&single, &current, &options.solve).map_err(|e| match e {
+        let world = World::from_scene(&current, options.margin);
+        let seed = robot.ik_tcp(&current.robot.tcp, &start).unwrap_or_else(|_| start.clone());
+        let accept = |wps: &[Waypoint]| arm_can_reach(robot, &world, &seed, wps);
+        let outcome = solve::solve_program_with(&single, &current, &options.solve, &accept)
+            .map_err(|e| match e {
                 solve::SolveError::Program(d) => JobError::Program(d),
             })?;
         targets
@@ -203,6 +207,29 @@ pub fn start_configuration(robot: &Robot, scene: &Scene) -> Result<Vec<f64>, Job
     robot
         .ik_tcp(&scene.robot.tcp, &seed)
         .map_err(|e| JobError::Start(format!("the scene's TCP pose is not reachable: {e}")))
+}
+
+/// The solver's acceptance test for a pose block: the arm reaches every
+/// waypoint by IK (each seeded by the one before), and the block's first,
+/// free-motion goal has a collision-free configuration (the held object
+/// attached). Cheap: a few analytic IK calls and sphere checks.
+fn arm_can_reach(robot: &Robot, world: &World, seed: &[f64], waypoints: &[Waypoint]) -> Result<(), String> {
+    let mut q = seed.to_vec();
+    let mut checker = Checker::new(robot, world);
+    for (i, wp) in waypoints.iter().enumerate() {
+        let what = plan::describe(&wp.origin);
+        let mut solution = robot.ik_tcp(&wp.tcp, &q).map_err(|e| format!("{what}: {e}"))?;
+        if i == 0 && wp.motion == Motion::Free && !checker.is_free(&solution) {
+            let seeds = [grasp::reach::PANDA_READY.to_vec(), q.clone()];
+            solution = seeds
+                .iter()
+                .flat_map(|s| robot.ik_tcp(&wp.tcp, s).ok())
+                .find(|sol| checker.is_free(sol))
+                .ok_or_else(|| format!("{what}: every IK solution tried is in collision"))?;
+        }
+        q = solution;
+    }
+    Ok(())
 }
 
 /// `(object, part)` of a grasp reference in this scene.
