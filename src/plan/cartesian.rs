@@ -8,10 +8,11 @@
 //! [`CartesianOptions::max_jump`] between samples means the line crosses a
 //! singularity or a limit and is reported, never bridged.
 
-use super::edge::{edge_free, lerp_into};
+use super::edge::{edge_blocked, edge_free, lerp_into};
 use crate::robot::collision::Checker;
-use crate::robot::{pose_error, IkError};
-use nalgebra::Isometry3;
+use crate::robot::{pose_error, IkError, Robot};
+use nalgebra::{Isometry3, UnitQuaternion};
+use std::f64::consts::PI;
 
 /// Cartesian path settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -52,8 +53,18 @@ pub enum LineFailure {
         joint: usize,
         jump: f64,
     },
+    /// The rotation about the flange axis needs the last joint beyond a
+    /// limit: `needed` is where the line would take it, radians.
+    JointLimit {
+        fraction: f64,
+        joint: usize,
+        limit: f64,
+        needed: f64,
+    },
+    /// `configuration` is the first blocked configuration found.
     Collision {
         fraction: f64,
+        configuration: Vec<f64>,
     },
 }
 
@@ -64,8 +75,39 @@ pub fn interpolate(a: &Isometry3<f64>, b: &Isometry3<f64>, t: f64) -> Isometry3<
     Isometry3::from_parts(translation.into(), rotation)
 }
 
+/// The rotation from `a` to `b` about `a`'s own z axis (the twist of the
+/// swing–twist decomposition of a⁻¹·b), radians in (−π, π].
+pub fn twist_about_z(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>) -> f64 {
+    let q = a.inverse() * b;
+    let angle = 2.0 * q.k.atan2(q.w);
+    (angle + PI).rem_euclid(2.0 * PI) - PI
+}
+
+/// +1 or −1 when the last joint turns the TCP about its own z axis without
+/// moving it (the Panda's joint 7: TCP z is the flange axis), with the sign
+/// of that turn; `None` for any other tool mounting.
+fn flange_sign(robot: &Robot, q: &[f64]) -> Option<f64> {
+    const DELTA: f64 = 1e-3;
+    let last = robot.dof().checked_sub(1)?;
+    let mut turned = q.to_vec();
+    turned[last] += DELTA;
+    let (a, b) = (robot.fk_tcp(q), robot.fk_tcp(&turned));
+    let twist = twist_about_z(&a.rotation, &b.rotation);
+    let swing = (a.rotation.angle_to(&b.rotation) - twist.abs()).abs();
+    let moved = (a.translation.vector - b.translation.vector).norm();
+    (moved < 1e-9 && swing < 1e-7 && (twist.abs() - DELTA).abs() < 1e-7).then(|| twist.signum())
+}
+
 /// A joint path from `start` (whose TCP is the line's start) to the target
 /// TCP pose along a straight line.
+///
+/// Each sample is solved from a seed whose flange joint is predicted from
+/// the previous solution plus the sample's rotation about the TCP z axis, so
+/// a turn about the flange axis moves that joint only; if the analytic
+/// solution still jumps, damped least squares from the previous solution is
+/// tried. The requested direction of rotation is kept: when it would take
+/// the flange joint past a limit the line fails with
+/// [`LineFailure::JointLimit`], never turning the other way round.
 pub fn line_path(
     checker: &mut Checker,
     start: &[f64],
@@ -75,10 +117,13 @@ pub fn line_path(
 ) -> Result<Vec<Vec<f64>>, LineFailure> {
     let robot = checker.robot();
     let from = robot.fk_tcp(start);
+    // The slerp's angle, not the shortest twist alone: a turn is kept in its direction.
     let (dp, dr) = pose_error(target, &from);
     let n = ((dp / options.step).max(dr / options.angle_step))
         .ceil()
         .max(1.0) as usize;
+    let flange = flange_sign(robot, start).map(|sign| (start.len() - 1, sign));
+    let total_twist = twist_about_z(&from.rotation, &target.rotation);
     let mut poses = vec![from];
     let mut knots = vec![start.to_vec()];
     let mut scratch = Vec::new();
@@ -86,31 +131,78 @@ pub fn line_path(
         let t = i as f64 / n as f64;
         let pose = interpolate(&from, target, t);
         let prev = knots.last().cloned().unwrap_or_default();
-        let q = robot
-            .ik_tcp(&pose, &prev)
-            .map_err(|error| LineFailure::Unreachable { fraction: t, error })?;
-        if let Some((joint, jump)) = q
-            .iter()
-            .zip(&prev)
-            .map(|(a, b)| (a - b).abs())
-            .enumerate()
-            .max_by(|x, y| x.1.total_cmp(&y.1))
-        {
-            if jump > options.max_jump {
-                return Err(LineFailure::Jump {
-                    fraction: t,
-                    joint,
-                    jump,
-                });
+        let mut seed = prev.clone();
+        let mut beyond = None;
+        if let Some((joint, sign)) = flange {
+            let previous_pose = poses.last().unwrap_or(&from);
+            seed[joint] += sign * twist_about_z(&previous_pose.rotation, &pose.rotation);
+            let limits = &robot.limits()[joint];
+            if !limits.contains(seed[joint], 1e-9) {
+                let limit = if seed[joint] > limits.upper {
+                    limits.upper
+                } else {
+                    limits.lower
+                };
+                let needed = start[joint] + sign * total_twist;
+                beyond = Some((joint, limit, needed));
             }
         }
-        if !checker.is_free(&q) || !edge_free(checker, &prev, &q, resolution, &mut scratch) {
-            return Err(LineFailure::Collision { fraction: t });
+        let limit_failure = |beyond: Option<(usize, f64, f64)>| {
+            beyond.map(|(joint, limit, needed)| LineFailure::JointLimit {
+                fraction: t,
+                joint,
+                limit,
+                needed,
+            })
+        };
+        let q = match robot.ik_tcp(&pose, &seed) {
+            Ok(q) if largest_jump(&q, &prev).1 <= options.max_jump => q,
+            first => match robot.ik_tcp_local(&pose, &prev) {
+                Ok(q) if largest_jump(&q, &prev).1 <= options.max_jump => q,
+                _ => {
+                    if let Some(failure) = limit_failure(beyond) {
+                        return Err(failure);
+                    }
+                    return Err(match first {
+                        Ok(q) => {
+                            let (joint, jump) = largest_jump(&q, &prev);
+                            LineFailure::Jump {
+                                fraction: t,
+                                joint,
+                                jump,
+                            }
+                        }
+                        Err(error) => LineFailure::Unreachable { fraction: t, error },
+                    });
+                }
+            },
+        };
+        if !checker.is_free(&q) {
+            return Err(LineFailure::Collision {
+                fraction: t,
+                configuration: q,
+            });
+        }
+        if edge_blocked(checker, &prev, &q, resolution, &mut scratch) {
+            return Err(LineFailure::Collision {
+                fraction: t,
+                configuration: scratch,
+            });
         }
         poses.push(pose);
         knots.push(q);
     }
     Ok(thin(checker, &knots, &poses, options, resolution))
+}
+
+/// The joint (index) that changes most from `b` to `a`, and by how much.
+fn largest_jump(a: &[f64], b: &[f64]) -> (usize, f64) {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .enumerate()
+        .max_by(|x, y| x.1.total_cmp(&y.1))
+        .unwrap_or((0, 0.0))
 }
 
 /// Keeps the fewest knots whose straight interpolation stays on the line.

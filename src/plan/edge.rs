@@ -21,6 +21,18 @@ pub fn edge_free(
     resolution: f64,
     scratch: &mut Vec<f64>,
 ) -> bool {
+    !edge_blocked(checker, a, b, resolution, scratch)
+}
+
+/// Like [`edge_free`], but true when blocked, leaving the first blocked
+/// configuration found in `scratch` (so a caller can say what collides).
+pub fn edge_blocked(
+    checker: &mut Checker,
+    a: &[f64],
+    b: &[f64],
+    resolution: f64,
+    scratch: &mut Vec<f64>,
+) -> bool {
     let span = a
         .iter()
         .zip(b)
@@ -28,7 +40,7 @@ pub fn edge_free(
         .fold(0.0, f64::max);
     let n = (span / resolution).ceil() as usize;
     if n <= 1 {
-        return true;
+        return false;
     }
     scratch.clear();
     scratch.extend_from_slice(a);
@@ -43,13 +55,13 @@ pub fn edge_free(
                 *v = a[k] + (b[k] - a[k]) * t;
             }
             if !checker.is_free(scratch) {
-                return false;
+                return true;
             }
             i += step;
         }
         step /= 2;
     }
-    true
+    false
 }
 
 /// `a + (b − a)·t` into `out`.

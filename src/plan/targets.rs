@@ -249,7 +249,7 @@ pub fn plan_targets(
                 &options.cartesian,
                 options.rrt.resolution,
             )
-            .map_err(|f| line_error(f, i, &origin))?,
+            .map_err(|f| line_error(f, i, &origin, robot, &seg_world))?,
         };
         let planning_time = t_plan.elapsed().as_secs_f64();
         if options.validate {
@@ -297,7 +297,13 @@ pub fn plan_targets(
     })
 }
 
-fn line_error(f: LineFailure, waypoint: usize, origin: &str) -> PlanError {
+fn line_error(
+    f: LineFailure,
+    waypoint: usize,
+    origin: &str,
+    robot: &Robot,
+    world: &World,
+) -> PlanError {
     let (fraction, reason) = match f {
         LineFailure::Unreachable { fraction, error } => (fraction, error.to_string()),
         LineFailure::Jump {
@@ -312,7 +318,32 @@ fn line_error(f: LineFailure, waypoint: usize, origin: &str) -> PlanError {
                 jump.to_degrees()
             ),
         ),
-        LineFailure::Collision { fraction } => (fraction, "the arm would collide".to_string()),
+        LineFailure::JointLimit {
+            fraction,
+            joint,
+            limit,
+            needed,
+        } => (
+            fraction,
+            format!(
+                "joint {} would pass its {} limit {:.1}° by {:.1}° (the rotation about the TCP z axis needs it at {:.1}°; the requested direction is kept)",
+                joint + 1,
+                if needed > limit { "upper" } else { "lower" },
+                limit.to_degrees(),
+                (needed - limit).abs().to_degrees(),
+                needed.to_degrees()
+            ),
+        ),
+        LineFailure::Collision {
+            fraction,
+            configuration,
+        } => (
+            fraction,
+            format!(
+                "the arm would collide ({})",
+                contacts_text(robot, world, &configuration)
+            ),
+        ),
     };
     PlanError::Line {
         waypoint,

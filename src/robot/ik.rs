@@ -85,6 +85,20 @@ impl Robot {
         self.ik_numeric(target, &seed, options)
     }
 
+    /// Damped least squares from `seed` only (no analytic solver, no
+    /// restarts): the solution continuous with `seed` when the target is
+    /// close to `seed`'s TCP, as a Cartesian line needs.
+    pub fn ik_tcp_local(&self, target: &Isometry3<f64>, seed: &[f64]) -> Result<Vec<f64>, IkError> {
+        let options = IkOptions {
+            restarts: 0,
+            ..IkOptions::default()
+        };
+        let seed: Vec<f64> = (0..self.dof())
+            .map(|i| self.limits[i].clamp(seed.get(i).copied().unwrap_or(0.0)))
+            .collect();
+        self.ik_numeric(target, &seed, &options)
+    }
+
     /// Analytic Panda IK: q7 swept outward from the seed's q7.
     fn ik_panda(
         &self,
