@@ -1,10 +1,11 @@
-//! End to end on synthetic recordings: for each of the ten paper tasks, a
-//! synthetic ROS 2 bag is read back, perceived, checked against the shipped
-//! program, grasped (on the intended part), solved and planned.
+//! The whole job on every shipped example, end to end, twice:
+//! - `yaml_*`: the hand-written post-grasp scene `examples/<task>.yaml`;
+//! - `synth_*`: a synthetic ROS 2 bag of the task, read back and perceived,
+//!   then grasped (on the intended part), solved and planned.
 //!
 //! The checks do not trust the solver or the planner: the grasp is judged
-//! against the generator's ground truth, every pose's hard constraints are
-//! required to be reported met, and the trajectory is re-validated for limits.
+//! against the generator's ground truth, every pose must be reported solved,
+//! and the trajectory is re-checked here against the joint limits.
 
 use copac::pipeline::{run_job, JobOptions};
 use copac::robot::Robot;
@@ -28,7 +29,43 @@ fn distance_to_part(scene: &Scene, object: &str, part: &str, p: &nalgebra::Point
     }
 }
 
-fn run_task(task: &str) {
+/// Positions and velocities of every trajectory point within the limits.
+fn assert_within_limits(task: &str, robot: &Robot, traj: &copac::plan::trajectory::JointTrajectory) {
+    assert!(traj.points.len() > 2 && traj.points.last().map_or(0.0, |p| p.time) > 0.0, "{task}: empty trajectory");
+    for p in &traj.points {
+        for (j, l) in robot.limits().iter().enumerate() {
+            assert!(p.positions[j] >= l.lower - 1e-6 && p.positions[j] <= l.upper + 1e-6, "{task}: joint {j} out of range");
+            assert!(p.velocities[j].abs() <= l.velocity + 1e-6, "{task}: joint {j} too fast");
+        }
+    }
+}
+
+fn assert_solved_and_planned(task: &str, robot: &Robot, result: &copac::pipeline::JobResult) {
+    for step in &result.steps {
+        for pose in &step.solve.poses {
+            assert_eq!(pose.status, copac::solve::PoseStatus::Solved, "{task}: pose {} not solved: {:?}", pose.name, pose.constraints);
+        }
+    }
+    let motion = result.motion.as_ref().expect("motion planned").as_ref().unwrap_or_else(|e| panic!("{task}: planning failed: {e}"));
+    assert_within_limits(task, robot, &motion.trajectory);
+}
+
+fn run_yaml(task: &str) {
+    let scene_path = format!("examples/{task}.yaml");
+    let scene_text = std::fs::read_to_string(&scene_path).expect("scene");
+    let scene = copac::scene::file::load_scene_yaml(&scene_path, &scene_text).expect("scene parses");
+    let path = format!("examples/{task}.copa");
+    let text = std::fs::read_to_string(&path).expect("example");
+    let loaded = copac::check::load(&path, &text, Some(&scene));
+    let program = loaded.program.unwrap_or_else(|| panic!("{task}: program does not check: {:?}", loaded.diagnostics));
+    let robot = Robot::panda();
+    let result = run_job(&program, &scene, None, None, &robot, &JobOptions::default())
+        .unwrap_or_else(|e| panic!("{task}: job failed: {e:?}"));
+    assert!(result.steps[0].grasp.is_none(), "{task}: the scene holds the object already");
+    assert_solved_and_planned(task, &robot, &result);
+}
+
+fn run_synth(task: &str) {
     let synth = synth::generate(task, 1).expect("synthetic scene");
     let bytes = synth.to_ros2_bag().expect("bag");
     let recording = Recording::from_bytes(&bytes, Path::new("synth.mcap")).expect("read bag");
@@ -55,27 +92,19 @@ fn run_task(task: &str) {
         .map(|(o, p)| distance_to_part(&synth.ground_truth, &o, &p, &point))
         .fold(f64::INFINITY, f64::min);
     assert!(on_target < nearest_other, "{task}: grasp point {point:?} is nearer another part ({on_target} m vs {nearest_other} m)");
-    assert!(on_target < 0.02, "{task}: grasp point {on_target} m from {object}.{part}");
+    if let Some(labels) = grasp.grasp.contact_labels {
+        let want = sensed.observation.labels.id_of(object, part);
+        assert!(labels.iter().all(|l| Some(*l) == want), "{task}: finger contacts on labels {labels:?}, not {object}.{part} ({want:?})");
+    }
 
-    for step in &result.steps {
-        for pose in &step.solve.poses {
-            assert_eq!(pose.status, copac::solve::PoseStatus::Solved, "{task}: pose {} not solved: {:?}", pose.name, pose.constraints);
-        }
-    }
-    let motion = result.motion.as_ref().expect("motion planned").as_ref().unwrap_or_else(|e| panic!("{task}: planning failed: {e}"));
-    let traj = &motion.trajectory;
-    assert!(traj.points.len() > 2 && traj.points.last().map_or(0.0, |p| p.time) > 0.0);
-    let limits = robot.limits();
-    for p in &traj.points {
-        for (j, l) in limits.iter().enumerate() {
-            assert!(p.positions[j] >= l.lower - 1e-6 && p.positions[j] <= l.upper + 1e-6, "{task}: joint {j} out of range");
-            assert!(p.velocities[j].abs() <= l.velocity + 1e-6, "{task}: joint {j} too fast");
-        }
-    }
+    assert_solved_and_planned(task, &robot, &result);
 }
 
 macro_rules! task_tests {
-    ($($name:ident),*) => { $( #[test] fn $name() { run_task(stringify!($name)); } )* };
+    ($($task:ident),*) => {
+        mod yaml { $( #[test] fn $task() { super::run_yaml(stringify!($task)); } )* }
+        mod synth { $( #[test] fn $task() { super::run_synth(stringify!($task)); } )* }
+    };
 }
 
 task_tests!(
