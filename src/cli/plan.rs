@@ -132,13 +132,15 @@ pub fn run_plan(args: PlanArgs) -> CliResult {
             .collect();
         let status = match p.status {
             solve::PoseStatus::Infeasible => "infeasible",
+            solve::PoseStatus::Unreachable => "unreachable",
             _ => "unmet",
         };
-        message.push_str(&format!(
-            "error: pose `{}` is {status}: {}\n",
-            p.name,
+        let detail = if p.status == solve::PoseStatus::Unreachable {
+            p.rejections.join("; ")
+        } else {
             unmet.join(", ")
-        ));
+        };
+        message.push_str(&format!("error: pose `{}` is {status}: {detail}\n", p.name));
     }
     Err(CliError::new(Failure::Unmet, message))
 }

@@ -11,10 +11,12 @@
 //! the [`targets::TargetSequence`] for the planner.
 //!
 //! Status per pose: `solved` (every constraint met), `unmet` (some are not,
-//! listed with their residuals) or `infeasible` (the hard constraints
-//! contradict each other; a minimal contradictory set is named in
-//! diagnostics on their spans). `solved` is never reported while a hard
-//! constraint is unmet.
+//! listed with their residuals), `unreachable` (solutions met the hard
+//! constraints but the caller's acceptance test, [`solve_program_with`],
+//! rejected every one; the reasons are kept) or `infeasible` (the hard
+//! constraints contradict each other; a minimal contradictory set is named
+//! in diagnostics on their spans). `solved` is never reported while a hard
+//! constraint is unmet or a pose was rejected.
 
 pub mod actions;
 pub mod lm;
@@ -50,6 +52,9 @@ pub enum PoseStatus {
     Solved,
     /// Some constraint is not met (see the reports).
     Unmet,
+    /// Solutions met the hard constraints, but the acceptance test of
+    /// [`solve_program_with`] rejected all of them (see `rejections`).
+    Unreachable,
     /// The hard constraints contradict each other.
     Infeasible,
 }
@@ -70,8 +75,12 @@ pub struct PoseResult {
     pub conflict: Vec<usize>,
     /// LM iterations over all starts tried.
     pub iterations: usize,
-    /// Index of the start that won (0 = the current pose).
+    /// Index of the start that won (0 = the current pose; see
+    /// [`pose::starts`] and [`pose::extra_starts`]).
     pub start: usize,
+    /// `start i: reason` for each start whose solution met the hard
+    /// constraints but was rejected by the acceptance test, in start order.
+    pub rejections: Vec<String>,
     /// Wall time of lowering and solving this pose, microseconds.
     pub time_us: f64,
 }
@@ -124,7 +133,28 @@ pub fn solve_program(
     scene: &Scene,
     options: &SolveOptions,
 ) -> Result<SolveOutcome, SolveError> {
-    run(program, scene, options, &mut |_| {})
+    solve_program_with(program, scene, options, &|_| Ok(()))
+}
+
+/// [`solve_program`] with an acceptance test, e.g. "the arm can reach these
+/// TCPs without collision".
+///
+/// For each pose block, every start's solution that meets the hard
+/// constraints is turned into that block's waypoints (the pose, then its
+/// actions, exactly as they would be emitted) and passed to `accept`;
+/// `Err(reason)` rejects it and the next start is tried. The first accepted
+/// solution that meets every constraint wins (with `exhaustive_starts`, the
+/// accepted one of lowest cost). If every such solution is rejected, the
+/// pose is [`PoseStatus::Unreachable`] with the reasons in
+/// [`PoseResult::rejections`], and the best rejected solution is reported
+/// (and later blocks start from it, as they do after an `unmet` pose).
+pub fn solve_program_with(
+    program: &hir::Program,
+    scene: &Scene,
+    options: &SolveOptions,
+    accept: &dyn Fn(&[Waypoint]) -> Result<(), String>,
+) -> Result<SolveOutcome, SolveError> {
+    run(program, scene, options, accept, &mut |_| {})
 }
 
 /// The loss graph of every pose block as stable text (`copac ir`). Later
@@ -135,17 +165,18 @@ pub fn dump_ir(
     options: &SolveOptions,
 ) -> Result<String, SolveError> {
     let mut text = String::new();
-    run(program, scene, options, &mut |loss| {
+    run(program, scene, options, &|_| Ok(()), &mut |loss| {
         text.push_str(&ir::dump(loss))
     })?;
     Ok(text)
 }
 
-/// [`solve_program`], showing each pose block's loss graph to `inspect`.
+/// [`solve_program_with`], showing each pose block's loss graph to `inspect`.
 fn run(
     program: &hir::Program,
     scene: &Scene,
     options: &SolveOptions,
+    accept: &dyn Fn(&[Waypoint]) -> Result<(), String>,
     inspect: &mut dyn FnMut(&ir::LossGraph),
 ) -> Result<SolveOutcome, SolveError> {
     let Some(held) = scene.held.as_ref() else {
@@ -200,7 +231,29 @@ fn run(
             let loss = ir::lower(program, scene, si, pi, &state)
                 .map_err(|d| SolveError::Program(vec![d]))?;
             inspect(&loss);
-            let solved = pose::solve_pose(&loss, &options.limits, options.exhaustive_starts);
+            let mut candidate = Vec::new();
+            let mut accept_motion = |s: &lm::Solution| {
+                let (mut st, mut g) = (state.clone(), gripper);
+                candidate.clear();
+                let motion = s.motion.to_world();
+                match emit_block(
+                    block,
+                    &motion,
+                    &mut st,
+                    &mut g,
+                    &held.object,
+                    &mut candidate,
+                ) {
+                    Ok(()) => accept(&candidate),
+                    Err(ai) => Err(format!("action {} has a non-finite or zero motion", ai + 1)),
+                }
+            };
+            let solved = pose::solve_pose_with(
+                &loss,
+                &options.limits,
+                options.exhaustive_starts,
+                &mut accept_motion,
+            );
             let motion = solved.solution.motion.to_world();
             let time_us = clock.elapsed().as_secs_f64() * 1e6;
             let conflict: Vec<usize> = solved
@@ -211,6 +264,8 @@ fn run(
                 .collect();
             let status = if solved.conflict.is_some() {
                 PoseStatus::Infeasible
+            } else if solved.unreachable {
+                PoseStatus::Unreachable
             } else if solved.constraints.iter().all(|r| r.met) {
                 PoseStatus::Solved
             } else {
@@ -224,60 +279,43 @@ fn run(
                     block.span.clone(),
                 ));
             }
-            state.tcp = motion * state.tcp;
-            if state.holding {
-                state.object_motion = motion * state.object_motion;
-            }
-            let holding = state.holding.then(|| held.object.clone());
-            waypoints.push(Waypoint {
-                origin: Origin::Pose {
-                    name: block.name.clone(),
-                },
-                tcp: state.tcp,
-                motion: Motion::Free,
-                gripper,
-                holding: holding.clone(),
-            });
+            let pose_gripper = gripper;
+            let first = waypoints.len();
+            emit_block(
+                block,
+                &motion,
+                &mut state,
+                &mut gripper,
+                &held.object,
+                &mut waypoints,
+            )
+            .map_err(|ai| {
+                error(
+                    "copac::bad-action",
+                    format!(
+                        "action {} of pose `{}` has a non-finite or zero motion",
+                        ai + 1,
+                        block.name
+                    ),
+                    block.span.clone(),
+                    "in this pose's actions",
+                )
+            })?;
+            let tcp = waypoints.get(first).map_or(state.tcp, |w| w.tcp);
             poses.push(PoseResult {
                 name: block.name.clone(),
                 step: si,
                 status,
-                tcp: state.tcp,
+                tcp,
                 motion,
-                gripper,
+                gripper: pose_gripper,
                 constraints: solved.constraints,
                 conflict,
                 iterations: solved.iterations,
                 start: solved.start,
+                rejections: solved.rejections,
                 time_us,
             });
-            for (ai, action) in block.then.iter().enumerate() {
-                let effect = actions::effect(action, &state.tcp).ok_or_else(|| {
-                    error(
-                        "copac::bad-action",
-                        format!(
-                            "action {} of pose `{}` has a non-finite or zero motion",
-                            ai + 1,
-                            block.name
-                        ),
-                        block.span.clone(),
-                        "in this pose's actions",
-                    )
-                })?;
-                let holding = state.holding.then(|| held.object.clone());
-                actions::apply(action, &effect, &mut state, &mut gripper);
-                waypoints.push(Waypoint {
-                    origin: Origin::Action {
-                        pose: block.name.clone(),
-                        index: ai,
-                        text: effect.text,
-                    },
-                    tcp: state.tcp,
-                    motion: effect.kind,
-                    gripper,
-                    holding,
-                });
-            }
         }
     }
     Ok(SolveOutcome {
@@ -286,6 +324,49 @@ fn run(
         targets: TargetSequence { waypoints },
         diagnostics,
     })
+}
+
+/// Applies the solved `motion` and then the block's actions to `state` and
+/// `gripper`, appending the pose's waypoint and one per action to `out`.
+/// `Err(i)` if action `i` has a non-finite or zero motion.
+fn emit_block(
+    block: &hir::Pose,
+    motion: &Isometry3<f64>,
+    state: &mut StartState,
+    gripper: &mut GripperState,
+    held: &str,
+    out: &mut Vec<Waypoint>,
+) -> Result<(), usize> {
+    state.tcp = motion * state.tcp;
+    if state.holding {
+        state.object_motion = motion * state.object_motion;
+    }
+    out.push(Waypoint {
+        origin: Origin::Pose {
+            name: block.name.clone(),
+        },
+        tcp: state.tcp,
+        motion: Motion::Free,
+        gripper: *gripper,
+        holding: state.holding.then(|| held.to_string()),
+    });
+    for (ai, action) in block.then.iter().enumerate() {
+        let effect = actions::effect(action, &state.tcp).ok_or(ai)?;
+        let holding = state.holding.then(|| held.to_string());
+        actions::apply(action, &effect, state, gripper);
+        out.push(Waypoint {
+            origin: Origin::Action {
+                pose: block.name.clone(),
+                index: ai,
+                text: effect.text,
+            },
+            tcp: state.tcp,
+            motion: effect.kind,
+            gripper: *gripper,
+            holding,
+        });
+    }
+    Ok(())
 }
 
 /// `copac::infeasible` on the first constraint of the conflict, with the

@@ -17,6 +17,7 @@ fn status_name(s: PoseStatus) -> &'static str {
     match s {
         PoseStatus::Solved => "solved",
         PoseStatus::Unmet => "unmet",
+        PoseStatus::Unreachable => "unreachable",
         PoseStatus::Infeasible => "infeasible",
     }
 }
@@ -28,17 +29,29 @@ fn gripper_name(g: GripperState) -> &'static str {
     }
 }
 
+/// How bad a status is: solved < unmet < unreachable < infeasible.
+fn severity(s: PoseStatus) -> u8 {
+    match s {
+        PoseStatus::Solved => 0,
+        PoseStatus::Unmet => 1,
+        PoseStatus::Unreachable => 2,
+        PoseStatus::Infeasible => 3,
+    }
+}
+
 /// The worst status over all poses (`solved` for a program without poses).
 pub fn overall_status(outcome: &SolveOutcome) -> PoseStatus {
-    let mut worst = PoseStatus::Solved;
-    for p in &outcome.poses {
-        match (p.status, worst) {
-            (PoseStatus::Infeasible, _) => worst = PoseStatus::Infeasible,
-            (PoseStatus::Unmet, PoseStatus::Solved) => worst = PoseStatus::Unmet,
-            _ => {}
-        }
-    }
-    worst
+    outcome
+        .poses
+        .iter()
+        .map(|p| p.status)
+        .fold(PoseStatus::Solved, |worst, s| {
+            if severity(s) > severity(worst) {
+                s
+            } else {
+                worst
+            }
+        })
 }
 
 /// Position (m), quaternion (x, y, z, w) and roll/pitch/yaw (degrees).
@@ -95,6 +108,7 @@ fn pose_result_json(p: &PoseResult) -> Value {
         "conflict": p.conflict.iter().map(label).collect::<Vec<_>>(),
         "iterations": p.iterations,
         "start": p.start,
+        "rejections": p.rejections,
         "time_us": p.time_us,
     })
 }
@@ -167,6 +181,9 @@ pub fn to_text(outcome: &SolveOutcome) -> String {
             p.start,
             p.time_us
         );
+        for r in &p.rejections {
+            let _ = writeln!(out, "  rejected {r}");
+        }
         for c in &p.constraints {
             let unit = match c.unit {
                 super::ReportUnit::Mm => "mm",

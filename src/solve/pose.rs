@@ -1,5 +1,6 @@
-//! Solving one pose block: deterministic starts, selection, the report, and
-//! the search for a minimal set of contradictory hard constraints.
+//! Solving one pose block: deterministic starts, selection (with a caller's
+//! acceptance test, e.g. arm reachability), the report, and the search for a
+//! minimal set of contradictory hard constraints.
 
 use super::lm::{Limits, Role, Solution, Solver, Term};
 use super::motion::PivotMotion;
@@ -32,6 +33,29 @@ pub fn starts(loss: &LossGraph) -> Vec<PivotMotion> {
             PivotMotion::from_world(loss.pivot, &(tcp * local * tcp.inverse()))
         })
         .collect()
+}
+
+/// The extra starts tried only when every solution of the [`starts`] that
+/// meets the hard constraints was rejected: each of them preceded by a turn
+/// of 90°, 180° and 270° about the world z axis through the pivot (the held
+/// object's centroid), in that order. Turning about the vertical keeps
+/// "points down"/"upright" constraints but swings the gripper away from
+/// facing the robot, the usual reason a pose is unreachable.
+pub fn extra_starts(loss: &LossGraph, base: &[PivotMotion]) -> Vec<PivotMotion> {
+    let pivot = Vector3::from(loss.pivot);
+    let mut out = Vec::with_capacity(3 * base.len());
+    for angle in [FRAC_PI_2, PI, 3.0 * FRAC_PI_2] {
+        let turn = Translation3::from(pivot)
+            * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), angle)
+            * Translation3::from(-pivot);
+        for start in base {
+            out.push(PivotMotion::from_world(
+                loss.pivot,
+                &(turn * start.to_world()),
+            ));
+        }
+    }
+    out
 }
 
 /// The terms of the constraints in `active` (indices into
@@ -71,6 +95,12 @@ pub struct PoseSolve {
     /// Indices into `loss.constraints` of a minimal contradictory hard set,
     /// when the hard constraints cannot all be met.
     pub conflict: Option<Vec<usize>>,
+    /// `start i: reason` for every start whose solution met the hard
+    /// constraints but was rejected by the acceptance test, in order.
+    pub rejections: Vec<String>,
+    /// True when solutions met the hard constraints but every one was
+    /// rejected; `solution` is then the best rejected one.
+    pub unreachable: bool,
 }
 
 /// Ranks solutions: hard constraints within tolerance first, then the
@@ -161,13 +191,118 @@ fn minimal_conflict(loss: &LossGraph, limits: &Limits) -> Option<Vec<usize>> {
     Some(set)
 }
 
-/// Solves one pose block.
+/// Solves one pose block, accepting every solution.
 pub fn solve_pose(loss: &LossGraph, limits: &Limits, exhaustive: bool) -> PoseSolve {
+    solve_pose_with(loss, limits, exhaustive, &mut |_| Ok(()))
+}
+
+/// The best solution seen so far in one class, with its start index.
+type Best = Option<(Solution, usize)>;
+
+fn keep_better(slot: &mut Best, solution: Solution, start: usize) {
+    if slot.as_ref().is_none_or(|(b, _)| better(&solution, b)) {
+        *slot = Some((solution, start));
+    }
+}
+
+/// The solutions of the starts tried so far, by class.
+struct Search<'a> {
+    loss: &'a LossGraph,
+    hard: Vec<usize>,
+    /// Meet the hard constraints and were accepted.
+    accepted: Best,
+    /// Meet the hard constraints but were rejected.
+    rejected: Best,
+    /// Do not meet the hard constraints (never shown to `accept`).
+    other: Best,
+    rejections: Vec<String>,
+    iterations: usize,
+    values: Vec<Value<f64>>,
+}
+
+impl Search<'_> {
+    /// Runs `starts` (numbered from `first`); true once an accepted solution
+    /// meets every constraint and `exhaustive` is off.
+    fn run(
+        &mut self,
+        solver: &mut Solver,
+        starts: Vec<PivotMotion>,
+        first: usize,
+        limits: &Limits,
+        exhaustive: bool,
+        accept: &mut dyn FnMut(&Solution) -> Result<(), String>,
+    ) -> bool {
+        for (offset, start) in starts.into_iter().enumerate() {
+            let i = first + offset;
+            let s = solver.solve(start, limits);
+            self.iterations += s.iterations;
+            if !met_at(self.loss, &s.motion, Some(&self.hard), &mut self.values) {
+                keep_better(&mut self.other, s, i);
+                continue;
+            }
+            match accept(&s) {
+                Ok(()) => {
+                    let done = !exhaustive && met_at(self.loss, &s.motion, None, &mut self.values);
+                    keep_better(&mut self.accepted, s, i);
+                    if done {
+                        return true;
+                    }
+                }
+                Err(reason) => {
+                    self.rejections.push(format!("start {i}: {reason}"));
+                    keep_better(&mut self.rejected, s, i);
+                }
+            }
+        }
+        false
+    }
+}
+
+/// Solves one pose block. `accept` is asked about every start's solution
+/// that meets the hard constraints, in start order; rejected ones are kept
+/// apart. The result is the best accepted solution (the first that meets
+/// every constraint, unless `exhaustive`); when every hard-feasible
+/// solution of the [`starts`] was rejected, the [`extra_starts`] are tried
+/// too, and if all are rejected the best rejected one is returned with
+/// `unreachable` set. Without any hard-feasible solution, the best
+/// infeasible one is returned (and the conflict searched), as without
+/// `accept`.
+pub fn solve_pose_with(
+    loss: &LossGraph,
+    limits: &Limits,
+    exhaustive: bool,
+    accept: &mut dyn FnMut(&Solution) -> Result<(), String>,
+) -> PoseSolve {
     let all: Vec<usize> = (0..loss.constraints.len()).collect();
-    let mut values = Vec::new();
-    let mut met = |s: &Solution| met_at(loss, &s.motion, None, &mut values);
-    let (solution, start, iterations) =
-        multi_start(loss, terms(loss, &all, false), limits, exhaustive, &mut met);
+    let hard: Vec<usize> = all
+        .iter()
+        .copied()
+        .filter(|&i| loss.constraints[i].strength == Strength::Hard)
+        .collect();
+    let mut solver = Solver::new(loss, terms(loss, &all, false));
+    let mut search = Search {
+        loss,
+        hard,
+        accepted: None,
+        rejected: None,
+        other: None,
+        rejections: Vec::new(),
+        iterations: 0,
+        values: Vec::new(),
+    };
+    let base = starts(loss);
+    let extra = extra_starts(loss, &base);
+    let first_extra = base.len();
+    let done = search.run(&mut solver, base, 0, limits, exhaustive, accept);
+    if !done && search.accepted.is_none() && search.rejected.is_some() {
+        search.run(&mut solver, extra, first_extra, limits, exhaustive, accept);
+    }
+    let unreachable = search.accepted.is_none() && search.rejected.is_some();
+    let best = search.accepted.or(search.rejected).or(search.other);
+    let (solution, start) = best.unwrap_or_else(|| {
+        let identity = PivotMotion::identity(loss.pivot);
+        (solver.solve(identity, limits), 0)
+    });
     let constraints = reports_at(loss, &solution.motion);
     let hard_unmet = constraints.iter().any(|r| r.hard && !r.met);
     let conflict = if hard_unmet {
@@ -178,8 +313,10 @@ pub fn solve_pose(loss: &LossGraph, limits: &Limits, exhaustive: bool) -> PoseSo
     PoseSolve {
         solution,
         start,
-        iterations,
+        iterations: search.iterations,
         constraints,
         conflict,
+        rejections: search.rejections,
+        unreachable,
     }
 }
