@@ -286,8 +286,17 @@ fn unmet_error(name: &str, text: &str, outcome: &solve::SolveOutcome) -> CliErro
                 format!("`{}` off by {:.3} {unit}", c.label, c.residual)
             })
             .collect();
-        let status = serde_json::to_value(p.status).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default();
-        let _ = writeln!(message, "error: pose `{}` is {status}: {}", p.name, unmet.join(", "));
+        let status = match p.status {
+            solve::PoseStatus::Infeasible => "infeasible",
+            solve::PoseStatus::Unreachable => "unreachable",
+            _ => "unmet",
+        };
+        let detail = if p.status == solve::PoseStatus::Unreachable {
+            p.rejections.join("; ")
+        } else {
+            unmet.join(", ")
+        };
+        message.push_str(&format!("error: pose `{}` is {status}: {detail}\n", p.name));
     }
     CliError::new(Failure::Unmet, message)
 }
