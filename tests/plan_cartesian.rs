@@ -172,6 +172,7 @@ fn turn_past_the_joint_7_limit_is_reported_in_degrees() {
     );
     assert!(text.contains(&expected), "{text}\nwanted: {expected}");
     assert!(text.contains("rotate more"), "{text}");
+    insta::assert_snapshot!("joint_7_limit", text);
 }
 
 #[test]
@@ -242,6 +243,7 @@ fn blocked_insertion_names_what_collides() {
         "{text}"
     );
     assert!(text.contains("panda_"), "{text}");
+    insta::assert_snapshot!("blocked_insertion", text);
 }
 
 #[test]

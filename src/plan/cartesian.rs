@@ -243,3 +243,28 @@ fn thin(
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    #[test]
+    fn twist_is_the_turn_about_the_first_frames_z() {
+        let a = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 2.0);
+        for angle in [0.7, -0.7, 3.0, -3.0] {
+            let b = a * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), angle);
+            assert!((twist_about_z(&a, &b) - angle).abs() < 1e-12, "{angle}");
+        }
+        // A tilt of the z axis alone has no twist.
+        let tilt = a * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 0.4);
+        assert!(twist_about_z(&a, &tilt).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_panda_flange_joint_turns_the_tcp_about_its_z() {
+        let q = [0.1, -0.5, 0.2, -2.0, 0.3, 1.5, 0.4];
+        assert_eq!(flange_sign(&Robot::panda(), &q), Some(1.0));
+        assert_eq!(flange_sign(&Robot::panda_mbm(), &q), Some(1.0));
+    }
+}
