@@ -88,46 +88,16 @@ fn assert_reaches(robot: &Robot, out: &PlanOutput, tcp: &Isometry3<f64>) {
     );
 }
 
-#[test]
-fn turn_about_the_tcp_axis_moves_joint_7_only() {
-    let robot = Robot::panda();
-    let from = down([0.5, 0.0, 0.3]);
-    let start = start_at(&robot, &from);
-    for angle in [FRAC_PI_2, -FRAC_PI_2] {
-        let to = turned(&from, angle);
-        let out = plan(&robot, &table(), &start, vec![linear("rotate", to, None)])
-            .unwrap_or_else(|e| panic!("{angle} rad: {e}"));
-        let (arm, q7) = joint_changes(&out, &start);
-        assert!(
-            arm.to_degrees() < 0.5,
-            "joints 1–6 moved {}°",
-            arm.to_degrees()
-        );
-        assert!(
-            (q7 - angle).abs().to_degrees() < 0.5,
-            "q7 moved {}°",
-            q7.to_degrees()
-        );
-        assert_reaches(&robot, &out, &to);
-    }
-}
-
-#[test]
-fn turn_of_a_horizontal_approach_moves_joint_7_only() {
-    let robot = Robot::panda();
-    // TCP z along +x (the tool points away from the base). Joint 6's upper
-    // limit (3.75 rad) keeps such a pose well above z = 0.3 m, so the start
-    // is built by FK: q6 = π/2 + q2 − q4 levels the tool.
-    let start = vec![0.0, 0.3, 0.0, -1.6, 0.0, FRAC_PI_2 + 1.9, 0.0];
-    let from = robot.fk_tcp(&start);
-    let approach = from.rotation.transform_vector(&Vector3::z());
-    assert!(approach.x > 0.999, "approach {approach:?}");
-    let room = robot.limits()[6].upper - start[6];
-    let angle = (room - 0.1).min(FRAC_PI_2);
-    assert!(angle > 0.3, "start q7 {} leaves too little room", start[6]);
-    let to = turned(&from, angle);
-    let out = plan(&robot, &table(), &start, vec![linear("rotate", to, None)]).expect("turn");
-    let (arm, q7) = joint_changes(&out, &start);
+/// The plan `out` from `start` reaches `to` moving joint 7 by `angle` and
+/// joints 1–6 by less than 0.5°.
+fn assert_flange_turn(
+    robot: &Robot,
+    out: &PlanOutput,
+    start: &[f64],
+    to: &Isometry3<f64>,
+    angle: f64,
+) {
+    let (arm, q7) = joint_changes(out, start);
     assert!(
         arm.to_degrees() < 0.5,
         "joints 1–6 moved {}°",
@@ -138,7 +108,37 @@ fn turn_of_a_horizontal_approach_moves_joint_7_only() {
         "q7 moved {}°",
         q7.to_degrees()
     );
-    assert_reaches(&robot, &out, &to);
+    assert_reaches(robot, out, to);
+}
+
+#[test]
+fn turn_about_the_tcp_axis_moves_joint_7_only() {
+    let robot = Robot::panda();
+    let from = down([0.5, 0.0, 0.3]);
+    let start = start_at(&robot, &from);
+    for angle in [FRAC_PI_2, -FRAC_PI_2] {
+        let to = turned(&from, angle);
+        let out = plan(&robot, &table(), &start, vec![linear("rotate", to, None)])
+            .unwrap_or_else(|e| panic!("{angle} rad: {e}"));
+        assert_flange_turn(&robot, &out, &start, &to, angle);
+    }
+}
+
+#[test]
+fn turn_of_a_horizontal_approach_moves_joint_7_only() {
+    let robot = Robot::panda();
+    // TCP z along +x (the tool points away from the base). The IK finds no
+    // such pose at z = 0.3 m (x = 0.5–0.7 m, 8 rolls; tried while writing
+    // this test), so the start is built by FK: q6 = π/2 + q2 − q4 levels
+    // the tool, TCP at about (0.77, 0, 0.66) m.
+    let start = vec![0.0, 0.3, 0.0, -1.6, 0.0, FRAC_PI_2 + 1.9, 0.0];
+    let from = robot.fk_tcp(&start);
+    let approach = from.rotation.transform_vector(&Vector3::z());
+    assert!(approach.x > 0.999, "approach {approach:?}");
+    let angle = FRAC_PI_2;
+    let to = turned(&from, angle);
+    let out = plan(&robot, &table(), &start, vec![linear("rotate", to, None)]).expect("turn");
+    assert_flange_turn(&robot, &out, &start, &to, angle);
 }
 
 #[test]

@@ -59,7 +59,6 @@ impl Robot {
         seed: &[f64],
         options: &IkOptions,
     ) -> Result<Vec<f64>, IkError> {
-        let n = self.dof();
         let finite = target
             .translation
             .vector
@@ -74,9 +73,7 @@ impl Robot {
                 closest: seed.to_vec(),
             });
         }
-        let seed: Vec<f64> = (0..n)
-            .map(|i| self.limits[i].clamp(seed.get(i).copied().unwrap_or(0.0)))
-            .collect();
+        let seed = self.clamped_seed(seed);
         if self.analytic_panda {
             if let Some(q) = self.ik_panda(target, &seed, options) {
                 return Ok(q);
@@ -93,10 +90,14 @@ impl Robot {
             restarts: 0,
             ..IkOptions::default()
         };
-        let seed: Vec<f64> = (0..self.dof())
+        self.ik_numeric(target, &self.clamped_seed(seed), &options)
+    }
+
+    /// `seed` with [`Robot::dof`] entries (missing ones 0), within the limits.
+    fn clamped_seed(&self, seed: &[f64]) -> Vec<f64> {
+        (0..self.dof())
             .map(|i| self.limits[i].clamp(seed.get(i).copied().unwrap_or(0.0)))
-            .collect();
-        self.ik_numeric(target, &seed, &options)
+            .collect()
     }
 
     /// Analytic Panda IK: q7 swept outward from the seed's q7.
