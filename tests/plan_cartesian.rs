@@ -71,8 +71,8 @@ fn plan(
 fn joint_changes(out: &PlanOutput, start: &[f64]) -> (f64, f64) {
     let mut arm = 0.0f64;
     for p in &out.trajectory.points {
-        for k in 0..6 {
-            arm = arm.max((p.positions[k] - start[k]).abs());
+        for (now, then) in p.positions.iter().zip(start).take(6) {
+            arm = arm.max((now - then).abs());
         }
     }
     let last = &out.trajectory.points.last().expect("points").positions;
