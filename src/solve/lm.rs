@@ -99,6 +99,9 @@ pub struct Solver<'a> {
     /// Active hard rows at the last linearisation: row, value and gradient
     /// (tolerance units), for the second-order correction.
     hard_rows: Vec<(usize, f64, Vector6<f64>)>,
+    /// Where the regulariser measures motion from: `None` is the identity
+    /// (the pose block's start); see [`Solver::solve_anchored`].
+    anchor: Option<PivotMotion>,
 }
 
 impl<'a> Solver<'a> {
@@ -112,6 +115,7 @@ impl<'a> Solver<'a> {
             duals: Vec::with_capacity(loss.graph.len()),
             values: Vec::with_capacity(loss.graph.len()),
             hard_rows: Vec::new(),
+            anchor: None,
         }
     }
 
@@ -137,7 +141,22 @@ impl<'a> Solver<'a> {
         }
     }
 
-    fn regulariser(motion: &PivotMotion) -> Vector6<f64> {
+    /// The motion the regulariser penalises: `motion` itself, or its
+    /// difference from the anchor (`R·R_a⁻¹`, `t − t_a`), whose derivative
+    /// under a left twist has the same form.
+    fn relative(&self, motion: &PivotMotion) -> PivotMotion {
+        match &self.anchor {
+            None => *motion,
+            Some(a) => PivotMotion {
+                pivot: motion.pivot,
+                rotation: motion.rotation * a.rotation.inverse(),
+                translation: motion.translation - a.translation,
+            },
+        }
+    }
+
+    fn regulariser(&self, motion: &PivotMotion) -> Vector6<f64> {
+        let motion = self.relative(motion);
         let theta = motion.rotation_vector() / crate::ir::lower::ANGLE_TOLERANCE;
         let t = motion.translation / crate::ir::lower::LENGTH_TOLERANCE;
         MOTION_WEIGHT * Vector6::new(theta.x, theta.y, theta.z, t.x, t.y, t.z)
@@ -146,7 +165,7 @@ impl<'a> Solver<'a> {
     /// The inner objective at `motion`.
     pub fn cost(&mut self, motion: &PivotMotion) -> f64 {
         self.loss.graph.eval(&motion.leaf_pose(), &mut self.values);
-        let mut cost = 0.5 * Self::regulariser(motion).norm_squared();
+        let mut cost = 0.5 * self.regulariser(motion).norm_squared();
         for i in 0..self.terms.len() {
             let term = self.terms[i];
             let s =
@@ -164,10 +183,10 @@ impl<'a> Solver<'a> {
         self.loss.graph.eval(&motion.leaf_pose(), &mut self.duals);
         let mut jtj = Matrix6::zeros();
         let mut jtz = Vector6::zeros();
-        let reg = Self::regulariser(motion);
+        let reg = self.regulariser(motion);
         let mut cost = 0.5 * reg.norm_squared();
         // Regulariser Jacobian: ∂θ/∂ω = J_l⁻¹(θ), ∂t/∂v = I.
-        let jl = inverse_left_jacobian(&motion.rotation_vector());
+        let jl = inverse_left_jacobian(&self.relative(motion).rotation_vector());
         let mut jreg = Matrix6::zeros();
         let rot_scale = MOTION_WEIGHT / crate::ir::lower::ANGLE_TOLERANCE;
         let len_scale = MOTION_WEIGHT / crate::ir::lower::LENGTH_TOLERANCE;
@@ -323,8 +342,31 @@ impl<'a> Solver<'a> {
         worst
     }
 
-    /// Solves from `start`.
+    /// Solves from `start`, with the smallest-motion regulariser measured
+    /// from the pose block's start (the identity motion).
     pub fn solve(&mut self, start: PivotMotion, limits: &Limits) -> Solution {
+        self.anchor = None;
+        self.solve_from(start, limits)
+    }
+
+    /// Solves from `start`, with the regulariser measuring the motion from
+    /// `anchor` instead: "the smallest change of the anchored pose". Used
+    /// for starts that deliberately turn the gripper, which the plain
+    /// regulariser would turn back where the constraints leave it free.
+    /// The reported `cost` is then measured from `anchor` too.
+    pub fn solve_anchored(
+        &mut self,
+        start: PivotMotion,
+        anchor: PivotMotion,
+        limits: &Limits,
+    ) -> Solution {
+        self.anchor = Some(anchor);
+        let solution = self.solve_from(start, limits);
+        self.anchor = None;
+        solution
+    }
+
+    fn solve_from(&mut self, start: PivotMotion, limits: &Limits) -> Solution {
         self.multipliers.iter_mut().for_each(|m| *m = 0.0);
         self.penalty = 10.0;
         let mut iterations = 0;
@@ -358,7 +400,7 @@ impl<'a> Solver<'a> {
         }
         let hard_violation = self.hard_violation(&motion);
         // Report the cost without the multiplier terms: soft rows + regulariser.
-        let mut cost = 0.5 * Self::regulariser(&motion).norm_squared();
+        let mut cost = 0.5 * self.regulariser(&motion).norm_squared();
         for term in &self.terms {
             if let Role::Soft { sqrt_weight } = term.role {
                 let s = self.values[self.loss.rows[term.row].node.index()].scalar()

@@ -36,23 +36,24 @@ pub fn starts(loss: &LossGraph) -> Vec<PivotMotion> {
 }
 
 /// The extra starts tried only when every solution of the [`starts`] that
-/// meets the hard constraints was rejected: each of them preceded by a turn
-/// of 90°, 180° and 270° about the world z axis through the pivot (the held
-/// object's centroid), in that order. Turning about the vertical keeps
-/// "points down"/"upright" constraints but swings the gripper away from
-/// facing the robot, the usual reason a pose is unreachable.
-pub fn extra_starts(loss: &LossGraph, base: &[PivotMotion]) -> Vec<PivotMotion> {
+/// meets the hard constraints was rejected: a turn of 90°, 180° and 270°
+/// about the world z axis through the pivot (the held object's centroid),
+/// each followed by the [`starts`] in order, as `(start, anchor)` with the
+/// anchor the turn alone. Turning about the vertical keeps "points down" /
+/// "upright" constraints but swings the gripper away from facing the robot,
+/// the usual reason a pose is unreachable; the regulariser is anchored at
+/// the turn ([`Solver::solve_anchored`]) so it does not turn back.
+pub fn extra_starts(loss: &LossGraph, base: &[PivotMotion]) -> Vec<(PivotMotion, PivotMotion)> {
     let pivot = Vector3::from(loss.pivot);
     let mut out = Vec::with_capacity(3 * base.len());
     for angle in [FRAC_PI_2, PI, 3.0 * FRAC_PI_2] {
         let turn = Translation3::from(pivot)
             * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), angle)
             * Translation3::from(-pivot);
+        let anchor = PivotMotion::from_world(loss.pivot, &turn);
         for start in base {
-            out.push(PivotMotion::from_world(
-                loss.pivot,
-                &(turn * start.to_world()),
-            ));
+            let turned = PivotMotion::from_world(loss.pivot, &(turn * start.to_world()));
+            out.push((turned, anchor));
         }
     }
     out
@@ -226,15 +227,18 @@ impl Search<'_> {
     fn run(
         &mut self,
         solver: &mut Solver,
-        starts: Vec<PivotMotion>,
+        starts: Vec<(PivotMotion, Option<PivotMotion>)>,
         first: usize,
         limits: &Limits,
         exhaustive: bool,
         accept: &mut dyn FnMut(&Solution) -> Result<(), String>,
     ) -> bool {
-        for (offset, start) in starts.into_iter().enumerate() {
+        for (offset, (start, anchor)) in starts.into_iter().enumerate() {
             let i = first + offset;
-            let s = solver.solve(start, limits);
+            let s = match anchor {
+                None => solver.solve(start, limits),
+                Some(anchor) => solver.solve_anchored(start, anchor, limits),
+            };
             self.iterations += s.iterations;
             if !met_at(self.loss, &s.motion, Some(&self.hard), &mut self.values) {
                 keep_better(&mut self.other, s, i);
@@ -291,10 +295,14 @@ pub fn solve_pose_with(
         values: Vec::new(),
     };
     let base = starts(loss);
-    let extra = extra_starts(loss, &base);
     let first_extra = base.len();
-    let done = search.run(&mut solver, base, 0, limits, exhaustive, accept);
+    let plain = base.iter().map(|&m| (m, None)).collect();
+    let done = search.run(&mut solver, plain, 0, limits, exhaustive, accept);
     if !done && search.accepted.is_none() && search.rejected.is_some() {
+        let extra = extra_starts(loss, &base)
+            .into_iter()
+            .map(|(start, anchor)| (start, Some(anchor)))
+            .collect();
         search.run(&mut solver, extra, first_extra, limits, exhaustive, accept);
     }
     let unreachable = search.accepted.is_none() && search.rejected.is_some();
