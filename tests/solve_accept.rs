@@ -9,16 +9,7 @@ use copac::solve::{output, solve_program, solve_program_with, PoseStatus, SolveO
 use nalgebra::Vector3;
 
 fn load(stem: &str) -> (copac::check::hir::Program, copac::scene::model::Scene) {
-    let scene = common::scene(stem);
-    let path = format!("{}/examples/{stem}.copa", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    let loaded = copac::check::load(&path, &text, Some(&scene));
-    let program = loaded.program.unwrap_or_else(|| {
-        panic!(
-            "{stem}: {}",
-            copac::diag::render_text(&path, &loaded.source, &loaded.diagnostics)
-        )
-    });
+    let (program, scene, _) = common::example(stem);
     (program, scene)
 }
 

@@ -15,17 +15,7 @@ fn load(
     copac::scene::model::Scene,
     String,
 ) {
-    let scene = common::scene(stem);
-    let path = format!("{}/examples/{stem}.copa", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    let loaded = copac::check::load(&path, &text, Some(&scene));
-    let program = loaded.program.unwrap_or_else(|| {
-        panic!(
-            "{stem}: {}",
-            copac::diag::render_text(&path, &loaded.source, &loaded.diagnostics)
-        )
-    });
-    (program, scene, loaded.source)
+    common::example(stem)
 }
 
 /// Rounds every float to 4 decimals (and -0 to 0) and drops wall times.

@@ -111,6 +111,22 @@ pub fn scene(stem: &str) -> Scene {
         .unwrap_or_else(|d| panic!("{path}: {}", d.message))
 }
 
+/// `examples/<stem>.copa` checked against `examples/<stem>.yaml`: the
+/// program, the scene and the program's source.
+pub fn example(stem: &str) -> (Program, Scene, String) {
+    let scene = scene(stem);
+    let path = format!("{}/examples/{stem}.copa", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let loaded = copac::check::load(&path, &text, Some(&scene));
+    let program = loaded.program.unwrap_or_else(|| {
+        panic!(
+            "{stem}: {}",
+            copac::diag::render_text(&path, &loaded.source, &loaded.diagnostics)
+        )
+    });
+    (program, scene, loaded.source)
+}
+
 /// The spoon task by hand: handle within 3° of down, head 5 cm above the rim.
 pub fn spoon_program() -> Program {
     let mut b = Prog::new("Put spoon into the cup.");
