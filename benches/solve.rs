@@ -4,12 +4,30 @@
 //! `check+solve` (parse, check, lower and solve: the whole compile), `solve`
 //! (lower and solve every pose block of the checked program) and
 //! `solve_pose` (the numerical solve of the first pose alone). The LM
-//! iteration counts are printed once per example. Run:
+//! iteration counts are printed once per example. `solve_not_facing` is
+//! `solve` with an acceptance test rejecting a pose whose approach axis
+//! points back at the robot base (cos > 0.5 with −position_xy): it measures
+//! the rejected starts and the extra world-z starts. Run:
 //! `CARGO_TARGET_DIR=/work/target-release cargo bench --bench solve`.
 
-use copac::solve::{solve_program, SolveOptions};
+use copac::solve::targets::{Origin, Waypoint};
+use copac::solve::{solve_program, solve_program_with, SolveOptions};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
+
+/// Rejects a block whose pose waypoint's approach axis faces the base.
+fn not_facing_the_base(waypoints: &[Waypoint]) -> Result<(), String> {
+    for w in waypoints {
+        let approach = w.tcp.rotation * nalgebra::Vector3::z();
+        let p = w.tcp.translation.vector;
+        let inward = nalgebra::Vector3::new(-p.x, -p.y, 0.0).try_normalize(1e-9);
+        let facing = inward.map_or(0.0, |i| approach.dot(&i));
+        if matches!(w.origin, Origin::Pose { .. }) && facing > 0.5 {
+            return Err(format!("approach faces the base (cos {facing:.3})"));
+        }
+    }
+    Ok(())
+}
 
 fn bench(c: &mut Criterion) {
     let options = SolveOptions::default();
@@ -64,6 +82,16 @@ fn bench(c: &mut Criterion) {
                     black_box(&program),
                     black_box(&scene),
                     &options,
+                ))
+            })
+        });
+        c.bench_function(&format!("solve_not_facing/{stem}"), |b| {
+            b.iter(|| {
+                black_box(solve_program_with(
+                    black_box(&program),
+                    black_box(&scene),
+                    &options,
+                    &not_facing_the_base,
                 ))
             })
         });
