@@ -216,8 +216,20 @@ pub fn start_configuration(robot: &Robot, scene: &Scene) -> Result<Vec<f64>, Job
 fn arm_can_reach(robot: &Robot, world: &World, seed: &[f64], waypoints: &[Waypoint]) -> Result<(), String> {
     let mut q = seed.to_vec();
     let mut checker = Checker::new(robot, world);
+    // Straight lines are contact motions; the planner applies the contact
+    // rules there. Here they are checked for reach, joint limits and
+    // continuity against the robot alone.
+    let alone = World::new(0.0);
+    let mut line_checker = Checker::new(robot, &alone);
+    let lines = plan::PlanOptions::default();
     for (i, wp) in waypoints.iter().enumerate() {
         let what = plan::describe(&wp.origin);
+        if i > 0 && wp.motion == Motion::Linear {
+            let path = plan::cartesian::line_path(&mut line_checker, &q, &wp.tcp, &lines.cartesian, lines.rrt.resolution)
+                .map_err(|f| plan::line_error(f, i, &what, robot, &alone).to_string())?;
+            q = path.last().cloned().unwrap_or(q);
+            continue;
+        }
         let mut solution = robot.ik_tcp(&wp.tcp, &q).map_err(|e| format!("{what}: {e}"))?;
         if i == 0 && wp.motion == Motion::Free && !checker.is_free(&solution) {
             let seeds = [grasp::reach::PANDA_READY.to_vec(), q.clone()];

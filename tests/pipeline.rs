@@ -1,6 +1,6 @@
 //! The whole job on every shipped example, end to end, twice:
-//! - `yaml_*`: the hand-written post-grasp scene `examples/<task>.yaml`;
-//! - `synth_*`: a synthetic ROS 2 bag of the task, read back and perceived,
+//! - `yaml::*`: the hand-written post-grasp scene `examples/<task>.yaml`;
+//! - `recorded::*`: a synthetic ROS 2 bag of the task, read back and perceived,
 //!   then grasped (on the intended part), solved and planned.
 //!
 //! The checks do not trust the solver or the planner: the grasp is judged
@@ -103,7 +103,7 @@ fn run_synth(task: &str) {
 macro_rules! task_tests {
     ($($task:ident),*) => {
         mod yaml { $( #[test] fn $task() { super::run_yaml(stringify!($task)); } )* }
-        mod synth { $( #[test] fn $task() { super::run_synth(stringify!($task)); } )* }
+        mod recorded { $( #[test] fn $task() { super::run_synth(stringify!($task)); } )* }
     };
 }
 

@@ -297,7 +297,7 @@ pub fn plan_targets(
     })
 }
 
-fn line_error(
+pub(crate) fn line_error(
     f: LineFailure,
     waypoint: usize,
     origin: &str,
