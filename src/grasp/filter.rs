@@ -255,8 +255,9 @@ fn mask_step(
                 .collect();
             let first = alive.len();
             let mut dilated_count = None;
+            let mut dilated: Vec<PartMask> = Vec::new();
             if first < config.min_in_mask {
-                let dilated: Vec<PartMask> = masks
+                dilated = masks
                     .iter()
                     .map(|m| m.dilated(config.dilation_kernel))
                     .collect();
@@ -265,16 +266,21 @@ fn mask_step(
                     .collect();
                 dilated_count = Some(alive.len());
             }
+            let applied: &[PartMask] = if dilated_count.is_some() {
+                &dilated
+            } else {
+                masks
+            };
             let mut keep = vec![false; candidates.len()];
             for &i in &alive {
                 keep[i] = true;
             }
             for (i, k) in keep.iter().enumerate() {
                 if !k {
-                    let reason = match candidates[i].contact_labels {
-                        Some(labels) if !on_part(&candidates[i]) => {
-                            DropReason::ContactsOffPart { labels }
-                        }
+                    let c = &candidates[i];
+                    let point_inside = applied.iter().any(|m| m.contains(&c.point));
+                    let reason = match c.contact_labels {
+                        Some(labels) if point_inside => DropReason::ContactsOffPart { labels },
                         _ => DropReason::OutsideMask,
                     };
                     drops.push(Drop { index: i, reason });
