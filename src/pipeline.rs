@@ -237,7 +237,10 @@ fn arm_can_reach(robot: &Robot, world: &World, seed: &[f64], waypoints: &[Waypoi
                 .iter()
                 .flat_map(|s| robot.ik_tcp(&wp.tcp, s).ok())
                 .find(|sol| checker.is_free(sol))
-                .ok_or_else(|| format!("{what}: every IK solution tried is in collision"))?;
+                .ok_or_else(|| {
+                    let contacts = plan::contacts_text(robot, world, &solution);
+                    format!("{what}: every IK solution tried is in collision ({contacts})")
+                })?;
         }
         q = solution;
     }

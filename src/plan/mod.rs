@@ -26,5 +26,5 @@ pub mod trajectory;
 pub mod validate;
 
 pub use motion::{plan_motion, MotionPlan};
-pub(crate) use targets::line_error;
+pub(crate) use targets::{contacts_text, line_error};
 pub use targets::{describe, plan_targets, trajectory_json, PlanError, PlanOptions, PlanOutput, SegmentInfo};

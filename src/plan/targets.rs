@@ -137,7 +137,7 @@ pub fn describe(origin: &Origin) -> String {
 }
 
 /// The contacts at `q`, as text.
-fn contacts_text(robot: &Robot, world: &World, q: &[f64]) -> String {
+pub(crate) fn contacts_text(robot: &Robot, world: &World, q: &[f64]) -> String {
     let list = ExactChecker::new(robot, world).contacts(q, 3);
     if list.is_empty() {
         return "sphere model only: within the margin".into();
