@@ -309,8 +309,8 @@ impl VoxelCloud {
                         }
                         let m = &self.moments[j as usize];
                         sum += m.sum;
-                        for k in 0..6 {
-                            outer[k] += m.outer[k];
+                        for (acc, v) in outer.iter_mut().zip(&m.outer) {
+                            *acc += v;
                         }
                         count += self.voxels[j as usize].count;
                         cells += 1;

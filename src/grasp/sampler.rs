@@ -25,11 +25,10 @@
 //!    `table_band` of it are taken as the table's noisy samples and left to
 //!    the plane test, so that thin parts lying flat can be pinched.
 //!
-//! Score (in [0, 1]) = 0.5 · antipodality (1 − worst cone angle / cone)
-//! + 0.25 · clearance (hand-to-cloud gap / margin)
-//! + 0.25 · stability (½ closeness of the grasp point to the object's
-//! centroid, ½ how much the approach points down, so the lift does not
-//! fight gravity on the fingers).
+//! Score (in [0, 1]) = 0.5 · antipodality (1 − worst cone angle / cone) +
+//! 0.25 · clearance (hand-to-cloud gap / margin) + 0.25 · stability (½
+//! closeness of the grasp point to the object's centroid, ½ how much the
+//! approach points down, so the lift does not fight gravity on the fingers).
 
 use super::candidate::{GraspCandidate, GraspSource};
 use super::cloud::{Voxel, VoxelCloud};
@@ -474,6 +473,8 @@ struct ContactPair {
 /// base edge (then the part merely continues past the pads: a cut, not a
 /// face); such a contact is judged by the contact line alone,
 /// at half the antipodality score (a quarter if both are unobservable).
+// One pose's pad geometry; a struct would only rename these arguments.
+#[allow(clippy::too_many_arguments)]
 fn contact_pair(
     cloud: &VoxelCloud,
     between: &[(f64, f64, f64, u32)],

@@ -54,7 +54,7 @@ impl Shape {
                     t0 = t0.max(a.min(b));
                     t1 = t1.min(a.max(b));
                 }
-                (t0 <= t1 && t1 > 0.0).then(|| if t0 > 0.0 { t0 } else { t1 })
+                (t0 <= t1 && t1 > 0.0).then_some(if t0 > 0.0 { t0 } else { t1 })
             }
             Shape::Cylinder {
                 pose,
