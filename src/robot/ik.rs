@@ -59,16 +59,45 @@ impl Robot {
         seed: &[f64],
         options: &IkOptions,
     ) -> Result<Vec<f64>, IkError> {
-        let n = self.dof();
-        let seed: Vec<f64> = (0..n)
-            .map(|i| self.limits[i].clamp(seed.get(i).copied().unwrap_or(0.0)))
-            .collect();
+        let finite = target
+            .translation
+            .vector
+            .iter()
+            .chain(target.rotation.coords.iter())
+            .all(|v| v.is_finite());
+        if !finite {
+            return Err(IkError {
+                failure: IkFailure::Position,
+                position_error: f64::INFINITY,
+                orientation_error: f64::INFINITY,
+                closest: seed.to_vec(),
+            });
+        }
+        let seed = self.clamped_seed(seed);
         if self.analytic_panda {
             if let Some(q) = self.ik_panda(target, &seed, options) {
                 return Ok(q);
             }
         }
         self.ik_numeric(target, &seed, options)
+    }
+
+    /// Damped least squares from `seed` only (no analytic solver, no
+    /// restarts): the solution continuous with `seed` when the target is
+    /// close to `seed`'s TCP, as a Cartesian line needs.
+    pub fn ik_tcp_local(&self, target: &Isometry3<f64>, seed: &[f64]) -> Result<Vec<f64>, IkError> {
+        let options = IkOptions {
+            restarts: 0,
+            ..IkOptions::default()
+        };
+        self.ik_numeric(target, &self.clamped_seed(seed), &options)
+    }
+
+    /// `seed` with [`Robot::dof`] entries (missing ones 0), within the limits.
+    fn clamped_seed(&self, seed: &[f64]) -> Vec<f64> {
+        (0..self.dof())
+            .map(|i| self.limits[i].clamp(seed.get(i).copied().unwrap_or(0.0)))
+            .collect()
     }
 
     /// Analytic Panda IK: q7 swept outward from the seed's q7.
