@@ -19,7 +19,8 @@ objects:
         mark: 2
         vector: {tail: [0.58, -0.05, 0.15], head: [0.58, 0.05, 0.15]}
     collision:
-      - box: {pose: {position: [0.75, 0.0, 0.15]}, size: [0.30, 0.30, 0.10]}
+      # Only the front panel: the drawer's body slides inside the cabinet.
+      - box: {pose: {position: [0.60, 0.0, 0.15]}, size: [0.01, 0.30, 0.10]}
   - name: cabinet
     mark: 2
     parts:
@@ -27,4 +28,4 @@ objects:
         mark: 3
         surface: {center: [0.75, 0.0, 0.30], normal: [0, 0, 1]}
     collision:
-      - box: {pose: {position: [0.76, 0.0, 0.15]}, size: [0.32, 0.34, 0.30]}
+      - box: {pose: {position: [0.79, 0.0, 0.15]}, size: [0.32, 0.34, 0.30]}

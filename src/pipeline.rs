@@ -18,11 +18,11 @@ use crate::diag::{Diagnostic, Span};
 use crate::grasp::reach::RobotReach;
 use crate::grasp::{self, GraspCandidate, GraspConfig, GraspOutcome};
 use crate::plan::{self, PlanError, PlanOptions, PlanOutput};
+use crate::robot::collision::Checker;
 use crate::robot::collision::World;
 use crate::robot::Robot;
 use crate::scene::model::{GripperState, Scene};
 use crate::scene::observation::Observation;
-use crate::robot::collision::Checker;
 use crate::solve::targets::{Motion, TargetSequence, Waypoint};
 use crate::solve::{self, SolveOptions, SolveOutcome};
 use nalgebra::Isometry3;
@@ -143,7 +143,9 @@ pub fn run_job(
         };
         let single = single_step(program, si);
         let world = World::from_scene(&current, options.margin);
-        let seed = robot.ik_tcp(&current.robot.tcp, &start).unwrap_or_else(|_| start.clone());
+        let seed = robot
+            .ik_tcp(&current.robot.tcp, &start)
+            .unwrap_or_else(|_| start.clone());
         let accept = |wps: &[Waypoint]| arm_can_reach(robot, &world, &seed, wps);
         let outcome = solve::solve_program_with(&single, &current, &options.solve, &accept)
             .map_err(|e| match e {
@@ -203,17 +205,50 @@ pub fn start_configuration(robot: &Robot, scene: &Scene) -> Result<Vec<f64>, Job
             .map_err(|e| JobError::Start(format!("the recorded joints are invalid: {e}")))?;
         return Ok(q.clone());
     }
-    let seed = grasp::reach::PANDA_READY;
-    robot
-        .ik_tcp(&scene.robot.tcp, &seed)
-        .map_err(|e| JobError::Start(format!("the scene's TCP pose is not reachable: {e}")))
+    // The IK solution nearest the ready pose may put the elbow through the
+    // table; then take the nearest collision-free one from other seeds.
+    let ready = grasp::reach::PANDA_READY;
+    let first = robot
+        .ik_tcp(&scene.robot.tcp, &ready)
+        .map_err(|e| JobError::Start(format!("the scene's TCP pose is not reachable: {e}")))?;
+    let world = World::from_scene(scene, 0.0);
+    let mut checker = Checker::new(robot, &world);
+    if checker.is_free(&first) {
+        return Ok(first);
+    }
+    let mut rng = crate::robot::rng::Rng::new(0x5eed);
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    for _ in 0..64 {
+        let seed: Vec<f64> = robot
+            .limits()
+            .iter()
+            .map(|l| rng.range(l.lower, l.upper))
+            .collect();
+        if let Ok(q) = robot.ik_tcp(&scene.robot.tcp, &seed) {
+            let d: f64 = q.iter().zip(&ready).map(|(a, b)| (a - b).powi(2)).sum();
+            if checker.is_free(&q) && best.as_ref().is_none_or(|(bd, _)| d < *bd) {
+                best = Some((d, q));
+            }
+        }
+    }
+    best.map(|(_, q)| q).ok_or_else(|| {
+        let contacts = plan::contacts_text(robot, &world, &first);
+        JobError::Start(format!(
+            "every IK solution found for the scene's TCP pose is in collision ({contacts})"
+        ))
+    })
 }
 
 /// The solver's acceptance test for a pose block: the arm reaches every
 /// waypoint by IK (each seeded by the one before), and the block's first,
 /// free-motion goal has a collision-free configuration (the held object
 /// attached). Cheap: a few analytic IK calls and sphere checks.
-fn arm_can_reach(robot: &Robot, world: &World, seed: &[f64], waypoints: &[Waypoint]) -> Result<(), String> {
+fn arm_can_reach(
+    robot: &Robot,
+    world: &World,
+    seed: &[f64],
+    waypoints: &[Waypoint],
+) -> Result<(), String> {
     let mut q = seed.to_vec();
     let mut checker = Checker::new(robot, world);
     // Straight lines are contact motions; the planner applies the contact
@@ -225,12 +260,20 @@ fn arm_can_reach(robot: &Robot, world: &World, seed: &[f64], waypoints: &[Waypoi
     for (i, wp) in waypoints.iter().enumerate() {
         let what = plan::describe(&wp.origin);
         if i > 0 && wp.motion == Motion::Linear {
-            let path = plan::cartesian::line_path(&mut line_checker, &q, &wp.tcp, &lines.cartesian, lines.rrt.resolution)
-                .map_err(|f| plan::line_error(f, i, &what, robot, &alone).to_string())?;
+            let path = plan::cartesian::line_path(
+                &mut line_checker,
+                &q,
+                &wp.tcp,
+                &lines.cartesian,
+                lines.rrt.resolution,
+            )
+            .map_err(|f| plan::line_error(f, i, &what, robot, &alone).to_string())?;
             q = path.last().cloned().unwrap_or(q);
             continue;
         }
-        let mut solution = robot.ik_tcp(&wp.tcp, &q).map_err(|e| format!("{what}: {e}"))?;
+        let mut solution = robot
+            .ik_tcp(&wp.tcp, &q)
+            .map_err(|e| format!("{what}: {e}"))?;
         if i == 0 && wp.motion == Motion::Free && !checker.is_free(&solution) {
             let seeds = [grasp::reach::PANDA_READY.to_vec(), q.clone()];
             solution = seeds
@@ -313,11 +356,15 @@ pub fn merged_outcome(result: &JobResult) -> SolveOutcome {
         diagnostics: Vec::new(),
     };
     for (si, step) in result.steps.iter().enumerate() {
-        merged.poses.extend(step.solve.poses.iter().cloned().map(|mut p| {
-            p.step = si;
-            p
-        }));
-        merged.diagnostics.extend(step.solve.diagnostics.iter().cloned());
+        merged
+            .poses
+            .extend(step.solve.poses.iter().cloned().map(|mut p| {
+                p.step = si;
+                p
+            }));
+        merged
+            .diagnostics
+            .extend(step.solve.diagnostics.iter().cloned());
     }
     merged
 }

@@ -18,7 +18,9 @@ use std::path::Path;
 /// Distance from a point to a part's ground-truth geometry (segment or center).
 fn distance_to_part(scene: &Scene, object: &str, part: &str, p: &nalgebra::Point3<f64>) -> f64 {
     use copac::scene::model::PartGeometry;
-    let Some(found) = scene.part(object, part) else { return f64::INFINITY };
+    let Some(found) = scene.part(object, part) else {
+        return f64::INFINITY;
+    };
     match &found.part.geometry {
         PartGeometry::Vector { tail, head } => {
             let d = head - tail;
@@ -30,12 +32,25 @@ fn distance_to_part(scene: &Scene, object: &str, part: &str, p: &nalgebra::Point
 }
 
 /// Positions and velocities of every trajectory point within the limits.
-fn assert_within_limits(task: &str, robot: &Robot, traj: &copac::plan::trajectory::JointTrajectory) {
-    assert!(traj.points.len() > 2 && traj.points.last().map_or(0.0, |p| p.time) > 0.0, "{task}: empty trajectory");
+fn assert_within_limits(
+    task: &str,
+    robot: &Robot,
+    traj: &copac::plan::trajectory::JointTrajectory,
+) {
+    assert!(
+        traj.points.len() > 2 && traj.points.last().map_or(0.0, |p| p.time) > 0.0,
+        "{task}: empty trajectory"
+    );
     for p in &traj.points {
         for (j, l) in robot.limits().iter().enumerate() {
-            assert!(p.positions[j] >= l.lower - 1e-6 && p.positions[j] <= l.upper + 1e-6, "{task}: joint {j} out of range");
-            assert!(p.velocities[j].abs() <= l.velocity + 1e-6, "{task}: joint {j} too fast");
+            assert!(
+                p.positions[j] >= l.lower - 1e-6 && p.positions[j] <= l.upper + 1e-6,
+                "{task}: joint {j} out of range"
+            );
+            assert!(
+                p.velocities[j].abs() <= l.velocity + 1e-6,
+                "{task}: joint {j} too fast"
+            );
         }
     }
 }
@@ -43,25 +58,42 @@ fn assert_within_limits(task: &str, robot: &Robot, traj: &copac::plan::trajector
 fn assert_solved_and_planned(task: &str, robot: &Robot, result: &copac::pipeline::JobResult) {
     for step in &result.steps {
         for pose in &step.solve.poses {
-            assert_eq!(pose.status, copac::solve::PoseStatus::Solved, "{task}: pose {} not solved: {:?}", pose.name, pose.constraints);
+            assert_eq!(
+                pose.status,
+                copac::solve::PoseStatus::Solved,
+                "{task}: pose {} not solved: {:?}",
+                pose.name,
+                pose.constraints
+            );
         }
     }
-    let motion = result.motion.as_ref().expect("motion planned").as_ref().unwrap_or_else(|e| panic!("{task}: planning failed: {e}"));
+    let motion = result
+        .motion
+        .as_ref()
+        .expect("motion planned")
+        .as_ref()
+        .unwrap_or_else(|e| panic!("{task}: planning failed: {e}"));
     assert_within_limits(task, robot, &motion.trajectory);
 }
 
 fn run_yaml(task: &str) {
     let scene_path = format!("examples/{task}.yaml");
     let scene_text = std::fs::read_to_string(&scene_path).expect("scene");
-    let scene = copac::scene::file::load_scene_yaml(&scene_path, &scene_text).expect("scene parses");
+    let scene =
+        copac::scene::file::load_scene_yaml(&scene_path, &scene_text).expect("scene parses");
     let path = format!("examples/{task}.copa");
     let text = std::fs::read_to_string(&path).expect("example");
     let loaded = copac::check::load(&path, &text, Some(&scene));
-    let program = loaded.program.unwrap_or_else(|| panic!("{task}: program does not check: {:?}", loaded.diagnostics));
+    let program = loaded
+        .program
+        .unwrap_or_else(|| panic!("{task}: program does not check: {:?}", loaded.diagnostics));
     let robot = Robot::panda();
     let result = run_job(&program, &scene, None, None, &robot, &JobOptions::default())
         .unwrap_or_else(|e| panic!("{task}: job failed: {e:?}"));
-    assert!(result.steps[0].grasp.is_none(), "{task}: the scene holds the object already");
+    assert!(
+        result.steps[0].grasp.is_none(),
+        "{task}: the scene holds the object already"
+    );
     assert_solved_and_planned(task, &robot, &result);
 }
 
@@ -73,28 +105,49 @@ fn run_synth(task: &str) {
     let path = format!("examples/{task}.copa");
     let text = std::fs::read_to_string(&path).expect("example");
     let loaded = copac::check::load(&path, &text, Some(&sensed.scene));
-    let program = loaded.program.unwrap_or_else(|| panic!("{task}: program does not check: {:?}", loaded.diagnostics));
+    let program = loaded
+        .program
+        .unwrap_or_else(|| panic!("{task}: program does not check: {:?}", loaded.diagnostics));
     let robot = Robot::panda();
-    let result = run_job(&program, &sensed.scene, Some(&sensed.observation), None, &robot, &JobOptions::default())
-        .unwrap_or_else(|e| panic!("{task}: job failed: {e:?}"));
+    let result = run_job(
+        &program,
+        &sensed.scene,
+        Some(&sensed.observation),
+        None,
+        &robot,
+        &JobOptions::default(),
+    )
+    .unwrap_or_else(|e| panic!("{task}: job failed: {e:?}"));
 
     // The grasp lands on the intended part (judged on ground truth).
     let grasp = result.steps[0].grasp.as_ref().expect("a grasp stage ran");
-    let copac::check::hir::PartRef::Named { object, part } = &program.steps[0].grasp else { panic!("named grasp") };
+    let copac::check::hir::PartRef::Named { object, part } = &program.steps[0].grasp else {
+        panic!("named grasp")
+    };
     let point = grasp.grasp.point;
     let on_target = distance_to_part(&synth.ground_truth, object, part, &point);
     let nearest_other = synth
         .ground_truth
         .objects
         .iter()
-        .flat_map(|o| o.parts.iter().map(move |p| (o.name.clone(), p.name.clone())))
+        .flat_map(|o| {
+            o.parts
+                .iter()
+                .map(move |p| (o.name.clone(), p.name.clone()))
+        })
         .filter(|(o, p)| !(o == object && p == part))
         .map(|(o, p)| distance_to_part(&synth.ground_truth, &o, &p, &point))
         .fold(f64::INFINITY, f64::min);
-    assert!(on_target < nearest_other, "{task}: grasp point {point:?} is nearer another part ({on_target} m vs {nearest_other} m)");
+    assert!(
+        on_target < nearest_other,
+        "{task}: grasp point {point:?} is nearer another part ({on_target} m vs {nearest_other} m)"
+    );
     if let Some(labels) = grasp.grasp.contact_labels {
         let want = sensed.observation.labels.id_of(object, part);
-        assert!(labels.iter().all(|l| Some(*l) == want), "{task}: finger contacts on labels {labels:?}, not {object}.{part} ({want:?})");
+        assert!(
+            labels.iter().all(|l| Some(*l) == want),
+            "{task}: finger contacts on labels {labels:?}, not {object}.{part} ({want:?})"
+        );
     }
 
     assert_solved_and_planned(task, &robot, &result);
@@ -108,6 +161,14 @@ macro_rules! task_tests {
 }
 
 task_tests!(
-    hammer_nail, find_scissors, press_button, open_drawer, pour_water,
-    eraser_drawer, flower_vase, glasses_shelf, spoon_cup, sweep_nuts
+    hammer_nail,
+    find_scissors,
+    press_button,
+    open_drawer,
+    pour_water,
+    eraser_drawer,
+    flower_vase,
+    glasses_shelf,
+    spoon_cup,
+    sweep_nuts
 );

@@ -8,6 +8,7 @@
 //! optionally GraspNet candidates (`.npy` / `.json`, see
 //! [`crate::grasp::import`]).
 
+use super::inputs::extension;
 use super::{read_text, CliError, CliResult, Failure};
 use crate::grasp::import::{load_candidates, CandidateFrame};
 use crate::grasp::{
@@ -17,7 +18,6 @@ use crate::grasp::{
 use crate::robot::Robot;
 use crate::scene::model::Scene;
 use crate::scene::observation::Observation;
-use super::inputs::extension;
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]
@@ -141,7 +141,6 @@ fn load_observation(path: &Path) -> Result<Observation, CliError> {
         ))
     })
 }
-
 
 pub(super) fn grasp_failure(e: &GraspError) -> CliError {
     let failure = match e {

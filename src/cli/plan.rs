@@ -97,16 +97,25 @@ fn load_program(path: &Path, scene: &Scene) -> Result<(hir::Program, String), Cl
 
 fn solve_error(name: &str, text: &str, e: SolveError) -> CliError {
     match e {
-        SolveError::Program(diags) => CliError::new(Failure::Diagnostics, render_text(name, text, &diags)),
+        SolveError::Program(diags) => {
+            CliError::new(Failure::Diagnostics, render_text(name, text, &diags))
+        }
     }
 }
 
 fn job_error(name: &str, text: &str, e: JobError) -> CliError {
     match e {
-        JobError::Program(diags) => CliError::new(Failure::Diagnostics, render_text(name, text, &diags)),
+        JobError::Program(diags) => {
+            CliError::new(Failure::Diagnostics, render_text(name, text, &diags))
+        }
         JobError::Grasp { span, error, .. } => {
             let mut cli = super::grasp::grasp_failure(&error);
-            let d = crate::diag::Diagnostic::error("copac::no-grasp", error.to_string(), span, "this grasp");
+            let d = crate::diag::Diagnostic::error(
+                "copac::no-grasp",
+                error.to_string(),
+                span,
+                "this grasp",
+            );
             cli.message = format!("{}{}", render_text(name, text, &[d]), cli.message);
             cli
         }
@@ -115,8 +124,12 @@ fn job_error(name: &str, text: &str, e: JobError) -> CliError {
 }
 
 fn encode(value: &serde_json::Value) -> Result<String, CliError> {
-    let mut s = serde_json::to_string_pretty(value)
-        .map_err(|e| CliError::new(Failure::Internal, format!("error: cannot encode the result: {e}")))?;
+    let mut s = serde_json::to_string_pretty(value).map_err(|e| {
+        CliError::new(
+            Failure::Internal,
+            format!("error: cannot encode the result: {e}"),
+        )
+    })?;
     s.push('\n');
     Ok(s)
 }
@@ -154,7 +167,11 @@ fn result_json(result: &JobResult, name: &str, text: &str) -> serde_json::Value 
         .iter()
         .filter_map(|s| s.grasp.as_ref())
         .map(|g| {
-            let part = g.scene.held.as_ref().map_or(String::new(), |h| format!("{}.{}", h.object, h.part));
+            let part = g
+                .scene
+                .held
+                .as_ref()
+                .map_or(String::new(), |h| format!("{}.{}", h.object, h.part));
             super::grasp::json_summary(&part, g)
         })
         .collect();
@@ -162,8 +179,14 @@ fn result_json(result: &JobResult, name: &str, text: &str) -> serde_json::Value 
         obj.insert("grasps".into(), serde_json::Value::Array(grasps));
         obj.insert("start_joints_rad".into(), serde_json::json!(result.start));
         let (trajectory, motion_error) = match &result.motion {
-            Some(Ok(out)) => (serde_json::to_value(&out.trajectory).unwrap_or_default(), serde_json::Value::Null),
-            Some(Err(e)) => (serde_json::Value::Null, serde_json::Value::String(e.to_string())),
+            Some(Ok(out)) => (
+                serde_json::to_value(&out.trajectory).unwrap_or_default(),
+                serde_json::Value::Null,
+            ),
+            Some(Err(e)) => (
+                serde_json::Value::Null,
+                serde_json::Value::String(e.to_string()),
+            ),
             None => (serde_json::Value::Null, serde_json::Value::Null),
         };
         obj.insert("trajectory".into(), trajectory);
@@ -179,13 +202,22 @@ fn results_mcap(
     trajectory: &crate::plan::trajectory::JointTrajectory,
 ) -> Result<Vec<u8>, CliError> {
     use crate::scene::export::{coloured_cloud, write_results, Results};
-    let cloud = loaded.observation.as_ref().map(|o| coloured_cloud(o, 4)).unwrap_or_default();
+    let cloud = loaded
+        .observation
+        .as_ref()
+        .map(|o| coloured_cloud(o, 4))
+        .unwrap_or_default();
     let solved = result
         .targets
         .waypoints
         .iter()
         .enumerate()
-        .map(|(i, w)| (format!("{i:02}_{}", crate::plan::describe(&w.origin)), w.tcp))
+        .map(|(i, w)| {
+            (
+                format!("{i:02}_{}", crate::plan::describe(&w.origin)),
+                w.tcp,
+            )
+        })
         .collect();
     let stride = (trajectory.points.len() / 400).max(1);
     let links = trajectory
@@ -194,9 +226,19 @@ fn results_mcap(
         .step_by(stride)
         .map(|p| (p.time, pipeline::link_poses(robot, &p.positions)))
         .collect();
-    let results = Results { scene: Some(&loaded.scene), cloud, solved, links, trajectory: Some(trajectory) };
-    write_results(&loaded.scene.frame, &results)
-        .map_err(|e| CliError::new(Failure::Internal, format!("error: cannot write the results MCAP: {e}")))
+    let results = Results {
+        scene: Some(&loaded.scene),
+        cloud,
+        solved,
+        links,
+        trajectory: Some(trajectory),
+    };
+    write_results(&loaded.scene.frame, &results).map_err(|e| {
+        CliError::new(
+            Failure::Internal,
+            format!("error: cannot write the results MCAP: {e}"),
+        )
+    })
 }
 
 pub fn run_plan(args: PlanArgs) -> CliResult {
@@ -207,7 +249,9 @@ pub fn run_plan(args: PlanArgs) -> CliResult {
     let (program, text) = load_program(&args.file, &loaded.scene)?;
     let name = display(&args.file);
     let robot = match &args.robot {
-        Some(path) => Robot::from_urdf_file(path).map_err(|e| CliError::input(format!("error: {e}")))?,
+        Some(path) => {
+            Robot::from_urdf_file(path).map_err(|e| CliError::input(format!("error: {e}")))?
+        }
         None => Robot::panda(),
     };
     let candidates = match &args.candidates {
@@ -218,20 +262,34 @@ pub fn run_plan(args: PlanArgs) -> CliResult {
         None => None,
     };
     let options = JobOptions {
-        solve: SolveOptions { exhaustive_starts: args.all_starts, ..SolveOptions::default() },
+        solve: SolveOptions {
+            exhaustive_starts: args.all_starts,
+            ..SolveOptions::default()
+        },
         margin: args.margin.max(0.0),
         skip_motion: args.no_motion,
         ..JobOptions::default()
     };
-    let result = pipeline::run_job(&program, &loaded.scene, loaded.observation.as_ref(), candidates, &robot, &options)
-        .map_err(|e| job_error(&name, &text, e))?;
+    let result = pipeline::run_job(
+        &program,
+        &loaded.scene,
+        loaded.observation.as_ref(),
+        candidates,
+        &robot,
+        &options,
+    )
+    .map_err(|e| job_error(&name, &text, e))?;
 
     let rendered = if args.json {
         encode(&result_json(&result, &name, &text))?
     } else {
         let mut s = solve::output::to_text(&pipeline::merged_outcome(&result));
         for g in result.steps.iter().filter_map(|s| s.grasp.as_ref()) {
-            let part = g.scene.held.as_ref().map_or(String::new(), |h| format!("{}.{}", h.object, h.part));
+            let part = g
+                .scene
+                .held
+                .as_ref()
+                .map_or(String::new(), |h| format!("{}.{}", h.object, h.part));
             s.push('\n');
             s.push_str(&super::grasp::text_summary(&part, g));
         }
@@ -262,7 +320,10 @@ pub fn run_plan(args: PlanArgs) -> CliResult {
         return Err(unmet_error(&name, &text, &merged));
     }
     match &result.motion {
-        Some(Err(e)) => Err(CliError::new(Failure::NoMotion, format!("error: no motion: {e}"))),
+        Some(Err(e)) => Err(CliError::new(
+            Failure::NoMotion,
+            format!("error: no motion: {e}"),
+        )),
         _ => Ok(()),
     }
 }
@@ -273,7 +334,11 @@ fn unmet_error(name: &str, text: &str, outcome: &solve::SolveOutcome) -> CliErro
     if !outcome.diagnostics.is_empty() {
         message.push_str(&render_text(name, text, &outcome.diagnostics));
     }
-    for p in outcome.poses.iter().filter(|p| p.status != solve::PoseStatus::Solved) {
+    for p in outcome
+        .poses
+        .iter()
+        .filter(|p| p.status != solve::PoseStatus::Solved)
+    {
         let unmet: Vec<String> = p
             .constraints
             .iter()
@@ -305,8 +370,8 @@ pub fn run_ir(args: IrArgs) -> CliResult {
     let scene = load_scene(&args.scene)?;
     let (program, text) = load_program(&args.file, &scene)?;
     let name = display(&args.file);
-    let dumps =
-        solve::dump_ir(&program, &scene, &SolveOptions::default()).map_err(|e| solve_error(&name, &text, e))?;
+    let dumps = solve::dump_ir(&program, &scene, &SolveOptions::default())
+        .map_err(|e| solve_error(&name, &text, e))?;
     print!("{dumps}");
     Ok(())
 }

@@ -27,4 +27,6 @@ pub mod validate;
 
 pub use motion::{plan_motion, MotionPlan};
 pub(crate) use targets::{contacts_text, line_error};
-pub use targets::{describe, plan_targets, trajectory_json, PlanError, PlanOptions, PlanOutput, SegmentInfo};
+pub use targets::{
+    describe, plan_targets, trajectory_json, PlanError, PlanOptions, PlanOutput, SegmentInfo,
+};
