@@ -224,8 +224,8 @@ pub fn check(stem: &str, scene: &Scene, outcome: &SolveOutcome) -> Result<(), St
             let lenses = v.point("glasses", "lenses", false, 0);
             let top = v.point("shelf", "top", false, 0);
             near(
-                "lenses to 3 cm above the shelf (m)",
-                (lenses - top - 0.03 * z).norm(),
+                "lenses to 5 cm above the shelf (m)",
+                (lenses - top - 0.05 * z).norm(),
                 0.0,
                 MM,
             )?;
@@ -238,7 +238,7 @@ pub fn check(stem: &str, scene: &Scene, outcome: &SolveOutcome) -> Result<(), St
             near(
                 "lenses after lowering (m)",
                 v.point("glasses", "lenses", false, 1).z - top.z,
-                0.01,
+                0.025,
                 MM,
             )?;
         }
@@ -272,7 +272,7 @@ pub fn check(stem: &str, scene: &Scene, outcome: &SolveOutcome) -> Result<(), St
                 0.0,
                 0.5,
             )?;
-            near("blade height (m)", blade.z, 0.01, MM)?;
+            near("blade height (m)", blade.z, 0.02, MM)?;
             if blade.y >= pile.y {
                 return Err("the blade should start on the right (−y) of the pile".into());
             }

@@ -190,16 +190,16 @@ pub fn program(stem: &str) -> Program {
                 ("glasses", "lenses"),
                 PointAnchor::Center,
                 ("shelf", "top"),
-                0.03,
+                0.05,
             );
             parallel_to_table(&mut b, "glasses", "frame");
-            b.pose("over_shelf", vec![down(0.02), Action::Open]);
+            b.pose("over_shelf", vec![down(0.025), Action::Open]);
             b.grasp("glasses", "frame")
         }
         "spoon_cup" => super::spoon_program(),
         "sweep_nuts" => {
             parallel_to_table(&mut b, "rasp", "blade");
-            height_above_table(&mut b, "rasp", "blade", 0.01);
+            height_above_table(&mut b, "rasp", "blade", 0.02);
             let v = offset(
                 &mut b,
                 ("rasp", "blade"),
