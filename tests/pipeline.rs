@@ -158,8 +158,16 @@ macro_rules! yaml_tests {
 }
 
 yaml_tests!(
-    hammer_nail, find_scissors, press_button, open_drawer, pour_water,
-    eraser_drawer, flower_vase, glasses_shelf, spoon_cup, sweep_nuts
+    hammer_nail,
+    find_scissors,
+    press_button,
+    open_drawer,
+    pour_water,
+    eraser_drawer,
+    flower_vase,
+    glasses_shelf,
+    spoon_cup,
+    sweep_nuts
 );
 
 mod recorded {
@@ -168,8 +176,14 @@ mod recorded {
     }
 
     recorded_tests!(
-        hammer_nail, find_scissors, press_button, open_drawer, pour_water,
-        eraser_drawer, flower_vase, sweep_nuts
+        hammer_nail,
+        find_scissors,
+        press_button,
+        open_drawer,
+        pour_water,
+        eraser_drawer,
+        flower_vase,
+        sweep_nuts
     );
 
     // Known failures, kept visible: the sampled grasp sits near the inserted

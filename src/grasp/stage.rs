@@ -22,7 +22,6 @@ use super::mask::part_masks;
 use super::reach::Reachability;
 use super::sampler::{sample_grasps, SamplerConfig};
 use super::GraspError;
-use crate::robot::collision::transform_geometry;
 use crate::scene::model::{GripperState, Held, Scene};
 use crate::scene::observation::Observation;
 use crate::solve::targets::{Motion, Origin, TargetSequence, Waypoint};
@@ -289,7 +288,7 @@ pub fn lifted_scene(
             p.geometry = p.geometry.transformed(&motion);
         }
         for c in &mut o.collision {
-            *c = transform_geometry(c, &motion);
+            *c = c.transformed(&motion);
         }
     }
     out.robot.tcp = poses.lift;

@@ -22,4 +22,4 @@ mod world;
 pub use checker::Checker;
 pub use exact::{Contact, ExactChecker};
 pub use robot_spheres::{LinkSpheres, RobotSpheres};
-pub use world::{transform_geometry, Attached, Obstacle, World};
+pub use world::{Attached, Obstacle, World};

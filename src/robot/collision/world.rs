@@ -80,7 +80,7 @@ impl World {
                 let local: Vec<CollisionGeometry> = object
                     .collision
                     .iter()
-                    .map(|g| transform_geometry(g, &to_tcp))
+                    .map(|g| g.transformed(&to_tcp))
                     .collect();
                 world.attach(&h.object, local);
             }
@@ -229,33 +229,6 @@ pub(crate) fn placed_shape(g: &CollisionGeometry) -> Option<PlacedShape> {
     })
 }
 
-/// `g` moved by `motion`.
-pub fn transform_geometry(g: &CollisionGeometry, motion: &Isometry3<f64>) -> CollisionGeometry {
-    match g {
-        CollisionGeometry::Box { pose, half_extents } => CollisionGeometry::Box {
-            pose: motion * pose,
-            half_extents: *half_extents,
-        },
-        CollisionGeometry::Cylinder {
-            pose,
-            radius,
-            half_height,
-        } => CollisionGeometry::Cylinder {
-            pose: motion * pose,
-            radius: *radius,
-            half_height: *half_height,
-        },
-        CollisionGeometry::Sphere { center, radius } => CollisionGeometry::Sphere {
-            center: motion * center,
-            radius: *radius,
-        },
-        CollisionGeometry::Points { points, radius } => CollisionGeometry::Points {
-            points: points.iter().map(|p| motion * p).collect(),
-            radius: *radius,
-        },
-    }
-}
-
 /// Whether a link on chain frame `frame` keeps a constant distance to any
 /// plane with normal `normal`: the root's links, and the first joint's links
 /// when that joint turns about the normal (a base on its table).
@@ -280,7 +253,7 @@ impl World {
             .iter()
             .filter(|o| o.name == name && o.enabled)
             .filter_map(|o| o.geometry.as_ref())
-            .map(|g| transform_geometry(g, &to_tcp))
+            .map(|g| g.transformed(&to_tcp))
             .collect();
         if local.is_empty() {
             return false;
@@ -295,7 +268,7 @@ impl World {
     pub fn put_down(&mut self, tcp: &Isometry3<f64>) {
         if let Some(att) = self.attached.take() {
             for g in &att.geometry {
-                self.add(&att.name, &transform_geometry(g, tcp));
+                self.add(&att.name, &g.transformed(tcp));
             }
         }
     }
