@@ -155,18 +155,8 @@ fn task_scene(stem: &str) -> Scene {
     scene(parts, Some(held))
 }
 
-const STEMS: &[&str] = &[
-    "hammer_nail",
-    "find_scissors",
-    "press_button",
-    "open_drawer",
-    "pour_water",
-    "eraser_drawer",
-    "flower_vase",
-    "glasses_shelf",
-    "spoon_cup",
-    "sweep_nuts",
-];
+/// The ten TASKS.md stems.
+const STEMS: &[&str] = copac::scene::synth::TASKS;
 
 #[test]
 fn examples_check_clean_against_their_scenes() {

@@ -235,15 +235,4 @@ pub fn program(stem: &str) -> Program {
 }
 
 /// Every TASKS.md stem.
-pub const STEMS: [&str; 10] = [
-    "hammer_nail",
-    "find_scissors",
-    "press_button",
-    "open_drawer",
-    "pour_water",
-    "eraser_drawer",
-    "flower_vase",
-    "glasses_shelf",
-    "spoon_cup",
-    "sweep_nuts",
-];
+pub const STEMS: &[&str] = copac::scene::synth::TASKS;
