@@ -97,7 +97,31 @@ pub enum JobError {
 /// The grasp candidates a user supplied, by step.
 pub type Candidates = Option<Vec<GraspCandidate>>;
 
+/// How many of the grasp stage's ranked candidates a step tries before it
+/// gives up on carrying out its poses (the best first).
+pub const GRASP_TRIES: usize = 6;
+
+/// One way to carry out a step: a grasp (if the step grasps) and the poses
+/// solved from it, with the motion of everything up to the step's end.
+struct Attempt {
+    result: StepResult,
+    targets: TargetSequence,
+    after: Scene,
+    motion: Option<Result<PlanOutput, PlanError>>,
+}
+
+impl Attempt {
+    fn succeeded(&self) -> bool {
+        self.result.solve.all_solved() && self.motion.as_ref().is_none_or(|m| m.is_ok())
+    }
+}
+
 /// Runs the whole job; see the module docs.
+///
+/// When the grasp stage ran for a step and the best grasp cannot carry the
+/// step out (a pose unsolved or unreachable, or no motion), the next-ranked
+/// surviving grasps are tried, up to [`GRASP_TRIES`]; the first that works
+/// is kept, else the best grasp's results (with their failure) are reported.
 pub fn run_job(
     program: &hir::Program,
     scene: &Scene,
@@ -108,18 +132,20 @@ pub fn run_job(
 ) -> Result<JobResult, JobError> {
     let start = start_configuration(robot, scene)?;
     let reach = RobotReach::new(robot, Some(&start));
+    let world0 = World::from_scene(scene, options.margin);
     let mut current = scene.clone();
     let mut moved: Vec<String> = Vec::new();
     let mut steps = Vec::new();
     let mut targets = TargetSequence::default();
+    let mut motion = None;
     let mut candidates = candidates;
     for (si, step) in program.steps.iter().enumerate() {
         let (object, part) = resolve_grasp(&current, &step.grasp)
             .ok_or_else(|| JobError::Program(vec![unknown_grasp(step)]))?;
-        let grasp_outcome = if current.held.is_none() {
+        let grasps: Vec<Option<GraspOutcome>> = if current.held.is_none() {
             // A recording only shows objects where they were recorded.
             let obs = observation.filter(|_| !moved.contains(&object));
-            let outcome = grasp::grasp_stage(
+            let best = grasp::grasp_stage(
                 &current,
                 obs,
                 &object,
@@ -133,37 +159,47 @@ pub fn run_job(
                 span: step.grasp_span.clone(),
                 error,
             })?;
-            targets
-                .waypoints
-                .extend(outcome.targets.waypoints.iter().cloned());
-            current = outcome.scene.clone();
-            Some(outcome)
+            let others: Vec<GraspOutcome> = best
+                .alternatives
+                .iter()
+                .take(GRASP_TRIES - 1)
+                .map(|c| best.with_grasp(&current, c, &options.grasp))
+                .collect();
+            std::iter::once(best).chain(others).map(Some).collect()
         } else {
-            None
+            vec![None]
         };
-        let single = single_step(program, si);
-        let world = World::from_scene(&current, options.margin);
-        let seed = robot
-            .ik_tcp(&current.robot.tcp, &start)
-            .unwrap_or_else(|_| start.clone());
-        let accept = |wps: &[Waypoint]| arm_can_reach(robot, &world, &seed, wps);
-        let outcome = solve::solve_program_with(&single, &current, &options.solve, &accept)
-            .map_err(|e| match e {
-                solve::SolveError::Program(d) => JobError::Program(d),
-            })?;
-        targets
-            .waypoints
-            .extend(outcome.targets.waypoints.iter().cloned());
-        let solved = outcome.all_solved();
-        current = advance(&current, &outcome.targets);
+        let mut chosen: Option<Attempt> = None;
+        for grasp_outcome in grasps {
+            let attempt = attempt_step(
+                program,
+                si,
+                &current,
+                grasp_outcome,
+                &targets,
+                robot,
+                &world0,
+                &start,
+                options,
+            )?;
+            let done = attempt.succeeded();
+            if done || chosen.is_none() {
+                chosen = Some(attempt);
+            }
+            if done {
+                break;
+            }
+        }
+        let Some(attempt) = chosen else { break };
+        let solved = attempt.result.solve.all_solved();
+        targets = attempt.targets;
+        current = attempt.after;
+        motion = attempt.motion;
+        steps.push(attempt.result);
         if !moved.contains(&object) {
             moved.push(object.clone());
         }
-        steps.push(StepResult {
-            grasp: grasp_outcome,
-            solve: outcome,
-        });
-        if !solved {
+        if !solved || motion.as_ref().is_some_and(|m| m.is_err()) {
             break;
         }
         if let (Some(held), Some(next)) = (&current.held, program.steps.get(si + 1)) {
@@ -183,15 +219,66 @@ pub fn run_job(
     }
     let all_solved =
         steps.iter().all(|s| s.solve.all_solved()) && steps.len() == program.steps.len();
-    let motion = (all_solved && !options.skip_motion).then(|| {
-        let world = World::from_scene(scene, options.margin);
-        plan::plan_targets(robot, &world, &start, &targets, &options.plan)
-    });
+    if !all_solved {
+        motion = None;
+    }
     Ok(JobResult {
         task: program.task.clone(),
         steps,
         targets,
         start,
+        motion,
+    })
+}
+
+/// Solves step `si` from `current` (after `grasp`, when the step grasps)
+/// and plans everything up to its end, unless motion is skipped.
+#[allow(clippy::too_many_arguments)]
+fn attempt_step(
+    program: &hir::Program,
+    si: usize,
+    current: &Scene,
+    grasp: Option<GraspOutcome>,
+    before: &TargetSequence,
+    robot: &Robot,
+    world0: &World,
+    start: &[f64],
+    options: &JobOptions,
+) -> Result<Attempt, JobError> {
+    let mut targets = before.clone();
+    let holding = match &grasp {
+        Some(g) => {
+            targets
+                .waypoints
+                .extend(g.targets.waypoints.iter().cloned());
+            g.scene.clone()
+        }
+        None => current.clone(),
+    };
+    let single = single_step(program, si);
+    let world = World::from_scene(&holding, options.margin);
+    let seed = robot
+        .ik_tcp(&holding.robot.tcp, start)
+        .unwrap_or_else(|_| start.to_vec());
+    let accept = |wps: &[Waypoint]| arm_can_reach(robot, &world, &seed, wps);
+    let outcome = solve::solve_program_with(&single, &holding, &options.solve, &accept).map_err(
+        |e| match e {
+            solve::SolveError::Program(d) => JobError::Program(d),
+        },
+    )?;
+    targets
+        .waypoints
+        .extend(outcome.targets.waypoints.iter().cloned());
+    let after = advance(&holding, &outcome.targets);
+    let motion = (outcome.all_solved() && !options.skip_motion)
+        .then(|| plan::plan_targets(robot, world0, start, &targets, &options.plan));
+    Ok(Attempt {
+        result: StepResult {
+            grasp,
+            solve: outcome,
+        },
+        targets,
+        after,
         motion,
     })
 }

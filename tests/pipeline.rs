@@ -1,7 +1,8 @@
 //! The whole job on every shipped example, end to end, twice:
 //! - `yaml::*`: the hand-written post-grasp scene `examples/<task>.yaml`;
 //! - `recorded::*`: a synthetic ROS 2 bag of the task, read back and perceived,
-//!   then grasped (on the intended part), solved and planned.
+//!   then grasped (on the intended part; the next-ranked distinct grasps are
+//!   tried when the best cannot carry the task out), solved and planned.
 //!
 //! The checks do not trust the solver or the planner: the grasp is judged
 //! against the generator's ground truth, every pose must be reported solved,
@@ -183,22 +184,8 @@ mod recorded {
         pour_water,
         eraser_drawer,
         flower_vase,
+        glasses_shelf,
+        spoon_cup,
         sweep_nuts
     );
-
-    // Known failures, kept visible: the sampled grasp sits near the inserted
-    // end (spoon: 1.7 cm from the handle's head), so the hand meets the cup
-    // rim / the shelf during the final straight move. The grasp stage does
-    // not yet prefer grasps away from the part's functional end.
-    #[test]
-    #[ignore = "grasp too close to the inserted end: the hand hits the cup rim on insertion"]
-    fn spoon_cup() {
-        super::run_synth("spoon_cup");
-    }
-
-    #[test]
-    #[ignore = "the fingers reach below the glasses and touch the shelf on the final move down"]
-    fn glasses_shelf() {
-        super::run_synth("glasses_shelf");
-    }
 }

@@ -142,6 +142,11 @@ pub struct FilterReport {
     pub collision_free: usize,
     /// Index of the chosen candidate.
     pub chosen: Option<usize>,
+    /// Every surviving candidate, best score first (ties: lower index); the
+    /// first is `chosen`. The rest are the fallbacks a caller may try when
+    /// the chosen grasp cannot carry out the task.
+    #[serde(skip)]
+    pub ranked: Vec<usize>,
     pub drops: Vec<Drop>,
     /// The sampler's own counts, when it produced the candidates.
     pub sampler: Option<SamplerStats>,
@@ -212,13 +217,14 @@ pub fn filter_candidates(
     });
     let collision_free = alive.len();
 
-    let chosen = alive
-        .iter()
-        .copied()
-        .fold(None, |best: Option<usize>, i| match best {
-            Some(b) if candidates[b].score >= candidates[i].score => Some(b),
-            _ => Some(i),
-        });
+    let mut ranked = alive;
+    ranked.sort_by(|&a, &b| {
+        candidates[b]
+            .score
+            .total_cmp(&candidates[a].score)
+            .then(a.cmp(&b))
+    });
+    let chosen = ranked.first().copied();
     drops.sort_by_key(|d| d.index);
     FilterReport {
         candidates: candidates.len(),
@@ -228,6 +234,7 @@ pub fn filter_candidates(
         reachable,
         collision_free,
         chosen,
+        ranked,
         drops,
         sampler: None,
     }

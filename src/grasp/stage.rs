@@ -101,10 +101,65 @@ pub struct GraspOutcome {
     pub targets: TargetSequence,
     /// The scene after the lift (paper's O1).
     pub scene: Scene,
+    /// The other surviving candidates, best first: fallbacks for when the
+    /// chosen grasp cannot carry out the task (see [`GraspOutcome::with_grasp`]).
+    #[serde(skip)]
+    pub alternatives: Vec<GraspCandidate>,
     /// The TCP right after the lift (= `scene.held.tcp`). The object-in-gripper
     /// transform of any post-lift part geometry X is `lift_tcp⁻¹ · X`; a
     /// solved TCP pose T·lift_tcp carries X to T·X.
     pub lift_tcp: Isometry3<f64>,
+}
+
+/// Alternatives are at least this far apart (and from the chosen grasp),
+/// metres: the next-best grasps of a sampler cluster around the best one,
+/// and a fallback only helps if it holds the part somewhere else.
+pub const ALTERNATIVE_SPACING: f64 = 0.02;
+
+/// The ranked candidates after the first, best first, skipping any whose
+/// grasp point is within `spacing` of one already taken (or of the first).
+fn distinct_alternatives(
+    candidates: &[GraspCandidate],
+    ranked: &[usize],
+    spacing: f64,
+) -> Vec<GraspCandidate> {
+    let mut taken: Vec<&GraspCandidate> = Vec::new();
+    for &i in ranked {
+        let c = &candidates[i];
+        if taken.iter().all(|t| (t.point - c.point).norm() >= spacing) {
+            taken.push(c);
+        }
+    }
+    taken.into_iter().skip(1).cloned().collect()
+}
+
+impl GraspOutcome {
+    /// The same stage with another candidate (one of `alternatives`) as the
+    /// grasp: its pre-grasp, grasp and lift, and its post-lift scene from
+    /// the pre-grasp `scene`. The report and the alternatives are kept.
+    pub fn with_grasp(
+        &self,
+        scene: &Scene,
+        grasp: &GraspCandidate,
+        config: &GraspConfig,
+    ) -> GraspOutcome {
+        let (object, part) = self
+            .scene
+            .held
+            .as_ref()
+            .map_or((String::new(), String::new()), |h| {
+                (h.object.clone(), h.part.clone())
+            });
+        let poses = stage_poses(&grasp.tcp, config);
+        GraspOutcome {
+            grasp: grasp.clone(),
+            report: self.report.clone(),
+            targets: waypoints(&poses, &object),
+            scene: lifted_scene(scene, &object, &part, &poses, config),
+            alternatives: self.alternatives.clone(),
+            lift_tcp: poses.lift,
+        }
+    }
 }
 
 /// Chooses and stages the grasp of `object.part`.
@@ -229,6 +284,7 @@ pub fn grasp_stage(
         return Err(GraspError::from_report(object, part, report));
     };
     let grasp = candidates[chosen].clone();
+    let alternatives = distinct_alternatives(&candidates, &report.ranked, ALTERNATIVE_SPACING);
     let poses = stage_poses(&grasp.tcp, config);
     let targets = waypoints(&poses, object);
     let post_lift = lifted_scene(scene, object, part, &poses, config);
@@ -237,6 +293,7 @@ pub fn grasp_stage(
         report,
         targets,
         scene: post_lift,
+        alternatives,
         lift_tcp: poses.lift,
     })
 }

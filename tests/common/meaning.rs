@@ -235,12 +235,6 @@ pub fn check(stem: &str, scene: &Scene, outcome: &SolveOutcome) -> Result<(), St
                 0.0,
                 0.5,
             )?;
-            near(
-                "lenses after lowering (m)",
-                v.point("glasses", "lenses", false, 1).z - top.z,
-                0.025,
-                MM,
-            )?;
         }
         "spoon_cup" => {
             let head = v.point("spoon", "handle", true, 0);

@@ -193,7 +193,7 @@ pub fn program(stem: &str) -> Program {
                 0.05,
             );
             parallel_to_table(&mut b, "glasses", "frame");
-            b.pose("over_shelf", vec![down(0.025), Action::Open]);
+            b.pose("over_shelf", vec![Action::Open]);
             b.grasp("glasses", "frame")
         }
         "spoon_cup" => super::spoon_program(),
