@@ -1,5 +1,4 @@
 //! `copac grasp`: choose the grasp of one part and print the filter's counts.
-//! (Owner: grasp.)
 //!
 //! Inputs: a scene (any format of [`super::inputs`]; an `.mcap` recording
 //! also gives the observation), optionally an observation (`.json`:

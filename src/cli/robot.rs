@@ -1,4 +1,4 @@
-//! `copac robot fk|ik|check` and `copac bench motion`. (Owner: robot.)
+//! `copac robot fk|ik|check` and `copac bench motion`.
 //!
 //! `--robot` takes a URDF file or one of the embedded models `panda` (the
 //! default, current Franka limits) and `panda_mbm` (older, wider limits).

@@ -1,4 +1,4 @@
-//! `copac scene synth|inspect` and `copac annotate`. (Owner: scene.)
+//! `copac scene synth|inspect` and `copac annotate`.
 
 use super::{write_atomic, CliError, CliResult, Failure};
 use crate::scene::annotate::{self, GRASP_MARGIN, TASK_MARGIN};
