@@ -1,7 +1,7 @@
 //! Front-end speed: parse, and parse + check, of every example, of a
 //! 30-line program, and of a CoPa-format response (import + check).
 //!
-//! Run: `CARGO_TARGET_DIR=/work/target-release cargo bench --bench frontend`.
+//! Run: `cargo bench --bench frontend`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;

@@ -1,7 +1,7 @@
 //! Scene benchmarks: part modeling of a 640×480 frame, MCAP reading, and
 //! synthetic rendering per camera.
 //!
-//! `CARGO_TARGET_DIR=/work/target-release cargo bench --bench scene`
+//! `cargo bench --bench scene`
 
 use copac::scene::mcap::reader::Recording;
 use copac::scene::observation::Observation;

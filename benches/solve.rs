@@ -8,7 +8,7 @@
 //! `solve` with an acceptance test rejecting a pose whose approach axis
 //! points back at the robot base (cos > 0.5 with −position_xy): it measures
 //! the rejected starts and the extra world-z starts. Run:
-//! `CARGO_TARGET_DIR=/work/target-release cargo bench --bench solve`.
+//! `cargo bench --bench solve`.
 
 use copac::solve::targets::{Origin, Waypoint};
 use copac::solve::{solve_program, solve_program_with, SolveOptions};
