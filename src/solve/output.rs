@@ -195,7 +195,7 @@ pub fn to_text(outcome: &SolveOutcome) -> String {
             };
             let _ = writeln!(
                 out,
-                "  {} {:<14} {:>9.3} {unit:<2} (tol {:.1}) {}",
+                "  {} {:<14} {:>9.3} {unit:<2} (tol {:.1} {unit}) {}",
                 if c.met { "met  " } else { "UNMET" },
                 strength,
                 c.residual,
