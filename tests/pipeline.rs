@@ -154,11 +154,15 @@ fn run_synth(task: &str) {
     assert_solved_and_planned(task, &robot, &result);
 }
 
-macro_rules! yaml_tests {
-    ($($task:ident),*) => { mod yaml { $( #[test] fn $task() { super::run_yaml(stringify!($task)); } )* } };
+/// One `yaml::<task>` and one `recorded::<task>` test per shipped example.
+macro_rules! task_tests {
+    ($($task:ident),*) => {
+        mod yaml { $( #[test] fn $task() { super::run_yaml(stringify!($task)); } )* }
+        mod recorded { $( #[test] fn $task() { super::run_synth(stringify!($task)); } )* }
+    };
 }
 
-yaml_tests!(
+task_tests!(
     hammer_nail,
     find_scissors,
     press_button,
@@ -170,22 +174,3 @@ yaml_tests!(
     spoon_cup,
     sweep_nuts
 );
-
-mod recorded {
-    macro_rules! recorded_tests {
-        ($($task:ident),*) => { $( #[test] fn $task() { super::run_synth(stringify!($task)); } )* };
-    }
-
-    recorded_tests!(
-        hammer_nail,
-        find_scissors,
-        press_button,
-        open_drawer,
-        pour_water,
-        eraser_drawer,
-        flower_vase,
-        glasses_shelf,
-        spoon_cup,
-        sweep_nuts
-    );
-}
