@@ -1,20 +1,9 @@
 //! The language commands as a user runs them: exit codes, output streams,
 //! and that nothing is written when a command fails.
 
-use std::process::Command;
-
-fn copac(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_copac"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run copac");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).to_string(),
-        String::from_utf8_lossy(&out.stderr).to_string(),
-    )
-}
+#[path = "support/run_copac.rs"]
+mod run_copac;
+use run_copac::copac;
 
 #[test]
 fn check_accepts_every_example() {

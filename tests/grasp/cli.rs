@@ -5,18 +5,9 @@ use super::imported::hammer_rows;
 use copac::grasp::npy::write_npy_f64;
 use nalgebra::{Isometry3, Point3};
 
-/// Runs the `copac` binary, returning (exit code, stdout, stderr).
-fn copac(args: &[&str]) -> (i32, String, String) {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_copac"))
-        .args(args)
-        .output()
-        .expect("run copac");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).to_string(),
-        String::from_utf8_lossy(&out.stderr).to_string(),
-    )
-}
+#[path = "../support/run_copac.rs"]
+mod run_copac;
+use run_copac::copac;
 
 #[test]
 fn cli_prints_counts_and_the_chosen_grasp() {
