@@ -94,7 +94,8 @@ pub enum JobError {
     Start(String),
 }
 
-/// The grasp candidates a user supplied, by step.
+/// Grasp candidates a user supplied (GraspNet/AnyGrasp); they replace the
+/// sampler for the program's first grasp stage.
 pub type Candidates = Option<Vec<GraspCandidate>>;
 
 /// How many of the grasp stage's ranked candidates a step tries before it

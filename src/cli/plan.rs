@@ -71,7 +71,7 @@ fn display(path: &Path) -> String {
     path.display().to_string()
 }
 
-/// Loads and validates a YAML scene file.
+/// Loads a scene of any supported format (see [`super::inputs`]).
 pub fn load_scene(path: &Path) -> Result<Scene, CliError> {
     Ok(super::inputs::load_scene_file(path)?.scene)
 }
@@ -158,20 +158,28 @@ fn motion_text(result: &JobResult) -> String {
     s
 }
 
-fn result_json(result: &JobResult, name: &str, text: &str) -> serde_json::Value {
-    let merged = pipeline::merged_outcome(result);
+/// `object.part` a grasp stage took hold of.
+fn held_part(g: &crate::grasp::GraspOutcome) -> String {
+    g.scene
+        .held
+        .as_ref()
+        .map_or(String::new(), |h| format!("{}.{}", h.object, h.part))
+}
+
+fn result_json(
+    result: &JobResult,
+    merged: &solve::SolveOutcome,
+    name: &str,
+    text: &str,
+) -> serde_json::Value {
     let diags = to_json(name, text, &merged.diagnostics);
-    let mut value = solve::output::to_json(&merged, diags);
+    let mut value = solve::output::to_json(merged, diags);
     let grasps: Vec<serde_json::Value> = result
         .steps
         .iter()
         .filter_map(|s| s.grasp.as_ref())
         .map(|g| {
-            let part = g
-                .scene
-                .held
-                .as_ref()
-                .map_or(String::new(), |h| format!("{}.{}", h.object, h.part));
+            let part = held_part(g);
             super::grasp::json_summary(&part, g)
         })
         .collect();
@@ -280,16 +288,13 @@ pub fn run_plan(args: PlanArgs) -> CliResult {
     )
     .map_err(|e| job_error(&name, &text, e))?;
 
+    let merged = pipeline::merged_outcome(&result);
     let rendered = if args.json {
-        encode(&result_json(&result, &name, &text))?
+        encode(&result_json(&result, &merged, &name, &text))?
     } else {
-        let mut s = solve::output::to_text(&pipeline::merged_outcome(&result));
+        let mut s = solve::output::to_text(&merged);
         for g in result.steps.iter().filter_map(|s| s.grasp.as_ref()) {
-            let part = g
-                .scene
-                .held
-                .as_ref()
-                .map_or(String::new(), |h| format!("{}.{}", h.object, h.part));
+            let part = held_part(g);
             s.push('\n');
             s.push_str(&super::grasp::text_summary(&part, g));
         }
@@ -315,7 +320,6 @@ pub fn run_plan(args: PlanArgs) -> CliResult {
         None => print!("{rendered}"),
     }
 
-    let merged = pipeline::merged_outcome(&result);
     if !merged.all_solved() || result.steps.len() < program.steps.len() {
         return Err(unmet_error(&name, &text, &merged));
     }
