@@ -1,15 +1,18 @@
-//! Dense re-validation of planner output with the exact (parry) model.
+//! Re-validation of planner output with the exact (parry) model.
 //!
-//! Every straight piece between consecutive configurations is sampled so no
-//! joint moves more than [`VALIDATION_RESOLUTION`] between checks (ten times
-//! finer than planning), and each sample is checked with
-//! [`ExactChecker`] on the exact link shapes. Limits are checked too.
+//! Every vertex is checked against the joint limits, and every straight
+//! piece between consecutive configurations is proved collision-free by
+//! conservative advancement on the exact link shapes
+//! ([`ExactChecker::sweep`]): the whole motion, not samples of it. Where
+//! the clearance falls below [`VALIDATION_RESOLUTION`], the piece is checked
+//! at configurations that far apart in robot motion.
 
-use crate::robot::collision::{Contact, ExactChecker};
+use crate::robot::collision::ExactChecker;
 use crate::robot::Robot;
 
-/// Validation resolution, radians of the fastest joint.
-pub const VALIDATION_RESOLUTION: f64 = 0.002;
+/// Finest validation step, metres of robot motion (used only where the
+/// clearance is smaller than this).
+pub const VALIDATION_RESOLUTION: f64 = 1e-5;
 
 /// The first problem found on a path: a configuration outside the limits or
 /// a contact, with the fraction of the piece where it happens.
@@ -24,30 +27,29 @@ pub fn check_path(
             .check_configuration(q, 1e-9)
             .map_err(|e| format!("vertex {i}: {e}"))?;
     }
-    let mut q = Vec::new();
+    if let [only] = path {
+        return sweep_piece(exact, 0, only, only, resolution);
+    }
     for (i, w) in path.windows(2).enumerate() {
-        let span = w[0]
-            .iter()
-            .zip(&w[1])
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
-        let n = (span / resolution).ceil().max(1.0) as usize;
-        for k in 0..=n {
-            if k == 0 && i > 0 {
-                continue;
-            }
-            super::edge::lerp_into(&w[0], &w[1], k as f64 / n as f64, &mut q);
-            let contacts: Vec<Contact> = exact.contacts(&q, 3);
-            if let Some(c) = contacts.first() {
-                return Err(format!(
-                    "piece {i} at {:.0}%: {} touches {} (distance {:.1} mm)",
-                    100.0 * k as f64 / n as f64,
-                    c.a,
-                    c.b,
-                    c.distance * 1e3
-                ));
-            }
-        }
+        sweep_piece(exact, i, &w[0], &w[1], resolution)?;
     }
     Ok(())
+}
+
+fn sweep_piece(
+    exact: &ExactChecker,
+    i: usize,
+    a: &[f64],
+    b: &[f64],
+    resolution: f64,
+) -> Result<(), String> {
+    exact.sweep(a, b, resolution).map(|_| ()).map_err(|s| {
+        format!(
+            "piece {i} at {:.0}%: {} touches {} (distance {:.1} mm)",
+            100.0 * s.fraction,
+            s.contact.a,
+            s.contact.b,
+            s.contact.distance * 1e3
+        )
+    })
 }

@@ -25,6 +25,9 @@ pub struct Checker<'a> {
     /// approach or leave (its base).
     skip: Vec<bool>,
     attached_world: Vec<Sphere>,
+    /// The attached object's group bounds at the current configuration.
+    group_bounds: Vec<Sphere>,
+    group_placed: Vec<bool>,
     /// Per joint: a bound on the distance from its axis to any sphere point
     /// it moves (revolute), or 1 (prismatic).
     reach: Vec<f64>,
@@ -85,6 +88,12 @@ impl<'a> Checker<'a> {
                 .as_ref()
                 .map(|a| a.spheres.clone())
                 .unwrap_or_default(),
+            group_bounds: world
+                .attached
+                .as_ref()
+                .map(|a| a.groups.iter().map(|g| g.0).collect())
+                .unwrap_or_default(),
+            group_placed: vec![false; world.attached.as_ref().map_or(0, |a| a.groups.len())],
             checks: 0,
         }
     }
@@ -177,6 +186,8 @@ impl<'a> Checker<'a> {
         self.attached_free()
     }
 
+    /// The attached object, coarse to fine: its bound, then each group's
+    /// bound, then the group's spheres (placed once per configuration).
     fn attached_free(&mut self) -> bool {
         let Some(att) = &self.world.attached else {
             return true;
@@ -188,30 +199,38 @@ impl<'a> Checker<'a> {
             rf * tip.rotation.to_rotation_matrix().matrix(),
             rf * tip.translation.vector + tf,
         );
-        let bound = Sphere {
-            center: Point3::from(r * att.bound.center.coords + t),
-            radius: att.bound.radius,
+        let place = |s: &Sphere| Sphere {
+            center: Point3::from(r * s.center.coords + t),
+            radius: s.radius,
         };
+        let bound = place(&att.bound);
+        for (g, (b, _)) in self.group_bounds.iter_mut().zip(&att.groups) {
+            *g = place(b);
+        }
+        self.group_placed.iter_mut().for_each(|p| *p = false);
         let margin = self.world.margin;
-        let mut placed = false;
         if att.check_environment {
             for o in self.world.obstacles.iter().filter(|o| o.enabled) {
-                let near = o.near(&bound.center, bound.radius + margin);
-                if !near {
+                if !o.near(&bound.center, bound.radius + margin) {
                     continue;
                 }
-                if !placed {
-                    for (dst, src) in self.attached_world.iter_mut().zip(&att.spheres) {
-                        dst.center = Point3::from(r * src.center.coords + t);
+                for (gi, (_, range)) in att.groups.iter().enumerate() {
+                    let gb = self.group_bounds[gi];
+                    if !o.near(&gb.center, gb.radius + margin) {
+                        continue;
                     }
-                    placed = true;
-                }
-                if self
-                    .attached_world
-                    .iter()
-                    .any(|s| o.solid.hits(&s.center, s.radius + margin))
-                {
-                    return false;
+                    if !self.group_placed[gi] {
+                        for k in range.clone() {
+                            self.attached_world[k] = place(&att.spheres[k]);
+                        }
+                        self.group_placed[gi] = true;
+                    }
+                    if self.attached_world[range.clone()]
+                        .iter()
+                        .any(|s| o.solid.hits(&s.center, s.radius + margin))
+                    {
+                        return false;
+                    }
                 }
             }
         }
@@ -222,19 +241,22 @@ impl<'a> Checker<'a> {
                 continue;
             }
             let b = self.bounds[i];
-            if (b.center - bound.center).norm() >= b.radius + bound.radius {
+            if !overlap(&b, &bound) {
                 continue;
             }
-            if !placed {
-                for (dst, src) in self.attached_world.iter_mut().zip(&att.spheres) {
-                    dst.center = Point3::from(r * src.center.coords + t);
+            for (gi, (_, range)) in att.groups.iter().enumerate() {
+                if !overlap(&b, &self.group_bounds[gi]) {
+                    continue;
                 }
-                placed = true;
-            }
-            self.move_set(i);
-            for sa in &self.attached_world {
-                for sb in &self.world_spheres[i] {
-                    if (sa.center - sb.center).norm_squared() < (sa.radius + sb.radius).powi(2) {
+                if !self.group_placed[gi] {
+                    for k in range.clone() {
+                        self.attached_world[k] = place(&att.spheres[k]);
+                    }
+                    self.group_placed[gi] = true;
+                }
+                self.move_set(i);
+                for sa in &self.attached_world[range.clone()] {
+                    if self.world_spheres[i].iter().any(|sb| overlap(sa, sb)) {
                         return false;
                     }
                 }
@@ -244,10 +266,15 @@ impl<'a> Checker<'a> {
     }
 }
 
+#[inline(always)]
+fn overlap(a: &Sphere, b: &Sphere) -> bool {
+    (a.center - b.center).norm_squared() < (a.radius + b.radius).powi(2)
+}
+
 /// Rⱼ of [`Checker::displacement_bound`]: for each link set on a frame f
 /// beyond joint j, the chain offsets from joint j's frame to frame f plus
 /// the farthest sphere point in frame f.
-fn reach(robot: &Robot, world: &World) -> Vec<f64> {
+pub(crate) fn reach(robot: &Robot, world: &World) -> Vec<f64> {
     let n = robot.dof();
     let offsets: Vec<f64> = robot
         .joints

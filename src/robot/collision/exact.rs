@@ -1,21 +1,31 @@
 //! The exact check with parry: every link's shapes (capsules, boxes,
 //! cylinders, spheres, convex hulls) against every obstacle, the
-//! self-collision pairs and the attached object, reporting each contact.
+//! self-collision pairs and the attached object, reporting each contact or
+//! the smallest clearance.
 //!
-//! Slower than the sphere fast path; used to validate planner output and by
-//! `copac robot check`. A pair counts as a contact when the distance is below
-//! the world's margin (environment) or zero (self-collision).
+//! A broad phase keeps it cheap: every shape's world box is compared first,
+//! and the exact distance is computed only for pairs whose boxes are closer
+//! than a cap. A point cloud (obstacle or carried) is never a list of balls
+//! to test one by one: obstacle clouds are queried through their
+//! [`PointGrid`] with point-to-shape distances for the points near a shape's
+//! box, and a carried cloud goes coarse to fine through its sphere groups.
+//!
+//! A pair counts as a contact when its distance is at most the world's
+//! margin (environment) or zero (self-collision). [`super::sweep`] uses the
+//! clearance to certify whole straight motions.
 
 use super::bridge;
+use super::points::PointGrid;
 use super::solid::Solid;
 use super::world::{placed_shape, plane_invariant, World};
-use crate::robot::geometry::{PlacedShape, Shape};
+use crate::robot::geometry::{Shape, Sphere};
 use crate::robot::kinematics::Frames;
 use crate::robot::Robot;
 use crate::scene::model::CollisionGeometry;
-use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
 use parry3d_f64::math::Pose3;
 use parry3d_f64::shape::{ConvexPolyhedron, SharedShape};
+use std::sync::Arc;
 
 /// Two things that touch (or come closer than the margin).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -26,13 +36,44 @@ pub struct Contact {
     pub distance: f64,
 }
 
+/// Owner of the attached object's shapes.
+const ATTACHED: usize = usize::MAX;
+
 struct Part {
-    /// Link index, or usize::MAX for the attached object.
+    /// Link index, or [`ATTACHED`].
     owner: usize,
     frame: usize,
     /// Shape pose in the chain frame (parry convention applied).
     local: Isometry3<f64>,
     shape: SharedShape,
+    /// The shape's own box: centre and half extents in its frame.
+    box_centre: Vector3<f64>,
+    box_half: Vector3<f64>,
+}
+
+/// A carried point cloud, in the chain frame of the hand.
+struct HeldCloud {
+    points: Vec<Point3<f64>>,
+    radius: f64,
+    groups: Vec<(Sphere, std::ops::Range<usize>)>,
+}
+
+enum Env {
+    /// A bounded shape with its world box.
+    Shape {
+        pose: Pose3,
+        shape: SharedShape,
+        lo: Vector3<f64>,
+        hi: Vector3<f64>,
+    },
+    /// `normal · x > offset` is free.
+    Plane {
+        normal: Vector3<f64>,
+        offset: f64,
+        pose: Pose3,
+        shape: SharedShape,
+    },
+    Points(Arc<PointGrid>),
 }
 
 /// Parry shapes of a robot and a world, built once.
@@ -40,7 +81,13 @@ pub struct ExactChecker<'a> {
     robot: &'a Robot,
     world: &'a World,
     parts: Vec<Part>,
-    env: Vec<(usize, Pose3, SharedShape)>,
+    held_cloud: Option<HeldCloud>,
+    /// Per obstacle (same index as the world's).
+    env: Vec<Env>,
+    /// Part pairs checked for self-collision (and attached against arm).
+    self_pairs: Vec<(usize, usize)>,
+    /// Per joint: how far a unit of its motion can move any checked point.
+    pub(crate) reach: Vec<f64>,
 }
 
 /// A shape for parry and the local correction of its pose.
@@ -86,97 +133,121 @@ fn parry_shape(shape: &Shape) -> (SharedShape, Isometry3<f64>) {
     }
 }
 
+fn part(owner: usize, frame: usize, local: Isometry3<f64>, shape: SharedShape) -> Part {
+    let aabb = shape.compute_local_aabb();
+    let (lo, hi) = (aabb.mins, aabb.maxs);
+    Part {
+        owner,
+        frame,
+        local,
+        shape,
+        box_centre: Vector3::new(lo.x + hi.x, lo.y + hi.y, lo.z + hi.z) * 0.5,
+        box_half: Vector3::new(hi.x - lo.x, hi.y - lo.y, hi.z - lo.z) * 0.5,
+    }
+}
+
+/// A part placed at one configuration.
+#[derive(Clone, Copy)]
+struct Placed {
+    pose: Pose3,
+    lo: Vector3<f64>,
+    hi: Vector3<f64>,
+}
+
+/// Where a pair's distance goes: the running minimum and the contacts.
+struct Tally {
+    cap: f64,
+    limit: usize,
+    env_min: f64,
+    self_min: f64,
+    contacts: Vec<Contact>,
+}
+
+/// Distance between two boxes (0 when they overlap).
+fn box_gap(alo: &Vector3<f64>, ahi: &Vector3<f64>, blo: &Vector3<f64>, bhi: &Vector3<f64>) -> f64 {
+    let mut d2 = 0.0;
+    for k in 0..3 {
+        let d = (alo[k] - bhi[k]).max(blo[k] - ahi[k]).max(0.0);
+        d2 += d * d;
+    }
+    d2.sqrt()
+}
+
+/// Signed distance from the plane to the nearest corner of a box.
+fn plane_gap(normal: &Vector3<f64>, offset: f64, lo: &Vector3<f64>, hi: &Vector3<f64>) -> f64 {
+    let c = (lo + hi) * 0.5;
+    let h = (hi - lo) * 0.5;
+    normal.dot(&c) - normal.abs().dot(&h) - offset
+}
+
 impl<'a> ExactChecker<'a> {
     pub fn new(robot: &'a Robot, world: &'a World) -> ExactChecker<'a> {
         let mut parts = Vec::new();
         for (i, link) in robot.links.iter().enumerate() {
             for s in &link.shapes {
                 let (shape, fix) = parry_shape(&s.shape);
-                parts.push(Part {
-                    owner: i,
-                    frame: link.frame,
-                    local: link.offset * s.pose * fix,
-                    shape,
-                });
+                parts.push(part(i, link.frame, link.offset * s.pose * fix, shape));
             }
         }
+        let n = robot.dof();
+        let mut held_cloud = None;
         if let Some(att) = &world.attached {
-            let n = robot.dof();
             for g in &att.geometry {
-                let placed: Vec<PlacedShape> = match g {
-                    CollisionGeometry::Points { points, radius } => points
+                if let CollisionGeometry::Points { points, radius } = g {
+                    let spheres = points
                         .iter()
-                        .map(|p| PlacedShape {
-                            pose: Isometry3::translation(p.x, p.y, p.z),
-                            shape: Shape::Sphere { radius: *radius },
+                        .map(|p| Sphere {
+                            center: robot.tip_offset * p,
+                            radius: *radius,
                         })
-                        .collect(),
-                    other => placed_shape(other).into_iter().collect(),
-                };
-                for p in placed {
-                    let (shape, fix) = parry_shape(&p.shape);
-                    parts.push(Part {
-                        owner: usize::MAX,
-                        frame: n,
-                        local: robot.tip_offset * p.pose * fix,
-                        shape,
+                        .collect();
+                    let (sorted, groups) = super::world::group_spheres(spheres, 0.04);
+                    held_cloud = Some(HeldCloud {
+                        points: sorted.iter().map(|s| s.center).collect(),
+                        radius: *radius,
+                        groups,
                     });
+                    continue;
+                }
+                if let Some(p) = placed_shape(g) {
+                    let (shape, fix) = parry_shape(&p.shape);
+                    parts.push(part(ATTACHED, n, robot.tip_offset * p.pose * fix, shape));
                 }
             }
         }
-        let mut env = Vec::new();
-        for (j, o) in world.obstacles.iter().enumerate() {
-            match &o.solid {
-                Solid::Box { rt, t, half } => env.push((
-                    j,
-                    bridge::pose(&iso(rt, t)),
-                    SharedShape::cuboid(half.x, half.y, half.z),
-                )),
-                Solid::Cylinder {
-                    rt,
-                    t,
-                    radius,
-                    half_height,
-                } => env.push((
-                    j,
-                    bridge::cylinder_pose(&iso(rt, t)),
-                    SharedShape::cylinder(*half_height, *radius),
-                )),
-                Solid::Ball { center, radius } => env.push((
-                    j,
-                    bridge::pose(&Isometry3::translation(center.x, center.y, center.z)),
-                    SharedShape::ball(*radius),
-                )),
-                Solid::HalfSpace { normal, offset } => {
-                    let at = normal * *offset;
-                    env.push((
-                        j,
-                        bridge::pose(&Isometry3::translation(at.x, at.y, at.z)),
-                        SharedShape::halfspace(bridge::vec3(normal)),
-                    ))
-                }
-                Solid::Points(grid) => {
-                    for p in grid.points() {
-                        env.push((
-                            j,
-                            bridge::pose(&Isometry3::translation(p.x, p.y, p.z)),
-                            SharedShape::ball(grid.radius()),
-                        ));
-                    }
+        let env = world.obstacles.iter().map(env_of).collect();
+        let n_links = robot.links.len();
+        let mut self_pairs = Vec::new();
+        for i in 0..parts.len() {
+            for k in i + 1..parts.len() {
+                let skip = match (parts[i].owner, parts[k].owner) {
+                    (ATTACHED, ATTACHED) => true,
+                    (ATTACHED, _) | (_, ATTACHED) => parts[i].frame == parts[k].frame,
+                    (a, b) => a == b || robot.allowed[a * n_links + b],
+                };
+                if !skip {
+                    self_pairs.push((i, k));
                 }
             }
         }
         ExactChecker {
+            reach: super::checker::reach(robot, world),
             robot,
             world,
             parts,
+            held_cloud,
             env,
+            self_pairs,
         }
+    }
+
+    pub fn robot(&self) -> &'a Robot {
+        self.robot
     }
 
     fn name(&self, owner: usize) -> String {
         match owner {
-            usize::MAX => self
+            ATTACHED => self
                 .world
                 .attached
                 .as_ref()
@@ -188,81 +259,331 @@ impl<'a> ExactChecker<'a> {
 
     /// Every contact at `q` (empty when free). Stops after `limit` contacts.
     pub fn contacts(&self, q: &[f64], limit: usize) -> Vec<Contact> {
-        let mut frames = Frames::default();
-        self.robot.fk_frames_into(q, &mut frames);
-        let poses: Vec<Pose3> = self
-            .parts
-            .iter()
-            .map(|p| bridge::pose(&(frames.as_slice()[p.frame] * p.local)))
-            .collect();
-        let mut out = Vec::new();
-        let margin = self.world.margin;
-        let n_links = self.robot.links.len();
-        let dist = |pa: &Pose3, a: &SharedShape, pb: &Pose3, b: &SharedShape| {
-            parry3d_f64::query::distance(pa, a.0.as_ref(), pb, b.0.as_ref())
-                .map(|d| d.distance)
-                .unwrap_or(0.0)
-        };
-        for (i, part) in self.parts.iter().enumerate() {
-            let attached = part.owner == usize::MAX;
-            let check_env = !attached
-                || self
-                    .world
-                    .attached
-                    .as_ref()
-                    .is_some_and(|a| a.check_environment);
-            if check_env {
-                for (j, pose, shape) in &self.env {
-                    let o = &self.world.obstacles[*j];
-                    if !o.enabled {
-                        continue;
-                    }
-                    if let Solid::HalfSpace { normal, .. } = &o.solid {
-                        if !attached && plane_invariant(self.robot, part.frame, normal) {
-                            continue;
-                        }
-                    }
-                    let d = dist(&poses[i], &part.shape, pose, shape);
-                    if d < margin || d <= 0.0 {
-                        out.push(Contact {
-                            a: self.name(part.owner),
-                            b: o.name.clone(),
-                            distance: d.max(0.0),
-                        });
-                        if out.len() >= limit {
-                            return out;
-                        }
-                    }
-                }
-            }
-            for (k, other) in self.parts.iter().enumerate().skip(i + 1) {
-                let skip = match (part.owner, other.owner) {
-                    (usize::MAX, usize::MAX) => true,
-                    (usize::MAX, _) | (_, usize::MAX) => part.frame == other.frame,
-                    (a, b) => a == b || self.robot.allowed[a * n_links + b],
-                };
-                if skip {
-                    continue;
-                }
-                let d = dist(&poses[i], &part.shape, &poses[k], &other.shape);
-                if d <= 0.0 {
-                    out.push(Contact {
-                        a: self.name(part.owner),
-                        b: self.name(other.owner),
-                        distance: 0.0,
-                    });
-                    if out.len() >= limit {
-                        return out;
-                    }
-                }
-            }
-        }
-        out
+        let mut tally = Tally::new(CONTACT_CAP, limit.max(1));
+        self.scan(q, &mut tally);
+        tally.contacts
     }
 
     /// Whether `q` has no contact.
     pub fn is_free(&self, q: &[f64]) -> bool {
         self.contacts(q, 1).is_empty()
+    }
+
+    /// The clearance at `q`: lower bounds on the distance to the
+    /// environment beyond the margin and on the self-collision distance,
+    /// both exact below `cap` metres; or the first contact.
+    pub(crate) fn clearance(&self, q: &[f64], cap: f64) -> Result<(f64, f64), Contact> {
+        let mut tally = Tally::new(cap, 1);
+        self.scan(q, &mut tally);
+        match tally.contacts.pop() {
+            Some(c) => Err(c),
+            None => Ok((tally.env_min, tally.self_min)),
+        }
+    }
+
+    fn placed(&self, frames: &[Isometry3<f64>]) -> Vec<Placed> {
+        self.parts
+            .iter()
+            .map(|p| {
+                let iso = frames[p.frame] * p.local;
+                let r: Matrix3<f64> = *iso.rotation.to_rotation_matrix().matrix();
+                let c = r * p.box_centre + iso.translation.vector;
+                let h = r.abs() * p.box_half;
+                Placed {
+                    pose: bridge::pose(&iso),
+                    lo: c - h,
+                    hi: c + h,
+                }
+            })
+            .collect()
+    }
+
+    /// Every pair once, into `tally`; stops when it is full.
+    fn scan(&self, q: &[f64], tally: &mut Tally) {
+        let mut frames = Frames::default();
+        self.robot.fk_frames_into(q, &mut frames);
+        let frames = frames.as_slice();
+        let placed = self.placed(frames);
+        let held_env = self
+            .world
+            .attached
+            .as_ref()
+            .is_some_and(|a| a.check_environment);
+        let margin = self.world.margin;
+        for (i, part) in self.parts.iter().enumerate() {
+            let attached = part.owner == ATTACHED;
+            if attached && !held_env {
+                continue;
+            }
+            for (j, env) in self.env.iter().enumerate() {
+                let o = &self.world.obstacles[j];
+                if !o.enabled {
+                    continue;
+                }
+                if let Env::Plane { normal, .. } = env {
+                    if !attached && plane_invariant(self.robot, part.frame, normal) {
+                        continue;
+                    }
+                }
+                let d = self.part_env(part, &placed[i], env, tally.cap);
+                if !tally.env(d, margin, || (self.name(part.owner), o.name.clone())) {
+                    return;
+                }
+            }
+        }
+        for &(i, k) in &self.self_pairs {
+            let (a, b) = (&placed[i], &placed[k]);
+            let gap = box_gap(&a.lo, &a.hi, &b.lo, &b.hi);
+            let d = if gap >= tally.cap {
+                gap
+            } else {
+                distance(&a.pose, &self.parts[i].shape, &b.pose, &self.parts[k].shape)
+            };
+            let names = || (self.name(self.parts[i].owner), self.name(self.parts[k].owner));
+            if !tally.self_pair(d, names) {
+                return;
+            }
+        }
+        if let Some(cloud) = &self.held_cloud {
+            self.scan_held_cloud(cloud, &frames[self.robot.dof()], &placed, held_env, tally);
+        }
+    }
+
+    /// Distance from one placed part to one obstacle (a lower bound of at
+    /// least `cap` when they are farther apart).
+    fn part_env(&self, part: &Part, at: &Placed, env: &Env, cap: f64) -> f64 {
+        match env {
+            Env::Shape {
+                pose,
+                shape,
+                lo,
+                hi,
+            } => {
+                let gap = box_gap(&at.lo, &at.hi, lo, hi);
+                if gap >= cap {
+                    gap
+                } else {
+                    distance(&at.pose, &part.shape, pose, shape)
+                }
+            }
+            Env::Plane {
+                normal,
+                offset,
+                pose,
+                shape,
+            } => {
+                let gap = plane_gap(normal, *offset, &at.lo, &at.hi);
+                if gap >= cap {
+                    gap
+                } else {
+                    distance(&at.pose, &part.shape, pose, shape)
+                }
+            }
+            Env::Points(grid) => {
+                let Some((glo, ghi)) = grid.aabb() else {
+                    return f64::INFINITY;
+                };
+                let gap = box_gap(&at.lo, &at.hi, &glo, &ghi);
+                if gap >= cap {
+                    return gap;
+                }
+                let grow = Vector3::repeat(cap);
+                let mut best = cap;
+                grid.for_points_near_box(&(at.lo - grow), &(at.hi + grow), |p| {
+                    let d = part.shape.distance_to_point(&at.pose, bridge::point3(&p), true)
+                        - grid.radius();
+                    best = best.min(d);
+                    best > 0.0
+                });
+                best
+            }
+        }
+    }
+
+    /// The carried cloud against the environment and the arm, group by
+    /// group: a group is opened only when its bound comes within the cap.
+    fn scan_held_cloud(
+        &self,
+        cloud: &HeldCloud,
+        hand: &Isometry3<f64>,
+        placed: &[Placed],
+        held_env: bool,
+        tally: &mut Tally,
+    ) {
+        let margin = self.world.margin;
+        let held = || self.name(ATTACHED);
+        for (bound, range) in &cloud.groups {
+            let c = hand * bound.center;
+            let points = || range.clone().map(|k| hand * cloud.points[k]);
+            if held_env {
+                for (j, env) in self.env.iter().enumerate() {
+                    let o = &self.world.obstacles[j];
+                    if !o.enabled {
+                        continue;
+                    }
+                    let d = ball_env(&c, bound.radius, env, tally.cap, || {
+                        Some(points().map(|p| {
+                            ball_env(&p, cloud.radius, env, tally.cap, || None::<Single>)
+                        }))
+                    });
+                    if !tally.env(d, margin, || (held(), o.name.clone())) {
+                        return;
+                    }
+                }
+            }
+            for (i, part) in self.parts.iter().enumerate() {
+                if part.owner == ATTACHED || part.frame == self.robot.dof() {
+                    continue;
+                }
+                let at = &placed[i];
+                let gap = ball_box_gap(&c, bound.radius, &at.lo, &at.hi);
+                let d = if gap >= tally.cap {
+                    gap
+                } else {
+                    points()
+                        .map(|p| {
+                            part.shape.distance_to_point(&at.pose, bridge::point3(&p), true)
+                                - cloud.radius
+                        })
+                        .fold(f64::INFINITY, f64::min)
+                };
+                if !tally.self_pair(d, || (held(), self.name(part.owner))) {
+                    return;
+                }
+            }
+        }
+    }
+}
+
+/// Contacts are listed fully within this distance of the broad phase, m.
+const CONTACT_CAP: f64 = 0.01;
+
+/// Distance from a ball to an obstacle. For a group bound, `fine` yields the
+/// members' distances when the bound is within `cap` (None: a single ball).
+fn ball_env<I: Iterator<Item = f64>>(
+    c: &Point3<f64>,
+    r: f64,
+    env: &Env,
+    cap: f64,
+    fine: impl FnOnce() -> Option<I>,
+) -> f64 {
+    let coarse = match env {
+        Env::Shape { lo, hi, .. } => ball_box_gap(c, r, lo, hi),
+        Env::Plane { normal, offset, .. } => normal.dot(&c.coords) - offset - r,
+        Env::Points(grid) => {
+            let Some((lo, hi)) = grid.aabb() else {
+                return f64::INFINITY;
+            };
+            ball_box_gap(c, r, &lo, &hi)
+        }
+    };
+    if coarse >= cap {
+        return coarse;
+    }
+    if let Some(members) = fine() {
+        return members.fold(f64::INFINITY, f64::min);
+    }
+    match env {
+        Env::Shape { pose, shape, .. } => shape.distance_to_point(pose, bridge::point3(c), true) - r,
+        Env::Plane { .. } => coarse,
+        Env::Points(grid) => grid.clearance(c, cap + r) - r,
+    }
+}
+
+/// The `fine` of a single ball: no members.
+type Single = std::iter::Empty<f64>;
+
+fn ball_box_gap(c: &Point3<f64>, r: f64, lo: &Vector3<f64>, hi: &Vector3<f64>) -> f64 {
+    box_gap(&c.coords, &c.coords, lo, hi) - r
+}
+
+fn distance(pa: &Pose3, a: &SharedShape, pb: &Pose3, b: &SharedShape) -> f64 {
+    parry3d_f64::query::distance(pa, a.0.as_ref(), pb, b.0.as_ref())
+        .map(|d| d.distance)
+        .unwrap_or(0.0)
+}
+
+impl Tally {
+    fn new(cap: f64, limit: usize) -> Tally {
+        Tally {
+            cap,
+            limit,
+            env_min: f64::INFINITY,
+            self_min: f64::INFINITY,
+            contacts: Vec::new(),
+        }
+    }
+
+    /// Records an environment distance; false once the tally is full.
+    fn env(&mut self, d: f64, margin: f64, names: impl FnOnce() -> (String, String)) -> bool {
+        let clearance = d - margin;
+        self.env_min = self.env_min.min(clearance);
+        if d < margin || d <= 0.0 {
+            self.push(d, names)
+        } else {
+            true
+        }
+    }
+
+    /// Records a self-collision distance; false once the tally is full.
+    fn self_pair(&mut self, d: f64, names: impl FnOnce() -> (String, String)) -> bool {
+        self.self_min = self.self_min.min(d);
+        if d <= 0.0 {
+            self.push(d, names)
+        } else {
+            true
+        }
+    }
+
+    fn push(&mut self, d: f64, names: impl FnOnce() -> (String, String)) -> bool {
+        let (a, b) = names();
+        self.contacts.push(Contact {
+            a,
+            b,
+            distance: d.max(0.0),
+        });
+        self.contacts.len() < self.limit
+    }
+}
+
+fn env_of(o: &super::world::Obstacle) -> Env {
+    let shape_env = |pose: Pose3, shape: SharedShape| {
+        let aabb = shape.compute_aabb(&pose);
+        Env::Shape {
+            lo: Vector3::new(aabb.mins.x, aabb.mins.y, aabb.mins.z),
+            hi: Vector3::new(aabb.maxs.x, aabb.maxs.y, aabb.maxs.z),
+            pose,
+            shape,
+        }
+    };
+    match &o.solid {
+        Solid::Box { rt, t, half } => shape_env(
+            bridge::pose(&iso(rt, t)),
+            SharedShape::cuboid(half.x, half.y, half.z),
+        ),
+        Solid::Cylinder {
+            rt,
+            t,
+            radius,
+            half_height,
+        } => shape_env(
+            bridge::cylinder_pose(&iso(rt, t)),
+            SharedShape::cylinder(*half_height, *radius),
+        ),
+        Solid::Ball { center, radius } => shape_env(
+            bridge::pose(&Isometry3::translation(center.x, center.y, center.z)),
+            SharedShape::ball(*radius),
+        ),
+        Solid::HalfSpace { normal, offset } => {
+            let at = normal * *offset;
+            Env::Plane {
+                normal: *normal,
+                offset: *offset,
+                pose: bridge::pose(&Isometry3::translation(at.x, at.y, at.z)),
+                shape: SharedShape::halfspace(bridge::vec3(normal)),
+            }
+        }
+        Solid::Points(grid) => Env::Points(grid.clone()),
     }
 }
 

@@ -15,11 +15,15 @@
 pub mod bridge;
 mod checker;
 mod exact;
+mod points;
 mod robot_spheres;
 mod solid;
+mod sweep;
 mod world;
 
 pub use checker::Checker;
 pub use exact::{Contact, ExactChecker};
+pub use points::PointGrid;
+pub use sweep::SweepContact;
 pub use robot_spheres::{LinkSpheres, RobotSpheres};
 pub use world::{Attached, Obstacle, World};

@@ -1,12 +1,11 @@
 //! Obstacles in the fast path's form: closed-form sphere tests against boxes,
-//! cylinders, spheres, half-spaces and point clouds (hashed into voxels).
+//! cylinders, spheres, half-spaces and point clouds ([`PointGrid`]).
 //!
 //! Every test answers "does the ball (c, r) overlap the solid?" exactly for
 //! the solid (a ball inside a box counts as overlapping).
 
-use crate::robot::geometry::Sphere;
+pub use super::points::PointGrid;
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
-use std::collections::HashMap;
 use std::sync::Arc;
 
 /// A solid obstacle, world frame.
@@ -99,96 +98,5 @@ impl Solid {
             Solid::HalfSpace { normal, offset } => normal.dot(&c.coords) - offset < r,
             Solid::Points(grid) => grid.hits(c, r),
         }
-    }
-}
-
-/// Points inflated by a radius, hashed into cubic voxels.
-#[derive(Debug)]
-pub struct PointGrid {
-    cell: f64,
-    radius: f64,
-    cells: HashMap<(i32, i32, i32), Vec<Point3<f64>>>,
-    bound: Sphere,
-}
-
-impl PointGrid {
-    pub fn new(points: &[Point3<f64>], radius: f64) -> PointGrid {
-        let cell = (4.0 * radius).max(0.02);
-        let mut cells: HashMap<(i32, i32, i32), Vec<Point3<f64>>> = HashMap::new();
-        for p in points
-            .iter()
-            .filter(|p| p.coords.iter().all(|v| v.is_finite()))
-        {
-            cells.entry(Self::key(p, cell)).or_default().push(*p);
-        }
-        let spheres: Vec<Sphere> = points
-            .iter()
-            .map(|p| Sphere { center: *p, radius })
-            .collect();
-        let bound = crate::robot::geometry::bounding_sphere(&spheres);
-        PointGrid {
-            cell,
-            radius,
-            cells,
-            bound,
-        }
-    }
-
-    fn key(p: &Point3<f64>, cell: f64) -> (i32, i32, i32) {
-        (
-            (p.x / cell).floor() as i32,
-            (p.y / cell).floor() as i32,
-            (p.z / cell).floor() as i32,
-        )
-    }
-
-    fn aabb(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
-        let mut points = self.points().peekable();
-        points.peek()?;
-        let (mut lo, mut hi) = (
-            Vector3::repeat(f64::INFINITY),
-            Vector3::repeat(f64::NEG_INFINITY),
-        );
-        for p in points {
-            lo = lo.inf(&p.coords);
-            hi = hi.sup(&p.coords);
-        }
-        Some((
-            lo - Vector3::repeat(self.radius),
-            hi + Vector3::repeat(self.radius),
-        ))
-    }
-
-    /// The points (for the exact checker).
-    pub fn points(&self) -> impl Iterator<Item = &Point3<f64>> {
-        self.cells.values().flatten()
-    }
-
-    pub fn radius(&self) -> f64 {
-        self.radius
-    }
-
-    fn hits(&self, c: &Point3<f64>, r: f64) -> bool {
-        if (c - self.bound.center).norm() >= r + self.bound.radius {
-            return false;
-        }
-        let reach = r + self.radius;
-        let lo = Self::key(&(c - Vector3::repeat(reach)), self.cell);
-        let hi = Self::key(&(c + Vector3::repeat(reach)), self.cell);
-        for i in lo.0..=hi.0 {
-            for j in lo.1..=hi.1 {
-                for k in lo.2..=hi.2 {
-                    if let Some(points) = self.cells.get(&(i, j, k)) {
-                        if points
-                            .iter()
-                            .any(|p| (p - c).norm_squared() < reach * reach)
-                        {
-                            return true;
-                        }
-                    }
-                }
-            }
-        }
-        false
     }
 }

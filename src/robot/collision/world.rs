@@ -34,7 +34,10 @@ pub struct Attached {
     pub name: String,
     /// Geometry in the TCP frame.
     pub geometry: Vec<CollisionGeometry>,
+    /// Covering spheres, sorted by group.
     pub(crate) spheres: Vec<Sphere>,
+    /// Coarse groups of nearby spheres: a bound and its range in `spheres`.
+    pub(crate) groups: Vec<(Sphere, std::ops::Range<usize>)>,
     pub(crate) bound: Sphere,
     /// Whether it is checked against the obstacles (off for contact moves
     /// such as an insertion, where touching the target is the point).
@@ -163,11 +166,13 @@ impl World {
                 }
             }
         }
+        let (spheres, groups) = group_spheres(spheres, ATTACHED_GROUP_CELL);
         let bound = bounding_sphere(&spheres);
         self.attached = Some(Attached {
             name: name.to_string(),
             geometry,
             spheres,
+            groups,
             bound,
             check_environment: true,
         });
@@ -199,6 +204,39 @@ impl World {
     pub fn obstacles(&self) -> &[Obstacle] {
         &self.obstacles
     }
+}
+
+/// Cell size of the attached object's coarse sphere groups, metres.
+const ATTACHED_GROUP_CELL: f64 = 0.04;
+
+/// Sorts spheres into groups by the cubic cell (side `cell`) of their
+/// centres, each group with its bounding sphere: the coarse level of a
+/// coarse-to-fine check of a many-sphere object (a carried point cloud).
+pub(crate) fn group_spheres(
+    spheres: Vec<Sphere>,
+    cell: f64,
+) -> (Vec<Sphere>, Vec<(Sphere, std::ops::Range<usize>)>) {
+    let key = |s: &Sphere| {
+        [0, 1, 2].map(|k| {
+            let v = (s.center[k] / cell).floor();
+            if v.is_finite() {
+                v as i64
+            } else {
+                i64::MAX
+            }
+        })
+    };
+    let mut sorted = spheres;
+    sorted.sort_by_key(key);
+    let mut groups = Vec::new();
+    let mut first = 0;
+    for i in 1..=sorted.len() {
+        if i == sorted.len() || key(&sorted[i]) != key(&sorted[first]) {
+            groups.push((bounding_sphere(&sorted[first..i]), first..i));
+            first = i;
+        }
+    }
+    (sorted, groups)
 }
 
 /// A scene geometry (not points) as a placed robot-geometry shape.
