@@ -37,6 +37,8 @@ pub struct JobOptions {
     pub margin: f64,
     /// Stop after the poses: no trajectory.
     pub skip_motion: bool,
+    /// Told the start of each stage (`"step 1/2: grasp"`), for progress.
+    pub progress: Option<fn(&str)>,
 }
 
 impl Default for JobOptions {
@@ -47,6 +49,7 @@ impl Default for JobOptions {
             plan: PlanOptions::default(),
             margin: 0.0,
             skip_motion: false,
+            progress: None,
         }
     }
 }
@@ -69,6 +72,20 @@ pub struct JobResult {
     pub targets: TargetSequence,
     pub start: Vec<f64>,
     pub motion: Option<Result<PlanOutput, PlanError>>,
+    pub times: JobTimes,
+}
+
+/// Seconds spent per stage of the job, summed over steps and grasp tries.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct JobTimes {
+    /// Grasp sampling, the mask filter and reachability.
+    pub grasp: f64,
+    /// Pose solving, including the arm's acceptance test.
+    pub solve: f64,
+    /// Motion planning (IK, RRT-Connect, shortcuts, lines, timing).
+    pub plan: f64,
+    /// The dense re-check of every planned piece with the exact shapes.
+    pub recheck: f64,
 }
 
 impl JobResult {
@@ -140,9 +157,18 @@ pub fn run_job(
     let mut targets = TargetSequence::default();
     let mut motion = None;
     let mut candidates = candidates;
+    let mut times = JobTimes::default();
+    let n_steps = program.steps.len();
+    let tell = |what: String| {
+        if let Some(progress) = options.progress {
+            progress(&what);
+        }
+    };
     for (si, step) in program.steps.iter().enumerate() {
+        tell(format!("step {}/{n_steps}: grasp `{}`", si + 1, step.grasp));
         let (object, part) = resolve_grasp(&current, &step.grasp)
             .ok_or_else(|| JobError::Program(vec![unknown_grasp(step)]))?;
+        let t_grasp = std::time::Instant::now();
         let grasps: Vec<Option<GraspOutcome>> = if current.held.is_none() {
             // A recording only shows objects where they were recorded.
             let obs = observation.filter(|_| !moved.contains(&object));
@@ -170,8 +196,14 @@ pub fn run_job(
         } else {
             vec![None]
         };
+        times.grasp += t_grasp.elapsed().as_secs_f64();
         let mut chosen: Option<Attempt> = None;
-        for grasp_outcome in grasps {
+        for (gi, grasp_outcome) in grasps.into_iter().enumerate() {
+            if gi > 0 {
+                tell(format!("step {}/{n_steps}: trying grasp {}", si + 1, gi + 1));
+            } else {
+                tell(format!("step {}/{n_steps}: solve and plan", si + 1));
+            }
             let attempt = attempt_step(
                 program,
                 si,
@@ -182,6 +214,7 @@ pub fn run_job(
                 &world0,
                 &start,
                 options,
+                &mut times,
             )?;
             let done = attempt.succeeded();
             if done || chosen.is_none() {
@@ -229,6 +262,7 @@ pub fn run_job(
         targets,
         start,
         motion,
+        times,
     })
 }
 
@@ -245,6 +279,7 @@ fn attempt_step(
     world0: &World,
     start: &[f64],
     options: &JobOptions,
+    times: &mut JobTimes,
 ) -> Result<Attempt, JobError> {
     let mut targets = before.clone();
     let holding = match &grasp {
@@ -261,18 +296,27 @@ fn attempt_step(
     let seed = robot
         .ik_tcp(&holding.robot.tcp, start)
         .unwrap_or_else(|_| start.to_vec());
+    let t_solve = std::time::Instant::now();
     let accept = |wps: &[Waypoint]| arm_can_reach(robot, &world, &seed, wps);
     let outcome = solve::solve_program_with(&single, &holding, &options.solve, &accept).map_err(
         |e| match e {
             solve::SolveError::Program(d) => JobError::Program(d),
         },
     )?;
+    times.solve += t_solve.elapsed().as_secs_f64();
     targets
         .waypoints
         .extend(outcome.targets.waypoints.iter().cloned());
     let after = advance(&holding, &outcome.targets);
+    let t_plan = std::time::Instant::now();
     let motion = (outcome.all_solved() && !options.skip_motion)
         .then(|| plan::plan_targets(robot, world0, start, &targets, &options.plan));
+    let recheck: f64 = match &motion {
+        Some(Ok(out)) => out.segments.iter().map(|s| s.recheck_time).sum(),
+        _ => 0.0,
+    };
+    times.recheck += recheck;
+    times.plan += t_plan.elapsed().as_secs_f64() - recheck;
     Ok(Attempt {
         result: StepResult {
             grasp,

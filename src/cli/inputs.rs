@@ -18,6 +18,10 @@ pub struct LoadedScene {
     pub observation: Option<Observation>,
     /// Perception warnings (bad parts, dropped masks), printed by the caller.
     pub warnings: Vec<String>,
+    /// Seconds spent reading and decoding the file.
+    pub decode_time: f64,
+    /// Seconds spent on perception (recordings only).
+    pub perception_time: f64,
 }
 
 /// Lower-case extension of a path ("" if none).
@@ -29,6 +33,7 @@ pub fn extension(path: &Path) -> String {
 
 /// Loads a scene of any supported format; the error is rendered.
 pub fn load_scene_file(path: &Path) -> Result<LoadedScene, CliError> {
+    let t0 = std::time::Instant::now();
     let name = path.display().to_string();
     match extension(path).as_str() {
         "yaml" | "yml" => {
@@ -39,6 +44,8 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene, CliError> {
                 scene,
                 observation: None,
                 warnings: Vec::new(),
+                decode_time: t0.elapsed().as_secs_f64(),
+                perception_time: 0.0,
             })
         }
         "json" => {
@@ -54,6 +61,8 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene, CliError> {
                 scene,
                 observation: None,
                 warnings: Vec::new(),
+                decode_time: t0.elapsed().as_secs_f64(),
+                perception_time: 0.0,
             })
         }
         "mcap" => {
@@ -63,6 +72,8 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene, CliError> {
                 scene: sensed.scene,
                 observation: Some(sensed.observation),
                 warnings: sensed.warnings,
+                decode_time: sensed.decode_time,
+                perception_time: sensed.perception_time,
             })
         }
         other => Err(CliError::input(format!(

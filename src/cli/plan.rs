@@ -58,6 +58,9 @@ pub struct PlanArgs {
     /// Also write a Foxglove results MCAP (cloud, parts, poses, robot motion, trajectory).
     #[arg(long)]
     pub mcap: Option<PathBuf>,
+    /// Add the time of every stage (decode, perception, check, grasp, solve, plan, re-check) to the output.
+    #[arg(long)]
+    pub timings: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -249,12 +252,72 @@ fn results_mcap(
     })
 }
 
+/// Seconds per stage of one `copac plan` run.
+#[derive(Clone, Copy, Debug, Default)]
+struct StageTimes {
+    decode: f64,
+    perception: f64,
+    check: f64,
+    job: pipeline::JobTimes,
+    total: f64,
+}
+
+impl StageTimes {
+    fn stages(&self) -> [(&'static str, f64); 8] {
+        [
+            ("decode", self.decode),
+            ("perception", self.perception),
+            ("check", self.check),
+            ("grasp", self.job.grasp),
+            ("solve", self.job.solve),
+            ("plan", self.job.plan),
+            ("recheck", self.job.recheck),
+            ("total", self.total),
+        ]
+    }
+
+    fn text(&self) -> String {
+        let parts: Vec<String> = self
+            .stages()
+            .iter()
+            .map(|(name, s)| format!("{name} {:.1} ms", s * 1e3))
+            .collect();
+        format!("timings: {}\n", parts.join(", "))
+    }
+
+    fn json(&self) -> serde_json::Value {
+        let map: serde_json::Map<String, serde_json::Value> = self
+            .stages()
+            .iter()
+            .map(|(name, s)| (format!("{name}_ms"), serde_json::json!(s * 1e3)))
+            .collect();
+        serde_json::Value::Object(map)
+    }
+}
+
+/// When the run started, for progress lines.
+static STARTED: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
+
+/// Progress on stderr, only once a run has taken longer than a second.
+fn progress(stage: &str) {
+    let elapsed = STARTED.get_or_init(std::time::Instant::now).elapsed();
+    if elapsed.as_secs_f64() > 1.0 {
+        eprintln!("copac: {:.1} s: {stage}", elapsed.as_secs_f64());
+    }
+}
+
 pub fn run_plan(args: PlanArgs) -> CliResult {
+    let t0 = *STARTED.get_or_init(std::time::Instant::now);
+    let mut times = StageTimes::default();
     let loaded = super::inputs::load_scene_file(&args.scene)?;
+    times.decode = loaded.decode_time;
+    times.perception = loaded.perception_time;
     for w in &loaded.warnings {
         eprintln!("warning: {}: {w}", args.scene.display());
     }
+    let t_check = std::time::Instant::now();
     let (program, text) = load_program(&args.file, &loaded.scene)?;
+    times.check = t_check.elapsed().as_secs_f64();
     let name = display(&args.file);
     let robot = match &args.robot {
         Some(path) => {
@@ -276,6 +339,7 @@ pub fn run_plan(args: PlanArgs) -> CliResult {
         },
         margin: args.margin.max(0.0),
         skip_motion: args.no_motion,
+        progress: Some(progress),
         ..JobOptions::default()
     };
     let result = pipeline::run_job(
@@ -287,10 +351,16 @@ pub fn run_plan(args: PlanArgs) -> CliResult {
         &options,
     )
     .map_err(|e| job_error(&name, &text, e))?;
+    times.job = result.times;
+    times.total = t0.elapsed().as_secs_f64();
 
     let merged = pipeline::merged_outcome(&result);
     let rendered = if args.json {
-        encode(&result_json(&result, &merged, &name, &text))?
+        let mut value = result_json(&result, &merged, &name, &text);
+        if let (true, Some(obj)) = (args.timings, value.as_object_mut()) {
+            obj.insert("timings".into(), times.json());
+        }
+        encode(&value)?
     } else {
         let mut s = solve::output::to_text(&merged);
         for g in result.steps.iter().filter_map(|s| s.grasp.as_ref()) {
@@ -300,6 +370,9 @@ pub fn run_plan(args: PlanArgs) -> CliResult {
         }
         s.push('\n');
         s.push_str(&motion_text(&result));
+        if args.timings {
+            s.push_str(&times.text());
+        }
         s
     };
     let trajectory = match &result.motion {

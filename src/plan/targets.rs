@@ -69,6 +69,8 @@ pub struct SegmentInfo {
     pub vertices: usize,
     /// Seconds spent planning this segment.
     pub planning_time: f64,
+    /// Seconds spent re-checking it with the exact shapes.
+    pub recheck_time: f64,
 }
 
 /// A planned sequence.
@@ -252,6 +254,7 @@ pub fn plan_targets(
             .map_err(|f| line_error(f, i, &origin, robot, &seg_world))?,
         };
         let planning_time = t_plan.elapsed().as_secs_f64();
+        let t_check = std::time::Instant::now();
         if options.validate {
             let exact = ExactChecker::new(robot, &seg_world);
             check_path(robot, &exact, &path, VALIDATION_RESOLUTION).map_err(|detail| {
@@ -262,6 +265,7 @@ pub fn plan_targets(
                 }
             })?;
         }
+        let recheck_time = t_check.elapsed().as_secs_f64();
         let start_time = time;
         time = time_path(&path, limits, &options.timing, time, &mut trajectory);
         if let Some(last) = path.last() {
@@ -281,6 +285,7 @@ pub fn plan_targets(
             gripper: wp.gripper,
             vertices: path.len(),
             planning_time,
+            recheck_time,
         });
     }
     let violations = limit_violations(&trajectory, limits);

@@ -89,17 +89,27 @@ pub struct SensorScene {
     pub warnings: Vec<String>,
     /// Topic name → (schema, message count), for `scene inspect`.
     pub channels: Vec<(String, String, usize)>,
+    /// Seconds spent reading and decoding the recording.
+    pub decode_time: f64,
+    /// Seconds spent on perception (table, parts, collision clouds).
+    pub perception_time: f64,
 }
 
 /// Reads `path` and perceives the scene. See the module docs for topics.
 pub fn load_mcap(path: &Path, options: &SensorOptions) -> Result<SensorScene, SceneError> {
+    let t0 = std::time::Instant::now();
     let rec = Recording::read(path)?;
-    from_recording(&rec, options)
+    let read = t0.elapsed().as_secs_f64();
+    let mut sensed = from_recording(&rec, options)?;
+    sensed.decode_time += read;
+    Ok(sensed)
 }
 
 /// [`load_mcap`] on an already-indexed recording.
 pub fn from_recording(rec: &Recording, options: &SensorOptions) -> Result<SensorScene, SceneError> {
+    let t0 = std::time::Instant::now();
     let (observation, capsules, mut warnings) = read_observation(rec, options)?;
+    let decode_time = t0.elapsed().as_secs_f64();
     let mut popts = options.perception.clone();
     if popts.arm_capsules.is_empty() {
         popts.arm_capsules = capsules;
@@ -110,6 +120,7 @@ pub fn from_recording(rec: &Recording, options: &SensorOptions) -> Result<Sensor
         warnings: w,
         ..
     } = perception::model_scene(&observation, &popts)?;
+    let perception_time = t0.elapsed().as_secs_f64() - decode_time;
     warnings.extend(w);
     let channels = rec
         .topics
@@ -122,6 +133,8 @@ pub fn from_recording(rec: &Recording, options: &SensorOptions) -> Result<Sensor
         parts,
         warnings,
         channels,
+        decode_time,
+        perception_time,
     })
 }
 
