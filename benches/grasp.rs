@@ -6,7 +6,7 @@
 #[path = "../tests/grasp/fixtures.rs"]
 mod fixtures;
 
-use copac::grasp::cloud::{crop_around, fuse_views, view_origins, VoxelCloud};
+use copac::grasp::cloud::{fuse_around, fuse_views, view_origins, VoxelCloud};
 use copac::grasp::filter::{filter_candidates, Obstacles, PartRegion};
 use copac::grasp::mask::part_masks;
 use copac::grasp::sampler::sample_grasps;
@@ -26,9 +26,9 @@ fn bench(c: &mut Criterion) {
     let reach = WorkspaceReach::default();
     eprintln!("fused cloud: {} points", points.len());
 
-    // The measured work: crop + voxelise the fused cloud, sample, filter.
-    let pipeline = |points: Vec<copac::scene::observation::CloudPoint>| {
-        let cropped = crop_around(points, &ids, config.crop_margin);
+    // The measured work: fuse around the object, voxelise, sample, filter.
+    let pipeline = || {
+        let cropped = fuse_around(obs, 1, &ids, config.crop_margin);
         let cloud = VoxelCloud::build(&cropped, &origins, config.voxel_size);
         let (candidates, _) = sample_grasps(
             &cloud,
@@ -57,11 +57,11 @@ fn bench(c: &mut Criterion) {
     if let Some(start) = cpu_seconds() {
         let runs = 20;
         for _ in 0..runs {
-            black_box(pipeline(points.clone()));
+            black_box(pipeline());
         }
         if let Some(end) = cpu_seconds() {
             eprintln!(
-                "voxelise+sample+filter: {:.1} ms CPU time per run (mean of {runs})",
+                "fuse-around+voxelise+sample+filter: {:.1} ms CPU time per run (mean of {runs})",
                 (end - start) * 1e3 / runs as f64
             );
         }
@@ -69,10 +69,10 @@ fn bench(c: &mut Criterion) {
 
     let mut group = c.benchmark_group("grasp");
     group.sample_size(20);
-    group.bench_function("voxelise+sample+filter (300k points)", |b| {
-        b.iter(|| black_box(pipeline(black_box(points.clone()))))
+    group.bench_function("fuse-around+voxelise+sample+filter (300k points)", |b| {
+        b.iter(|| black_box(pipeline()))
     });
-    let cropped = crop_around(points.clone(), &ids, config.crop_margin);
+    let cropped = fuse_around(obs, 1, &ids, config.crop_margin);
     eprintln!("cropped cloud: {} points", cropped.len());
     let cloud = VoxelCloud::build(&cropped, &origins, config.voxel_size);
     eprintln!("voxels: {}", cloud.voxels.len());

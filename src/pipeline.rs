@@ -200,7 +200,11 @@ pub fn run_job(
         let mut chosen: Option<Attempt> = None;
         for (gi, grasp_outcome) in grasps.into_iter().enumerate() {
             if gi > 0 {
-                tell(format!("step {}/{n_steps}: trying grasp {}", si + 1, gi + 1));
+                tell(format!(
+                    "step {}/{n_steps}: trying grasp {}",
+                    si + 1,
+                    gi + 1
+                ));
             } else {
                 tell(format!("step {}/{n_steps}: solve and plan", si + 1));
             }

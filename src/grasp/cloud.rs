@@ -19,36 +19,125 @@ use std::hash::{BuildHasherDefault, Hasher};
 /// of all views into base-frame points with their labels and per-pixel
 /// normals (see [`pixel_normal`]).
 pub fn fuse_views(observation: &Observation, stride: usize) -> Vec<CloudPoint> {
+    fuse_views_within(observation, stride, None)
+}
+
+/// [`fuse_views`] keeping only the points inside the box `(lower, upper)`;
+/// normals are computed only for those, which is most of the cost.
+pub fn fuse_views_within(
+    observation: &Observation,
+    stride: usize,
+    within: Option<&(Point3<f64>, Point3<f64>)>,
+) -> Vec<CloudPoint> {
     let stride = stride.max(1);
+    // One thread per view; the views are joined in order, so the result is
+    // the same as a sequential pass.
+    std::thread::scope(|scope| {
+        let workers: Vec<_> = observation
+            .views
+            .iter()
+            .enumerate()
+            .map(|(i, view)| scope.spawn(move || fuse_view(view, i as u16, stride, within)))
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|w| w.join().unwrap_or_default())
+            .collect()
+    })
+}
+
+fn fuse_view(
+    view: &crate::scene::observation::CameraView,
+    view_index: u16,
+    stride: usize,
+    within: Option<&(Point3<f64>, Point3<f64>)>,
+) -> Vec<CloudPoint> {
     let mut points = Vec::new();
-    for (view_index, view) in observation.views.iter().enumerate() {
-        let Some(depth) = &view.depth else { continue };
+    {
+        let Some(depth) = &view.depth else {
+            return points;
+        };
         let cam = &view.camera;
         if depth.data.len() != (depth.width as usize) * (depth.height as usize) {
-            continue;
+            return points;
         }
-        let origin = Point3::from(cam.base_from_camera.translation.vector);
+        // Normals are computed in the camera frame (a rotation preserves
+        // the cross product) and turned once: a quarter of the transforms.
+        let rotation = cam.base_from_camera.rotation.to_rotation_matrix();
+        let translation = cam.base_from_camera.translation.vector;
         for y in (0..depth.height as i64).step_by(stride) {
             for x in (0..depth.width as i64).step_by(stride) {
                 let Some(d) = depth.get(x, y) else { continue };
+                let local = camera_point(cam, x, y, d);
+                let position = Point3::from(rotation * local.coords + translation);
+                if within.is_some_and(|(lo, hi)| !in_box(&position, lo, hi)) {
+                    continue;
+                }
                 let label = view.labels.as_ref().map_or(0, |l| l.get(x, y));
-                let position = cam.back_project(x as f64, y as f64, d as f64);
                 points.push(CloudPoint {
                     position,
-                    normal: pixel_normal(cam, depth, x, y, d).map(|n| {
-                        if n.dot(&(origin - position)) < 0.0 {
-                            -n
-                        } else {
-                            n
-                        }
+                    normal: camera_normal(cam, depth, x, y, d).map(|n| {
+                        let towards_camera = if n.dot(&local.coords) > 0.0 { -n } else { n };
+                        rotation * towards_camera
                     }),
                     label,
-                    view: view_index as u16,
+                    view: view_index,
                 });
             }
         }
     }
     points
+}
+
+fn in_box(q: &Point3<f64>, lo: &Point3<f64>, hi: &Point3<f64>) -> bool {
+    q.x >= lo.x && q.y >= lo.y && q.z >= lo.z && q.x <= hi.x && q.y <= hi.y && q.z <= hi.z
+}
+
+/// The axis-aligned box around the depth pixels (every `stride`-th) labelled
+/// with one of `labels`, inflated by `margin` metres; None when no pixel
+/// carries them.
+pub fn labelled_box(
+    observation: &Observation,
+    stride: usize,
+    labels: &[u16],
+    margin: f64,
+) -> Option<(Point3<f64>, Point3<f64>)> {
+    let stride = stride.max(1);
+    let mut min = Point3::from(Vector3::repeat(f64::INFINITY));
+    let mut max = Point3::from(Vector3::repeat(f64::NEG_INFINITY));
+    for view in &observation.views {
+        let (Some(depth), Some(ids)) = (&view.depth, &view.labels) else {
+            continue;
+        };
+        for y in (0..depth.height as i64).step_by(stride) {
+            for x in (0..depth.width as i64).step_by(stride) {
+                if !labels.contains(&ids.get(x, y)) {
+                    continue;
+                }
+                let Some(d) = depth.get(x, y) else { continue };
+                let p = view.camera.back_project(x as f64, y as f64, d as f64);
+                min = min.inf(&p);
+                max = max.sup(&p);
+            }
+        }
+    }
+    let m = Vector3::repeat(margin);
+    (min.x <= max.x).then(|| (min - m, max + m))
+}
+
+/// The points around the object labelled with one of `labels`: the box of
+/// its points inflated by `margin` metres (all points when none carries
+/// the labels). The same as cropping [`fuse_views`], at a fraction of the
+/// cost. Only the neighbourhood of the object matters for grasping it; the
+/// rest of the scene is the planner's.
+pub fn fuse_around(
+    observation: &Observation,
+    stride: usize,
+    labels: &[u16],
+    margin: f64,
+) -> Vec<CloudPoint> {
+    let bounds = labelled_box(observation, stride, labels, margin);
+    fuse_views_within(observation, stride, bounds.as_ref())
 }
 
 /// The surface normal at a depth pixel from central differences of its
@@ -64,46 +153,38 @@ pub fn pixel_normal(
     y: i64,
     d: f32,
 ) -> Option<Unit<Vector3<f64>>> {
+    camera_normal(cam, depth, x, y, d).map(|n| cam.base_from_camera.rotation * n)
+}
+
+/// A depth pixel back-projected in the camera frame.
+#[inline(always)]
+fn camera_point(cam: &crate::scene::camera::PinholeCamera, x: i64, y: i64, d: f32) -> Point3<f64> {
+    let d = d as f64;
+    Point3::new(
+        (x as f64 - cam.cx) / cam.fx * d,
+        (y as f64 - cam.cy) / cam.fy * d,
+        d,
+    )
+}
+
+/// [`pixel_normal`] in the camera frame.
+fn camera_normal(
+    cam: &crate::scene::camera::PinholeCamera,
+    depth: &crate::scene::observation::DepthImage,
+    x: i64,
+    y: i64,
+    d: f32,
+) -> Option<Unit<Vector3<f64>>> {
     let step = ((NORMAL_BASELINE * cam.fx / d as f64).round() as i64).max(1);
     let jump = 0.005 + 0.02 * d as f64;
     let at = |xx: i64, yy: i64| -> Option<Point3<f64>> {
         let dd = depth.get(xx, yy)?;
-        ((dd - d).abs() as f64 <= jump).then(|| cam.back_project(xx as f64, yy as f64, dd as f64))
+        ((dd - d).abs() as f64 <= jump).then(|| camera_point(cam, xx, yy, dd))
     };
     let dx = at(x + step, y)? - at(x - step, y)?;
     let dy = at(x, y + step)? - at(x, y - step)?;
     let n = dx.cross(&dy);
     (n.norm() > 1e-12).then(|| Unit::new_normalize(n))
-}
-
-/// The points inside the axis-aligned box around the points labelled with
-/// one of `labels`, inflated by `margin` metres. Only the neighbourhood of
-/// the object matters for grasping it; the rest of the scene is the
-/// planner's. All points are kept when none carries the labels.
-pub fn crop_around(points: Vec<CloudPoint>, labels: &[u16], margin: f64) -> Vec<CloudPoint> {
-    let mut min = Point3::from(Vector3::repeat(f64::INFINITY));
-    let mut max = Point3::from(Vector3::repeat(f64::NEG_INFINITY));
-    for p in points.iter().filter(|p| labels.contains(&p.label)) {
-        min = min.inf(&p.position);
-        max = max.sup(&p.position);
-    }
-    if min.x > max.x {
-        return points;
-    }
-    let m = Vector3::repeat(margin);
-    let (min, max) = (min - m, max + m);
-    points
-        .into_iter()
-        .filter(|p| {
-            let q = &p.position;
-            q.x >= min.x
-                && q.y >= min.y
-                && q.z >= min.z
-                && q.x <= max.x
-                && q.y <= max.y
-                && q.z <= max.z
-        })
-        .collect()
 }
 
 /// Half the baseline of a pixel normal's central differences, metres.

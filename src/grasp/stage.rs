@@ -14,7 +14,7 @@
 //! TCP from there.
 
 use super::candidate::GraspCandidate;
-use super::cloud::{crop_around, fuse_views, view_origins, VoxelCloud};
+use super::cloud::{fuse_around, view_origins, VoxelCloud};
 use super::fallback::part_model_grasps;
 use super::filter::{filter_candidates, FilterReport, Obstacles, PartRegion};
 use super::hand::PandaHand;
@@ -200,11 +200,7 @@ pub fn grasp_stage(
         .map(|obs| obs.labels.ids_of_object(object).collect())
         .unwrap_or_default();
     let cloud = observation.map(|obs| {
-        let points = crop_around(
-            fuse_views(obs, config.pixel_stride),
-            &object_ids,
-            config.crop_margin,
-        );
+        let points = fuse_around(obs, config.pixel_stride, &object_ids, config.crop_margin);
         VoxelCloud::build(&points, &view_origins(obs), config.voxel_size)
     });
     let label = match observation {

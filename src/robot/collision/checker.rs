@@ -271,10 +271,21 @@ fn overlap(a: &Sphere, b: &Sphere) -> bool {
     (a.center - b.center).norm_squared() < (a.radius + b.radius).powi(2)
 }
 
-/// Rⱼ of [`Checker::displacement_bound`]: for each link set on a frame f
-/// beyond joint j, the chain offsets from joint j's frame to frame f plus
-/// the farthest sphere point in frame f.
+/// Rⱼ of [`Checker::displacement_bound`]: the largest of
+/// [`reach_by_frame`]'s row j.
 pub(crate) fn reach(robot: &Robot, world: &World) -> Vec<f64> {
+    reach_by_frame(robot, world)
+        .iter()
+        .map(|row| row.iter().copied().fold(0.0, f64::max))
+        .collect()
+}
+
+/// `R[j][f]`: a bound on how far a unit of joint j's motion moves any
+/// sphere point on chain frame f (0 for frames it does not move): the chain
+/// offsets from joint j's frame to frame f plus the farthest sphere point in
+/// frame f (the attached object's on the last frame); 1 for a prismatic
+/// joint.
+pub(crate) fn reach_by_frame(robot: &Robot, world: &World) -> Vec<Vec<f64>> {
     let n = robot.dof();
     let offsets: Vec<f64> = robot
         .joints
@@ -296,11 +307,16 @@ pub(crate) fn reach(robot: &Robot, world: &World) -> Vec<f64> {
         }
     }
     (0..n)
-        .map(|j| match robot.joints[j].kind {
-            crate::robot::JointKind::Prismatic => 1.0,
-            crate::robot::JointKind::Revolute => (j + 1..=n)
-                .map(|f| offsets[j + 1..f].iter().sum::<f64>() + far_in_frame[f])
-                .fold(0.0, f64::max),
+        .map(|j| {
+            (0..=n)
+                .map(|f| match robot.joints[j].kind {
+                    _ if f <= j => 0.0,
+                    crate::robot::JointKind::Prismatic => 1.0,
+                    crate::robot::JointKind::Revolute => {
+                        offsets[j + 1..f].iter().sum::<f64>() + far_in_frame[f]
+                    }
+                })
+                .collect()
         })
         .collect()
 }

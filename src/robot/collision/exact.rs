@@ -86,8 +86,9 @@ pub struct ExactChecker<'a> {
     env: Vec<Env>,
     /// Part pairs checked for self-collision (and attached against arm).
     self_pairs: Vec<(usize, usize)>,
-    /// Per joint: how far a unit of its motion can move any checked point.
-    pub(crate) reach: Vec<f64>,
+    /// `R[j][f]`: how far a unit of joint j's motion can move any checked
+    /// point on chain frame f.
+    pub(crate) reach: Vec<Vec<f64>>,
 }
 
 /// A shape for parry and the local correction of its pose.
@@ -154,13 +155,23 @@ struct Placed {
     hi: Vector3<f64>,
 }
 
-/// Where a pair's distance goes: the running minimum and the contacts.
-struct Tally {
+/// Where a pair's distance goes: the contacts, and with motion rates the
+/// earliest time any pair could touch.
+pub(crate) struct Tally<'r> {
     cap: f64,
     limit: usize,
-    env_min: f64,
-    self_min: f64,
-    contacts: Vec<Contact>,
+    rates: Option<&'r Rates>,
+    /// The smallest `clearance / rate` over all pairs, in motion fractions.
+    pub(crate) horizon: f64,
+    pub(crate) contacts: Vec<Contact>,
+}
+
+/// How fast the distances of a straight motion can change, metres per unit
+/// of the motion: `pair[fa][fb]` bounds the relative motion of geometry on
+/// chain frames fa and fb (the base counts as frame 0, so `pair[0][f]` is
+/// frame f against the environment).
+pub(crate) struct Rates {
+    pub(crate) pair: Vec<Vec<f64>>,
 }
 
 /// Distance between two boxes (0 when they overlap).
@@ -231,7 +242,7 @@ impl<'a> ExactChecker<'a> {
             }
         }
         ExactChecker {
-            reach: super::checker::reach(robot, world),
+            reach: super::checker::reach_by_frame(robot, world),
             robot,
             world,
             parts,
@@ -269,15 +280,16 @@ impl<'a> ExactChecker<'a> {
         self.contacts(q, 1).is_empty()
     }
 
-    /// The clearance at `q`: lower bounds on the distance to the
-    /// environment beyond the margin and on the self-collision distance,
-    /// both exact below `cap` metres; or the first contact.
-    pub(crate) fn clearance(&self, q: &[f64], cap: f64) -> Result<(f64, f64), Contact> {
+    /// How long the motion with these `rates` is certainly free from `q`
+    /// (in fractions of the motion), from distances exact below `cap`
+    /// metres and bounding-box bounds beyond; or the first contact at `q`.
+    pub(crate) fn horizon(&self, q: &[f64], rates: &Rates, cap: f64) -> Result<f64, Contact> {
         let mut tally = Tally::new(cap, 1);
+        tally.rates = Some(rates);
         self.scan(q, &mut tally);
         match tally.contacts.pop() {
             Some(c) => Err(c),
-            None => Ok((tally.env_min, tally.self_min)),
+            None => Ok(tally.horizon),
         }
     }
 
@@ -326,7 +338,8 @@ impl<'a> ExactChecker<'a> {
                     }
                 }
                 let d = self.part_env(part, &placed[i], env, tally.cap);
-                if !tally.env(d, margin, || (self.name(part.owner), o.name.clone())) {
+                let names = || (self.name(part.owner), o.name.clone());
+                if !tally.env(d, margin, part.frame, names) {
                     return;
                 }
             }
@@ -339,8 +352,14 @@ impl<'a> ExactChecker<'a> {
             } else {
                 distance(&a.pose, &self.parts[i].shape, &b.pose, &self.parts[k].shape)
             };
-            let names = || (self.name(self.parts[i].owner), self.name(self.parts[k].owner));
-            if !tally.self_pair(d, names) {
+            let names = || {
+                (
+                    self.name(self.parts[i].owner),
+                    self.name(self.parts[k].owner),
+                )
+            };
+            let frames = (self.parts[i].frame, self.parts[k].frame);
+            if !tally.self_pair(d, frames, names) {
                 return;
             }
         }
@@ -389,10 +408,15 @@ impl<'a> ExactChecker<'a> {
                 }
                 let grow = Vector3::repeat(cap);
                 let mut best = cap;
+                let rho = grid.radius();
                 grid.for_points_near_box(&(at.lo - grow), &(at.hi + grow), |p| {
-                    let d = part.shape.distance_to_point(&at.pose, bridge::point3(&p), true)
-                        - grid.radius();
-                    best = best.min(d);
+                    // The box bounds the shape: skip points it proves farther.
+                    if ball_box_gap(&p, rho, &at.lo, &at.hi) < best {
+                        let d = part
+                            .shape
+                            .distance_to_point(&at.pose, bridge::point3(&p), true);
+                        best = best.min(d - rho);
+                    }
                     best > 0.0
                 });
                 best
@@ -411,6 +435,7 @@ impl<'a> ExactChecker<'a> {
         tally: &mut Tally,
     ) {
         let margin = self.world.margin;
+        let hand_frame = self.robot.dof();
         let held = || self.name(ATTACHED);
         for (bound, range) in &cloud.groups {
             let c = hand * bound.center;
@@ -421,12 +446,13 @@ impl<'a> ExactChecker<'a> {
                     if !o.enabled {
                         continue;
                     }
-                    let d = ball_env(&c, bound.radius, env, tally.cap, || {
-                        Some(points().map(|p| {
-                            ball_env(&p, cloud.radius, env, tally.cap, || None::<Single>)
-                        }))
-                    });
-                    if !tally.env(d, margin, || (held(), o.name.clone())) {
+                    let d =
+                        ball_env(&c, bound.radius, env, tally.cap, || {
+                            Some(points().map(|p| {
+                                ball_env(&p, cloud.radius, env, tally.cap, || None::<Single>)
+                            }))
+                        });
+                    if !tally.env(d, margin, hand_frame, || (held(), o.name.clone())) {
                         return;
                     }
                 }
@@ -442,12 +468,19 @@ impl<'a> ExactChecker<'a> {
                 } else {
                     points()
                         .map(|p| {
-                            part.shape.distance_to_point(&at.pose, bridge::point3(&p), true)
-                                - cloud.radius
+                            let near = ball_box_gap(&p, cloud.radius, &at.lo, &at.hi);
+                            if near >= tally.cap {
+                                near
+                            } else {
+                                part.shape
+                                    .distance_to_point(&at.pose, bridge::point3(&p), true)
+                                    - cloud.radius
+                            }
                         })
                         .fold(f64::INFINITY, f64::min)
                 };
-                if !tally.self_pair(d, || (held(), self.name(part.owner))) {
+                let frames = (hand_frame, part.frame);
+                if !tally.self_pair(d, frames, || (held(), self.name(part.owner))) {
                     return;
                 }
             }
@@ -484,7 +517,9 @@ fn ball_env<I: Iterator<Item = f64>>(
         return members.fold(f64::INFINITY, f64::min);
     }
     match env {
-        Env::Shape { pose, shape, .. } => shape.distance_to_point(pose, bridge::point3(c), true) - r,
+        Env::Shape { pose, shape, .. } => {
+            shape.distance_to_point(pose, bridge::point3(c), true) - r
+        }
         Env::Plane { .. } => coarse,
         Env::Points(grid) => grid.clearance(c, cap + r) - r,
     }
@@ -503,21 +538,36 @@ fn distance(pa: &Pose3, a: &SharedShape, pb: &Pose3, b: &SharedShape) -> f64 {
         .unwrap_or(0.0)
 }
 
-impl Tally {
-    fn new(cap: f64, limit: usize) -> Tally {
+impl<'r> Tally<'r> {
+    fn new(cap: f64, limit: usize) -> Tally<'r> {
         Tally {
             cap,
             limit,
-            env_min: f64::INFINITY,
-            self_min: f64::INFINITY,
+            rates: None,
+            horizon: f64::INFINITY,
             contacts: Vec::new(),
         }
     }
 
-    /// Records an environment distance; false once the tally is full.
-    fn env(&mut self, d: f64, margin: f64, names: impl FnOnce() -> (String, String)) -> bool {
-        let clearance = d - margin;
-        self.env_min = self.env_min.min(clearance);
+    fn advance(&mut self, clearance: f64, fa: usize, fb: usize) {
+        if let Some(rates) = self.rates {
+            let rate = rates.pair[fa][fb];
+            if rate > 0.0 {
+                self.horizon = self.horizon.min(clearance.max(0.0) / rate);
+            }
+        }
+    }
+
+    /// Records the distance from geometry on chain frame `frame` to the
+    /// environment; false once the tally is full.
+    fn env(
+        &mut self,
+        d: f64,
+        margin: f64,
+        frame: usize,
+        names: impl FnOnce() -> (String, String),
+    ) -> bool {
+        self.advance(d - margin, 0, frame);
         if d < margin || d <= 0.0 {
             self.push(d, names)
         } else {
@@ -525,9 +575,15 @@ impl Tally {
         }
     }
 
-    /// Records a self-collision distance; false once the tally is full.
-    fn self_pair(&mut self, d: f64, names: impl FnOnce() -> (String, String)) -> bool {
-        self.self_min = self.self_min.min(d);
+    /// Records a self-collision distance between geometry on chain frames
+    /// `frames`; false once the tally is full.
+    fn self_pair(
+        &mut self,
+        d: f64,
+        frames: (usize, usize),
+        names: impl FnOnce() -> (String, String),
+    ) -> bool {
+        self.advance(d, frames.0, frames.1);
         if d <= 0.0 {
             self.push(d, names)
         } else {

@@ -24,6 +24,6 @@ mod world;
 pub use checker::Checker;
 pub use exact::{Contact, ExactChecker};
 pub use points::PointGrid;
-pub use sweep::SweepContact;
 pub use robot_spheres::{LinkSpheres, RobotSpheres};
+pub use sweep::SweepContact;
 pub use world::{Attached, Obstacle, World};

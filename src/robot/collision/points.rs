@@ -418,7 +418,11 @@ mod tests {
             );
             let r = rng.range(0.0, 0.3);
             let d = brute(&points, &c) - 0.004;
-            assert_eq!(grid.hits(&c, r), d < r, "at {c:?} r {r}: true clearance {d}");
+            assert_eq!(
+                grid.hits(&c, r),
+                d < r,
+                "at {c:?} r {r}: true clearance {d}"
+            );
             let cap = 0.05;
             let got = grid.clearance(&c, cap);
             if d < cap {

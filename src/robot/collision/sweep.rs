@@ -1,18 +1,20 @@
 //! Certified straight motions: conservative advancement on the exact
 //! shapes.
 //!
-//! On the straight joint motion `a → b`, no point of the robot or of the
-//! carried object moves more than `D = Σⱼ |Δqⱼ|·Rⱼ` (see
-//! [`super::Checker::displacement_bound`]). If the exact clearance at `q(t)`
-//! is `c` to the environment and `s` between the robot's own parts, then
-//! nothing can touch before the motion has advanced `min(c, s/2) / D` (two
-//! parts of the robot may move towards each other). Stepping by that much
-//! proves the whole motion free, not only sampled configurations. Where the
-//! clearance is smaller than `resolution`, the step is `resolution / D`: the
-//! motion is then checked at configurations no more than `resolution`
-//! metres of robot motion apart.
+//! On the straight joint motion `a → b`, a unit of joint j's motion moves no
+//! point on chain frame f more than `R[j][f]` (the chain offsets plus the
+//! farthest geometry; see `reach_by_frame`). Two pieces of geometry on
+//! frames fa < fb therefore approach each other at no more than
+//! `Σ_{fa ≤ j < fb} |Δqⱼ|·R[j][fb]` per unit of the motion (the joints below
+//! fa move both rigidly), and geometry on frame f approaches the
+//! environment at no more than `Σ_{j < f} |Δqⱼ|·R[j][f]`. If every pair's
+//! exact clearance divided by its rate exceeds τ, nothing can touch before
+//! the motion has advanced τ: stepping by that much proves the whole motion
+//! free, not only sampled configurations. Where the clearance is smaller
+//! than `resolution`, the step is that many metres of the fastest motion:
+//! the motion is then checked at configurations that close together.
 
-use super::exact::{Contact, ExactChecker};
+use super::exact::{Contact, ExactChecker, Rates};
 
 /// Exact distances are computed for pairs closer than this, metres; farther
 /// pairs count with their bounding-box distance.
@@ -27,13 +29,28 @@ pub struct SweepContact {
 }
 
 impl ExactChecker<'_> {
+    /// The approach rates of the straight motion `a → b` (see the module
+    /// docs), metres per unit of the motion.
+    fn rates(&self, a: &[f64], b: &[f64]) -> Rates {
+        let frames = self.reach.first().map_or(1, |row| row.len());
+        let delta: Vec<f64> = a.iter().zip(b).map(|(x, y)| (y - x).abs()).collect();
+        let pair = (0..frames)
+            .map(|fa| {
+                (0..frames)
+                    .map(|fb| {
+                        let (lo, hi) = (fa.min(fb), fa.max(fb));
+                        (lo..hi).map(|j| delta[j] * self.reach[j][hi]).sum()
+                    })
+                    .collect()
+            })
+            .collect();
+        Rates { pair }
+    }
+
     /// Bound on how far any checked point moves on `a → b`, metres.
     pub fn displacement_bound(&self, a: &[f64], b: &[f64]) -> f64 {
-        a.iter()
-            .zip(b)
-            .zip(&self.reach)
-            .map(|((x, y), r)| (y - x).abs() * r)
-            .sum()
+        let rates = self.rates(a, b);
+        rates.pair[0].iter().copied().fold(0.0, f64::max)
     }
 
     /// Proves the straight motion `a → b` (both ends included) free, or
@@ -41,8 +58,13 @@ impl ExactChecker<'_> {
     /// step where the clearance is smaller. Returns the number of
     /// configurations checked.
     pub fn sweep(&self, a: &[f64], b: &[f64], resolution: f64) -> Result<usize, SweepContact> {
-        let total = self.displacement_bound(a, b);
-        let floor = resolution.max(1e-9);
+        let rates = self.rates(a, b);
+        let total = rates.pair[0].iter().copied().fold(0.0, f64::max);
+        let floor = if total > 0.0 {
+            resolution.max(1e-9) / total
+        } else {
+            1.0
+        };
         let mut q = a.to_vec();
         let mut t = 0.0;
         let mut checks = 0;
@@ -51,17 +73,16 @@ impl ExactChecker<'_> {
                 *v = a[k] + (b[k] - a[k]) * t;
             }
             checks += 1;
-            let (env, own) = self
-                .clearance(&q, SWEEP_CAP)
+            let horizon = self
+                .horizon(&q, &rates, SWEEP_CAP)
                 .map_err(|contact| SweepContact {
                     fraction: t,
                     contact,
                 })?;
-            if t >= 1.0 || total <= 0.0 {
+            if t >= 1.0 {
                 return Ok(checks);
             }
-            let safe = env.min(own * 0.5).max(floor);
-            t = (t + safe / total).min(1.0);
+            t = (t + horizon.max(floor)).min(1.0);
         }
     }
 }
