@@ -35,8 +35,8 @@ fn cloud_centres(scene: &Scene) -> Vec<(String, Point3<f64>)> {
                 if points.is_empty() {
                     continue;
                 }
-                let c = points.iter().fold(Vector3::zeros(), |a, p| a + p.coords)
-                    / points.len() as f64;
+                let c =
+                    points.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / points.len() as f64;
                 out.push((o.name.clone(), Point3::from(c)));
             }
         }
@@ -109,13 +109,13 @@ fn agreement(task: &str) {
     let world = World::from_scene(&scene, 0.0);
     let qs = configurations(&robot, &scene, 1500, 11);
     let (free, contact) = compare(&robot, &world, &qs);
-    assert!(free > 100 && contact > 100, "{task}: {free} free, {contact} in contact");
+    assert!(
+        free > 100 && contact > 100,
+        "{task}: {free} free, {contact} in contact"
+    );
 
     // The same with an object's cloud carried in the hand.
-    let (name, centre) = cloud_centres(&scene)
-        .into_iter()
-        .next()
-        .expect("a cloud");
+    let (name, centre) = cloud_centres(&scene).into_iter().next().expect("a cloud");
     let grasp = Isometry3::from_parts(
         Translation3::from(centre.coords + Vector3::new(0.0, 0.0, 0.02)),
         UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI),
@@ -177,5 +177,8 @@ fn sweeps_are_certified() {
             Err(_) => blocked += 1,
         }
     }
-    assert!(certified > 5 && blocked > 5, "{certified} certified, {blocked} blocked");
+    assert!(
+        certified > 5 && blocked > 5,
+        "{certified} certified, {blocked} blocked"
+    );
 }

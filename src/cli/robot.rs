@@ -4,7 +4,7 @@
 //! default, current Franka limits) and `panda_mbm` (older, wider limits).
 
 use super::{CliError, CliResult, Failure};
-use crate::plan::bench::{distribution, problems_in, run_problem, ProblemResult};
+use crate::plan::bench::{distribution, problems_in, run_problem_with, ProblemResult};
 use crate::plan::moveit::scene_world;
 use crate::plan::PlanOptions;
 use crate::robot::collision::{Checker, ExactChecker, World};
@@ -122,6 +122,9 @@ pub struct BenchMotionArgs {
     /// Random shortcut attempts in simplification.
     #[arg(long)]
     pub shortcuts: Option<usize>,
+    /// Give the obstacles only as a point cloud sampled from their surfaces, this many metres apart (each sample a 4 mm ball).
+    #[arg(long, value_name = "SPACING")]
+    pub as_cloud: Option<f64>,
 }
 
 fn load_robot(choice: &str) -> Result<Robot, CliError> {
@@ -361,12 +364,16 @@ pub fn run_bench_motion(args: BenchMotionArgs) -> CliResult {
     if let Some(n) = args.shortcuts {
         options.simplify.shortcuts = n;
     }
+    let as_cloud = args.as_cloud.map(|spacing| crate::plan::bench::AsCloud {
+        spacing,
+        radius: CLOUD_POINT_RADIUS,
+    });
     let mut all: Vec<ProblemResult> = Vec::new();
     for dir in &args.dirs {
         let problems = problems_in(dir).map_err(|e| CliError::input(format!("error: {e}")))?;
         let mut results = Vec::new();
         for (scene, request) in &problems {
-            let r = run_problem(&robot, scene, request, &options);
+            let r = run_problem_with(&robot, scene, request, &options, as_cloud);
             if args.json {
                 println!("{}", serde_json::to_string(&r).unwrap_or_default());
             }
@@ -384,10 +391,13 @@ pub fn run_bench_motion(args: BenchMotionArgs) -> CliResult {
     Ok(())
 }
 
+/// Radius of a sampled obstacle point in `bench motion --as-cloud`, metres.
+const CLOUD_POINT_RADIUS: f64 = 0.004;
+
 fn summarize(label: &str, results: &[ProblemResult]) {
     let solved: Vec<&ProblemResult> = results.iter().filter(|r| r.solved).collect();
     println!(
-        "{label}: {}/{} solved (dense exact re-check at 0.002 rad, trajectory limits checked)",
+        "{label}: {}/{} solved (every path certified collision-free on the exact shapes, trajectory limits checked)",
         solved.len(),
         results.len()
     );

@@ -60,12 +60,32 @@ pub fn problems_in(dir: &Path) -> Result<Vec<(PathBuf, PathBuf)>, String> {
     Ok(out)
 }
 
+/// Obstacles given only as a point cloud sampled from their surfaces.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AsCloud {
+    /// Distance between samples, metres.
+    pub spacing: f64,
+    /// Radius of every sample, metres.
+    pub radius: f64,
+}
+
 /// Solves one problem and validates the result.
 pub fn run_problem(
     robot: &Robot,
     scene: &Path,
     request: &Path,
     options: &PlanOptions,
+) -> ProblemResult {
+    run_problem_with(robot, scene, request, options, None)
+}
+
+/// [`run_problem`], optionally with the obstacles turned into clouds.
+pub fn run_problem_with(
+    robot: &Robot,
+    scene: &Path,
+    request: &Path,
+    options: &PlanOptions,
+    as_cloud: Option<AsCloud>,
 ) -> ProblemResult {
     let name = scene.display().to_string();
     let fail = |error: String| ProblemResult {
@@ -86,7 +106,10 @@ pub fn run_problem(
         (Err(e), _) | (_, Err(e)) => return fail(e),
     };
     let world = match scene_world(&scene_text, 0.0) {
-        Ok(w) => w,
+        Ok(w) => match as_cloud {
+            Some(c) => w.as_point_clouds(c.spacing, c.radius),
+            None => w,
+        },
         Err(e) => return fail(format!("{}: {e}", scene.display())),
     };
     let problem = match request_problem(&request_text, robot) {

@@ -18,6 +18,7 @@ mod exact;
 mod points;
 mod robot_spheres;
 mod solid;
+mod surface;
 mod sweep;
 mod world;
 
@@ -25,5 +26,6 @@ pub use checker::Checker;
 pub use exact::{Contact, ExactChecker};
 pub use points::PointGrid;
 pub use robot_spheres::{LinkSpheres, RobotSpheres};
+pub use surface::surface_points;
 pub use sweep::SweepContact;
 pub use world::{Attached, Obstacle, World};
