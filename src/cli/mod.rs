@@ -12,6 +12,7 @@
 //! - 5: no motion: unreachable pose, no collision-free path, no feasible grasp
 //! - 70: internal error (a bug in copac)
 
+pub mod bench_recordings;
 pub mod grasp;
 pub mod inputs;
 pub mod lang;
@@ -97,6 +98,8 @@ pub struct BenchArgs {
 pub enum BenchKind {
     /// Solve MotionBenchMaker problem folders and print the time distribution.
     Motion(robot::BenchMotionArgs),
+    /// Time the main job from synthetic recordings of the ten tasks (seeds per task).
+    Recordings(bench_recordings::BenchRecordingsArgs),
 }
 
 const SUBCOMMANDS: &[&str] = &[
@@ -154,6 +157,7 @@ pub fn run(command: Command) -> CliResult {
         Command::Grasp(a) => grasp::run(a),
         Command::Bench(b) => match b.kind {
             BenchKind::Motion(a) => robot::run_bench_motion(a),
+            BenchKind::Recordings(a) => bench_recordings::run(a),
         },
     }
 }

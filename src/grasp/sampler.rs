@@ -34,8 +34,12 @@ use super::candidate::{GraspCandidate, GraspSource};
 use super::cloud::{Voxel, VoxelCloud};
 use super::hand::{near_floor, PandaHand};
 use crate::scene::model::Plane;
-use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
+use seed::{Context, Scratch, SeedPlan};
 use serde::Serialize;
+
+#[path = "sampler_seed.rs"]
+mod seed;
 
 /// Sampler parameters. SI units, angles in radians.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -198,31 +202,19 @@ pub fn sample_grasps(
         .iter()
         .map(|(label, voxels)| (*label, principal_axes(cloud, voxels)))
         .collect();
+    let ctx = Context {
+        cloud,
+        table,
+        hand,
+        config,
+        floor: table.map(|t| (t, config.table_band)),
+        axes,
+        centroid,
+        radius,
+    };
+    // The random draws, in order (the same sequence as one pass would take).
     let mut rng = SplitMix64::new(config.seed);
-    let half_open = hand.max_opening * 0.5;
-    let reach_y = half_open + config.finger_clearance + hand.finger_thickness;
-    let max_depth = config.depths.iter().cloned().fold(0.0, f64::max);
-    // A table-skimming depth may put the TCP up to the fingertip length
-    // above the seed (the seed then sits at the fingertips).
-    let min_depth = -hand.fingertip_z;
-    // The slab below spans lateral ≤ reach_y (plus the pad half-width) and
-    // h ∈ [finger_base_z + min_depth, max_depth + fingertip_z] around the seed.
-    let lateral2 = reach_y.powi(2) + hand.finger_half_width.powi(2);
-    let reach_h = (hand.finger_base_z + min_depth)
-        .abs()
-        .max(max_depth + hand.fingertip_z);
-    let radius_query = (lateral2 + reach_h * reach_h).sqrt();
-    let cone = config.friction.atan();
-
-    let mut out = Vec::new();
-    let mut neighbours: Vec<u32> = Vec::new();
-    let mut slab: Vec<Local> = Vec::new();
-    let mut between: Vec<(f64, f64, f64, u32)> = Vec::new();
-    let mut strip: Vec<(f64, f64, f64, u32)> = Vec::new();
-    let mut depths: Vec<f64> = Vec::new();
-    let mut phis: Vec<f64> = Vec::new();
-    let floor = table.map(|t| (t, config.table_band));
-
+    let mut plans = Vec::with_capacity(config.seeds);
     for s in 0..config.seeds {
         let pool = &by_label[s % by_label.len()].1;
         let seed_index = pool[(rng.next_u64() % pool.len() as u64) as usize];
@@ -230,10 +222,7 @@ pub fn sample_grasps(
         let Some(normal) = cloud.normal_at(seed_index as usize) else {
             continue;
         };
-        let seed = cloud.voxels[seed_index as usize].centroid;
-        neighbours.clear();
-        cloud.within_radius(&seed, radius_query, &mut neighbours);
-
+        let mut approaches = Vec::with_capacity(config.approaches_per_seed.max(1));
         for k in 0..config.approaches_per_seed.max(1) {
             let top_down = table
                 .map(|t| t.normal.into_inner())
@@ -249,152 +238,42 @@ pub fn sample_grasps(
                 let side = e1 * turn.cos() + e2 * turn.sin();
                 -(normal.into_inner() * tilt.cos() + side * tilt.sin())
             };
-            let (e1, e2) = basis(&approach);
-            slab.clear();
-            for &i in &neighbours {
-                let voxel = &cloud.voxels[i as usize];
-                if near_floor(floor, voxel) {
-                    continue;
-                }
-                let d = voxel.centroid - seed;
-                let (u, v, h) = (d.dot(&e1), d.dot(&e2), d.dot(&approach));
-                if u * u + v * v <= lateral2
-                    && h >= hand.finger_base_z + min_depth
-                    && h <= max_depth + hand.fingertip_z
-                {
-                    slab.push(Local { u, v, h, index: i });
-                }
-            }
-            let roll_jitter = rng.unit();
-            phis.clear();
-            let rolls = config.rolls.max(1);
-            phis.extend(
-                (0..rolls).map(|r| (r as f64 + roll_jitter) * std::f64::consts::PI / rolls as f64),
-            );
-            let seed_label = cloud.voxels[seed_index as usize].label;
-            if let Some((_, part_axes)) = axes.iter().find(|(l, _)| *l == seed_label) {
-                for axis in part_axes {
-                    let (p, q) = (axis.dot(&e1), axis.dot(&e2));
-                    if p.hypot(q) > 0.3 {
-                        phis.push(q.atan2(p));
+            approaches.push((approach, rng.unit()));
+        }
+        plans.push(SeedPlan {
+            seed_index,
+            approaches,
+        });
+    }
+    // The evaluations are independent: two halves on two threads, joined
+    // in seed order, give exactly the sequential result.
+    let half = plans.len().div_ceil(2).max(1);
+    let (mut out, more) = std::thread::scope(|scope| {
+        let workers: Vec<_> = plans
+            .chunks(half)
+            .map(|chunk| {
+                let ctx = &ctx;
+                scope.spawn(move || {
+                    let mut scratch = Scratch::default();
+                    let mut found = (Vec::new(), SamplerStats::default());
+                    for plan in chunk {
+                        ctx.evaluate_seed(plan, &mut scratch, &mut found.0, &mut found.1);
                     }
-                }
-            }
-            for &phi in &phis {
-                let (cos, sin) = (phi.cos(), phi.sin());
-                // The pad-width strip of this roll; depth only shifts z.
-                strip.clear();
-                for p in &slab {
-                    let x = p.u * sin - p.v * cos;
-                    if x.abs() <= hand.finger_half_width {
-                        strip.push((x, p.u * cos + p.v * sin, p.h, p.index));
-                    }
-                }
-                let closing = e1 * cos + e2 * sin;
-                let rotation =
-                    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
-                        Matrix3::from_columns(&[closing.cross(&approach), closing, approach]),
-                    ));
-                depths.clear();
-                depths.extend_from_slice(&config.depths);
-                if let Some(d) = table.and_then(|t| skim_depth(t, hand, &seed, &rotation, config)) {
-                    if d >= min_depth && d < max_depth {
-                        depths.push(d);
-                    }
-                }
-                for &depth in &depths {
-                    stats.poses += 1;
-                    between.clear();
-                    for &(x, y, h, index) in &strip {
-                        let z = h - depth;
-                        if z >= hand.finger_base_z && z <= hand.fingertip_z {
-                            between.push((x, y, z, index));
-                        }
-                    }
-                    let (mut y_min, mut y_max) = (f64::INFINITY, f64::NEG_INFINITY);
-                    for b in between.iter().filter(|b| b.1.abs() <= half_open) {
-                        y_min = y_min.min(b.1);
-                        y_max = y_max.max(b.1);
-                    }
-                    if y_min > y_max {
-                        stats.empty += 1;
-                        continue;
-                    }
-                    let opening = y_max - y_min + 2.0 * config.finger_clearance;
-                    if opening > hand.max_opening {
-                        stats.too_wide += 1;
-                        continue;
-                    }
-                    let fingers_hit = between.iter().any(|b| {
-                        let outside_left = b.1
-                            < y_min - config.finger_clearance + config.collision_tolerance
-                            && b.1 > y_min - config.finger_clearance - hand.finger_thickness;
-                        let outside_right = b.1
-                            > y_max + config.finger_clearance - config.collision_tolerance
-                            && b.1 < y_max + config.finger_clearance + hand.finger_thickness;
-                        outside_left || outside_right
-                    });
-                    if fingers_hit {
-                        stats.colliding += 1;
-                        continue;
-                    }
-                    let Some(pair) = contact_pair(
-                        cloud,
-                        &between,
-                        y_min,
-                        y_max,
-                        &closing,
-                        &approach,
-                        table.map(|t| t.normal.into_inner()),
-                        (hand.finger_base_z, hand.fingertip_z),
-                        cone,
-                    ) else {
-                        stats.not_antipodal += 1;
-                        continue;
-                    };
-                    let contacts = pair.contacts;
-                    let y_center = 0.5 * (y_min + y_max);
-                    let origin = seed + approach * depth + closing * y_center;
-                    let tcp = Isometry3::from_parts(Translation3::from(origin.coords), rotation);
-                    if table.is_some_and(|t| hand.height_above(t, &tcp, opening) < 0.0) {
-                        stats.colliding += 1;
-                        continue;
-                    }
-                    let check = hand.check_cloud(
-                        cloud,
-                        &tcp,
-                        opening,
-                        config.collision_tolerance,
-                        config.clearance_margin,
-                        floor,
-                    );
-                    if check.collision.is_some() {
-                        stats.colliding += 1;
-                        continue;
-                    }
-                    let point = nalgebra::center(&contacts[0], &contacts[1]);
-                    // Unseen faces are trusted less: ½ for one, ¼ for both.
-                    let antipodal = (1.0 - pair.worst_angle / cone) / f64::from(1u8 << pair.hidden);
-                    let clearance = check.clearance / config.clearance_margin;
-                    let centred = 1.0 - ((point - centroid).norm() / radius).min(1.0);
-                    let downward = (-approach.z).max(0.0);
-                    let stability = 0.5 * centred + 0.5 * downward;
-                    stats.accepted += 1;
-                    out.push(GraspCandidate {
-                        tcp,
-                        point,
-                        score: 0.5 * antipodal + 0.25 * clearance + 0.25 * stability,
-                        width: opening,
-                        height: 2.0 * hand.finger_half_width,
-                        depth: (origin - point).dot(&approach),
-                        contacts: Some(contacts),
-                        contact_labels: Some(pair.labels),
-                        source: GraspSource::Sampler,
-                    });
-                }
+                    found
+                })
+            })
+            .collect();
+        let mut all = (Vec::new(), SamplerStats::default());
+        for w in workers {
+            if let Ok((c, s)) = w.join() {
+                all.0.extend(c);
+                all.1.add(&s);
             }
         }
-    }
+        all
+    });
+    stats.add(&more);
+    out.shrink_to_fit();
     (out, stats)
 }
 

@@ -1,0 +1,181 @@
+//! `copac bench recordings`: the main job from recordings, timed.
+//!
+//! For every task of examples/TASKS.md and every seed, the synthetic
+//! recording is rendered to ROS 2 bag bytes first (not timed); then the
+//! timed part is what `copac examples/<task>.copa --scene rec.mcap` does:
+//! MCAP decode, perception, check, grasp stage, solve, plan and the exact
+//! re-check. It prints per task how many runs planned and the median and
+//! largest wall time, then the overall median and maximum and the median of
+//! every stage. Wall time on a shared machine includes waiting for a core:
+//! run it on an idle one, and compare ratios.
+
+use super::{CliError, CliResult};
+use crate::pipeline::{run_job, JobOptions, JobTimes};
+use crate::plan::bench::distribution;
+use crate::robot::Robot;
+use crate::scene::mcap::reader::Recording;
+use crate::scene::sensors::{from_recording, SensorOptions};
+use crate::scene::synth;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(clap::Args, Debug)]
+pub struct BenchRecordingsArgs {
+    /// Tasks to run (default: all ten).
+    #[arg(long = "task")]
+    pub tasks: Vec<String>,
+    /// First seed.
+    #[arg(long, default_value_t = 1)]
+    pub first_seed: u64,
+    /// Seeds per task.
+    #[arg(long, default_value_t = 10)]
+    pub seeds: u64,
+    /// Folder of the example programs.
+    #[arg(long, default_value = "examples")]
+    pub examples: PathBuf,
+}
+
+/// One timed run.
+struct Run {
+    task: String,
+    seed: u64,
+    planned: bool,
+    wall: f64,
+    decode: f64,
+    perception: f64,
+    job: JobTimes,
+    failure: Option<String>,
+}
+
+fn run_one(task: &str, seed: u64, program_text: &str, robot: &Robot) -> Result<Run, String> {
+    let synth = synth::generate(task, seed).map_err(|e| e.to_string())?;
+    let bytes = synth.to_ros2_bag().map_err(|e| e.to_string())?;
+    let t0 = Instant::now();
+    let recording =
+        Recording::from_bytes(&bytes, Path::new("synth.mcap")).map_err(|e| e.to_string())?;
+    let read = t0.elapsed().as_secs_f64();
+    let sensed =
+        from_recording(&recording, &SensorOptions::default()).map_err(|e| e.to_string())?;
+    let loaded = crate::check::load(task, program_text, Some(&sensed.scene));
+    let Some(program) = loaded.program else {
+        return Err(format!(
+            "{task}: the program does not check against seed {seed}"
+        ));
+    };
+    let result = run_job(
+        &program,
+        &sensed.scene,
+        Some(&sensed.observation),
+        None,
+        robot,
+        &JobOptions::default(),
+    );
+    let wall = t0.elapsed().as_secs_f64();
+    let (planned, job, failure) = match result {
+        Ok(r) => {
+            let failure = match &r.motion {
+                Some(Ok(_)) if r.all_solved() => None,
+                Some(Err(e)) => Some(format!("no motion: {e}")),
+                _ => Some("a pose is not solved".to_string()),
+            };
+            (failure.is_none(), r.times, failure)
+        }
+        Err(e) => (false, JobTimes::default(), Some(job_failure(&e))),
+    };
+    Ok(Run {
+        task: task.to_string(),
+        seed,
+        planned,
+        wall,
+        decode: read + sensed.decode_time,
+        perception: sensed.perception_time,
+        job,
+        failure,
+    })
+}
+
+/// One line for a job that stopped early.
+fn job_failure(e: &crate::pipeline::JobError) -> String {
+    use crate::pipeline::JobError;
+    match e {
+        JobError::Program(d) => format!(
+            "program: {}",
+            d.first().map_or("errors", |d| d.message.as_str())
+        ),
+        JobError::Grasp { step, error, .. } => format!("step {}: no grasp: {error}", step + 1),
+        JobError::Start(why) => format!("start: {why}"),
+    }
+}
+
+fn ms(seconds: f64) -> String {
+    format!("{:.1} ms", seconds * 1e3)
+}
+
+fn median(values: impl Iterator<Item = f64>) -> f64 {
+    let v: Vec<f64> = values.collect();
+    distribution(&v).map_or(0.0, |d| d[1])
+}
+
+pub fn run(args: BenchRecordingsArgs) -> CliResult {
+    let tasks: Vec<String> = if args.tasks.is_empty() {
+        synth::TASKS.iter().map(|t| t.to_string()).collect()
+    } else {
+        args.tasks.clone()
+    };
+    let robot = Robot::panda();
+    let mut runs = Vec::new();
+    println!("task            planned  median      max");
+    for task in &tasks {
+        let path = args.examples.join(format!("{task}.copa"));
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| CliError::input(format!("error: {}: {e}", path.display())))?;
+        let mut mine = Vec::new();
+        for seed in args.first_seed..args.first_seed + args.seeds {
+            eprintln!("copac bench: {task} seed {seed}");
+            let run = run_one(task, seed, &text, &robot)
+                .map_err(|e| CliError::input(format!("error: {e}")))?;
+            mine.push(run);
+        }
+        let walls: Vec<f64> = mine.iter().map(|r| r.wall).collect();
+        if let Some([_, med, _, max]) = distribution(&walls) {
+            let planned = mine.iter().filter(|r| r.planned).count();
+            println!(
+                "{task:<15} {planned:>3}/{:<3}  {:>9}  {:>9}",
+                mine.len(),
+                ms(med),
+                ms(max)
+            );
+        }
+        runs.extend(mine);
+    }
+    let walls: Vec<f64> = runs.iter().map(|r| r.wall).collect();
+    if let Some([min, med, p95, max]) = distribution(&walls) {
+        let planned = runs.iter().filter(|r| r.planned).count();
+        println!(
+            "all: {planned}/{} planned; wall time min {}, median {}, p95 {}, max {}",
+            runs.len(),
+            ms(min),
+            ms(med),
+            ms(p95),
+            ms(max)
+        );
+        println!(
+            "stage medians: decode {}, perception {}, grasp {}, solve {}, plan {}, recheck {}",
+            ms(median(runs.iter().map(|r| r.decode))),
+            ms(median(runs.iter().map(|r| r.perception))),
+            ms(median(runs.iter().map(|r| r.job.grasp))),
+            ms(median(runs.iter().map(|r| r.job.solve))),
+            ms(median(runs.iter().map(|r| r.job.plan))),
+            ms(median(runs.iter().map(|r| r.job.recheck))),
+        );
+    }
+    for r in runs.iter().filter(|r| !r.planned) {
+        println!(
+            "failed: {} seed {}: {}",
+            r.task,
+            r.seed,
+            r.failure.as_deref().unwrap_or("?")
+        );
+    }
+    Ok(())
+}
