@@ -134,3 +134,86 @@ fn ir_dumps_the_graph() {
     assert!(stdout.starts_with("pose above_cup:"), "{stdout}");
     assert!(stdout.contains("moving dir spoon.handle.dir"));
 }
+
+#[test]
+fn timings_report_every_stage_in_text_and_json() {
+    let args = [
+        "examples/find_scissors.copa",
+        "--scene",
+        "examples/find_scissors.yaml",
+        "--timings",
+    ];
+    let out = copac(&args);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let stdout = text(&out.stdout);
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("timings: "))
+        .unwrap_or_else(|| panic!("no timings line in {stdout}"));
+    for stage in [
+        "decode",
+        "perception",
+        "check",
+        "grasp",
+        "solve",
+        "plan",
+        "recheck",
+        "total",
+    ] {
+        assert!(
+            line.contains(&format!("{stage} ")),
+            "{stage} missing: {line}"
+        );
+    }
+    assert_eq!(line.matches(" ms").count(), 8, "{line}");
+
+    let mut json_args = args.to_vec();
+    json_args.push("--json");
+    let out = copac(&json_args);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let timings = json["timings"].as_object().expect("timings object");
+    assert_eq!(timings.len(), 8, "{timings:?}");
+    let total = timings["total_ms"].as_f64().expect("total");
+    let parts: f64 = timings
+        .iter()
+        .filter(|(k, _)| *k != "total_ms")
+        .map(|(_, v)| v.as_f64().expect("a number"))
+        .sum();
+    assert!(
+        parts > 0.0 && parts <= total + 1e-6,
+        "stages {parts} ms > total {total} ms"
+    );
+
+    // Without the flag the result carries no timings (it stays reproducible).
+    let out = copac(
+        &args[..3]
+            .iter()
+            .copied()
+            .chain(["--json"])
+            .collect::<Vec<_>>(),
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert!(json.get("timings").is_none());
+}
+
+#[test]
+fn bench_recordings_times_the_main_job() {
+    let out = copac(&[
+        "bench",
+        "recordings",
+        "--task",
+        "find_scissors",
+        "--seeds",
+        "1",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let stdout = text(&out.stdout);
+    let row = stdout
+        .lines()
+        .find(|l| l.starts_with("find_scissors"))
+        .unwrap_or_else(|| panic!("no task row in {stdout}"));
+    assert!(row.contains("1/1") && row.contains(" ms"), "{row}");
+    assert!(stdout.contains("all: 1/1 planned; wall time"), "{stdout}");
+    assert!(stdout.contains("stage medians: decode "), "{stdout}");
+}
