@@ -165,13 +165,13 @@ impl PointGrid {
         Some((d - slack, d + slack))
     }
 
-    /// The cell index range `[lo, hi]` per axis covering the box c ± reach,
-    /// or None when it misses the grid.
-    fn cell_range(&self, c: &Point3<f64>, reach: f64) -> Option<[(usize, usize); 3]> {
+    /// The cell index range `[lo, hi]` per axis covering the box
+    /// `[lo, hi]`, or None when it misses the grid.
+    fn cell_range(&self, lo: &Vector3<f64>, hi: &Vector3<f64>) -> Option<[(usize, usize); 3]> {
         let mut out = [(0, 0); 3];
         for (k, range) in out.iter_mut().enumerate() {
-            let a = ((c[k] - reach - self.origin[k]) / self.cell).floor();
-            let b = ((c[k] + reach - self.origin[k]) / self.cell).floor();
+            let a = ((lo[k] - self.origin[k]) / self.cell).floor();
+            let b = ((hi[k] - self.origin[k]) / self.cell).floor();
             if b < 0.0 || a >= self.dims[k] as f64 {
                 return None;
             }
@@ -181,10 +181,16 @@ impl PointGrid {
     }
 
     /// Calls `visit(start, end)` for each run of points whose cells meet
-    /// the box c ± reach (one run per grid column).
+    /// the box `[lo, hi]` (one run per grid column); `visit` returns false
+    /// to stop.
     #[inline(always)]
-    fn runs(&self, c: &Point3<f64>, reach: f64, mut visit: impl FnMut(usize, usize) -> bool) {
-        let Some([(x0, x1), (y0, y1), (z0, z1)]) = self.cell_range(c, reach) else {
+    fn runs_in(
+        &self,
+        lo: &Vector3<f64>,
+        hi: &Vector3<f64>,
+        mut visit: impl FnMut(usize, usize) -> bool,
+    ) {
+        let Some([(x0, x1), (y0, y1), (z0, z1)]) = self.cell_range(lo, hi) else {
             return;
         };
         for i in x0..=x1 {
@@ -199,6 +205,13 @@ impl PointGrid {
                 }
             }
         }
+    }
+
+    /// [`Self::runs_in`] for the box c ± reach.
+    #[inline(always)]
+    fn runs(&self, c: &Point3<f64>, reach: f64, visit: impl FnMut(usize, usize) -> bool) {
+        let r = Vector3::repeat(reach);
+        self.runs_in(&(c.coords - r), &(c.coords + r), visit);
     }
 
     /// Whether the ball (c, r) overlaps an inflated point.
@@ -263,34 +276,13 @@ impl PointGrid {
         hi: &Vector3<f64>,
         mut visit: impl FnMut(Point3<f64>) -> bool,
     ) {
-        let centre = Point3::from((lo + hi) * 0.5);
-        let half = (hi - lo) * 0.5;
-        // Cell ranges per axis from the box, grown by ρ.
-        let grow = self.radius;
-        let mut range = [(0usize, 0usize); 3];
-        for k in 0..3 {
-            let a = ((centre[k] - half[k] - grow - self.origin[k]) / self.cell).floor();
-            let b = ((centre[k] + half[k] + grow - self.origin[k]) / self.cell).floor();
-            if b < 0.0 || a >= self.dims[k] as f64 || self.is_empty() {
-                return;
-            }
-            range[k] = (a.max(0.0) as usize, (b as usize).min(self.dims[k] - 1));
+        if self.is_empty() {
+            return;
         }
-        let [(x0, x1), (y0, y1), (z0, z1)] = range;
-        for i in x0..=x1 {
-            for j in y0..=y1 {
-                let column = (i * self.dims[1] + j) * self.dims[2];
-                let (a, b) = (
-                    self.start[column + z0] as usize,
-                    self.start[column + z1 + 1] as usize,
-                );
-                for p in a..b {
-                    if !visit(Point3::new(self.xs[p], self.ys[p], self.zs[p])) {
-                        return;
-                    }
-                }
-            }
-        }
+        let grow = Vector3::repeat(self.radius);
+        self.runs_in(&(lo - grow), &(hi + grow), |a, b| {
+            (a..b).all(|p| visit(Point3::new(self.xs[p], self.ys[p], self.zs[p])))
+        });
     }
 }
 
