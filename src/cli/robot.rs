@@ -278,7 +278,7 @@ pub fn run(args: RobotArgs) -> CliResult {
 
 fn plan_problem(a: PlanProblemArgs) -> CliResult {
     use crate::plan::moveit::request_problem;
-    use crate::plan::timing::{rest, time_path};
+    use crate::plan::timing::time_free;
     use crate::plan::trajectory::JointTrajectory;
     use crate::plan::validate::{check_path, VALIDATION_RESOLUTION};
     let robot = load_robot(&a.robot)?;
@@ -316,12 +316,12 @@ fn plan_problem(a: PlanProblemArgs) -> CliResult {
             format!("error: the planned path fails the dense re-check: {e}"),
         )
     })?;
-    let mut traj = JointTrajectory {
-        joint_names: robot.joint_names().to_vec(),
-        points: vec![rest(0.0, &problem.start)],
-    };
-    let duration = time_path(&plan.path, robot.limits(), &options.timing, 0.0, &mut traj);
-    let json = crate::plan::trajectory_json(&traj);
+    let mut traj = JointTrajectory::new(robot.joint_names());
+    let exact = ExactChecker::new(&robot, &world);
+    let duration = time_free(&robot, &exact, &plan.path, &options.timing, &mut traj)
+        .map_err(|e| CliError::new(Failure::Internal, format!("error: timing: {e}")))?
+        .end_time;
+    let json = crate::plan::export::json(&traj);
     if let Some(path) = &a.mcap {
         let bytes = crate::plan::ros::trajectory_mcap(&traj, robot.base_and_tip().0)
             .map_err(|e| CliError::new(Failure::Internal, format!("error: {e}")))?;

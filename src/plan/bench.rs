@@ -5,7 +5,7 @@
 
 use super::motion::plan_motion;
 use super::moveit::{request_problem, scene_world};
-use super::timing::{limit_violations, rest, time_path};
+use super::timing::{limit_violations, time_free};
 use super::trajectory::JointTrajectory;
 use super::validate::{check_path, VALIDATION_RESOLUTION};
 use super::PlanOptions;
@@ -24,6 +24,11 @@ pub struct ProblemResult {
     pub checks: u64,
     /// Trajectory duration, seconds.
     pub duration: f64,
+    /// Seconds clarabel spent on the time-optimal parameterisation, and
+    /// seconds of the whole timing (TOPP, filtering, 1 kHz sampling and
+    /// limit checks; not the blend collision checks).
+    pub topp_time: f64,
+    pub timing_time: f64,
     pub error: Option<String>,
 }
 
@@ -76,6 +81,8 @@ pub fn run_problem(
         vertices: 0,
         checks: 0,
         duration: 0.0,
+        topp_time: 0.0,
+        timing_time: 0.0,
         error: Some(error),
     };
     let read = |p: &Path| {
@@ -117,6 +124,8 @@ pub fn run_problem(
         vertices: plan.path.len(),
         checks: plan.checks,
         duration: 0.0,
+        topp_time: 0.0,
+        timing_time: 0.0,
         error: None,
     };
     let exact = ExactChecker::new(robot, &world);
@@ -125,11 +134,19 @@ pub fn run_problem(
         result.error = Some(format!("dense re-check: {e}"));
         return result;
     }
-    let mut traj = JointTrajectory {
-        joint_names: robot.joint_names().to_vec(),
-        points: vec![rest(0.0, &problem.start)],
-    };
-    result.duration = time_path(&plan.path, robot.limits(), &options.timing, 0.0, &mut traj);
+    let mut traj = JointTrajectory::new(robot.joint_names());
+    match time_free(robot, &exact, &plan.path, &options.timing, &mut traj) {
+        Ok(t) => {
+            result.duration = t.end_time;
+            result.topp_time = t.topp_time;
+            result.timing_time = t.timing_time;
+        }
+        Err(e) => {
+            result.solved = false;
+            result.error = Some(format!("timing: {e}"));
+            return result;
+        }
+    }
     if let Some(v) = limit_violations(&traj, robot.limits()).first() {
         result.solved = false;
         result.error = Some(format!("limits: {v}"));

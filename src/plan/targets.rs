@@ -13,7 +13,7 @@ use super::cartesian::{line_path, CartesianOptions, LineFailure};
 use super::motion::{plan_motion, MotionFailure};
 use super::rrt::RrtOptions;
 use super::simplify::SimplifyOptions;
-use super::timing::{limit_violations, rest, time_path, TimingOptions};
+use super::timing::{dwell, limit_violations, time_motion, TimingOptions};
 use super::trajectory::JointTrajectory;
 use super::validate::{check_path, VALIDATION_RESOLUTION};
 use crate::robot::collision::{Checker, ExactChecker, World};
@@ -166,10 +166,7 @@ pub fn plan_targets(
         )));
     }
     let limits = robot.limits();
-    let mut trajectory = JointTrajectory {
-        joint_names: robot.joint_names().to_vec(),
-        points: vec![rest(0.0, start)],
-    };
+    let mut trajectory = JointTrajectory::new(robot.joint_names());
     let mut segments = Vec::new();
     let mut q = start.to_vec();
     let mut time = 0.0;
@@ -263,13 +260,19 @@ pub fn plan_targets(
             })?;
         }
         let start_time = time;
-        time = time_path(&path, limits, &options.timing, time, &mut trajectory);
+        let exact = ExactChecker::new(robot, &seg_world);
+        time = time_motion(robot, &exact, wp.motion, &path, &options.timing, &mut trajectory)
+            .map_err(|detail| PlanError::Invalid {
+                waypoint: i,
+                origin: origin.clone(),
+                detail,
+            })?
+            .end_time;
         if let Some(last) = path.last() {
             q.clone_from(last);
         }
         if wp.motion == Motion::InPlace {
-            time += options.gripper_time;
-            trajectory.points.push(rest(time, &q));
+            time = dwell(&mut trajectory, options.gripper_time, &options.timing);
         }
         segments.push(SegmentInfo {
             waypoint: i,

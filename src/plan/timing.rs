@@ -1,26 +1,56 @@
-//! Time parameterisation: synchronised trapezoidal profiles, rest to rest
-//! on every straight segment of a joint-space path.
+//! Time parameterisation: from joint paths to a jerk-limited trajectory
+//! sampled at 1 kHz.
 //!
-//! On a segment Δ every joint follows q(t) = q₀ + Δ·s(t) with one scalar
-//! profile s: 0 → 1. Its speed and acceleration limits are the tightest over
-//! joints, ṡ ≤ min vᵢ/|Δᵢ| and s̈ ≤ min aᵢ/|Δᵢ|, so every joint respects its
-//! velocity and acceleration limit exactly and all joints start and stop
-//! together (time-optimal for the straight segment). The arm stops at each
-//! vertex, which keeps the path exact; simplification keeps vertices few.
-//! Jerk is not limited (the profile's acceleration steps).
+//! - Free-space paths are blended through their corners ([`super::smooth`]),
+//!   each rest-to-rest piece gets the time-optimal law under the joint
+//!   velocity and acceleration limits ([`super::topp`], clarabel), and that
+//!   law is box-filtered ([`super::profile::BoxFiltered`]) so acceleration is
+//!   continuous and jerk bounded. The filter width grows until the sampled
+//!   jerk is within the limits; whatever the discretisation leaves over is
+//!   removed by a uniform slowdown, which scales velocity, acceleration and
+//!   jerk exactly.
+//! - Linear moves follow the straight TCP line with a ruckig rest-to-rest
+//!   law under Cartesian limits ([`super::line`]).
+//! - Gripper actions are rests.
+//!
+//! The arm stops only at the ends of each segment (so at every gripper
+//! action, before and after each linear move, at each target and at the
+//! goal) and where a blend would collide. Every piece is sampled at
+//! [`CONTROL_PERIOD`] and must pass [`super::sample::violations`]; segment
+//! durations are whole periods, so the samples form one 1 kHz grid.
 
+use super::line::{densify, CartesianLimits};
+use super::profile::{BoxFiltered, Law, Piecewise, Stretched};
+use super::sample::{peaks, sample, violations, CONTROL_PERIOD};
+use super::smooth::{smooth, SmoothOptions};
+use super::spline::BSpline;
 use super::trajectory::{JointTrajectory, TrajectoryPoint};
-use crate::robot::JointLimits;
+use super::validate::{check_path, VALIDATION_RESOLUTION};
+use crate::robot::collision::ExactChecker;
+use crate::robot::{JointLimits, Robot};
+use crate::solve::targets::Motion;
 
 /// How the trajectory is timed and sampled.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TimingOptions {
-    /// Fraction of each velocity limit used (0, 1].
+    /// Fraction of each joint velocity limit used (0, 1].
     pub velocity_scale: f64,
-    /// Fraction of each acceleration limit used (0, 1].
+    /// Fraction of each joint acceleration limit used (0, 1].
     pub acceleration_scale: f64,
-    /// Longest time between two output samples, seconds.
+    /// Fraction of each joint jerk limit used (0, 1].
+    pub jerk_scale: f64,
+    /// Longest time between two waypoints in [`JointTrajectory::points`], s
+    /// (the 1 kHz samples are in [`JointTrajectory::samples`]).
     pub sample_period: f64,
+    /// Corner blending of free-space paths.
+    pub smooth: SmoothOptions,
+    /// Limits of linear moves.
+    pub cartesian: CartesianLimits,
+    /// Initial box-filter width, s.
+    pub filter_width: f64,
+    /// Fraction of the (scaled) limits the TOPP targets, leaving room for
+    /// the filter and the discretisation.
+    pub topp_margin: f64,
 }
 
 impl Default for TimingOptions {
@@ -28,134 +58,266 @@ impl Default for TimingOptions {
         TimingOptions {
             velocity_scale: 1.0,
             acceleration_scale: 1.0,
+            jerk_scale: 1.0,
             sample_period: 0.02,
+            smooth: SmoothOptions::default(),
+            cartesian: CartesianLimits::default(),
+            filter_width: 0.01,
+            topp_margin: 0.97,
         }
     }
 }
 
-/// The scalar profile of one segment.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Profile {
-    /// Duration of the acceleration (and deceleration) phase, s.
-    ta: f64,
-    /// Cruise duration, s.
-    tc: f64,
-    /// Peak ṡ (1/s) and s̈ (1/s²).
-    peak: f64,
-    accel: f64,
+/// What timing one segment did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SegmentTiming {
+    /// Trajectory time at the segment's end, s.
+    pub end_time: f64,
+    /// Seconds clarabel spent on the TOPP programs.
+    pub topp_time: f64,
+    /// Seconds spent on timing, sampling and checking the limits (not the
+    /// collision checks of blends and lines).
+    pub timing_time: f64,
+    /// Rest-to-rest pieces, corners blended and corners stopped at.
+    pub pieces: usize,
+    pub blended: usize,
+    pub stops: usize,
 }
 
-impl Profile {
-    fn new(delta: &[f64], limits: &[JointLimits], options: &TimingOptions) -> Option<Profile> {
-        let mut vmax = f64::INFINITY;
-        let mut amax = f64::INFINITY;
-        for (d, l) in delta.iter().zip(limits) {
-            if d.abs() > 1e-12 {
-                vmax = vmax.min(l.velocity * options.velocity_scale / d.abs());
-                amax = amax.min(l.acceleration * options.acceleration_scale / d.abs());
-            }
-        }
-        if !vmax.is_finite() {
-            return None; // no motion
-        }
-        let ta = vmax / amax;
-        if vmax * ta >= 1.0 {
-            let ta = (1.0 / amax).sqrt();
-            Some(Profile {
-                ta,
-                tc: 0.0,
-                peak: amax * ta,
-                accel: amax,
-            })
-        } else {
-            Some(Profile {
-                ta,
-                tc: (1.0 - vmax * ta) / vmax,
-                peak: vmax,
-                accel: amax,
-            })
-        }
-    }
-
-    fn duration(&self) -> f64 {
-        2.0 * self.ta + self.tc
-    }
-
-    /// (s, ṡ, s̈) at time t.
-    fn at(&self, t: f64) -> (f64, f64, f64) {
-        let t = t.clamp(0.0, self.duration());
-        if t < self.ta {
-            (0.5 * self.accel * t * t, self.accel * t, self.accel)
-        } else if t < self.ta + self.tc {
-            let s1 = 0.5 * self.accel * self.ta * self.ta;
-            (s1 + self.peak * (t - self.ta), self.peak, 0.0)
-        } else if t < self.duration() {
-            let r = self.duration() - t;
-            (1.0 - 0.5 * self.accel * r * r, self.accel * r, -self.accel)
-        } else {
-            (1.0, 0.0, 0.0)
-        }
-    }
+/// The limits a trajectory must respect under `options`.
+pub fn scaled_limits(limits: &[JointLimits], options: &TimingOptions) -> Vec<JointLimits> {
+    limits
+        .iter()
+        .map(|l| JointLimits {
+            velocity: l.velocity * options.velocity_scale,
+            acceleration: l.acceleration * options.acceleration_scale,
+            jerk: l.jerk * options.jerk_scale,
+            ..*l
+        })
+        .collect()
 }
 
-/// Times a path (vertices, rest at each) into a trajectory starting at
-/// `start_time`; appends its points to `out` (skipping a duplicate first
-/// point when `out` already ends there). Returns the end time.
-pub fn time_path(
+/// Times one planned segment and appends it to `out`: `Free` paths are
+/// blended and time-optimal, `Linear` ones follow the TCP line, `InPlace`
+/// ones add nothing (the caller adds the gripper's [`dwell`]).
+pub fn time_motion(
+    robot: &Robot,
+    exact: &ExactChecker,
+    motion: Motion,
     path: &[Vec<f64>],
+    options: &TimingOptions,
+    out: &mut JointTrajectory,
+) -> Result<SegmentTiming, String> {
+    start(out, path.first());
+    match motion {
+        Motion::Free => time_free(robot, exact, path, options, out),
+        Motion::Linear => time_line(robot, exact, path, options, out),
+        Motion::InPlace => Ok(SegmentTiming {
+            end_time: end_time(out),
+            ..SegmentTiming::default()
+        }),
+    }
+}
+
+/// A free-space path: blended, TOPP-timed, filtered; see the module docs.
+pub fn time_free(
+    robot: &Robot,
+    exact: &ExactChecker,
+    path: &[Vec<f64>],
+    options: &TimingOptions,
+    out: &mut JointTrajectory,
+) -> Result<SegmentTiming, String> {
+    let smoothed = smooth(robot, exact, path, &options.smooth);
+    let limits = scaled_limits(robot.limits(), options);
+    let mut stats = SegmentTiming {
+        pieces: smoothed.pieces.len(),
+        blended: smoothed.blended,
+        stops: smoothed.stops,
+        ..SegmentTiming::default()
+    };
+    start(out, path.first());
+    for piece in &smoothed.pieces {
+        let clock = std::time::Instant::now();
+        let samples = time_piece(piece, &limits, options, &mut stats)?;
+        stats.timing_time += clock.elapsed().as_secs_f64();
+        append(out, &samples, options);
+    }
+    stats.end_time = end_time(out);
+    Ok(stats)
+}
+
+/// The TOPP law of one piece, filtered and slowed until its 1 kHz samples
+/// are within `limits`.
+fn time_piece(
+    path: &BSpline,
     limits: &[JointLimits],
     options: &TimingOptions,
-    start_time: f64,
-    out: &mut JointTrajectory,
-) -> f64 {
-    let dof = limits.len();
-    let mut time = start_time;
-    let push = |out: &mut JointTrajectory, point: TrajectoryPoint| {
-        if let Some(last) = out.points.last() {
-            if (last.time - point.time).abs() < 1e-12 {
-                return;
-            }
-        }
-        out.points.push(point);
-    };
-    if let Some(first) = path.first() {
-        push(out, rest(time, first));
-    }
-    for w in path.windows(2) {
-        let delta: Vec<f64> = w[0].iter().zip(&w[1]).map(|(a, b)| b - a).collect();
-        let Some(profile) = Profile::new(&delta, limits, options) else {
-            continue;
+    stats: &mut SegmentTiming,
+) -> Result<Vec<TrajectoryPoint>, String> {
+    let dt = CONTROL_PERIOD;
+    let grid = ((path.end() * 8.0).ceil() as usize).clamp(40, 400);
+    let (mut v_margin, mut a_margin) = (options.topp_margin, options.topp_margin);
+    let mut law = None;
+    for _ in 0..3 {
+        let vel: Vec<f64> = limits.iter().map(|l| l.velocity * v_margin).collect();
+        let acc: Vec<f64> = limits.iter().map(|l| l.acceleration * a_margin).collect();
+        let sol = super::topp::solve(path, &vel, &acc, grid)?;
+        stats.topp_time += sol.solve_time;
+        let mut filtered = BoxFiltered {
+            inner: Piecewise::from_topp(&sol),
+            width: options.filter_width.max(2.0 * dt),
         };
-        let duration = profile.duration();
-        // Samples: phase boundaries plus a grid no coarser than the period.
-        let mut times = vec![profile.ta, profile.ta + profile.tc, duration];
-        let n = (duration / options.sample_period).ceil() as usize;
-        times.extend((1..n).map(|k| duration * k as f64 / n as f64));
-        times.sort_by(f64::total_cmp);
-        times.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
-        for t in times {
-            let (s, sd, sdd) = profile.at(t);
-            let mut p = TrajectoryPoint {
-                time: time + t,
-                positions: vec![0.0; dof],
-                velocities: vec![0.0; dof],
-                accelerations: vec![0.0; dof],
-            };
-            for k in 0..dof {
-                p.positions[k] = w[0][k] + delta[k] * s;
-                p.velocities[k] = delta[k] * sd;
-                p.accelerations[k] = delta[k] * sdd;
+        let mut p = peaks(&sample(path, &filtered, dt), limits, dt);
+        for _ in 0..4 {
+            if p.jerk <= 1.0 {
+                break;
             }
-            if (t - duration).abs() < 1e-12 {
-                p.positions.clone_from(&w[1]);
-                p.velocities.iter_mut().for_each(|v| *v = 0.0);
-                p.accelerations.iter_mut().for_each(|v| *v = 0.0);
-            }
-            push(out, p);
+            // The filter's share of the jerk falls as 1/W.
+            filtered.width *= (p.jerk * 1.1).min(4.0);
+            p = peaks(&sample(path, &filtered, dt), limits, dt);
         }
-        time += duration;
+        let done = p.velocity <= 1.0 && p.acceleration <= 1.0;
+        if p.velocity > 1.0 {
+            v_margin /= p.velocity * 1.01;
+        }
+        if p.acceleration > 1.0 {
+            a_margin /= p.acceleration * 1.01;
+        }
+        law = Some(filtered);
+        if done {
+            break;
+        }
     }
-    time
+    let law = law.ok_or("no time law")?;
+    slowed_until_within(path, &law, limits)
+}
+
+/// Samples `law` on `path`, slowing it down uniformly (and to a whole
+/// number of control periods) until every sample is within `limits`.
+fn slowed_until_within(
+    path: &BSpline,
+    law: &dyn Law,
+    limits: &[JointLimits],
+) -> Result<Vec<TrajectoryPoint>, String> {
+    let dt = CONTROL_PERIOD;
+    let duration = law.duration();
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(format!("the time law has no valid duration ({duration} s)"));
+    }
+    let mut k = 1.0f64;
+    for _ in 0..8 {
+        let factor = (duration * k / dt - 1e-9).ceil() * dt / duration;
+        let slowed = Stretched {
+            inner: law,
+            factor: factor.max(1.0),
+        };
+        let samples = sample(path, &slowed, dt);
+        let p = peaks(&samples, limits, dt);
+        if p.within() {
+            return Ok(samples);
+        }
+        k *= p.stretch() * 1.001;
+    }
+    Err("the trajectory could not be brought within the joint limits".into())
+}
+
+/// A linear move: dense IK, the Cartesian ruckig law, checked for the line
+/// tolerance, collisions and the joint limits; see [`super::line`].
+pub fn time_line(
+    robot: &Robot,
+    exact: &ExactChecker,
+    path: &[Vec<f64>],
+    options: &TimingOptions,
+    out: &mut JointTrajectory,
+) -> Result<SegmentTiming, String> {
+    start(out, path.first());
+    let moves = path.windows(2).any(|w| super::edge::distance(&w[0], &w[1]) > 1e-9);
+    if !moves {
+        return Ok(SegmentTiming {
+            end_time: end_time(out),
+            ..SegmentTiming::default()
+        });
+    }
+    let line = densify(robot, path)?;
+    let n = line.knots.len() - 1;
+    // The curve between knots, at half steps (≤ 1 mm apart), for collisions.
+    let mut curve = Vec::with_capacity(2 * n + 1);
+    let mut q = Vec::new();
+    for h in 0..=2 * n {
+        line.spline.position_into(h as f64 / 2.0, &mut q);
+        curve.push(q.clone());
+    }
+    check_path(robot, exact, &curve, VALIDATION_RESOLUTION)
+        .map_err(|e| format!("the timed line would collide: {e}"))?;
+    let clock = std::time::Instant::now();
+    let limits = scaled_limits(robot.limits(), options);
+    let law = line.law(&options.cartesian)?;
+    let samples = slowed_until_within(&line.spline, &law, &limits)?;
+    let deviation = line.deviation(robot, samples.iter().map(|s| s.positions.clone()));
+    if deviation > options.cartesian.tolerance {
+        return Err(format!(
+            "the TCP leaves the straight line by {:.2} mm (tolerance {:.2} mm)",
+            deviation * 1e3,
+            options.cartesian.tolerance * 1e3
+        ));
+    }
+    let timing_time = clock.elapsed().as_secs_f64();
+    append(out, &samples, options);
+    Ok(SegmentTiming {
+        end_time: end_time(out),
+        timing_time,
+        pieces: 1,
+        ..SegmentTiming::default()
+    })
+}
+
+/// A rest of `seconds` (rounded to whole control periods) at the current
+/// end of `out`; returns the new end time.
+pub fn dwell(out: &mut JointTrajectory, seconds: f64, options: &TimingOptions) -> f64 {
+    let Some(last) = out.samples.last().map(|s| s.positions.clone()) else {
+        return end_time(out);
+    };
+    let count = (seconds.max(0.0) / CONTROL_PERIOD).round() as usize;
+    let samples: Vec<TrajectoryPoint> = (0..=count).map(|k| rest(k as f64 * CONTROL_PERIOD, &last)).collect();
+    append(out, &samples, options);
+    end_time(out)
+}
+
+/// End time of the sampled trajectory, s.
+fn end_time(out: &JointTrajectory) -> f64 {
+    out.samples.len().saturating_sub(1) as f64 * CONTROL_PERIOD
+}
+
+/// Starts the sample grid at rest at `q` if it is empty.
+fn start(out: &mut JointTrajectory, q: Option<&Vec<f64>>) {
+    out.control_period = CONTROL_PERIOD;
+    if out.samples.is_empty() {
+        if let Some(q) = q {
+            out.samples.push(rest(0.0, q));
+            if out.points.is_empty() {
+                out.points.push(rest(0.0, q));
+            }
+        }
+    }
+}
+
+/// Appends a segment's samples (times relative to its start, the first at
+/// rest where `out` ends) on the global grid, and its waypoints: the end and
+/// every `sample_period`.
+fn append(out: &mut JointTrajectory, samples: &[TrajectoryPoint], options: &TimingOptions) {
+    start(out, samples.first().map(|s| &s.positions));
+    let stride = ((options.sample_period / CONTROL_PERIOD).round() as usize).max(1);
+    for (k, s) in samples.iter().enumerate().skip(1) {
+        let index = out.samples.len();
+        let mut p = s.clone();
+        p.time = index as f64 * CONTROL_PERIOD;
+        if index % stride == 0 || k + 1 == samples.len() {
+            if out.points.last().is_none_or(|l| p.time > l.time + 1e-12) {
+                out.points.push(p.clone());
+            }
+        }
+        out.samples.push(p);
+    }
 }
 
 /// A resting point at `q`.
@@ -168,70 +330,41 @@ pub fn rest(time: f64, q: &[f64]) -> TrajectoryPoint {
     }
 }
 
-/// Every limit violation of a trajectory: positions within [lower, upper],
-/// |velocity| and |acceleration| within their limits (relative tolerance
-/// 1e-6), times increasing, and velocities consistent with the positions
-/// (the mean velocity between samples never exceeds the limit).
+/// Every limit violation of a trajectory (at most 20 messages): its 1 kHz
+/// samples against position, velocity, acceleration and jerk limits (see
+/// [`violations`]), and its waypoints against position, velocity and
+/// acceleration limits with increasing times.
 pub fn limit_violations(traj: &JointTrajectory, limits: &[JointLimits]) -> Vec<String> {
+    const MAX: usize = 20;
     let mut out = Vec::new();
-    let tol = 1e-6;
+    if !traj.samples.is_empty() {
+        out = violations(&traj.samples, limits, CONTROL_PERIOD, MAX);
+        if (traj.control_period - CONTROL_PERIOD).abs() > 1e-12 {
+            out.push(format!("control period {} s, not {} s", traj.control_period, CONTROL_PERIOD));
+        }
+    }
+    let tol = 1.0 + 1e-6;
     for (i, p) in traj.points.iter().enumerate() {
-        if p.positions.len() != limits.len()
-            || p.velocities.len() != limits.len()
-            || p.accelerations.len() != limits.len()
-        {
+        if out.len() >= MAX {
+            break;
+        }
+        if p.positions.len() != limits.len() || p.velocities.len() != limits.len() || p.accelerations.len() != limits.len() {
             out.push(format!("point {i}: wrong number of joint values"));
             continue;
         }
         for (k, l) in limits.iter().enumerate() {
             if !l.contains(p.positions[k], 1e-9) {
-                out.push(format!(
-                    "point {i} (t = {:.3} s): joint {k} at {:.4} rad outside [{}, {}]",
-                    p.time, p.positions[k], l.lower, l.upper
-                ));
+                out.push(format!("point {i} (t = {:.3} s): joint {} at {:.4} rad outside [{}, {}] rad", p.time, k + 1, p.positions[k], l.lower, l.upper));
             }
-            if p.velocities[k].abs() > l.velocity * (1.0 + tol) {
-                out.push(format!(
-                    "point {i}: joint {k} velocity {:.4} > {}",
-                    p.velocities[k], l.velocity
-                ));
+            if p.velocities[k].abs() > l.velocity * tol {
+                out.push(format!("point {i}: joint {} velocity {:.4} rad/s > {} rad/s", k + 1, p.velocities[k], l.velocity));
             }
-            if p.accelerations[k].abs() > l.acceleration * (1.0 + tol) {
-                out.push(format!(
-                    "point {i}: joint {k} acceleration {:.4} > {}",
-                    p.accelerations[k], l.acceleration
-                ));
+            if p.accelerations[k].abs() > l.acceleration * tol {
+                out.push(format!("point {i}: joint {} acceleration {:.4} rad/s² > {} rad/s²", k + 1, p.accelerations[k], l.acceleration));
             }
         }
-        if i > 0 {
-            let prev = &traj.points[i - 1];
-            let dt = p.time - prev.time;
-            if !(dt > 0.0) {
-                if p.positions != prev.positions {
-                    out.push(format!("point {i}: time does not increase"));
-                }
-                continue;
-            }
-            for (k, l) in limits.iter().enumerate() {
-                let mean_v = (p.positions[k] - prev.positions[k]) / dt;
-                if mean_v.abs() > l.velocity * (1.0 + tol) {
-                    out.push(format!(
-                        "points {}–{i}: joint {k} moves at {:.4} rad/s on average > {}",
-                        i - 1,
-                        mean_v,
-                        l.velocity
-                    ));
-                }
-                let mean_a = (p.velocities[k] - prev.velocities[k]) / dt;
-                if mean_a.abs() > l.acceleration * (1.0 + tol) {
-                    out.push(format!(
-                        "points {}–{i}: joint {k} accelerates at {:.4} rad/s² > {}",
-                        i - 1,
-                        mean_a,
-                        l.acceleration
-                    ));
-                }
-            }
+        if i > 0 && !(p.time > traj.points[i - 1].time) {
+            out.push(format!("point {i}: time does not increase"));
         }
     }
     out

@@ -2,8 +2,12 @@
 //!
 //! Mirrors `trajectory_msgs/JointTrajectory`: joint names, then points with
 //! positions (rad), velocities (rad/s), accelerations (rad/s²) and the time
-//! from the start (s). Written as JSON by the CLI and as a ROS 2 message in
-//! an MCAP by the scene exporter.
+//! from the start (s). Two samplings of the same motion: `points`, the
+//! waypoints (every segment end and at most `TimingOptions::sample_period`
+//! apart), and `samples`, every control period (1 kHz) from 0 to the end,
+//! for a controller that streams them. Written as JSON and CSV by the CLI
+//! ([`super::export`]) and as ROS 2 messages in an MCAP by the scene
+//! exporter. Formats: docs/trajectory-format.md.
 
 use serde::{Deserialize, Serialize};
 
@@ -17,9 +21,35 @@ pub struct TrajectoryPoint {
     pub accelerations: Vec<f64>,
 }
 
-/// A whole trajectory. `points` are in increasing `time`, starting at 0.
+/// A whole trajectory. `points` are in increasing `time`, starting at 0;
+/// `samples[i]` is at `i · control_period`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct JointTrajectory {
     pub joint_names: Vec<String>,
+    /// Seconds between two `samples` (0.001).
+    #[serde(default)]
+    pub control_period: f64,
     pub points: Vec<TrajectoryPoint>,
+    /// The trajectory every control period.
+    #[serde(default)]
+    pub samples: Vec<TrajectoryPoint>,
+}
+
+impl JointTrajectory {
+    /// An empty trajectory over `joint_names`.
+    pub fn new(joint_names: &[String]) -> JointTrajectory {
+        JointTrajectory {
+            joint_names: joint_names.to_vec(),
+            control_period: super::sample::CONTROL_PERIOD,
+            points: Vec::new(),
+            samples: Vec::new(),
+        }
+    }
+
+    /// Duration, seconds.
+    pub fn duration(&self) -> f64 {
+        let p = self.points.last().map_or(0.0, |p| p.time);
+        let s = self.samples.last().map_or(0.0, |p| p.time);
+        p.max(s)
+    }
 }
