@@ -32,28 +32,47 @@ fn distance_to_part(scene: &Scene, object: &str, part: &str, p: &nalgebra::Point
     }
 }
 
-/// Positions and velocities of every trajectory point within the limits.
-fn assert_within_limits(
-    task: &str,
-    robot: &Robot,
-    traj: &copac::plan::trajectory::JointTrajectory,
-) {
+/// Every 1 kHz sample within the position, velocity, acceleration and jerk
+/// limits (jerk by differences at 1 kHz, so acceleration is continuous), and
+/// the arm at rest only where it must be: at the end of a segment (a target,
+/// a gripper action, either end of a linear move) or at a corner reported
+/// as a stop because its blend would collide.
+fn assert_within_limits(task: &str, robot: &Robot, out: &copac::plan::PlanOutput) {
+    let traj = &out.trajectory;
     assert!(
-        traj.points.len() > 2 && traj.points.last().map_or(0.0, |p| p.time) > 0.0,
+        traj.points.len() > 2 && traj.duration() > 0.0,
         "{task}: empty trajectory"
     );
-    for p in &traj.points {
-        for (j, l) in robot.limits().iter().enumerate() {
-            assert!(
-                p.positions[j] >= l.lower - 1e-6 && p.positions[j] <= l.upper + 1e-6,
-                "{task}: joint {j} out of range"
-            );
-            assert!(
-                p.velocities[j].abs() <= l.velocity + 1e-6,
-                "{task}: joint {j} too fast"
-            );
+    let dt = copac::plan::sample::CONTROL_PERIOD;
+    assert_eq!(traj.control_period, dt, "{task}");
+    assert!(
+        (traj.samples.len() - 1) as f64 * dt >= traj.duration() - 1e-9,
+        "{task}: samples do not cover the trajectory"
+    );
+    let v = copac::plan::timing::limit_violations(traj, robot.limits());
+    assert!(v.is_empty(), "{task}: {v:?}");
+    let v = copac::plan::sample::violations(&traj.samples, robot.limits(), dt, 5);
+    assert!(v.is_empty(), "{task}: {v:?}");
+    // Moving → rest transitions, the final one included.
+    let mut stops = 0;
+    let mut moving = false;
+    for s in &traj.samples {
+        let speed = s.velocities.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if speed > 1e-9 {
+            moving = true;
+        } else if moving {
+            stops += 1;
+            moving = false;
         }
     }
+    let allowed: usize = out
+        .segments
+        .iter()
+        .filter(|s| s.end_time > s.start_time && s.motion != copac::solve::targets::Motion::InPlace)
+        .map(|s| 1 + s.stops)
+        .sum();
+    assert!(stops <= allowed, "{task}: {stops} stops, {allowed} allowed");
+    assert!(stops >= 1, "{task}: never comes to rest");
 }
 
 fn assert_solved_and_planned(task: &str, robot: &Robot, result: &copac::pipeline::JobResult) {
@@ -74,7 +93,7 @@ fn assert_solved_and_planned(task: &str, robot: &Robot, result: &copac::pipeline
         .expect("motion planned")
         .as_ref()
         .unwrap_or_else(|e| panic!("{task}: planning failed: {e}"));
-    assert_within_limits(task, robot, &motion.trajectory);
+    assert_within_limits(task, robot, motion);
 }
 
 fn run_yaml(task: &str) {

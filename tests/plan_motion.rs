@@ -179,16 +179,17 @@ fn pick_and_place_sequence_is_collision_free_and_within_limits() {
         let (dp, dr) = copac::robot::pose_error(&w.tcp, &robot.fk_tcp(&seg.configuration));
         assert!(dp < 1e-4 && dr < 1e-3, "{:?}: {dp} m {dr} rad", seg.origin);
     }
-    // Linear segments keep the TCP on the line: check the lift at every sample.
+    // Linear segments keep the TCP on the line within 1 mm: check the lift
+    // at every 1 kHz sample.
     let lift = &out.segments[2];
     for p in traj
-        .points
+        .samples
         .iter()
         .filter(|p| p.time >= lift.start_time && p.time <= lift.end_time)
     {
         let t = robot.fk_tcp(&p.positions).translation.vector;
         assert!(
-            (t.x - 0.5).abs() < 2e-3 && t.y.abs() < 2e-3,
+            (t.x - 0.5).hypot(t.y) < 1e-3,
             "lift leaves the line: {t:?}"
         );
     }
@@ -198,8 +199,9 @@ fn pick_and_place_sequence_is_collision_free_and_within_limits() {
     let mut carry = World::from_scene(&scene, 0.01);
     carry.pick_up("block", &robot.fk_tcp(&out.segments[1].configuration));
     let exact = ExactChecker::new(&robot, &carry);
+    // Every 1 kHz sample of the blended, timed motion, not just its waypoints.
     let path: Vec<Vec<f64>> = traj
-        .points
+        .samples
         .iter()
         .filter(|p| p.time >= place.start_time && p.time <= place.end_time)
         .map(|p| p.positions.clone())
@@ -311,7 +313,11 @@ fn trajectory_round_trips_through_a_ros2_mcap() {
         .unwrap()
         .collect::<Result<_, _>>()
         .unwrap();
-    assert_eq!(messages.len(), 1);
+    // The waypoints, then every 1 kHz sample as a second message.
+    assert_eq!(messages.len(), 2);
+    assert_eq!(messages[1].channel.topic, copac::plan::ros::SAMPLES_TOPIC);
+    assert!(messages[1].data.len() > messages[0].data.len());
+    assert!(!out.trajectory.samples.is_empty());
     let m = &messages[0];
     assert_eq!(m.channel.topic, copac::plan::ros::TOPIC);
     assert_eq!(m.channel.message_encoding, "cdr");

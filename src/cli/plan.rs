@@ -52,9 +52,14 @@ pub struct PlanArgs {
     /// Clearance between the robot and obstacles in free motions, metres.
     #[arg(long, default_value_t = 0.0)]
     pub margin: f64,
-    /// Also write the joint trajectory as JSON to this file.
+    /// Also write the joint trajectory as JSON to this file (waypoints and
+    /// 1 kHz samples; docs/trajectory-format.md).
     #[arg(long)]
     pub trajectory: Option<PathBuf>,
+    /// Also write the 1 kHz samples as CSV, for a libfranka joint-position
+    /// motion generator (docs/trajectory-format.md).
+    #[arg(long, value_name = "FILE")]
+    pub franka_csv: Option<PathBuf>,
     /// Also write a Foxglove results MCAP (cloud, parts, poses, robot motion, trajectory).
     #[arg(long)]
     pub mcap: Option<PathBuf>,
@@ -145,13 +150,16 @@ fn motion_text(result: &JobResult) -> String {
         }
         Some(Ok(out)) => {
             let t = &out.trajectory;
-            let duration = t.points.last().map_or(0.0, |p| p.time);
+            let stops: usize = out.segments.iter().map(|s| s.stops).sum();
             let _ = writeln!(
                 s,
-                "motion: {} segments, {} trajectory points, {:.2} s, collision-free and within limits (re-checked)",
+                "motion: {} segments, {} waypoints, {} samples at {:.0} Hz, {:.3} s, {} extra stops; collision-free and within position, velocity, acceleration and jerk limits (re-checked at every sample)",
                 out.segments.len(),
                 t.points.len(),
-                duration
+                t.samples.len(),
+                1.0 / t.control_period,
+                t.duration(),
+                stops
             );
         }
     }
@@ -187,10 +195,14 @@ fn result_json(
         obj.insert("grasps".into(), serde_json::Value::Array(grasps));
         obj.insert("start_joints_rad".into(), serde_json::json!(result.start));
         let (trajectory, motion_error) = match &result.motion {
-            Some(Ok(out)) => (
-                serde_json::to_value(&out.trajectory).unwrap_or_default(),
-                serde_json::Value::Null,
-            ),
+            Some(Ok(out)) => {
+                // The 1 kHz samples go to --trajectory / --franka-csv only.
+                let mut t = serde_json::to_value(&out.trajectory).unwrap_or_default();
+                if let Some(t) = t.as_object_mut() {
+                    t.remove("samples");
+                }
+                (t, serde_json::Value::Null)
+            }
             Some(Err(e)) => (
                 serde_json::Value::Null,
                 serde_json::Value::String(e.to_string()),
@@ -309,7 +321,10 @@ pub fn run_plan(args: PlanArgs) -> CliResult {
     // Side files first, so a failure to write them leaves nothing half-done.
     if let Some(traj) = trajectory {
         if let Some(path) = &args.trajectory {
-            write_atomic(path, crate::plan::trajectory_json(traj).as_bytes())?;
+            write_atomic(path, crate::plan::export::json(traj).as_bytes())?;
+        }
+        if let Some(path) = &args.franka_csv {
+            write_atomic(path, crate::plan::export::franka_csv(traj).as_bytes())?;
         }
         if let Some(path) = &args.mcap {
             write_atomic(path, &results_mcap(&robot, &loaded, &result, traj)?)?;

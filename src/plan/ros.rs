@@ -2,14 +2,19 @@
 //! MCAP file (profile `ros2`, schema encoding `ros2msg`, CDR little-endian
 //! messages), so `ros2 bag play` or Foxglove can replay it.
 //!
-//! One message on [`TOPIC`]; header stamp 0, `frame_id` as given; `effort`
-//! empty; `time_from_start` split into whole seconds and nanoseconds.
+//! One message on [`TOPIC`] with the waypoints and, when the trajectory has
+//! them, one on [`SAMPLES_TOPIC`] with every 1 kHz sample; header stamp 0,
+//! `frame_id` as given; `effort` empty; `time_from_start` split into whole
+//! seconds and nanoseconds.
 
 use super::trajectory::JointTrajectory;
 use std::collections::BTreeMap;
 
 /// Topic of the trajectory message.
 pub const TOPIC: &str = "/copac/joint_trajectory";
+
+/// Topic of the 1 kHz samples, as the same message type.
+pub const SAMPLES_TOPIC: &str = "/copac/joint_trajectory/samples";
 
 /// The .msg text with its dependencies, as `ros2msg` schemas carry it.
 pub const SCHEMA: &str = "std_msgs/Header header
@@ -119,6 +124,21 @@ pub fn trajectory_mcap(trajectory: &JointTrajectory, frame_id: &str) -> Result<V
             publish_time: 0,
         };
         writer.write_to_known_channel(&header, &joint_trajectory_cdr(trajectory, frame_id))?;
+        if !trajectory.samples.is_empty() {
+            let dense = JointTrajectory {
+                points: trajectory.samples.clone(),
+                samples: Vec::new(),
+                ..trajectory.clone()
+            };
+            let channel = writer.add_channel(schema, SAMPLES_TOPIC, "cdr", &BTreeMap::new())?;
+            let header = mcap::records::MessageHeader {
+                channel_id: channel,
+                sequence: 0,
+                log_time: 0,
+                publish_time: 0,
+            };
+            writer.write_to_known_channel(&header, &joint_trajectory_cdr(&dense, frame_id))?;
+        }
         writer.finish()?;
         Ok(writer.into_inner().into_inner())
     };

@@ -65,8 +65,10 @@ pub struct SegmentInfo {
     /// Joint configuration at the waypoint, radians.
     pub configuration: Vec<f64>,
     pub gripper: GripperState,
-    /// Vertices of the joint path (rest points).
+    /// Vertices of the joint path before blending.
     pub vertices: usize,
+    /// Path corners where the arm stops because a blend would collide.
+    pub stops: usize,
     /// Seconds spent planning this segment.
     pub planning_time: f64,
 }
@@ -261,13 +263,13 @@ pub fn plan_targets(
         }
         let start_time = time;
         let exact = ExactChecker::new(robot, &seg_world);
-        time = time_motion(robot, &exact, wp.motion, &path, &options.timing, &mut trajectory)
+        let timed = time_motion(robot, &exact, wp.motion, &path, &options.timing, &mut trajectory)
             .map_err(|detail| PlanError::Invalid {
                 waypoint: i,
                 origin: origin.clone(),
                 detail,
-            })?
-            .end_time;
+            })?;
+        time = timed.end_time;
         if let Some(last) = path.last() {
             q.clone_from(last);
         }
@@ -283,6 +285,7 @@ pub fn plan_targets(
             configuration: q.clone(),
             gripper: wp.gripper,
             vertices: path.len(),
+            stops: timed.stops,
             planning_time,
         });
     }

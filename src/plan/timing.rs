@@ -62,7 +62,7 @@ impl Default for TimingOptions {
             sample_period: 0.02,
             smooth: SmoothOptions::default(),
             cartesian: CartesianLimits::default(),
-            filter_width: 0.01,
+            filter_width: 0.005,
             topp_margin: 0.97,
         }
     }

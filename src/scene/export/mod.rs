@@ -11,7 +11,10 @@
 //!   pose, `solved/<name>` in the base frame;
 //! - `/tf` — `foxglove.FrameTransforms`: every robot link per time sample
 //!   (the robot moving, computed by the caller's forward kinematics);
-//! - `/copac/trajectory` — `trajectory_msgs/msg/JointTrajectory` (CDR).
+//! - `/copac/trajectory` — `trajectory_msgs/msg/JointTrajectory` (CDR): the
+//!   waypoints;
+//! - `/copac/trajectory/samples` — the same type, every 1 kHz sample (for a
+//!   controller that streams positions).
 
 use crate::plan::trajectory::JointTrajectory;
 use crate::scene::error::SceneError;
@@ -210,6 +213,18 @@ pub fn write_results(frame: &str, r: &Results) -> Result<Vec<u8>, SceneError> {
     if let Some(traj) = r.trajectory {
         let ch = out.ros2_channel("/copac/trajectory", "trajectory_msgs/msg/JointTrajectory")?;
         out.write(ch, T0, &encode_joint_trajectory(traj, frame, T0))?;
+        if !traj.samples.is_empty() {
+            let dense = JointTrajectory {
+                points: traj.samples.clone(),
+                samples: Vec::new(),
+                ..traj.clone()
+            };
+            let ch = out.ros2_channel(
+                "/copac/trajectory/samples",
+                "trajectory_msgs/msg/JointTrajectory",
+            )?;
+            out.write(ch, T0, &encode_joint_trajectory(&dense, frame, T0))?;
+        }
     }
     out.finish()
 }
@@ -249,14 +264,17 @@ mod tests {
             },
             held: None,
         };
+        let point = |time: f64| TrajectoryPoint {
+            time,
+            positions: vec![0.1],
+            velocities: vec![0.0],
+            accelerations: vec![0.0],
+        };
         let traj = JointTrajectory {
             joint_names: vec!["panda_joint1".into()],
-            points: vec![TrajectoryPoint {
-                time: 1.5,
-                positions: vec![0.1],
-                velocities: vec![0.0],
-                accelerations: vec![0.0],
-            }],
+            control_period: 0.001,
+            points: vec![point(1.5)],
+            samples: vec![point(0.0), point(0.001)],
         };
         let cp = CloudPoint {
             position: Point3::new(0.5, 0.0, 0.0),
@@ -290,6 +308,7 @@ mod tests {
                 "/copac/parts",
                 "/copac/solved",
                 "/copac/trajectory",
+                "/copac/trajectory/samples",
                 "/tf"
             ]
         );
