@@ -151,6 +151,8 @@ fn motion_text(result: &JobResult) -> String {
         Some(Ok(out)) => {
             let t = &out.trajectory;
             let stops: usize = out.segments.iter().map(|s| s.stops).sum();
+            let timing: f64 = out.segments.iter().map(|s| s.timing_time).sum();
+            let topp: f64 = out.segments.iter().map(|s| s.topp_time).sum();
             let _ = writeln!(
                 s,
                 "motion: {} segments, {} waypoints, {} samples at {:.0} Hz, {:.3} s, {} extra stops; collision-free and within position, velocity, acceleration and jerk limits (re-checked at every sample)",
@@ -160,6 +162,12 @@ fn motion_text(result: &JobResult) -> String {
                 1.0 / t.control_period,
                 t.duration(),
                 stops
+            );
+            let _ = writeln!(
+                s,
+                "timing: {:.2} ms (clarabel TOPP {:.2} ms)",
+                timing * 1e3,
+                topp * 1e3
             );
         }
     }

@@ -69,6 +69,10 @@ pub struct SegmentInfo {
     pub vertices: usize,
     /// Path corners where the arm stops because a blend would collide.
     pub stops: usize,
+    /// Seconds spent timing this segment (TOPP, filter, 1 kHz samples and
+    /// their limit checks), and the part of it in clarabel.
+    pub timing_time: f64,
+    pub topp_time: f64,
     /// Seconds spent planning this segment.
     pub planning_time: f64,
 }
@@ -286,6 +290,8 @@ pub fn plan_targets(
             gripper: wp.gripper,
             vertices: path.len(),
             stops: timed.stops,
+            timing_time: timed.timing_time,
+            topp_time: timed.topp_time,
             planning_time,
         });
     }
