@@ -73,8 +73,11 @@ impl Default for TimingOptions {
 pub struct SegmentTiming {
     /// Trajectory time at the segment's end, s.
     pub end_time: f64,
-    /// Seconds clarabel spent on the TOPP programs.
+    /// Seconds clarabel spent on the TOPP programs, how many it solved and
+    /// their interior-point iterations.
     pub topp_time: f64,
+    pub topp_solves: usize,
+    pub topp_iterations: u32,
     /// Seconds spent on timing, sampling and checking the limits (not the
     /// collision checks of blends and lines).
     pub timing_time: f64,
@@ -155,7 +158,10 @@ fn time_piece(
     stats: &mut SegmentTiming,
 ) -> Result<Vec<TrajectoryPoint>, String> {
     let dt = CONTROL_PERIOD;
-    let grid = ((path.end() * 8.0).ceil() as usize).clamp(40, 400);
+    // Three intervals per spline segment: the acceleration bound holds at
+    // both ends of each, and the samples are checked anyway. The program's
+    // size (≈ 30 rows per interval) is what the solve time scales with.
+    let grid = ((path.end() * 3.0).ceil() as usize).clamp(24, 150);
     let (mut v_margin, mut a_margin) = (options.topp_margin, options.topp_margin);
     let mut law = None;
     for _ in 0..3 {
@@ -163,6 +169,8 @@ fn time_piece(
         let acc: Vec<f64> = limits.iter().map(|l| l.acceleration * a_margin).collect();
         let sol = super::topp::solve(path, &vel, &acc, grid)?;
         stats.topp_time += sol.solve_time;
+        stats.topp_solves += 1;
+        stats.topp_iterations += sol.iterations;
         let mut filtered = BoxFiltered {
             inner: Piecewise::from_topp(&sol),
             width: options.filter_width.max(2.0 * dt),
@@ -176,7 +184,9 @@ fn time_piece(
             filtered.width *= (p.jerk * 1.1).min(4.0);
             p = peaks(&sample(path, &filtered, dt), limits, dt);
         }
-        let done = p.velocity <= 1.0 && p.acceleration <= 1.0;
+        // A small overshoot costs less as a uniform slow-down than as
+        // another solve.
+        let done = p.velocity <= 1.02 && p.acceleration <= 1.02;
         if p.velocity > 1.0 {
             v_margin /= p.velocity * 1.01;
         }

@@ -131,6 +131,9 @@ pub fn solve(
             for k in 0..dof {
                 // Rows normalised by the limit: |q′a + q″b| / a_max ≤ 1.
                 let (alpha, beta) = (p.dq[k] / acceleration[k], p.ddq[k] / acceleration[k]);
+                if alpha.abs() < 1e-12 && beta.abs() < 1e-12 {
+                    continue; // a joint that does not move here cannot bind
+                }
                 rows.push(&[(ia(i), alpha), (ib(e), beta)], 1.0);
                 rows.push(&[(ia(i), -alpha), (ib(e), -beta)], 1.0);
             }
@@ -162,9 +165,15 @@ pub fn solve(
     for i in 0..n {
         q[id(i)] = 2.0 * ds;
     }
+    // 1e-6 on b (in 1/s², b ≈ 1/T²) is far below what the 1 kHz sampling
+    // resolves; tighter tolerances only cost iterations.
     let settings = DefaultSettings {
         verbose: false,
         max_iter: 200,
+        tol_gap_abs: 1e-6,
+        tol_gap_rel: 1e-6,
+        tol_feas: 1e-6,
+        max_threads: 1,
         ..DefaultSettings::default()
     };
     let mut solver = DefaultSolver::new(&p, &q, &a, &rows.rhs, &cones, settings)
