@@ -40,7 +40,7 @@ fn timing(c: &mut Criterion) {
             let exact = ExactChecker::new(&robot, &world);
             let pieces = smooth(&robot, &exact, &plan.path, &SmoothOptions::default()).pieces;
             let piece = pieces[0].clone();
-            let grid = ((piece.end() * 3.0).ceil() as usize).clamp(24, 150);
+            let grid = ((piece.end() * 5.0).ceil() as usize).clamp(30, 250);
             c.bench_function(&format!("topp_{folder}_{id}"), |b| {
                 b.iter(|| black_box(copac::plan::topp::solve(&piece, &vel, &acc, grid).is_ok()))
             });

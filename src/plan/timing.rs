@@ -63,7 +63,7 @@ impl Default for TimingOptions {
             smooth: SmoothOptions::default(),
             cartesian: CartesianLimits::default(),
             filter_width: 0.005,
-            topp_margin: 0.97,
+            topp_margin: 0.985,
         }
     }
 }
@@ -158,10 +158,10 @@ fn time_piece(
     stats: &mut SegmentTiming,
 ) -> Result<Vec<TrajectoryPoint>, String> {
     let dt = CONTROL_PERIOD;
-    // Three intervals per spline segment: the acceleration bound holds at
+    // Five intervals per spline segment: the acceleration bound holds at
     // both ends of each, and the samples are checked anyway. The program's
     // size (≈ 30 rows per interval) is what the solve time scales with.
-    let grid = ((path.end() * 3.0).ceil() as usize).clamp(24, 150);
+    let grid = ((path.end() * 5.0).ceil() as usize).clamp(30, 250);
     let (mut v_margin, mut a_margin) = (options.topp_margin, options.topp_margin);
     let mut law = None;
     for _ in 0..3 {
