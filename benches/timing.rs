@@ -23,7 +23,8 @@ fn timing(c: &mut Criterion) {
     for folder in ["table_pick_panda", "box_panda", "bookshelf_small_panda"] {
         for id in ["0003", "0042"] {
             let read = |kind: &str| {
-                std::fs::read_to_string(format!("{dir}/{folder}_{kind}{id}.yaml")).expect("test data")
+                std::fs::read_to_string(format!("{dir}/{folder}_{kind}{id}.yaml"))
+                    .expect("test data")
             };
             let world = scene_world(&read("scene"), 0.0).expect("valid scene");
             let problem = request_problem(&read("request"), &robot).expect("valid request");
@@ -47,7 +48,16 @@ fn timing(c: &mut Criterion) {
             c.bench_function(&format!("time_free_{folder}_{id}"), |b| {
                 b.iter(|| {
                     let mut out = JointTrajectory::new(robot.joint_names());
-                    black_box(time_free(&robot, &exact, &plan.path, &TimingOptions::default(), &mut out).is_ok())
+                    black_box(
+                        time_free(
+                            &robot,
+                            &exact,
+                            &plan.path,
+                            &TimingOptions::default(),
+                            &mut out,
+                        )
+                        .is_ok(),
+                    )
                 })
             });
         }

@@ -188,10 +188,7 @@ fn pick_and_place_sequence_is_collision_free_and_within_limits() {
         .filter(|p| p.time >= lift.start_time && p.time <= lift.end_time)
     {
         let t = robot.fk_tcp(&p.positions).translation.vector;
-        assert!(
-            (t.x - 0.5).hypot(t.y) < 1e-3,
-            "lift leaves the line: {t:?}"
-        );
+        assert!((t.x - 0.5).hypot(t.y) < 1e-3, "lift leaves the line: {t:?}");
     }
     // Independent dense re-check of the free motion to the place pose (block in hand)
     // against the scene with the exact model.

@@ -60,7 +60,10 @@ fn blending_removes_the_corner_stops_and_saves_time() {
     let (blended, info) = timed(0.15);
     let (stopping, stop_info) = timed(0.0);
     assert_eq!((info.blended, info.stops, info.pieces), (4, 0, 1));
-    assert_eq!((stop_info.blended, stop_info.stops, stop_info.pieces), (0, 4, 5));
+    assert_eq!(
+        (stop_info.blended, stop_info.stops, stop_info.pieces),
+        (0, 4, 5)
+    );
     assert_eq!(stops(&blended), 1, "only at the goal");
     assert_eq!(stops(&stopping), 5, "at every corner and the goal");
     assert!(
@@ -89,7 +92,9 @@ fn the_executed_duration_is_close_to_the_time_optimal_one() {
     let spline = copac::plan::spline::BSpline::from_controls(&path).unwrap();
     let vel: Vec<f64> = robot.limits().iter().map(|l| l.velocity).collect();
     let acc: Vec<f64> = robot.limits().iter().map(|l| l.acceleration).collect();
-    let optimum = copac::plan::topp::solve(&spline, &vel, &acc, 200).unwrap().duration();
+    let optimum = copac::plan::topp::solve(&spline, &vel, &acc, 200)
+        .unwrap()
+        .duration();
     // Bang–coast–bang of joint 1 over 1.5 rad at 2.175 rad/s and 15 rad/s².
     let analytic = 1.5 / 2.175 + 2.175 / 15.0;
     assert!((optimum - analytic).abs() < 0.01, "{optimum} vs {analytic}");
@@ -98,5 +103,9 @@ fn the_executed_duration_is_close_to_the_time_optimal_one() {
     let mut t = JointTrajectory::new(robot.joint_names());
     time_free(&robot, &exact, &path, &TimingOptions::default(), &mut t).unwrap();
     let ratio = t.duration() / optimum;
-    assert!((1.0..1.05).contains(&ratio), "{} s vs {optimum} s", t.duration());
+    assert!(
+        (1.0..1.05).contains(&ratio),
+        "{} s vs {optimum} s",
+        t.duration()
+    );
 }

@@ -54,7 +54,10 @@ mod tests {
         t.samples = vec![rest(0.0, &[0.1, -0.2]), rest(0.001, &[0.1 + 1e-7, -0.2])];
         let csv = franka_csv(&t);
         let lines: Vec<&str> = csv.lines().collect();
-        assert_eq!(lines[0], "time_s,a_rad,b_rad,a_rad_s,b_rad_s,a_rad_s2,b_rad_s2");
+        assert_eq!(
+            lines[0],
+            "time_s,a_rad,b_rad,a_rad_s,b_rad_s,a_rad_s2,b_rad_s2"
+        );
         assert_eq!(lines.len(), 3);
         let row: Vec<f64> = lines[2].split(',').map(|v| v.parse().unwrap()).collect();
         assert_eq!(row, vec![0.001, 0.1 + 1e-7, -0.2, 0.0, 0.0, 0.0, 0.0]);

@@ -87,7 +87,9 @@ mod tests {
         let mut stack = vec![root.join("src"), root.join("tests"), root.join("benches")];
         let mut offenders = Vec::new();
         while let Some(dir) = stack.pop() {
-            let Ok(entries) = std::fs::read_dir(&dir) else { continue };
+            let Ok(entries) = std::fs::read_dir(&dir) else {
+                continue;
+            };
             for entry in entries.flatten() {
                 let path = entry.path();
                 if path.is_dir() {
@@ -106,11 +108,19 @@ mod tests {
                 }
             }
         }
-        assert!(offenders.is_empty(), "ruckig used outside plan/jerk.rs: {offenders:?}");
+        assert!(
+            offenders.is_empty(),
+            "ruckig used outside plan/jerk.rs: {offenders:?}"
+        );
         // And in this file, the only assignment is in the refusal test above.
         let own = include_str!("jerk.rs");
-        let assignments = own.matches(concat!("intermediate_positions", " = ")).count();
-        assert_eq!(assignments, 1, "intermediate positions set outside the refusal test");
+        let assignments = own
+            .matches(concat!("intermediate_positions", " = "))
+            .count();
+        assert_eq!(
+            assignments, 1,
+            "intermediate positions set outside the refusal test"
+        );
     }
 
     #[test]
@@ -133,6 +143,13 @@ mod tests {
         }
         assert_eq!(law.at(law.duration()).0, 0.3);
         assert!(rest_to_rest(0.0, &limits).is_err());
-        assert!(rest_to_rest(1.0, &Limits1 { jerk: f64::NAN, ..limits }).is_err());
+        assert!(rest_to_rest(
+            1.0,
+            &Limits1 {
+                jerk: f64::NAN,
+                ..limits
+            }
+        )
+        .is_err());
     }
 }

@@ -98,15 +98,28 @@ pub fn densify(robot: &Robot, path: &[Vec<f64>]) -> Result<Line, String> {
         let q = robot
             .ik_tcp_local(&pose, &seed)
             .map_err(|e| format!("the line cannot be re-solved at {:.0}%: {e}", 100.0 * l))?;
-        let step = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        let step = |a: &[f64], b: &[f64]| {
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max)
+        };
         if step(&q, &seed) > MAX_STEP || step(&q, &prev) > MAX_STEP {
-            return Err(format!("the line's IK jumps at {:.0}% (a singularity or a branch change)", 100.0 * l));
+            return Err(format!(
+                "the line's IK jumps at {:.0}% (a singularity or a branch change)",
+                100.0 * l
+            ));
         }
         knots.push(q);
     }
     knots.push(last.clone());
     let spline = BSpline::through(&knots).ok_or("a line needs at least two configurations")?;
-    Ok(Line { spline, from, to, knots })
+    Ok(Line {
+        spline,
+        from,
+        to,
+        knots,
+    })
 }
 
 /// The thinned path's straight interpolation at progress `l`.
@@ -114,8 +127,16 @@ fn polyline_at(path: &[Vec<f64>], lambda: &[f64], l: f64) -> Vec<f64> {
     for i in 1..path.len() {
         if l <= lambda[i] || i + 1 == path.len() {
             let span = lambda[i] - lambda[i - 1];
-            let t = if span > 1e-12 { ((l - lambda[i - 1]) / span).clamp(0.0, 1.0) } else { 1.0 };
-            return path[i - 1].iter().zip(&path[i]).map(|(a, b)| a + (b - a) * t).collect();
+            let t = if span > 1e-12 {
+                ((l - lambda[i - 1]) / span).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
+            return path[i - 1]
+                .iter()
+                .zip(&path[i])
+                .map(|(a, b)| a + (b - a) * t)
+                .collect();
         }
     }
     path[0].clone()
@@ -151,7 +172,11 @@ impl Line {
         configs
             .map(|q| {
                 let p = robot.fk_tcp(&q).translation.vector;
-                let t = if len2 > 1e-18 { ((p - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+                let t = if len2 > 1e-18 {
+                    ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
                 (p - (a + ab * t)).norm()
             })
             .fold(0.0, f64::max)

@@ -191,7 +191,9 @@ mod tests {
 
     fn topp_like() -> ToppSolution {
         // u̇² rising then falling on ten intervals of 0.1.
-        let b: Vec<f64> = (0..=10).map(|i| (i.min(10 - i) as f64 * 0.2).max(0.0)).collect();
+        let b: Vec<f64> = (0..=10)
+            .map(|i| (i.min(10 - i) as f64 * 0.2).max(0.0))
+            .collect();
         ToppSolution {
             du: 0.1,
             b,
@@ -234,7 +236,10 @@ mod tests {
         let mut t = dt;
         while t <= law.duration() {
             let a = law.at(t).2;
-            assert!((a - prev).abs() <= 2.0 * amax * dt / law.width + 1e-9, "t {t}");
+            assert!(
+                (a - prev).abs() <= 2.0 * amax * dt / law.width + 1e-9,
+                "t {t}"
+            );
             prev = a;
             t += dt;
         }
@@ -250,6 +255,8 @@ mod tests {
         assert!((s.duration() - 2.0 * inner.duration()).abs() < 1e-12);
         let (u, v, a) = inner.at(0.3);
         let (us, vs, as_) = s.at(0.6);
-        assert!((u - us).abs() < 1e-12 && (v / 2.0 - vs).abs() < 1e-12 && (a / 4.0 - as_).abs() < 1e-12);
+        assert!(
+            (u - us).abs() < 1e-12 && (v / 2.0 - vs).abs() < 1e-12 && (a / 4.0 - as_).abs() < 1e-12
+        );
     }
 }

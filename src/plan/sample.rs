@@ -30,7 +30,12 @@ pub fn sample(path: &BSpline, law: &dyn Law, dt: f64) -> Vec<TrajectoryPoint> {
             TrajectoryPoint {
                 time: t,
                 velocities: p.dq.iter().map(|d| d * ud).collect(),
-                accelerations: p.dq.iter().zip(&p.ddq).map(|(d, dd)| dd * ud * ud + d * udd).collect(),
+                accelerations: p
+                    .dq
+                    .iter()
+                    .zip(&p.ddq)
+                    .map(|(d, dd)| dd * ud * ud + d * udd)
+                    .collect(),
                 positions: p.q,
             }
         })
@@ -49,13 +54,18 @@ pub struct Peaks {
 impl Peaks {
     /// Whether every ratio is within 1 (with floating-point slack).
     pub fn within(&self) -> bool {
-        self.velocity <= 1.0 + TOLERANCE && self.acceleration <= 1.0 + TOLERANCE && self.jerk <= 1.0 + TOLERANCE
+        self.velocity <= 1.0 + TOLERANCE
+            && self.acceleration <= 1.0 + TOLERANCE
+            && self.jerk <= 1.0 + TOLERANCE
     }
 
     /// The slowdown k ≥ 1 that brings every ratio within 1 when the law is
     /// stretched by it (velocity ÷ k, acceleration ÷ k², jerk ÷ k³).
     pub fn stretch(&self) -> f64 {
-        self.velocity.max(self.acceleration.sqrt()).max(self.jerk.cbrt()).max(1.0)
+        self.velocity
+            .max(self.acceleration.sqrt())
+            .max(self.jerk.cbrt())
+            .max(1.0)
     }
 }
 
@@ -65,7 +75,9 @@ pub fn peaks(samples: &[TrajectoryPoint], limits: &[JointLimits], dt: f64) -> Pe
     for (i, s) in samples.iter().enumerate() {
         for (k, l) in limits.iter().enumerate() {
             p.velocity = p.velocity.max(s.velocities[k].abs() / l.velocity);
-            p.acceleration = p.acceleration.max(s.accelerations[k].abs() / l.acceleration);
+            p.acceleration = p
+                .acceleration
+                .max(s.accelerations[k].abs() / l.acceleration);
             if i > 0 {
                 let jerk = (s.accelerations[k] - samples[i - 1].accelerations[k]) / dt;
                 p.jerk = p.jerk.max(jerk.abs() / l.jerk);
@@ -80,7 +92,12 @@ pub fn peaks(samples: &[TrajectoryPoint], limits: &[JointLimits], dt: f64) -> Pe
 /// acceleration jump) within limits, evenly spaced times, and positions
 /// consistent with the velocities (the mean velocity over a period within
 /// the limit). At most `max` messages.
-pub fn violations(samples: &[TrajectoryPoint], limits: &[JointLimits], dt: f64, max: usize) -> Vec<String> {
+pub fn violations(
+    samples: &[TrajectoryPoint],
+    limits: &[JointLimits],
+    dt: f64,
+    max: usize,
+) -> Vec<String> {
     let mut out = Vec::new();
     let report = |out: &mut Vec<String>, m: String| {
         if out.len() < max {
@@ -88,29 +105,83 @@ pub fn violations(samples: &[TrajectoryPoint], limits: &[JointLimits], dt: f64, 
         }
     };
     for (i, s) in samples.iter().enumerate() {
-        if s.positions.len() != limits.len() || s.velocities.len() != limits.len() || s.accelerations.len() != limits.len() {
-            report(&mut out, format!("sample {i}: wrong number of joint values"));
+        if s.positions.len() != limits.len()
+            || s.velocities.len() != limits.len()
+            || s.accelerations.len() != limits.len()
+        {
+            report(
+                &mut out,
+                format!("sample {i}: wrong number of joint values"),
+            );
             continue;
         }
         if (s.time - i as f64 * dt).abs() > 1e-9 {
-            report(&mut out, format!("sample {i}: at {:.6} s, not {:.3} s (1 kHz grid)", s.time, i as f64 * dt));
+            report(
+                &mut out,
+                format!(
+                    "sample {i}: at {:.6} s, not {:.3} s (1 kHz grid)",
+                    s.time,
+                    i as f64 * dt
+                ),
+            );
         }
-        let prev = i.checked_sub(1).map(|j| &samples[j]).filter(|p| p.positions.len() == limits.len());
+        let prev = i
+            .checked_sub(1)
+            .map(|j| &samples[j])
+            .filter(|p| p.positions.len() == limits.len());
         for (k, l) in limits.iter().enumerate() {
             let tol = 1.0 + TOLERANCE;
             if !l.contains(s.positions[k], 1e-9) {
-                report(&mut out, format!("sample {i} (t = {:.3} s): joint {} at {:.4} rad outside [{}, {}] rad", s.time, k + 1, s.positions[k], l.lower, l.upper));
+                report(
+                    &mut out,
+                    format!(
+                        "sample {i} (t = {:.3} s): joint {} at {:.4} rad outside [{}, {}] rad",
+                        s.time,
+                        k + 1,
+                        s.positions[k],
+                        l.lower,
+                        l.upper
+                    ),
+                );
             }
             if s.velocities[k].abs() > l.velocity * tol {
-                report(&mut out, format!("sample {i} (t = {:.3} s): joint {} velocity {:.4} rad/s > {} rad/s", s.time, k + 1, s.velocities[k], l.velocity));
+                report(
+                    &mut out,
+                    format!(
+                        "sample {i} (t = {:.3} s): joint {} velocity {:.4} rad/s > {} rad/s",
+                        s.time,
+                        k + 1,
+                        s.velocities[k],
+                        l.velocity
+                    ),
+                );
             }
             if s.accelerations[k].abs() > l.acceleration * tol {
-                report(&mut out, format!("sample {i} (t = {:.3} s): joint {} acceleration {:.4} rad/s² > {} rad/s²", s.time, k + 1, s.accelerations[k], l.acceleration));
+                report(
+                    &mut out,
+                    format!(
+                        "sample {i} (t = {:.3} s): joint {} acceleration {:.4} rad/s² > {} rad/s²",
+                        s.time,
+                        k + 1,
+                        s.accelerations[k],
+                        l.acceleration
+                    ),
+                );
             }
             if let Some(p) = prev {
                 let jerk = (s.accelerations[k] - p.accelerations[k]) / dt;
                 if jerk.abs() > l.jerk * tol {
-                    report(&mut out, format!("samples {}–{i} (t = {:.3} s): joint {} jerk {:.0} rad/s³ > {} rad/s³", i - 1, s.time, k + 1, jerk, l.jerk));
+                    report(
+                        &mut out,
+                        format!(
+                            "samples {}–{i} (t = {:.3} s): joint {} jerk {:.0} rad/s³ > {} rad/s³",
+                            i - 1,
+                            s.time,
+                            k + 1,
+                            jerk,
+                            l.jerk
+                        ),
+                    );
                 }
                 let mean_v = (s.positions[k] - p.positions[k]) / dt;
                 if mean_v.abs() > l.velocity * tol {
@@ -142,17 +213,33 @@ mod tests {
 
     fn samples() -> Vec<TrajectoryPoint> {
         let path = BSpline::through(&[vec![0.0, 0.0], vec![0.5, 0.2], vec![1.0, 0.0]]).unwrap();
-        let law = rest_to_rest(path.end(), &Limits1 { velocity: 1.0, acceleration: 5.0, jerk: 200.0 }).unwrap();
+        let law = rest_to_rest(
+            path.end(),
+            &Limits1 {
+                velocity: 1.0,
+                acceleration: 5.0,
+                jerk: 200.0,
+            },
+        )
+        .unwrap();
         sample(&path, &law, CONTROL_PERIOD)
     }
 
     #[test]
     fn a_jerk_limited_sampling_passes_and_ends_at_rest() {
         let s = samples();
-        assert!(violations(&s, &limits(), CONTROL_PERIOD, 5).is_empty(), "{:?}", violations(&s, &limits(), CONTROL_PERIOD, 5));
+        assert!(
+            violations(&s, &limits(), CONTROL_PERIOD, 5).is_empty(),
+            "{:?}",
+            violations(&s, &limits(), CONTROL_PERIOD, 5)
+        );
         let last = s.last().unwrap();
         assert!((last.positions[0] - 1.0).abs() < 1e-9);
-        assert!(last.velocities.iter().chain(&last.accelerations).all(|v| v.abs() < 1e-9));
+        assert!(last
+            .velocities
+            .iter()
+            .chain(&last.accelerations)
+            .all(|v| v.abs() < 1e-9));
         assert!(peaks(&s, &limits(), CONTROL_PERIOD).within());
     }
 

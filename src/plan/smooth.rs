@@ -59,7 +59,12 @@ fn controls(vertices: &[Vec<f64>], radius: &[f64], spacing: f64) -> (Vec<Vec<f64
         let end = if i + 1 == m { 0.0 } else { radius[i + 1] };
         let span = (len - start - end).max(0.0);
         let count = ((span / spacing.max(1e-6)).ceil() as usize).max(2);
-        let at = |d: f64| -> Vec<f64> { a.iter().zip(b).map(|(x, y)| x + (y - x) * d / len).collect() };
+        let at = |d: f64| -> Vec<f64> {
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| x + (y - x) * d / len)
+                .collect()
+        };
         for k in 0..=count {
             let d = start + span * k as f64 / count as f64;
             if d > 1e-12 && d < len - 1e-12 {
@@ -78,7 +83,10 @@ fn controls(vertices: &[Vec<f64>], radius: &[f64], spacing: f64) -> (Vec<Vec<f64
 /// (the curve for u ∈ [c − 1, c + 1], densely, with the exact model).
 fn blend_free(robot: &Robot, exact: &ExactChecker, spline: &BSpline, c: usize) -> bool {
     const SAMPLES: usize = 32;
-    let (lo, hi) = ((c as f64 - 1.0).max(0.0), (c as f64 + 1.0).min(spline.end()));
+    let (lo, hi) = (
+        (c as f64 - 1.0).max(0.0),
+        (c as f64 + 1.0).min(spline.end()),
+    );
     let mut q = Vec::new();
     let samples: Vec<Vec<f64>> = (0..=SAMPLES)
         .map(|k| {
@@ -91,7 +99,12 @@ fn blend_free(robot: &Robot, exact: &ExactChecker, spline: &BSpline, c: usize) -
 
 /// Blends `path` (a collision-checked polyline) into rest-to-rest pieces;
 /// see the module docs. Duplicate vertices are dropped first.
-pub fn smooth(robot: &Robot, exact: &ExactChecker, path: &[Vec<f64>], options: &SmoothOptions) -> Smoothed {
+pub fn smooth(
+    robot: &Robot,
+    exact: &ExactChecker,
+    path: &[Vec<f64>],
+    options: &SmoothOptions,
+) -> Smoothed {
     let mut vertices: Vec<Vec<f64>> = Vec::with_capacity(path.len());
     for q in path {
         if vertices.last().is_none_or(|l| dist(l, q) > 1e-9) {
@@ -106,13 +119,18 @@ pub fn smooth(robot: &Robot, exact: &ExactChecker, path: &[Vec<f64>], options: &
     if vertices.len() < 2 {
         return result;
     }
-    let spacing = if options.blend_radius > 0.0 { options.blend_radius } else { 0.15 };
+    let spacing = if options.blend_radius > 0.0 {
+        options.blend_radius
+    } else {
+        0.15
+    };
     // Radius per vertex: at most 40% of either neighbouring edge, so the
     // two control points on an edge never cross.
     let n = vertices.len();
     let mut radius = vec![0.0; n];
     for i in 1..n - 1 {
-        let shorter = dist(&vertices[i - 1], &vertices[i]).min(dist(&vertices[i], &vertices[i + 1]));
+        let shorter =
+            dist(&vertices[i - 1], &vertices[i]).min(dist(&vertices[i], &vertices[i + 1]));
         radius[i] = options.blend_radius.min(0.4 * shorter);
     }
     let mut stop = vec![options.blend_radius <= 0.0; n];
@@ -127,7 +145,9 @@ pub fn smooth(robot: &Robot, exact: &ExactChecker, path: &[Vec<f64>], options: &
                 continue;
             }
             let (ctrl, corners) = controls(&vertices[first..=last], &radius[first..=last], spacing);
-            let Some(spline) = BSpline::from_controls(&ctrl) else { continue };
+            let Some(spline) = BSpline::from_controls(&ctrl) else {
+                continue;
+            };
             for (k, &c) in corners.iter().enumerate() {
                 let v = first + 1 + k;
                 if !blend_free(robot, exact, &spline, c) {

@@ -82,7 +82,11 @@ impl BSpline {
         let (j, t) = self.locate(u);
         let w = basis(t);
         out.clear();
-        out.extend((0..self.dof()).map(|k| (0..4).map(|i| w[0][i] * self.controls[j + i][k]).sum::<f64>()));
+        out.extend((0..self.dof()).map(|k| {
+            (0..4)
+                .map(|i| w[0][i] * self.controls[j + i][k])
+                .sum::<f64>()
+        }));
     }
 
     /// q, q′, q″ at `u` (clamped into the domain).
@@ -105,7 +109,11 @@ impl BSpline {
     /// Segment index and local parameter in [0, 1].
     fn locate(&self, u: f64) -> (usize, f64) {
         let segments = self.controls.len() - 3;
-        let u = if u.is_finite() { u.clamp(0.0, segments as f64) } else { 0.0 };
+        let u = if u.is_finite() {
+            u.clamp(0.0, segments as f64)
+        } else {
+            0.0
+        };
         let j = (u.floor() as usize).min(segments - 1);
         (j, u - j as f64)
     }

@@ -267,12 +267,19 @@ pub fn plan_targets(
         }
         let start_time = time;
         let exact = ExactChecker::new(robot, &seg_world);
-        let timed = time_motion(robot, &exact, wp.motion, &path, &options.timing, &mut trajectory)
-            .map_err(|detail| PlanError::Invalid {
-                waypoint: i,
-                origin: origin.clone(),
-                detail,
-            })?;
+        let timed = time_motion(
+            robot,
+            &exact,
+            wp.motion,
+            &path,
+            &options.timing,
+            &mut trajectory,
+        )
+        .map_err(|detail| PlanError::Invalid {
+            waypoint: i,
+            origin: origin.clone(),
+            detail,
+        })?;
         time = timed.end_time;
         if let Some(last) = path.last() {
             q.clone_from(last);

@@ -241,7 +241,9 @@ pub fn time_line(
     out: &mut JointTrajectory,
 ) -> Result<SegmentTiming, String> {
     start(out, path.first());
-    let moves = path.windows(2).any(|w| super::edge::distance(&w[0], &w[1]) > 1e-9);
+    let moves = path
+        .windows(2)
+        .any(|w| super::edge::distance(&w[0], &w[1]) > 1e-9);
     if !moves {
         return Ok(SegmentTiming {
             end_time: end_time(out),
@@ -288,7 +290,9 @@ pub fn dwell(out: &mut JointTrajectory, seconds: f64, options: &TimingOptions) -
         return end_time(out);
     };
     let count = (seconds.max(0.0) / CONTROL_PERIOD).round() as usize;
-    let samples: Vec<TrajectoryPoint> = (0..=count).map(|k| rest(k as f64 * CONTROL_PERIOD, &last)).collect();
+    let samples: Vec<TrajectoryPoint> = (0..=count)
+        .map(|k| rest(k as f64 * CONTROL_PERIOD, &last))
+        .collect();
     append(out, &samples, options);
     end_time(out)
 }
@@ -350,7 +354,10 @@ pub fn limit_violations(traj: &JointTrajectory, limits: &[JointLimits]) -> Vec<S
     if !traj.samples.is_empty() {
         out = violations(&traj.samples, limits, CONTROL_PERIOD, MAX);
         if (traj.control_period - CONTROL_PERIOD).abs() > 1e-12 {
-            out.push(format!("control period {} s, not {} s", traj.control_period, CONTROL_PERIOD));
+            out.push(format!(
+                "control period {} s, not {} s",
+                traj.control_period, CONTROL_PERIOD
+            ));
         }
     }
     let tol = 1.0 + 1e-6;
@@ -358,19 +365,39 @@ pub fn limit_violations(traj: &JointTrajectory, limits: &[JointLimits]) -> Vec<S
         if out.len() >= MAX {
             break;
         }
-        if p.positions.len() != limits.len() || p.velocities.len() != limits.len() || p.accelerations.len() != limits.len() {
+        if p.positions.len() != limits.len()
+            || p.velocities.len() != limits.len()
+            || p.accelerations.len() != limits.len()
+        {
             out.push(format!("point {i}: wrong number of joint values"));
             continue;
         }
         for (k, l) in limits.iter().enumerate() {
             if !l.contains(p.positions[k], 1e-9) {
-                out.push(format!("point {i} (t = {:.3} s): joint {} at {:.4} rad outside [{}, {}] rad", p.time, k + 1, p.positions[k], l.lower, l.upper));
+                out.push(format!(
+                    "point {i} (t = {:.3} s): joint {} at {:.4} rad outside [{}, {}] rad",
+                    p.time,
+                    k + 1,
+                    p.positions[k],
+                    l.lower,
+                    l.upper
+                ));
             }
             if p.velocities[k].abs() > l.velocity * tol {
-                out.push(format!("point {i}: joint {} velocity {:.4} rad/s > {} rad/s", k + 1, p.velocities[k], l.velocity));
+                out.push(format!(
+                    "point {i}: joint {} velocity {:.4} rad/s > {} rad/s",
+                    k + 1,
+                    p.velocities[k],
+                    l.velocity
+                ));
             }
             if p.accelerations[k].abs() > l.acceleration * tol {
-                out.push(format!("point {i}: joint {} acceleration {:.4} rad/s² > {} rad/s²", k + 1, p.accelerations[k], l.acceleration));
+                out.push(format!(
+                    "point {i}: joint {} acceleration {:.4} rad/s² > {} rad/s²",
+                    k + 1,
+                    p.accelerations[k],
+                    l.acceleration
+                ));
             }
         }
         if i > 0 && !(p.time > traj.points[i - 1].time) {

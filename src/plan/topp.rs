@@ -14,9 +14,7 @@
 
 use super::spline::BSpline;
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 /// A solved parameterisation on a uniform grid.
 #[derive(Clone, Debug, PartialEq)]
@@ -75,9 +73,17 @@ pub fn solve(
 ) -> Result<ToppSolution, String> {
     let dof = path.dof();
     if velocity.len() != dof || acceleration.len() != dof {
-        return Err(format!("{dof} joints but {} velocity and {} acceleration limits", velocity.len(), acceleration.len()));
+        return Err(format!(
+            "{dof} joints but {} velocity and {} acceleration limits",
+            velocity.len(),
+            acceleration.len()
+        ));
     }
-    if velocity.iter().chain(acceleration).any(|l| !(l.is_finite() && *l > 0.0)) {
+    if velocity
+        .iter()
+        .chain(acceleration)
+        .any(|l| !(l.is_finite() && *l > 0.0))
+    {
         return Err("every velocity and acceleration limit must be finite and positive".into());
     }
     let n = grid.max(2);
@@ -115,12 +121,11 @@ pub fn solve(
     for (i, p) in points.iter().enumerate() {
         rows.push(&[(ib(i), -1.0)], 0.0);
         // max_k (q′_k / v_k)² · b ≤ 1.
-        let w = p
-            .dq
-            .iter()
-            .zip(velocity)
-            .map(|(d, v)| (d / v) * (d / v))
-            .fold(0.0, f64::max);
+        let w =
+            p.dq.iter()
+                .zip(velocity)
+                .map(|(d, v)| (d / v) * (d / v))
+                .fold(0.0, f64::max);
         if w > 1e-12 {
             rows.push(&[(ib(i), w)], 1.0);
         }
@@ -182,7 +187,11 @@ pub fn solve(
     let sol = &solver.solution;
     match sol.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-        other => return Err(format!("clarabel could not solve the TOPP problem: {other:?}")),
+        other => {
+            return Err(format!(
+                "clarabel could not solve the TOPP problem: {other:?}"
+            ))
+        }
     }
     let mut b: Vec<f64> = (0..=n).map(|i| sol.x[ib(i)].max(0.0)).collect();
     b[0] = 0.0;
@@ -222,11 +231,17 @@ mod tests {
 
     #[test]
     fn the_tighter_joint_sets_the_pace() {
-        let pts: Vec<Vec<f64>> = (0..=10).map(|k| vec![k as f64 * 0.2, k as f64 * 0.1]).collect();
+        let pts: Vec<Vec<f64>> = (0..=10)
+            .map(|k| vec![k as f64 * 0.2, k as f64 * 0.1])
+            .collect();
         let path = BSpline::from_controls(&pts).unwrap();
         // Joint 1 moves half as far but is four times slower: it binds.
-        let slow = solve(&path, &[1.0, 0.25], &[2.0, 0.5], 200).unwrap().duration();
-        let fast = solve(&path, &[1.0, 1.0], &[2.0, 2.0], 200).unwrap().duration();
+        let slow = solve(&path, &[1.0, 0.25], &[2.0, 0.5], 200)
+            .unwrap()
+            .duration();
+        let fast = solve(&path, &[1.0, 1.0], &[2.0, 2.0], 200)
+            .unwrap()
+            .duration();
         assert!(slow > fast * 1.5, "{slow} vs {fast}");
     }
 
