@@ -13,7 +13,7 @@ use super::cartesian::{line_path, CartesianOptions, LineFailure};
 use super::motion::{plan_motion, MotionFailure};
 use super::rrt::RrtOptions;
 use super::simplify::SimplifyOptions;
-use super::timing::{limit_violations, rest, time_path, TimingOptions};
+use super::timing::{dwell, limit_violations, time_motion, TimingOptions};
 use super::trajectory::JointTrajectory;
 use super::validate::{check_path, VALIDATION_RESOLUTION};
 use crate::robot::collision::{Checker, ExactChecker, World};
@@ -65,8 +65,14 @@ pub struct SegmentInfo {
     /// Joint configuration at the waypoint, radians.
     pub configuration: Vec<f64>,
     pub gripper: GripperState,
-    /// Vertices of the joint path (rest points).
+    /// Vertices of the joint path before blending.
     pub vertices: usize,
+    /// Path corners where the arm stops because a blend would collide.
+    pub stops: usize,
+    /// Seconds spent timing this segment (TOPP, filter, 1 kHz samples and
+    /// their limit checks), and the part of it in clarabel.
+    pub timing_time: f64,
+    pub topp_time: f64,
     /// Seconds spent planning this segment.
     pub planning_time: f64,
     /// Seconds spent re-checking it with the exact shapes.
@@ -168,10 +174,7 @@ pub fn plan_targets(
         )));
     }
     let limits = robot.limits();
-    let mut trajectory = JointTrajectory {
-        joint_names: robot.joint_names().to_vec(),
-        points: vec![rest(0.0, start)],
-    };
+    let mut trajectory = JointTrajectory::new(robot.joint_names());
     let mut segments = Vec::new();
     let mut q = start.to_vec();
     let mut time = 0.0;
@@ -267,13 +270,26 @@ pub fn plan_targets(
         }
         let recheck_time = t_check.elapsed().as_secs_f64();
         let start_time = time;
-        time = time_path(&path, limits, &options.timing, time, &mut trajectory);
+        let exact = ExactChecker::new(robot, &seg_world);
+        let timed = time_motion(
+            robot,
+            &exact,
+            wp.motion,
+            &path,
+            &options.timing,
+            &mut trajectory,
+        )
+        .map_err(|detail| PlanError::Invalid {
+            waypoint: i,
+            origin: origin.clone(),
+            detail,
+        })?;
+        time = timed.end_time;
         if let Some(last) = path.last() {
             q.clone_from(last);
         }
         if wp.motion == Motion::InPlace {
-            time += options.gripper_time;
-            trajectory.points.push(rest(time, &q));
+            time = dwell(&mut trajectory, options.gripper_time, &options.timing);
         }
         segments.push(SegmentInfo {
             waypoint: i,
@@ -284,6 +300,9 @@ pub fn plan_targets(
             configuration: q.clone(),
             gripper: wp.gripper,
             vertices: path.len(),
+            stops: timed.stops,
+            timing_time: timed.timing_time,
+            topp_time: timed.topp_time,
             planning_time,
             recheck_time,
         });
