@@ -57,9 +57,16 @@ fn run_one(task: &str, seed: u64, program_text: &str, robot: &Robot) -> Result<R
     let sensed =
         from_recording(&recording, &SensorOptions::default()).map_err(|e| e.to_string())?;
     let loaded = crate::check::load(task, program_text, Some(&sensed.scene));
-    let Some(program) = loaded.program else {
+    let Some(program) = loaded
+        .program
+        .filter(|_| !crate::diag::has_errors(&loaded.diagnostics))
+    else {
+        let first = loaded
+            .diagnostics
+            .first()
+            .map_or("errors", |d| d.message.as_str());
         return Err(format!(
-            "{task}: the program does not check against seed {seed}"
+            "the program does not check against this scene: {first}"
         ));
     };
     let result = run_job(
@@ -132,11 +139,24 @@ pub fn run(args: BenchRecordingsArgs) -> CliResult {
         let mut mine = Vec::new();
         for seed in args.first_seed..args.first_seed + args.seeds {
             eprintln!("copac bench: {task} seed {seed}");
-            let run = run_one(task, seed, &text, &robot)
-                .map_err(|e| CliError::input(format!("error: {e}")))?;
+            // A recording the job cannot use is a failed run, not the end of the bench.
+            let run = run_one(task, seed, &text, &robot).unwrap_or_else(|why| Run {
+                task: task.clone(),
+                seed,
+                planned: false,
+                wall: 0.0,
+                decode: 0.0,
+                perception: 0.0,
+                job: JobTimes::default(),
+                failure: Some(why),
+            });
             mine.push(run);
         }
-        let walls: Vec<f64> = mine.iter().map(|r| r.wall).collect();
+        let walls: Vec<f64> = mine
+            .iter()
+            .filter(|r| r.wall > 0.0)
+            .map(|r| r.wall)
+            .collect();
         if let Some([_, med, _, max]) = distribution(&walls) {
             let planned = mine.iter().filter(|r| r.planned).count();
             println!(
@@ -148,7 +168,12 @@ pub fn run(args: BenchRecordingsArgs) -> CliResult {
         }
         runs.extend(mine);
     }
-    let walls: Vec<f64> = runs.iter().map(|r| r.wall).collect();
+    // Wall times of every run that got as far as the job (planned or not).
+    let walls: Vec<f64> = runs
+        .iter()
+        .filter(|r| r.wall > 0.0)
+        .map(|r| r.wall)
+        .collect();
     if let Some([min, med, p95, max]) = distribution(&walls) {
         let planned = runs.iter().filter(|r| r.planned).count();
         println!(
