@@ -113,7 +113,10 @@ pub fn densify(robot: &Robot, path: &[Vec<f64>]) -> Result<Line, String> {
         knots.push(q);
     }
     knots.push(last.clone());
-    let spline = BSpline::through(&knots).ok_or("a line needs at least two configurations")?;
+    let mut spline = BSpline::through(&knots).ok_or("a line needs at least two configurations")?;
+    // Knots on a joint limit must not make the fit overshoot it.
+    let bounds: Vec<(f64, f64)> = robot.limits().iter().map(|l| (l.lower, l.upper)).collect();
+    spline.clamp_controls(&bounds);
     Ok(Line {
         spline,
         from,

@@ -42,6 +42,18 @@ impl BSpline {
         Some(BSpline { controls })
     }
 
+    /// Clamps every control point into per-coordinate bounds `(lower,
+    /// upper)`. The curve is a convex combination of its control points, so
+    /// it then stays within them too (an interpolating fit can overshoot a
+    /// knot that sits on a bound).
+    pub fn clamp_controls(&mut self, bounds: &[(f64, f64)]) {
+        for c in &mut self.controls {
+            for (v, (lo, hi)) in c.iter_mut().zip(bounds) {
+                *v = v.clamp(*lo, *hi);
+            }
+        }
+    }
+
     /// The natural cubic spline through `points` at u = 0, 1, …, n − 1
     /// (at least two points).
     pub fn through(points: &[Vec<f64>]) -> Option<BSpline> {
