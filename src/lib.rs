@@ -21,3 +21,4 @@ pub mod robot;
 pub mod scene;
 pub mod solve;
 pub mod syntax;
+pub mod vlm;

@@ -10,6 +10,7 @@
 //! - 3: solved, but a hard constraint is unmet or the problem is infeasible
 //! - 4: an input file (scene, URDF, MCAP, response) is unreadable or invalid
 //! - 5: no motion: unreachable pose, no collision-free path, no feasible grasp
+//! - 6: `copac run`: the model server failed or its answers stayed unusable
 //! - 70: internal error (a bug in copac)
 
 pub mod grasp;
@@ -17,6 +18,7 @@ pub mod inputs;
 pub mod lang;
 pub mod plan;
 pub mod robot;
+pub mod run;
 pub mod scene;
 
 use clap::{Parser, Subcommand};
@@ -30,6 +32,8 @@ pub enum Failure {
     Unmet = 3,
     Input = 4,
     NoMotion = 5,
+    /// The model server failed, or its answers stayed unusable (`copac run`).
+    Model = 6,
     Internal = 70,
 }
 
@@ -83,6 +87,8 @@ pub enum Command {
     Annotate(scene::AnnotateArgs),
     /// Grasp candidates and the task-oriented filter.
     Grasp(grasp::GraspArgs),
+    /// The foundation-model loop: ground, generate, repair, solve, plan.
+    Run(Box<run::RunArgs>),
     /// Benchmarks that print figures.
     Bench(BenchArgs),
 }
@@ -100,7 +106,7 @@ pub enum BenchKind {
 }
 
 const SUBCOMMANDS: &[&str] = &[
-    "plan", "ir", "check", "fmt", "import", "doc", "robot", "scene", "annotate", "grasp", "bench",
+    "plan", "ir", "check", "fmt", "import", "doc", "robot", "scene", "annotate", "grasp", "run", "bench",
     "help",
 ];
 
@@ -152,6 +158,7 @@ pub fn run(command: Command) -> CliResult {
         Command::Scene(a) => scene::run(a),
         Command::Annotate(a) => scene::run_annotate(a),
         Command::Grasp(a) => grasp::run(a),
+        Command::Run(a) => run::run(*a),
         Command::Bench(b) => match b.kind {
             BenchKind::Motion(a) => robot::run_bench_motion(a),
         },

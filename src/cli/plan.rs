@@ -135,7 +135,7 @@ fn encode(value: &serde_json::Value) -> Result<String, CliError> {
 }
 
 /// The trajectory summary under the pose report.
-fn motion_text(result: &JobResult) -> String {
+pub(super) fn motion_text(result: &JobResult) -> String {
     let mut s = String::new();
     match &result.motion {
         None if result.all_solved() => s.push_str("motion: not planned (--no-motion)\n"),
@@ -159,14 +159,14 @@ fn motion_text(result: &JobResult) -> String {
 }
 
 /// `object.part` a grasp stage took hold of.
-fn held_part(g: &crate::grasp::GraspOutcome) -> String {
+pub(super) fn held_part(g: &crate::grasp::GraspOutcome) -> String {
     g.scene
         .held
         .as_ref()
         .map_or(String::new(), |h| format!("{}.{}", h.object, h.part))
 }
 
-fn result_json(
+pub(super) fn result_json(
     result: &JobResult,
     merged: &solve::SolveOutcome,
     name: &str,
@@ -203,7 +203,7 @@ fn result_json(
     value
 }
 
-fn results_mcap(
+pub(super) fn results_mcap(
     robot: &Robot,
     loaded: &super::inputs::LoadedScene,
     result: &JobResult,
