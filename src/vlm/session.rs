@@ -104,7 +104,7 @@ pub struct Exchange {
 
 /// The model, the sink and the record of a run.
 pub struct Ctx<'a> {
-    pub model: Option<&'a mut dyn Model>,
+    pub model: Option<Box<dyn Model + 'a>>,
     pub sink: &'a mut dyn Sink,
     pub model_name: String,
     /// Ask for structured output (JSON schema) in grounding.
@@ -115,7 +115,7 @@ pub struct Ctx<'a> {
 }
 
 impl<'a> Ctx<'a> {
-    pub fn new(model: Option<&'a mut dyn Model>, sink: &'a mut dyn Sink, model_name: &str) -> Ctx<'a> {
+    pub fn new(model: Option<Box<dyn Model + 'a>>, sink: &'a mut dyn Sink, model_name: &str) -> Ctx<'a> {
         Ctx {
             model,
             sink,
