@@ -92,6 +92,9 @@ pub struct RunArgs {
     /// Ablation: no model; grounding by name, poses by the paper's rule table.
     #[arg(long)]
     pub no_foundation: bool,
+    /// Solve the poses only; plan no trajectory.
+    #[arg(long)]
+    pub no_motion: bool,
     /// Robot model (URDF); default: the built-in Panda.
     #[arg(long)]
     pub robot: Option<PathBuf>,
@@ -241,7 +244,7 @@ pub fn run(args: RunArgs) -> CliResult {
         coarse_to_fine: !args.no_coarse_to_fine,
         repair_rounds: args.repair_rounds,
         report_rounds: args.report_rounds,
-        job: JobOptions { margin: args.margin.max(0.0), ..JobOptions::default() },
+        job: JobOptions { margin: args.margin.max(0.0), skip_motion: args.no_motion, ..JobOptions::default() },
     };
     let mut sink = DirSink { dir: args.out.clone(), files: Vec::new() };
     let mut cx = Ctx::new(model, &mut sink, &model_name);

@@ -213,3 +213,55 @@ impl Model for Replayer {
         )))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vlm::chat::Message;
+
+    fn request(text: &str) -> ChatRequest {
+        ChatRequest {
+            model: "m".into(),
+            messages: vec![Message::with_image(text, vec![9, 9, 9])],
+            temperature: 0.0,
+            max_tokens: 10,
+            response_format: None,
+            stage: "coarse".into(),
+        }
+    }
+
+    struct Fixed(usize);
+    impl Model for Fixed {
+        fn complete(&mut self, _: &ChatRequest, _: &mut dyn FnMut(String)) -> Result<ChatReply, VlmError> {
+            self.0 += 1;
+            Ok(ChatReply { text: format!("answer {}", self.0), finish_reason: "stop".into() })
+        }
+    }
+
+    #[test]
+    fn recorded_exchanges_replay_exactly_and_misses_are_clear() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut rec = Recorder::new(Fixed(0), dir.path(), "m").unwrap();
+        let mut notes = |_: String| {};
+        rec.complete(&request("a"), &mut notes).unwrap();
+        rec.complete(&request("b"), &mut notes).unwrap();
+        // The shared image is stored once.
+        assert_eq!(std::fs::read_dir(dir.path().join("images")).unwrap().count(), 1);
+        let mut replay = Replayer::open(dir.path()).unwrap();
+        assert_eq!(replay.len(), 2);
+        assert_eq!(replay.complete(&request("b"), &mut notes).unwrap().text, "answer 2");
+        assert_eq!(replay.complete(&request("a"), &mut notes).unwrap().text, "answer 1");
+        let miss = replay.complete(&request("c"), &mut notes).unwrap_err().to_string();
+        assert!(miss.contains("no answer for the `coarse` request") && miss.contains("2 exchanges"), "{miss}");
+    }
+
+    #[test]
+    fn a_folder_that_is_not_a_cassette_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let e = Replayer::open(dir.path()).unwrap_err().to_string();
+        assert!(e.contains("cassette.json"), "{e}");
+        std::fs::write(dir.path().join("cassette.json"), "{\"format\": \"other\"}").unwrap();
+        let e = Replayer::open(dir.path()).unwrap_err().to_string();
+        assert!(e.contains("not a cassette"), "{e}");
+    }
+}

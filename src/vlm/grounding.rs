@@ -269,3 +269,19 @@ pub fn ground_single(cx: &mut Ctx, scene: &Scene, obs: &Observation, task: &str)
     }
     Ok(Grounded { grasp, parts, objects })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn problems_name_the_bad_mark_and_the_valid_ones() {
+        let pick = |g: Option<u32>, t: Vec<u32>| Ok(Pick { grasp: g, task: t, form: "json" });
+        assert_eq!(problem(&pick(Some(2), vec![1]), &[1, 2, 3], true, false), None);
+        let p = problem(&pick(Some(7), vec![]), &[1, 2, 3], true, false).unwrap();
+        assert!(p.contains("mark 7 is not in the image") && p.contains("1, 2, 3"), "{p}");
+        assert!(problem(&pick(None, vec![1]), &[1], true, false).unwrap().contains("no mark to grasp"));
+        assert!(problem(&pick(None, vec![]), &[1], false, true).unwrap().contains("no task-relevant"));
+        assert!(problem(&Err("garbled".into()), &[1], true, false).unwrap().contains("garbled"));
+    }
+}
