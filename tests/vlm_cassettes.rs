@@ -22,7 +22,8 @@ use std::time::Duration;
 
 /// Generous: the grasp fallbacks of some tasks plan several times, and CI
 /// machines are shared.
-const LIMIT: Duration = Duration::from_secs(900);
+const LIMIT: Duration = Duration::from_secs(1800);
+const BLESS_LIMIT: Duration = Duration::from_secs(3000);
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -30,9 +31,15 @@ fn root() -> PathBuf {
 
 /// The instruction of a task: the `task "..."` line of its example.
 fn instruction(task: &str) -> String {
-    let text = std::fs::read_to_string(root().join(format!("examples/{task}.copa"))).expect("example");
-    let line = text.lines().find(|l| l.starts_with("task \"")).expect("task line");
-    line.trim_start_matches("task \"").trim_end_matches('"').to_string()
+    let text =
+        std::fs::read_to_string(root().join(format!("examples/{task}.copa"))).expect("example");
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("task \""))
+        .expect("task line");
+    line.trim_start_matches("task \"")
+        .trim_end_matches('"')
+        .to_string()
 }
 
 /// A kind of cassette: the main loop or an ablation.
@@ -46,9 +53,21 @@ struct Variant {
     motion: bool,
 }
 
-const MAIN: Variant = Variant { dir: "", flags: &[], motion: true };
-const NO_COARSE_TO_FINE: Variant = Variant { dir: "no-coarse-to-fine", flags: &["--no-coarse-to-fine"], motion: false };
-const NO_CONSTRAINT: Variant = Variant { dir: "no-constraint", flags: &["--no-constraint"], motion: false };
+const MAIN: Variant = Variant {
+    dir: "",
+    flags: &[],
+    motion: true,
+};
+const NO_COARSE_TO_FINE: Variant = Variant {
+    dir: "no-coarse-to-fine",
+    flags: &["--no-coarse-to-fine"],
+    motion: false,
+};
+const NO_CONSTRAINT: Variant = Variant {
+    dir: "no-constraint",
+    flags: &["--no-constraint"],
+    motion: false,
+};
 
 fn cassette_dir(task: &str, v: Variant) -> PathBuf {
     root().join("cassettes").join(task).join(v.dir)
@@ -66,14 +85,18 @@ fn script(task: &str, v: Variant) -> Vec<(String, String)> {
             answer.push('\n');
         }
     }
-    out.into_iter().map(|(s, a)| (s, a.trim().to_string() + "\n")).collect()
+    out.into_iter()
+        .map(|(s, a)| (s, a.trim().to_string() + "\n"))
+        .collect()
 }
 
 /// Answers that go through the checker (rounds).
 fn expected_rounds(task: &str, v: Variant) -> usize {
     script(task, v)
         .iter()
-        .filter(|(s, _)| s == "generate" || s == "poses" || s.starts_with("repair-") || s == "solver-report")
+        .filter(|(s, _)| {
+            s == "generate" || s == "poses" || s.starts_with("repair-") || s == "solver-report"
+        })
         .count()
 }
 
@@ -82,19 +105,40 @@ fn replay(task: &str, v: Variant) {
     let out = fresh_dir(&format!("replay_{task}_{}", v.dir));
     let cassette = cassette_dir(task, v);
     let instruction = instruction(task);
-    let mut args = vec!["run", &instruction, "--scene", rec.to_str().unwrap(), "--replay", cassette.to_str().unwrap(),
-                        "-o", out.to_str().unwrap()];
+    let mut args = vec![
+        "run",
+        &instruction,
+        "--scene",
+        rec.to_str().unwrap(),
+        "--replay",
+        cassette.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ];
     args.extend_from_slice(v.flags);
     if !v.motion {
         args.push("--no-motion");
     }
     let ran = run(&args, LIMIT);
     assert_eq!(ran.code, 0, "{task}: {}\n{}", ran.stdout, ran.stderr);
-    assert!(ran.stderr.contains("hand-written answers, not recorded from a model"), "{}", ran.stderr);
+    assert!(
+        ran.stderr
+            .contains("hand-written answers, not recorded from a model"),
+        "{}",
+        ran.stderr
+    );
     let summary = read_json(&out.join("run.json"));
-    assert_eq!(summary["status"], if v.motion { "planned" } else { "solved" }, "{task}: {summary:#}");
+    assert_eq!(
+        summary["status"],
+        if v.motion { "planned" } else { "solved" },
+        "{task}: {summary:#}"
+    );
     assert_eq!(summary["hand_written_cassette"], true);
-    assert_eq!(summary["rounds_needed"], expected_rounds(task, v), "{task}: {summary:#}");
+    assert_eq!(
+        summary["rounds_needed"],
+        expected_rounds(task, v),
+        "{task}: {summary:#}"
+    );
     if v.motion {
         assert!(summary["trajectory"]["points"].as_u64().unwrap_or(0) > 2);
         for f in ["trajectory.json", "results.mcap", "images/objects.png"] {
@@ -105,10 +149,18 @@ fn replay(task: &str, v: Variant) {
         assert!(out.join(f).is_file(), "{task}: missing {f}");
     }
     let n = script(task, v).len();
-    assert_eq!(summary["exchanges"].as_array().map(Vec::len), Some(n), "{task}: one exchange per scripted answer");
+    assert_eq!(
+        summary["exchanges"].as_array().map(Vec::len),
+        Some(n),
+        "{task}: one exchange per scripted answer"
+    );
     assert_no_partial(&out);
     let program = std::fs::read_to_string(out.join("program.copa")).expect("program");
-    let name = if v.dir.is_empty() { format!("cassette_{task}") } else { format!("cassette_{task}_{}", v.dir.replace('-', "_")) };
+    let name = if v.dir.is_empty() {
+        format!("cassette_{task}")
+    } else {
+        format!("cassette_{task}_{}", v.dir.replace('-', "_"))
+    };
     insta::assert_snapshot!(name, program);
 }
 
@@ -129,8 +181,16 @@ mod no_coarse_to_fine {
 }
 
 const TASKS: [&str; 10] = [
-    "hammer_nail", "find_scissors", "press_button", "open_drawer", "pour_water", "eraser_drawer", "flower_vase",
-    "glasses_shelf", "spoon_cup", "sweep_nuts",
+    "hammer_nail",
+    "find_scissors",
+    "press_button",
+    "open_drawer",
+    "pour_water",
+    "eraser_drawer",
+    "flower_vase",
+    "glasses_shelf",
+    "spoon_cup",
+    "sweep_nuts",
 ];
 
 fn copy_dir(from: &Path, to: &Path) {
@@ -146,28 +206,49 @@ fn bless() {
     // `COPAC_BLESS_TASKS=pour_water,spoon_cup` limits the rebuild;
     // `COPAC_BLESS_VARIANT=no-coarse-to-fine` picks an ablation's cassettes.
     let only = std::env::var("COPAC_BLESS_TASKS").unwrap_or_default();
-    let variant = match std::env::var("COPAC_BLESS_VARIANT").unwrap_or_default().as_str() {
+    let variant = match std::env::var("COPAC_BLESS_VARIANT")
+        .unwrap_or_default()
+        .as_str()
+    {
         "no-coarse-to-fine" => NO_COARSE_TO_FINE,
         "no-constraint" => NO_CONSTRAINT,
         _ => MAIN,
     };
-    for task in TASKS.into_iter().filter(|t| only.is_empty() || only.split(',').any(|o| o == *t)) {
+    for task in TASKS
+        .into_iter()
+        .filter(|t| only.is_empty() || only.split(',').any(|o| o == *t))
+    {
         let answers = script(task, variant);
         let server = fake_openai::FakeServer::start(
-            answers.iter().map(|(_, a)| fake_openai::Step::Answer(a.clone())).collect(),
+            answers
+                .iter()
+                .map(|(_, a)| fake_openai::Step::Answer(a.clone()))
+                .collect(),
         );
         let rec = recording(task);
         let out = fresh_dir(&format!("bless_out_{task}_{}", variant.dir));
         let tape = fresh_dir(&format!("bless_tape_{task}_{}", variant.dir));
         let instruction = instruction(task);
-        let mut args = vec!["run", &instruction, "--scene", rec.to_str().unwrap(), "--model", "hand-written",
-                            "--base-url", &server.base_url, "--api-key-env", KEY_VAR, "-o", out.to_str().unwrap(),
-                            "--record", tape.to_str().unwrap()];
+        let mut args = vec![
+            "run",
+            &instruction,
+            "--scene",
+            rec.to_str().unwrap(),
+            "--model",
+            "hand-written",
+            "--base-url",
+            &server.base_url,
+            "--api-key-env",
+            KEY_VAR,
+            "-o",
+            out.to_str().unwrap(),
+            "--record",
+            tape.to_str().unwrap(),
+        ];
+        // The requests never depend on the motion plan: poses are enough.
         args.extend_from_slice(variant.flags);
-        if !variant.motion {
-            args.push("--no-motion");
-        }
-        let ran = run(&args, LIMIT);
+        args.push("--no-motion");
+        let ran = run(&args, BLESS_LIMIT);
         assert_eq!(ran.code, 0, "{task}: {}\n{}", ran.stdout, ran.stderr);
         // The scripted stages are the stages copac asked, in order.
         let summary = read_json(&out.join("run.json"));
@@ -178,7 +259,10 @@ fn bless() {
             .map(|x| x["stage"].as_str().unwrap().to_string())
             .collect();
         let want: Vec<String> = answers.iter().map(|(s, _)| s.clone()).collect();
-        assert_eq!(stages, want, "{task}: the script's stages do not match the requests");
+        assert_eq!(
+            stages, want,
+            "{task}: the script's stages do not match the requests"
+        );
         assert_no_key(&[&out, &tape], &ran);
         let dest = cassette_dir(task, variant);
         let _ = std::fs::remove_dir_all(dest.join("exchanges"));
@@ -191,7 +275,11 @@ fn bless() {
                      keyed on the requests copac makes for `copac scene synth TASK --seed 1`. Images are not \
                      stored: `copac run` writes them to its output folder, and the requests name them by SHA-256.",
         });
-        std::fs::write(dest.join("cassette.json"), serde_json::to_string_pretty(&meta).unwrap() + "\n").unwrap();
+        std::fs::write(
+            dest.join("cassette.json"),
+            serde_json::to_string_pretty(&meta).unwrap() + "\n",
+        )
+        .unwrap();
     }
 }
 

@@ -106,8 +106,8 @@ pub enum BenchKind {
 }
 
 const SUBCOMMANDS: &[&str] = &[
-    "plan", "ir", "check", "fmt", "import", "doc", "robot", "scene", "annotate", "grasp", "run", "bench",
-    "help",
+    "plan", "ir", "check", "fmt", "import", "doc", "robot", "scene", "annotate", "grasp", "run",
+    "bench", "help",
 ];
 
 /// Inserts `plan` when the first argument is a file rather than a subcommand.

@@ -115,7 +115,8 @@ impl Sink for DirSink {
     }
     fn file(&mut self, path: &str, bytes: &[u8]) -> Result<(), String> {
         let full = self.dir.join(path);
-        write_atomic(&full, bytes).map_err(|e| format!("error: cannot write {}: {e}", full.display()))?;
+        write_atomic(&full, bytes)
+            .map_err(|e| format!("error: cannot write {}: {e}", full.display()))?;
         if !self.files.iter().any(|f| f == path) {
             self.files.push(path.to_string());
         }
@@ -125,12 +126,23 @@ impl Sink for DirSink {
 
 /// Files and folders `copac run` writes at the top of its output folder.
 const OWNED: &[&str] = &[
-    "images", "exchanges", "rounds", "program.copa", "answer.md", "report.txt", "result.json",
-    "trajectory.json", "results.mcap", "run.json", "grounding.json",
+    "images",
+    "exchanges",
+    "rounds",
+    "program.copa",
+    "answer.md",
+    "report.txt",
+    "result.json",
+    "trajectory.json",
+    "results.mcap",
+    "run.json",
+    "grounding.json",
 ];
 
 fn prepare_out(dir: &Path, force: bool) -> CliResult {
-    let busy = std::fs::read_dir(dir).map(|mut d| d.next().is_some()).unwrap_or(false);
+    let busy = std::fs::read_dir(dir)
+        .map(|mut d| d.next().is_some())
+        .unwrap_or(false);
     if busy {
         if !force {
             return Err(CliError::new(
@@ -140,10 +152,15 @@ fn prepare_out(dir: &Path, force: bool) -> CliResult {
         }
         for name in OWNED {
             let p = dir.join(name);
-            let _ = if p.is_dir() { std::fs::remove_dir_all(&p) } else { std::fs::remove_file(&p) };
+            let _ = if p.is_dir() {
+                std::fs::remove_dir_all(&p)
+            } else {
+                std::fs::remove_file(&p)
+            };
         }
     }
-    std::fs::create_dir_all(dir).map_err(|e| CliError::input(format!("error: cannot create {}: {e}", dir.display())))
+    std::fs::create_dir_all(dir)
+        .map_err(|e| CliError::input(format!("error: cannot create {}: {e}", dir.display())))
 }
 
 fn failure_of(e: &SessionError) -> Failure {
@@ -162,7 +179,11 @@ fn rounds_json(cx: &Ctx) -> Value {
 }
 
 fn exchanges_json(cx: &Ctx) -> Value {
-    json!(cx.exchanges.iter().map(|x| json!({"stage": x.stage, "key": x.key, "ok": x.ok, "seconds": x.seconds})).collect::<Vec<_>>())
+    json!(cx
+        .exchanges
+        .iter()
+        .map(|x| json!({"stage": x.stage, "key": x.key, "ok": x.ok, "seconds": x.seconds}))
+        .collect::<Vec<_>>())
 }
 
 pub fn run(args: RunArgs) -> CliResult {
@@ -180,7 +201,8 @@ pub fn run(args: RunArgs) -> CliResult {
     let mut model_name = args.model.clone().unwrap_or_default();
     if mode != Mode::NoFoundation {
         if let Some(dir) = &args.replay {
-            let replayer = Replayer::open(dir).map_err(|e| CliError::input(format!("error: {e}")))?;
+            let replayer =
+                Replayer::open(dir).map_err(|e| CliError::input(format!("error: {e}")))?;
             if model_name.is_empty() {
                 model_name = replayer.meta.model.clone();
             }
@@ -189,18 +211,28 @@ pub fn run(args: RunArgs) -> CliResult {
                 "copac run: replaying {} ({} exchanges{}; model {model_name})",
                 dir.display(),
                 replayer.len(),
-                if replayer.meta.hand_written { ", hand-written answers, not recorded from a model" } else { "" }
+                if replayer.meta.hand_written {
+                    ", hand-written answers, not recorded from a model"
+                } else {
+                    ""
+                }
             );
             model = Some(Box::new(replayer));
         } else {
             if model_name.is_empty() {
-                return Err(CliError::new(Failure::Usage, "error: --model is required (or --replay a cassette, or --no-foundation)"));
+                return Err(CliError::new(
+                    Failure::Usage,
+                    "error: --model is required (or --replay a cassette, or --no-foundation)",
+                ));
             }
             let secs = |s: f64, what: &str| -> Result<Duration, CliError> {
                 if s.is_finite() && s > 0.0 {
                     Ok(Duration::from_secs_f64(s))
                 } else {
-                    Err(CliError::new(Failure::Usage, format!("error: {what} must be a positive number of seconds")))
+                    Err(CliError::new(
+                        Failure::Usage,
+                        format!("error: {what} must be a positive number of seconds"),
+                    ))
                 }
             };
             let mut config = HttpConfig::new(&args.base_url, ApiKey::from_env(&args.api_key_env));
@@ -209,15 +241,21 @@ pub fn run(args: RunArgs) -> CliResult {
             config.max_wait = secs(args.max_wait, "--max-wait")?;
             config.max_retries = args.retries;
             let keyed = config.api_key.is_some();
-            let client = HttpClient::new(config).map_err(|e| CliError::new(Failure::Model, format!("error: {e}")))?;
+            let client = HttpClient::new(config)
+                .map_err(|e| CliError::new(Failure::Model, format!("error: {e}")))?;
             eprintln!(
                 "copac run: model {model_name} at {} ({})",
                 args.base_url,
-                if keyed { format!("key from ${}", args.api_key_env) } else { format!("no key: ${} is not set", args.api_key_env) }
+                if keyed {
+                    format!("key from ${}", args.api_key_env)
+                } else {
+                    format!("no key: ${} is not set", args.api_key_env)
+                }
             );
             model = Some(match &args.record {
                 Some(dir) => Box::new(
-                    Recorder::new(client, dir, &model_name).map_err(|e| CliError::input(format!("error: {e}")))?,
+                    Recorder::new(client, dir, &model_name)
+                        .map_err(|e| CliError::input(format!("error: {e}")))?,
                 ),
                 None => Box::new(client),
             });
@@ -234,7 +272,9 @@ pub fn run(args: RunArgs) -> CliResult {
         )));
     };
     let robot = match &args.robot {
-        Some(path) => Robot::from_urdf_file(path).map_err(|e| CliError::input(format!("error: {e}")))?,
+        Some(path) => {
+            Robot::from_urdf_file(path).map_err(|e| CliError::input(format!("error: {e}")))?
+        }
         None => Robot::panda(),
     };
     prepare_out(&args.out, args.force)?;
@@ -244,9 +284,16 @@ pub fn run(args: RunArgs) -> CliResult {
         coarse_to_fine: !args.no_coarse_to_fine,
         repair_rounds: args.repair_rounds,
         report_rounds: args.report_rounds,
-        job: JobOptions { margin: args.margin.max(0.0), skip_motion: args.no_motion, ..JobOptions::default() },
+        job: JobOptions {
+            margin: args.margin.max(0.0),
+            skip_motion: args.no_motion,
+            ..JobOptions::default()
+        },
     };
-    let mut sink = DirSink { dir: args.out.clone(), files: Vec::new() };
+    let mut sink = DirSink {
+        dir: args.out.clone(),
+        files: Vec::new(),
+    };
     let mut cx = Ctx::new(model, &mut sink, &model_name);
     cx.structured = !args.no_structured_output;
     let result = session::run(&mut cx, &loaded.scene, obs, &robot, &options);
@@ -294,7 +341,9 @@ pub fn run(args: RunArgs) -> CliResult {
     }
     report.push('\n');
     report.push_str(&super::plan::motion_text(job));
-    let write = |sink: &mut DirSink, path: &str, bytes: &[u8]| sink.file(path, bytes).map_err(CliError::input);
+    let write = |sink: &mut DirSink, path: &str, bytes: &[u8]| {
+        sink.file(path, bytes).map_err(CliError::input)
+    };
     write(&mut sink, "program.copa", outcome.accepted.copa.as_bytes())?;
     write(&mut sink, "answer.md", outcome.accepted.answer.as_bytes())?;
     write(&mut sink, "report.txt", report.as_bytes())?;
@@ -305,8 +354,16 @@ pub fn run(args: RunArgs) -> CliResult {
         _ => None,
     };
     if let Some(t) = trajectory {
-        write(&mut sink, "trajectory.json", crate::plan::trajectory_json(t).as_bytes())?;
-        write(&mut sink, "results.mcap", &super::plan::results_mcap(&robot, &loaded, job, t)?)?;
+        write(
+            &mut sink,
+            "trajectory.json",
+            crate::plan::trajectory_json(t).as_bytes(),
+        )?;
+        write(
+            &mut sink,
+            "results.mcap",
+            &super::plan::results_mcap(&robot, &loaded, job, t)?,
+        )?;
     }
     let solved = merged.all_solved() && job.steps.len() >= outcome.accepted.program.steps.len();
     let (status, failure) = match (&job.motion, solved) {
@@ -319,7 +376,11 @@ pub fn run(args: RunArgs) -> CliResult {
     summary["status"] = json!(status);
     summary["grounded"] = json!(outcome.grounded);
     summary["rounds_needed"] = json!(rounds_needed);
-    summary["poses"] = json!(merged.poses.iter().map(|p| json!({"name": p.name, "status": p.status})).collect::<Vec<_>>());
+    summary["poses"] = json!(merged
+        .poses
+        .iter()
+        .map(|p| json!({"name": p.name, "status": p.status}))
+        .collect::<Vec<_>>());
     summary["trajectory"] = match trajectory {
         Some(t) => json!({"points": t.points.len(), "duration_s": duration}),
         None => Value::Null,
@@ -333,13 +394,27 @@ pub fn run(args: RunArgs) -> CliResult {
     print!("{report}");
     println!(
         "status: {status}{} after {rounds_needed} round(s); {:.1} s wall time; output in {}",
-        duration.map(|d| format!(" ({d:.2} s trajectory)")).unwrap_or_default(),
+        duration
+            .map(|d| format!(" ({d:.2} s trajectory)"))
+            .unwrap_or_default(),
         started.elapsed().as_secs_f64(),
         args.out.display()
     );
     match failure {
-        Some(Failure::Unmet) => Err(CliError::new(Failure::Unmet, format!("error: a pose is not met:\n{}", crate::vlm::generate::solver_report(job, &outcome.accepted)))),
-        Some(f) => Err(CliError::new(f, format!("error: no motion: {}", summary["motion_error"].as_str().unwrap_or("")))),
+        Some(Failure::Unmet) => Err(CliError::new(
+            Failure::Unmet,
+            format!(
+                "error: a pose is not met:\n{}",
+                crate::vlm::generate::solver_report(job, &outcome.accepted)
+            ),
+        )),
+        Some(f) => Err(CliError::new(
+            f,
+            format!(
+                "error: no motion: {}",
+                summary["motion_error"].as_str().unwrap_or("")
+            ),
+        )),
         None => Ok(()),
     }
 }

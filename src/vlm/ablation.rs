@@ -44,7 +44,10 @@ fn words(text: &str) -> Vec<String> {
 }
 
 fn stem(w: &str) -> &str {
-    w.strip_suffix("es").filter(|s| s.len() > 2).or_else(|| w.strip_suffix('s')).unwrap_or(w)
+    w.strip_suffix("es")
+        .filter(|s| s.len() > 2)
+        .or_else(|| w.strip_suffix('s'))
+        .unwrap_or(w)
 }
 
 /// The scene's objects the instruction names, in the instruction's order.
@@ -53,7 +56,9 @@ fn named_objects(scene: &Scene, task: &str) -> Vec<String> {
     for w in words(task) {
         for o in &scene.objects {
             let name = o.name.to_lowercase();
-            if (w == name || stem(&w) == name || stem(&w) == stem(&name)) && !found.contains(&o.name) {
+            if (w == name || stem(&w) == name || stem(&w) == stem(&name))
+                && !found.contains(&o.name)
+            {
                 found.push(o.name.clone());
             }
         }
@@ -67,7 +72,10 @@ fn grasp_part(scene: &Scene, object: &str) -> Option<PartName> {
         .iter()
         .find_map(|n| o.parts.iter().find(|p| p.name == *n))
         .or(o.parts.first())?;
-    Some(PartName { object: object.into(), part: part.name.clone() })
+    Some(PartName {
+        object: object.into(),
+        part: part.name.clone(),
+    })
 }
 
 /// The target part of an object: its first surface, else its first part.
@@ -78,7 +86,10 @@ fn target_part(scene: &Scene, object: &str) -> Option<PartName> {
         .iter()
         .find(|p| matches!(p.geometry, PartGeometry::Surface { .. }))
         .or(o.parts.first())?;
-    Some(PartName { object: object.into(), part: part.name.clone() })
+    Some(PartName {
+        object: object.into(),
+        part: part.name.clone(),
+    })
 }
 
 /// Which rule applies, with (held object, target object).
@@ -87,7 +98,10 @@ fn rule(task: &str, named: &[String]) -> Result<(&'static str, String, Option<St
     let first = w.first().map(String::as_str).unwrap_or("");
     let two = |held: usize| -> Result<(String, Option<String>), String> {
         if named.len() < 2 {
-            return Err(format!("the instruction names {} object(s) of the scene, the rule needs two", named.len()));
+            return Err(format!(
+                "the instruction names {} object(s) of the scene, the rule needs two",
+                named.len()
+            ));
         }
         Ok((named[held].clone(), Some(named[1 - held].clone())))
     };
@@ -123,7 +137,10 @@ pub fn ground_by_name(scene: &Scene, task: &str) -> Result<Grounded, String> {
     let named = named_objects(scene, task);
     let objects: Vec<&str> = scene.objects.iter().map(|o| o.name.as_str()).collect();
     let (_, held, target) = rule(task, &named).map_err(|why| {
-        format!("no rule fits {task:?} by name: {why} (objects: {})", objects.join(", "))
+        format!(
+            "no rule fits {task:?} by name: {why} (objects: {})",
+            objects.join(", ")
+        )
     })?;
     let grasp = grasp_part(scene, &held).ok_or_else(|| format!("object `{held}` has no parts"))?;
     let mut parts = vec![grasp.clone()];
@@ -132,13 +149,25 @@ pub fn ground_by_name(scene: &Scene, task: &str) -> Result<Grounded, String> {
         parts.extend(target_part(scene, &t));
         names.push(t);
     }
-    Ok(Grounded { grasp, parts, objects: names })
+    Ok(Grounded {
+        grasp,
+        parts,
+        objects: names,
+    })
 }
 
-fn accept_text(cx: &mut Ctx, scene: &Scene, grounded: &Grounded, text: &str, kind: RoundKind) -> Result<Accepted, SessionError> {
+fn accept_text(
+    cx: &mut Ctx,
+    scene: &Scene,
+    grounded: &Grounded,
+    text: &str,
+    kind: RoundKind,
+) -> Result<Accepted, SessionError> {
     let n = cx.next_round();
     let name = format!("rounds/{n}_program.copa");
-    let options = LoadOptions { grasp: Some(grounded.grasp.to_string()) };
+    let options = LoadOptions {
+        grasp: Some(grounded.grasp.to_string()),
+    };
     let loaded = load_with(&name, text, Some(scene), &options);
     cx.file(&name, text.as_bytes())?;
     let rendered = render_text(&name, &loaded.source, &loaded.diagnostics);
@@ -149,20 +178,34 @@ fn accept_text(cx: &mut Ctx, scene: &Scene, grounded: &Grounded, text: &str, kin
             program,
             answer: loaded.source,
             copa: loaded.copa,
-            warnings: if loaded.diagnostics.is_empty() { String::new() } else { rendered },
+            warnings: if loaded.diagnostics.is_empty() {
+                String::new()
+            } else {
+                rendered
+            },
         }),
-        _ => Err(SessionError::Program { rounds: n, rendered }),
+        _ => Err(SessionError::Program {
+            rounds: n,
+            rendered,
+        }),
     }
 }
 
 /// `--no-foundation`: the rule table's program.
-pub fn rule_program(cx: &mut Ctx, scene: &Scene, grounded: &Grounded, task: &str) -> Result<Accepted, SessionError> {
+pub fn rule_program(
+    cx: &mut Ctx,
+    scene: &Scene,
+    grounded: &Grounded,
+    task: &str,
+) -> Result<Accepted, SessionError> {
     let named: Vec<String> = grounded.objects.clone();
     let (rule, _, _) = rule(task, &named).map_err(SessionError::Grounding)?;
     let g = &grounded.grasp;
     let target = grounded.parts.get(1);
     let mut s = format!("copa 1\ntask {task:?}\n\n// Rule \"{rule}\" of the no-foundation baseline (paper ablation).\ngrasp {g}\n\n");
-    let above = |t: &PartName| format!("pose above {{\n  require directly_above({g}.point, {t}.center, 5 cm)\n}}\n");
+    let above = |t: &PartName| {
+        format!("pose above {{\n  require directly_above({g}.point, {t}.center, 5 cm)\n}}\n")
+    };
     match (rule, target) {
         ("hammer" | "press", Some(t)) => {
             s += &above(t);
@@ -190,11 +233,18 @@ fn fmt_point(p: &nalgebra::Point3<f64>) -> String {
 fn geometry_list(scene: &Scene, grounded: &Grounded) -> String {
     let mut out = String::new();
     for p in &grounded.parts {
-        let Some(l) = scene.part(&p.object, &p.part) else { continue };
+        let Some(l) = scene.part(&p.object, &p.part) else {
+            continue;
+        };
         let mark = l.part.mark.map(|m| format!("#{m} ")).unwrap_or_default();
         let _ = match &l.part.geometry {
             PartGeometry::Vector { tail, head } => {
-                writeln!(out, "    {mark}{p}: vector, tail {} → head {}", fmt_point(tail), fmt_point(head))
+                writeln!(
+                    out,
+                    "    {mark}{p}: vector, tail {} → head {}",
+                    fmt_point(tail),
+                    fmt_point(head)
+                )
             }
             PartGeometry::Surface { center, normal } => writeln!(
                 out,
@@ -223,8 +273,14 @@ fn schema() -> Value {
 }
 
 fn vec3(v: Option<&Value>, what: &str) -> Result<[f64; 3], String> {
-    let items = v.and_then(Value::as_array).ok_or(format!("`{what}` is not a list of 3 numbers"))?;
-    let nums: Vec<f64> = items.iter().filter_map(Value::as_f64).filter(|x| x.is_finite()).collect();
+    let items = v
+        .and_then(Value::as_array)
+        .ok_or(format!("`{what}` is not a list of 3 numbers"))?;
+    let nums: Vec<f64> = items
+        .iter()
+        .filter_map(Value::as_f64)
+        .filter(|x| x.is_finite())
+        .collect();
     match nums.as_slice() {
         [x, y, z] if items.len() == 3 => Ok([*x, *y, *z]),
         _ => Err(format!("`{what}` is not a list of 3 numbers")),
@@ -234,7 +290,10 @@ fn vec3(v: Option<&Value>, what: &str) -> Result<[f64; 3], String> {
 /// The program for a poses-as-numbers answer, or what is wrong with it.
 pub fn numbers_program(text: &str, task: &str, grasp: &str) -> Result<String, String> {
     let v = find_json(text).ok_or("the answer holds no JSON object")?;
-    let poses = v.get("poses").and_then(Value::as_array).ok_or("no `poses` list")?;
+    let poses = v
+        .get("poses")
+        .and_then(Value::as_array)
+        .ok_or("no `poses` list")?;
     if poses.is_empty() {
         return Err("`poses` is empty".into());
     }
@@ -251,13 +310,28 @@ pub fn numbers_program(text: &str, task: &str, grasp: &str) -> Result<String, St
              require within_angle(gripper.approach, normalize([{a}, {b}, {c}]), 2 deg)\n}}\n",
             i + 1
         );
-        for (j, act) in p.get("actions").and_then(Value::as_array).into_iter().flatten().enumerate() {
+        for (j, act) in p
+            .get("actions")
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten()
+            .enumerate()
+        {
             let kind = act.get("kind").and_then(Value::as_str).unwrap_or("");
             let dir = act.get("direction").and_then(Value::as_str).unwrap_or("");
-            let amount = act.get("amount").and_then(Value::as_f64).filter(|a| a.is_finite());
-            let bad = || format!("poses[{i}].actions[{j}] is not a move, rotate or open_gripper with an amount");
+            let amount = act
+                .get("amount")
+                .and_then(Value::as_f64)
+                .filter(|a| a.is_finite());
+            let bad = || {
+                format!(
+                    "poses[{i}].actions[{j}] is not a move, rotate or open_gripper with an amount"
+                )
+            };
             match (kind, amount) {
-                ("move", Some(cm)) if ["up", "down", "left", "right", "forward", "backward"].contains(&dir) => {
+                ("move", Some(cm))
+                    if ["up", "down", "left", "right", "forward", "backward"].contains(&dir) =>
+                {
                     let _ = writeln!(s, "then move {dir} {} cm", cm.abs());
                 }
                 ("rotate", Some(deg)) => {
@@ -272,12 +346,26 @@ pub fn numbers_program(text: &str, task: &str, grasp: &str) -> Result<String, St
 }
 
 /// `--no-constraint`: asks for the poses as numbers; one corrective round.
-pub fn poses_as_numbers(cx: &mut Ctx, scene: &Scene, grounded: &Grounded, task: &str, annotated: Vec<u8>) -> Result<Accepted, SessionError> {
+pub fn poses_as_numbers(
+    cx: &mut Ctx,
+    scene: &Scene,
+    grounded: &Grounded,
+    task: &str,
+    annotated: Vec<u8>,
+) -> Result<Accepted, SessionError> {
     let grasp = grounded.grasp.to_string();
     let table_z = format!("{:.3}", scene.table.point.z);
     let parts = geometry_list(scene, grounded);
-    let prompt = prompts::fill(prompts::POSE_NUMBERS, &[("grasp", &grasp), ("table_z", &table_z), ("parts", &parts), ("task", task)])
-        .map_err(SessionError::Internal)?;
+    let prompt = prompts::fill(
+        prompts::POSE_NUMBERS,
+        &[
+            ("grasp", &grasp),
+            ("table_z", &table_z),
+            ("parts", &parts),
+            ("task", task),
+        ],
+    )
+    .map_err(SessionError::Internal)?;
     let schema = schema();
     let mut messages = vec![Message::with_image(prompt, annotated)];
     let mut why = String::new();
@@ -290,11 +378,16 @@ pub fn poses_as_numbers(cx: &mut Ctx, scene: &Scene, grounded: &Grounded, task: 
                 cx.progress(&format!("{stage}: unusable answer: {e}"));
                 why = e.clone();
                 messages.push(Message::text(Role::Assistant, reply.text));
-                messages.push(Message::text(Role::User, format!("That answer cannot be used: {e}. Answer again with the JSON only.")));
+                messages.push(Message::text(
+                    Role::User,
+                    format!("That answer cannot be used: {e}. Answer again with the JSON only."),
+                ));
             }
         }
     }
-    Err(SessionError::Grounding(format!("the poses answer was unusable twice: {why}")))
+    Err(SessionError::Grounding(format!(
+        "the poses answer was unusable twice: {why}"
+    )))
 }
 
 #[cfg(test)]
@@ -304,11 +397,17 @@ mod tests {
     #[test]
     fn rules_follow_the_instruction() {
         let n = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
-        assert_eq!(rule("Hammer the nail.", &n(&["hammer", "nail"])).unwrap().0, "hammer");
+        assert_eq!(
+            rule("Hammer the nail.", &n(&["hammer", "nail"])).unwrap().0,
+            "hammer"
+        );
         let r = rule("Press the button with the stick.", &n(&["button", "stick"])).unwrap();
         assert_eq!((r.0, r.1.as_str()), ("press", "stick"));
         assert_eq!(rule("Open the drawer.", &n(&["drawer"])).unwrap().0, "open");
-        assert_eq!(rule("Find scissors for me.", &n(&["scissors"])).unwrap().0, "lift");
+        assert_eq!(
+            rule("Find scissors for me.", &n(&["scissors"])).unwrap().0,
+            "lift"
+        );
         assert!(rule("Select a tool to sweep nuts aside.", &n(&[])).is_err());
         assert_eq!(stem("flowers"), "flower");
         assert_eq!(stem("glasses"), "glass");
@@ -319,8 +418,19 @@ mod tests {
         let text = r#"{"poses":[{"tcp_m":[0.5,0.0,0.3],"approach":[0,0,-1],
             "actions":[{"kind":"move","direction":"down","amount":6},{"kind":"open_gripper","direction":"","amount":0}]}]}"#;
         let s = numbers_program(text, "t", "a.b").unwrap();
-        assert!(s.contains("[0.5, 0, 0.3] m") && s.contains("then move down 6 cm") && s.contains("open gripper"), "{s}");
-        assert!(numbers_program(r#"{"poses":[{"tcp_m":[1,2],"approach":[0,0,1]}]}"#, "t", "a.b").unwrap_err().contains("tcp_m"));
+        assert!(
+            s.contains("[0.5, 0, 0.3] m")
+                && s.contains("then move down 6 cm")
+                && s.contains("open gripper"),
+            "{s}"
+        );
+        assert!(numbers_program(
+            r#"{"poses":[{"tcp_m":[1,2],"approach":[0,0,1]}]}"#,
+            "t",
+            "a.b"
+        )
+        .unwrap_err()
+        .contains("tcp_m"));
         assert!(numbers_program("no json", "t", "a.b").is_err());
     }
 }

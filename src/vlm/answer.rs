@@ -167,9 +167,22 @@ mod tests {
 
     #[test]
     fn json_in_prose_and_fences() {
-        let p = read_pick(r#"Sure! {"grasp_object": 2, "task_objects": [1]} done"#, Some("grasp_object"), "task_objects").unwrap();
-        assert_eq!((p.grasp, p.task.clone(), p.form), (Some(2), vec![1], "json"));
-        let p = read_pick("```json\n{\"task_parts\": [\"#4\", 5]}\n```", None, "task_parts").unwrap();
+        let p = read_pick(
+            r#"Sure! {"grasp_object": 2, "task_objects": [1]} done"#,
+            Some("grasp_object"),
+            "task_objects",
+        )
+        .unwrap();
+        assert_eq!(
+            (p.grasp, p.task.clone(), p.form),
+            (Some(2), vec![1], "json")
+        );
+        let p = read_pick(
+            "```json\n{\"task_parts\": [\"#4\", 5]}\n```",
+            None,
+            "task_parts",
+        )
+        .unwrap();
         assert_eq!(p.task, vec![4, 5]);
     }
 
@@ -190,6 +203,9 @@ mod tests {
     #[test]
     fn no_marks_is_an_error() {
         let e = read_pick("I cannot see the image.", Some("g"), "t").unwrap_err();
-        assert!(e.contains("names no marks") && e.contains("I cannot"), "{e}");
+        assert!(
+            e.contains("names no marks") && e.contains("I cannot"),
+            "{e}"
+        );
     }
 }

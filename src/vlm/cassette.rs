@@ -47,7 +47,10 @@ impl Meta {
         }
         Ok(Meta {
             model: v.get("model").and_then(Value::as_str).unwrap_or("").into(),
-            hand_written: v.get("hand_written").and_then(Value::as_bool).unwrap_or(false),
+            hand_written: v
+                .get("hand_written")
+                .and_then(Value::as_bool)
+                .unwrap_or(false),
             note: v.get("note").and_then(Value::as_str).unwrap_or("").into(),
         })
     }
@@ -146,7 +149,8 @@ impl Replayer {
             }
             let bad = |why: String| VlmError::Cassette(format!("{}: {why}", path.display()));
             let text = std::fs::read_to_string(&path).map_err(|e| bad(e.to_string()))?;
-            let v: Value = serde_json::from_str(&text).map_err(|e| bad(format!("not JSON: {e}")))?;
+            let v: Value =
+                serde_json::from_str(&text).map_err(|e| bad(format!("not JSON: {e}")))?;
             let field = |k: &str| v.get(k).and_then(Value::as_str).map(str::to_string);
             let key = field("key").ok_or_else(|| bad("no `key`".into()))?;
             let reply = v.get("reply").ok_or_else(|| bad("no `reply`".into()))?;
@@ -232,9 +236,16 @@ mod tests {
 
     struct Fixed(usize);
     impl Model for Fixed {
-        fn complete(&mut self, _: &ChatRequest, _: &mut dyn FnMut(String)) -> Result<ChatReply, VlmError> {
+        fn complete(
+            &mut self,
+            _: &ChatRequest,
+            _: &mut dyn FnMut(String),
+        ) -> Result<ChatReply, VlmError> {
             self.0 += 1;
-            Ok(ChatReply { text: format!("answer {}", self.0), finish_reason: "stop".into() })
+            Ok(ChatReply {
+                text: format!("answer {}", self.0),
+                finish_reason: "stop".into(),
+            })
         }
     }
 
@@ -246,13 +257,30 @@ mod tests {
         rec.complete(&request("a"), &mut notes).unwrap();
         rec.complete(&request("b"), &mut notes).unwrap();
         // The shared image is stored once.
-        assert_eq!(std::fs::read_dir(dir.path().join("images")).unwrap().count(), 1);
+        assert_eq!(
+            std::fs::read_dir(dir.path().join("images"))
+                .unwrap()
+                .count(),
+            1
+        );
         let mut replay = Replayer::open(dir.path()).unwrap();
         assert_eq!(replay.len(), 2);
-        assert_eq!(replay.complete(&request("b"), &mut notes).unwrap().text, "answer 2");
-        assert_eq!(replay.complete(&request("a"), &mut notes).unwrap().text, "answer 1");
-        let miss = replay.complete(&request("c"), &mut notes).unwrap_err().to_string();
-        assert!(miss.contains("no answer for the `coarse` request") && miss.contains("2 exchanges"), "{miss}");
+        assert_eq!(
+            replay.complete(&request("b"), &mut notes).unwrap().text,
+            "answer 2"
+        );
+        assert_eq!(
+            replay.complete(&request("a"), &mut notes).unwrap().text,
+            "answer 1"
+        );
+        let miss = replay
+            .complete(&request("c"), &mut notes)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            miss.contains("no answer for the `coarse` request") && miss.contains("2 exchanges"),
+            "{miss}"
+        );
     }
 
     #[test]

@@ -53,19 +53,33 @@ pub struct Conversation {
 }
 
 /// The filled generation prompt.
-pub fn generation_prompt(task: &str, grounded: &Grounded, scene: &Scene) -> Result<String, SessionError> {
+pub fn generation_prompt(
+    task: &str,
+    grounded: &Grounded,
+    scene: &Scene,
+) -> Result<String, SessionError> {
     let grasp = grounded.grasp.to_string();
     let parts = grounded.parts_list(scene);
     prompts::fill(
         prompts::GENERATION,
-        &[("task", task), ("grasp", &grasp), ("parts", &parts), ("examples", prompts::EXAMPLES.trim_end())],
+        &[
+            ("task", task),
+            ("grasp", &grasp),
+            ("parts", &parts),
+            ("examples", prompts::EXAMPLES.trim_end()),
+        ],
     )
     .map_err(SessionError::Internal)
 }
 
 impl Conversation {
     /// Sends the generation prompt with the annotated image.
-    pub fn start(cx: &mut Ctx, prompt: String, annotated_png: Vec<u8>, grasp: &str) -> Result<Conversation, SessionError> {
+    pub fn start(
+        cx: &mut Ctx,
+        prompt: String,
+        annotated_png: Vec<u8>,
+        grasp: &str,
+    ) -> Result<Conversation, SessionError> {
         let messages = vec![Message::with_image(prompt, annotated_png)];
         let reply = cx.ask("generate", messages.clone(), None)?;
         Ok(Conversation {
@@ -77,7 +91,10 @@ impl Conversation {
     }
 
     fn follow_up(&mut self, cx: &mut Ctx, stage: &str, text: String) -> Result<(), SessionError> {
-        self.messages.push(Message::text(Role::Assistant, std::mem::take(&mut self.pending)));
+        self.messages.push(Message::text(
+            Role::Assistant,
+            std::mem::take(&mut self.pending),
+        ));
         self.messages.push(Message::text(Role::User, text));
         let reply = cx.ask(stage, self.messages.clone(), None)?;
         self.pending = reply.text;
@@ -87,12 +104,20 @@ impl Conversation {
     /// Checks the pending answer; on errors, sends the diagnostics back, up
     /// to `max` diagnostics rounds in all. The accepted program, or the
     /// last diagnostics as an error.
-    pub fn accept(&mut self, cx: &mut Ctx, scene: &Scene, max: usize, kind: RoundKind) -> Result<Accepted, SessionError> {
+    pub fn accept(
+        &mut self,
+        cx: &mut Ctx,
+        scene: &Scene,
+        max: usize,
+        kind: RoundKind,
+    ) -> Result<Accepted, SessionError> {
         let mut kind = kind;
         loop {
             let n = cx.next_round();
             let name = format!("rounds/{n}_answer.md");
-            let options = LoadOptions { grasp: Some(self.grasp.clone()) };
+            let options = LoadOptions {
+                grasp: Some(self.grasp.clone()),
+            };
             let loaded = load_with(&name, &self.pending, Some(scene), &options);
             let rendered = render_text(&name, &loaded.source, &loaded.diagnostics);
             cx.file(&name, self.pending.as_bytes())?;
@@ -105,16 +130,26 @@ impl Conversation {
             cx.record_round(kind, errors, ok);
             match loaded.program {
                 Some(program) if ok => {
-                    cx.progress(&format!("round {n} ({}): the program checks", kind.as_str()));
+                    cx.progress(&format!(
+                        "round {n} ({}): the program checks",
+                        kind.as_str()
+                    ));
                     return Ok(Accepted {
                         program,
                         answer: loaded.source,
                         copa: loaded.copa,
-                        warnings: if loaded.diagnostics.is_empty() { String::new() } else { rendered },
+                        warnings: if loaded.diagnostics.is_empty() {
+                            String::new()
+                        } else {
+                            rendered
+                        },
                     });
                 }
                 _ => {
-                    cx.progress(&format!("round {n} ({}): {errors} error(s) from the checker", kind.as_str()));
+                    cx.progress(&format!(
+                        "round {n} ({}): {errors} error(s) from the checker",
+                        kind.as_str()
+                    ));
                     if self.diagnostic_rounds >= max {
                         return Err(SessionError::Program {
                             rounds: n,
@@ -136,7 +171,12 @@ impl Conversation {
     }
 
     /// Sends the solver's report back and waits for a corrected answer.
-    pub fn report(&mut self, cx: &mut Ctx, accepted: &Accepted, report: String) -> Result<(), SessionError> {
+    pub fn report(
+        &mut self,
+        cx: &mut Ctx,
+        accepted: &Accepted,
+        report: String,
+    ) -> Result<(), SessionError> {
         self.pending = accepted.answer.clone();
         let text = format!(
             "copac solved your program, but it cannot be carried out:\n\n{}\n\
@@ -155,7 +195,12 @@ impl Conversation {
 pub fn solver_report(result: &JobResult, accepted: &Accepted) -> String {
     let mut out = String::new();
     for step in &result.steps {
-        for p in step.solve.poses.iter().filter(|p| p.status != PoseStatus::Solved) {
+        for p in step
+            .solve
+            .poses
+            .iter()
+            .filter(|p| p.status != PoseStatus::Solved)
+        {
             let status = match p.status {
                 PoseStatus::Infeasible => "infeasible: its hard constraints contradict each other",
                 PoseStatus::Unreachable => "unreachable: the arm cannot reach any solution",
@@ -183,14 +228,24 @@ pub fn solver_report(result: &JobResult, accepted: &Accepted) -> String {
                     .filter_map(|i| p.constraints.iter().find(|c| c.index == *i))
                     .map(|c| format!("`{}`", c.label))
                     .collect();
-                let _ = writeln!(out, "  these cannot all hold together: {}", names.join(", "));
+                let _ = writeln!(
+                    out,
+                    "  these cannot all hold together: {}",
+                    names.join(", ")
+                );
             }
             for r in p.rejections.iter().take(4) {
                 let _ = writeln!(out, "  - rejected: {r}");
             }
         }
         if !step.solve.diagnostics.is_empty() {
-            let diags: Vec<_> = step.solve.diagnostics.iter().filter(|d| d.is_error()).cloned().collect();
+            let diags: Vec<_> = step
+                .solve
+                .diagnostics
+                .iter()
+                .filter(|d| d.is_error())
+                .cloned()
+                .collect();
             if !diags.is_empty() {
                 out.push_str(&render_text("answer", &accepted.answer, &diags));
             }

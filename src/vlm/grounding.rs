@@ -51,11 +51,15 @@ impl Grounded {
     /// and the parts list of the generation prompt).
     pub fn restrict(&self, scene: &Scene) -> Scene {
         let mut s = scene.clone();
-        s.objects.retain(|o| self.parts.iter().any(|p| p.object == o.name));
+        s.objects
+            .retain(|o| self.parts.iter().any(|p| p.object == o.name));
         for o in &mut s.objects {
             let name = o.name.clone();
-            o.parts
-                .retain(|p| self.parts.iter().any(|g| g.object == name && g.part == p.name));
+            o.parts.retain(|p| {
+                self.parts
+                    .iter()
+                    .any(|g| g.object == name && g.part == p.name)
+            });
         }
         s
     }
@@ -78,11 +82,20 @@ impl Grounded {
 }
 
 fn marks_text(marks: &[u32]) -> String {
-    marks.iter().map(u32::to_string).collect::<Vec<_>>().join(", ")
+    marks
+        .iter()
+        .map(u32::to_string)
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// What is wrong with a pick, if anything.
-fn problem(pick: &Result<Pick, String>, valid: &[u32], need_grasp: bool, need_task: bool) -> Option<String> {
+fn problem(
+    pick: &Result<Pick, String>,
+    valid: &[u32],
+    need_grasp: bool,
+    need_task: bool,
+) -> Option<String> {
     let pick = match pick {
         Ok(p) => p,
         Err(why) => return Some(why.clone()),
@@ -90,7 +103,12 @@ fn problem(pick: &Result<Pick, String>, valid: &[u32], need_grasp: bool, need_ta
     if need_grasp && pick.grasp.is_none() {
         return Some("the answer names no mark to grasp".into());
     }
-    if let Some(bad) = pick.grasp.iter().chain(&pick.task).find(|m| !valid.contains(m)) {
+    if let Some(bad) = pick
+        .grasp
+        .iter()
+        .chain(&pick.task)
+        .find(|m| !valid.contains(m))
+    {
         return Some(format!(
             "mark {bad} is not in the image; the marks drawn are {}",
             marks_text(valid)
@@ -130,7 +148,9 @@ fn ask_pick(
                 let pick = pick.map_err(SessionError::Grounding)?;
                 cx.progress(&format!(
                     "{stage}: picked {}{} (read as {})",
-                    pick.grasp.map(|g| format!("grasp {g}, ")).unwrap_or_default(),
+                    pick.grasp
+                        .map(|g| format!("grasp {g}, "))
+                        .unwrap_or_default(),
                     if pick.task.is_empty() {
                         "no other marks".to_string()
                     } else {
@@ -189,25 +209,44 @@ fn push_unique(list: &mut Vec<PartName>, p: PartName) {
 }
 
 /// The paper's two-stage grounding.
-pub fn ground(cx: &mut Ctx, scene: &Scene, obs: &Observation, task: &str) -> Result<Grounded, SessionError> {
+pub fn ground(
+    cx: &mut Ctx,
+    scene: &Scene,
+    obs: &Observation,
+    task: &str,
+) -> Result<Grounded, SessionError> {
     let image = annotate::objects_image(&obs.views, &obs.labels, scene, 0)
         .map_err(|e| SessionError::Scene(e.to_string()))?;
     let bytes = png(&image)?;
     cx.file("images/objects.png", &bytes)?;
     let mut object_marks: Vec<u32> = scene.objects.iter().filter_map(|o| o.mark).collect();
     object_marks.sort_unstable();
-    let prompt = prompts::fill(prompts::COARSE, &[("task", task)]).map_err(SessionError::Internal)?;
-    let coarse = ask_pick(cx, "coarse", prompt, bytes, &object_marks, Some("grasp_object"), "task_objects", false)?;
+    let prompt =
+        prompts::fill(prompts::COARSE, &[("task", task)]).map_err(SessionError::Internal)?;
+    let coarse = ask_pick(
+        cx,
+        "coarse",
+        prompt,
+        bytes,
+        &object_marks,
+        Some("grasp_object"),
+        "task_objects",
+        false,
+    )?;
     let name_of = |m: u32| scene.object_by_mark(m).map(|o| o.name.clone());
     let grasp_mark = coarse.grasp.unwrap_or_default();
-    let grasp_object = name_of(grasp_mark).ok_or_else(|| SessionError::Grounding(format!("no object with mark {grasp_mark}")))?;
+    let grasp_object = name_of(grasp_mark)
+        .ok_or_else(|| SessionError::Grounding(format!("no object with mark {grasp_mark}")))?;
     let mut objects = vec![grasp_object.clone()];
     for m in &coarse.task {
         if let Some(n) = name_of(*m).filter(|n| !objects.contains(n)) {
             objects.push(n);
         }
     }
-    cx.progress(&format!("coarse: grasp object {grasp_object}, task objects [{}]", objects[1..].join(", ")));
+    cx.progress(&format!(
+        "coarse: grasp object {grasp_object}, task objects [{}]",
+        objects[1..].join(", ")
+    ));
 
     let mut grasp = None;
     let mut parts = Vec::new();
@@ -218,14 +257,29 @@ pub fn ground(cx: &mut Ctx, scene: &Scene, obs: &Observation, task: &str) -> Res
             .map_err(|e| SessionError::Scene(e.to_string()))?;
         let bytes = png(&crop)?;
         cx.file(&format!("images/parts_{object}.png"), &bytes)?;
-        let mark = scene.object(object).and_then(|o| o.mark).map(|m| m.to_string()).unwrap_or_default();
+        let mark = scene
+            .object(object)
+            .and_then(|o| o.mark)
+            .map(|m| m.to_string())
+            .unwrap_or_default();
         let valid = part_marks(scene, Some(object));
         let stage = format!("fine-{object}");
         let pick = if is_grasp {
-            let prompt = prompts::fill(prompts::FINE_GRASP, &[("task", task), ("mark", &mark)]).map_err(SessionError::Internal)?;
-            ask_pick(cx, &stage, prompt, bytes, &valid, Some("grasp_part"), "task_parts", false)?
+            let prompt = prompts::fill(prompts::FINE_GRASP, &[("task", task), ("mark", &mark)])
+                .map_err(SessionError::Internal)?;
+            ask_pick(
+                cx,
+                &stage,
+                prompt,
+                bytes,
+                &valid,
+                Some("grasp_part"),
+                "task_parts",
+                false,
+            )?
         } else {
-            let prompt = prompts::fill(prompts::FINE_TASK, &[("task", task), ("mark", &mark)]).map_err(SessionError::Internal)?;
+            let prompt = prompts::fill(prompts::FINE_TASK, &[("task", task), ("mark", &mark)])
+                .map_err(SessionError::Internal)?;
             ask_pick(cx, &stage, prompt, bytes, &valid, None, "task_parts", true)?
         };
         if let Some(g) = pick.grasp.and_then(|m| part_of_mark(scene, m)) {
@@ -238,19 +292,39 @@ pub fn ground(cx: &mut Ctx, scene: &Scene, obs: &Observation, task: &str) -> Res
             }
         }
     }
-    let grasp = grasp.ok_or_else(|| SessionError::Grounding("no part to grasp was named".into()))?;
-    Ok(Grounded { grasp, parts, objects })
+    let grasp =
+        grasp.ok_or_else(|| SessionError::Grounding("no part to grasp was named".into()))?;
+    Ok(Grounded {
+        grasp,
+        parts,
+        objects,
+    })
 }
 
 /// `--no-coarse-to-fine`: one fine-grained pass over the whole image.
-pub fn ground_single(cx: &mut Ctx, scene: &Scene, obs: &Observation, task: &str) -> Result<Grounded, SessionError> {
+pub fn ground_single(
+    cx: &mut Ctx,
+    scene: &Scene,
+    obs: &Observation,
+    task: &str,
+) -> Result<Grounded, SessionError> {
     let image = annotate::parts_image(&obs.views, &obs.labels, scene, 0, None, 0.0)
         .map_err(|e| SessionError::Scene(e.to_string()))?;
     let bytes = png(&image)?;
     cx.file("images/parts_all.png", &bytes)?;
     let valid = part_marks(scene, None);
-    let prompt = prompts::fill(prompts::SINGLE, &[("task", task)]).map_err(SessionError::Internal)?;
-    let pick = ask_pick(cx, "single", prompt, bytes, &valid, Some("grasp_part"), "task_parts", false)?;
+    let prompt =
+        prompts::fill(prompts::SINGLE, &[("task", task)]).map_err(SessionError::Internal)?;
+    let pick = ask_pick(
+        cx,
+        "single",
+        prompt,
+        bytes,
+        &valid,
+        Some("grasp_part"),
+        "task_parts",
+        false,
+    )?;
     let grasp = pick
         .grasp
         .and_then(|m| part_of_mark(scene, m))
@@ -267,7 +341,11 @@ pub fn ground_single(cx: &mut Ctx, scene: &Scene, obs: &Observation, task: &str)
             objects.push(p.object.clone());
         }
     }
-    Ok(Grounded { grasp, parts, objects })
+    Ok(Grounded {
+        grasp,
+        parts,
+        objects,
+    })
 }
 
 #[cfg(test)]
@@ -276,12 +354,30 @@ mod tests {
 
     #[test]
     fn problems_name_the_bad_mark_and_the_valid_ones() {
-        let pick = |g: Option<u32>, t: Vec<u32>| Ok(Pick { grasp: g, task: t, form: "json" });
-        assert_eq!(problem(&pick(Some(2), vec![1]), &[1, 2, 3], true, false), None);
+        let pick = |g: Option<u32>, t: Vec<u32>| {
+            Ok(Pick {
+                grasp: g,
+                task: t,
+                form: "json",
+            })
+        };
+        assert_eq!(
+            problem(&pick(Some(2), vec![1]), &[1, 2, 3], true, false),
+            None
+        );
         let p = problem(&pick(Some(7), vec![]), &[1, 2, 3], true, false).unwrap();
-        assert!(p.contains("mark 7 is not in the image") && p.contains("1, 2, 3"), "{p}");
-        assert!(problem(&pick(None, vec![1]), &[1], true, false).unwrap().contains("no mark to grasp"));
-        assert!(problem(&pick(None, vec![]), &[1], false, true).unwrap().contains("no task-relevant"));
-        assert!(problem(&Err("garbled".into()), &[1], true, false).unwrap().contains("garbled"));
+        assert!(
+            p.contains("mark 7 is not in the image") && p.contains("1, 2, 3"),
+            "{p}"
+        );
+        assert!(problem(&pick(None, vec![1]), &[1], true, false)
+            .unwrap()
+            .contains("no mark to grasp"));
+        assert!(problem(&pick(None, vec![]), &[1], false, true)
+            .unwrap()
+            .contains("no task-relevant"));
+        assert!(problem(&Err("garbled".into()), &[1], true, false)
+            .unwrap()
+            .contains("garbled"));
     }
 }

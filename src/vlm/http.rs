@@ -191,13 +191,20 @@ fn error_fields(body: &str) -> (Option<String>, String) {
 
 fn transport_failure(url: &str, e: &reqwest::Error, timeout: Duration) -> Attempt {
     let detail = if e.is_timeout() {
-        format!("no complete reply within the {:.1} s timeout", timeout.as_secs_f64())
+        format!(
+            "no complete reply within the {:.1} s timeout",
+            timeout.as_secs_f64()
+        )
     } else if e.is_connect() {
         format!("connection failed ({})", root_cause(e))
     } else {
         root_cause(e)
     };
-    let note = if e.is_timeout() { "timeout" } else { "connection error" };
+    let note = if e.is_timeout() {
+        "timeout"
+    } else {
+        "connection error"
+    };
     Attempt::Retry(
         None,
         note.into(),
@@ -283,14 +290,18 @@ mod tests {
         let key = ApiKey("sk-secret-123".into());
         let config = HttpConfig::new("http://127.0.0.1:1/v1/", Some(key));
         let shown = format!("{config:?}");
-        assert!(!shown.contains("sk-secret") && shown.contains("***"), "{shown}");
+        assert!(
+            !shown.contains("sk-secret") && shown.contains("***"),
+            "{shown}"
+        );
         assert_eq!(config.base_url, "http://127.0.0.1:1/v1");
     }
 
     #[test]
     fn error_bodies_give_code_and_message() {
-        let (code, msg) =
-            error_fields(r#"{"error":{"message":"slow down","type":"requests","code":"rate_limit_exceeded"}}"#);
+        let (code, msg) = error_fields(
+            r#"{"error":{"message":"slow down","type":"requests","code":"rate_limit_exceeded"}}"#,
+        );
         assert_eq!(code.as_deref(), Some("rate_limit_exceeded"));
         assert_eq!(msg, "slow down");
         let (code, msg) = error_fields("Bad Gateway");

@@ -14,7 +14,9 @@
 
 use serde_json::{json, Value};
 
-/// The prompt version, part of every request (and so of every cassette key).
+/// The prompt version, written beside each stored request in the output
+/// folder. (The cassette key needs no version: it hashes the prompt text
+/// itself, so any change to a prompt changes the key.)
 pub const VERSION: &str = "copac-prompts/1";
 
 pub const COARSE: &str = include_str!("../../prompts/grounding_coarse.md");

@@ -115,7 +115,11 @@ pub struct Ctx<'a> {
 }
 
 impl<'a> Ctx<'a> {
-    pub fn new(model: Option<Box<dyn Model + 'a>>, sink: &'a mut dyn Sink, model_name: &str) -> Ctx<'a> {
+    pub fn new(
+        model: Option<Box<dyn Model + 'a>>,
+        sink: &'a mut dyn Sink,
+        model_name: &str,
+    ) -> Ctx<'a> {
         Ctx {
             model,
             sink,
@@ -142,19 +146,32 @@ impl<'a> Ctx<'a> {
 
     pub fn record_round(&mut self, kind: RoundKind, errors: usize, accepted: bool) {
         let index = self.next_round();
-        self.rounds.push(Round { index, kind, errors, accepted });
+        self.rounds.push(Round {
+            index,
+            kind,
+            errors,
+            accepted,
+        });
     }
 
     /// Sends one request; the request and the reply (or the error) go to
     /// `exchanges/NN_<stage>.*.json` in the output folder.
-    pub fn ask(&mut self, stage: &str, messages: Vec<Message>, schema: Option<&Value>) -> Result<ChatReply, SessionError> {
+    pub fn ask(
+        &mut self,
+        stage: &str,
+        messages: Vec<Message>,
+        schema: Option<&Value>,
+    ) -> Result<ChatReply, SessionError> {
         let request = ChatRequest {
             model: self.model_name.clone(),
             messages,
             temperature: 0.0,
             max_tokens: self.max_tokens,
             response_format: schema.filter(|_| self.structured).map(|s| {
-                super::prompts::json_schema(&format!("copac_{}", stage.replace('-', "_")), s.clone())
+                super::prompts::json_schema(
+                    &format!("copac_{}", stage.replace('-', "_")),
+                    s.clone(),
+                )
             }),
             stage: stage.to_string(),
         };
@@ -164,11 +181,19 @@ impl<'a> Ctx<'a> {
         if let Some(obj) = tape.as_object_mut() {
             obj.insert("x_copac_prompts".into(), json!(super::prompts::VERSION));
         }
-        self.file(&format!("{base}.request.json"), super::files::pretty(&tape).as_bytes())?;
-        self.progress(&format!("model: {stage} request ({} message(s))", request.messages.len()));
+        self.file(
+            &format!("{base}.request.json"),
+            super::files::pretty(&tape).as_bytes(),
+        )?;
+        self.progress(&format!(
+            "model: {stage} request ({} message(s))",
+            request.messages.len()
+        ));
         let started = std::time::Instant::now();
         let Some(model) = self.model.as_deref_mut() else {
-            return Err(SessionError::Internal(format!("the `{stage}` stage needs a model, and none is configured")));
+            return Err(SessionError::Internal(format!(
+                "the `{stage}` stage needs a model, and none is configured"
+            )));
         };
         let mut notes = Vec::new();
         let result = model.complete(&request, &mut |note| notes.push(note));
@@ -183,14 +208,24 @@ impl<'a> Ctx<'a> {
             seconds,
         });
         let body = match &result {
-            Ok(r) => json!({"text": r.text, "finish_reason": r.finish_reason, "seconds": seconds, "notes": notes}),
+            Ok(r) => {
+                json!({"text": r.text, "finish_reason": r.finish_reason, "seconds": seconds, "notes": notes})
+            }
             Err(e) => json!({"error": e.to_string(), "seconds": seconds, "notes": notes}),
         };
-        self.file(&format!("{base}.response.json"), super::files::pretty(&body).as_bytes())?;
+        self.file(
+            &format!("{base}.response.json"),
+            super::files::pretty(&body).as_bytes(),
+        )?;
         let reply = result?;
-        self.progress(&format!("model: {stage} answered in {seconds:.2} s ({} chars)", reply.text.len()));
+        self.progress(&format!(
+            "model: {stage} answered in {seconds:.2} s ({} chars)",
+            reply.text.len()
+        ));
         if reply.finish_reason == "length" {
-            self.progress(&format!("warning: the `{stage}` answer was cut at the token limit"));
+            self.progress(&format!(
+                "warning: the `{stage}` answer was cut at the token limit"
+            ));
         }
         Ok(reply)
     }
@@ -234,32 +269,60 @@ fn job_error(e: JobError, accepted: &Accepted) -> SessionError {
             rounds: 0,
             rendered: render_text("answer", &accepted.answer, &diags),
         },
-        JobError::Grasp { error, .. } => SessionError::NoMotion(format!("no feasible grasp: {error}")),
+        JobError::Grasp { error, .. } => {
+            SessionError::NoMotion(format!("no feasible grasp: {error}"))
+        }
         JobError::Start(why) => SessionError::NoMotion(why),
     }
 }
 
-fn run_program(program: &hir::Program, scene: &Scene, obs: &Observation, robot: &Robot, o: &RunOptions) -> Result<JobResult, JobError> {
+fn run_program(
+    program: &hir::Program,
+    scene: &Scene,
+    obs: &Observation,
+    robot: &Robot,
+    o: &RunOptions,
+) -> Result<JobResult, JobError> {
     pipeline::run_job(program, scene, Some(obs), None, robot, &o.job)
 }
 
 /// Runs the loop; see the module docs.
-pub fn run(cx: &mut Ctx, scene: &Scene, obs: &Observation, robot: &Robot, o: &RunOptions) -> Result<RunOutcome, SessionError> {
+pub fn run(
+    cx: &mut Ctx,
+    scene: &Scene,
+    obs: &Observation,
+    robot: &Robot,
+    o: &RunOptions,
+) -> Result<RunOutcome, SessionError> {
     let parts: usize = scene.objects.iter().map(|s| s.parts.len()).sum();
-    cx.progress(&format!("scene: {} objects, {parts} parts, {} camera(s)", scene.objects.len(), obs.views.len()));
+    cx.progress(&format!(
+        "scene: {} objects, {parts} parts, {} camera(s)",
+        scene.objects.len(),
+        obs.views.len()
+    ));
     let grounded = match (o.mode, o.coarse_to_fine) {
-        (Mode::NoFoundation, _) => ablation::ground_by_name(scene, &o.task).map_err(SessionError::Grounding)?,
+        (Mode::NoFoundation, _) => {
+            ablation::ground_by_name(scene, &o.task).map_err(SessionError::Grounding)?
+        }
         (_, true) => grounding::ground(cx, scene, obs, &o.task)?,
         (_, false) => grounding::ground_single(cx, scene, obs, &o.task)?,
     };
     let names: Vec<String> = grounded.parts.iter().map(|p| p.to_string()).collect();
-    cx.progress(&format!("grounded: grasp {}; parts {}", grounded.grasp, names.join(", ")));
+    cx.progress(&format!(
+        "grounded: grasp {}; parts {}",
+        grounded.grasp,
+        names.join(", ")
+    ));
     let restricted = grounded.restrict(scene);
-    let annotated = crate::scene::annotate::parts_image(&obs.views, &obs.labels, &restricted, 0, None, 0.0)
-        .and_then(|img| crate::scene::annotate::encode_png(&img))
-        .map_err(|e| SessionError::Scene(e.to_string()))?;
+    let annotated =
+        crate::scene::annotate::parts_image(&obs.views, &obs.labels, &restricted, 0, None, 0.0)
+            .and_then(|img| crate::scene::annotate::encode_png(&img))
+            .map_err(|e| SessionError::Scene(e.to_string()))?;
     cx.file("images/annotated.png", &annotated)?;
-    cx.file("grounding.json", super::files::pretty(&json!(grounded)).as_bytes())?;
+    cx.file(
+        "grounding.json",
+        super::files::pretty(&json!(grounded)).as_bytes(),
+    )?;
 
     let grasp = grounded.grasp.to_string();
     match o.mode {
@@ -270,13 +333,21 @@ pub fn run(cx: &mut Ctx, scene: &Scene, obs: &Observation, robot: &Robot, o: &Ru
             let mut reports = 0;
             loop {
                 cx.progress("job: grasp, solve, plan");
-                let job = run_program(&accepted.program, scene, obs, robot, o).map_err(|e| job_error(e, &accepted))?;
+                let job = run_program(&accepted.program, scene, obs, robot, o)
+                    .map_err(|e| job_error(e, &accepted))?;
                 let report = generate::solver_report(&job, &accepted);
                 if report.is_empty() || reports >= o.report_rounds {
-                    return Ok(RunOutcome { grounded, accepted, job });
+                    return Ok(RunOutcome {
+                        grounded,
+                        accepted,
+                        job,
+                    });
                 }
                 reports += 1;
-                cx.progress(&format!("solver: a pose is not met; sending the report back (round {reports} of {})", o.report_rounds));
+                cx.progress(&format!(
+                    "solver: a pose is not met; sending the report back (round {reports} of {})",
+                    o.report_rounds
+                ));
                 let n = cx.rounds.len();
                 cx.file(&format!("rounds/{n}_solver_report.txt"), report.as_bytes())?;
                 conv.report(cx, &accepted, report)?;
@@ -285,13 +356,23 @@ pub fn run(cx: &mut Ctx, scene: &Scene, obs: &Observation, robot: &Robot, o: &Ru
         }
         Mode::Numbers => {
             let accepted = ablation::poses_as_numbers(cx, scene, &grounded, &o.task, annotated)?;
-            let job = run_program(&accepted.program, scene, obs, robot, o).map_err(|e| job_error(e, &accepted))?;
-            Ok(RunOutcome { grounded, accepted, job })
+            let job = run_program(&accepted.program, scene, obs, robot, o)
+                .map_err(|e| job_error(e, &accepted))?;
+            Ok(RunOutcome {
+                grounded,
+                accepted,
+                job,
+            })
         }
         Mode::NoFoundation => {
             let accepted = ablation::rule_program(cx, scene, &grounded, &o.task)?;
-            let job = run_program(&accepted.program, scene, obs, robot, o).map_err(|e| job_error(e, &accepted))?;
-            Ok(RunOutcome { grounded, accepted, job })
+            let job = run_program(&accepted.program, scene, obs, robot, o)
+                .map_err(|e| job_error(e, &accepted))?;
+            Ok(RunOutcome {
+                grounded,
+                accepted,
+                job,
+            })
         }
     }
 }

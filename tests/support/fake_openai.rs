@@ -50,10 +50,21 @@ impl Received {
     pub fn last_user_text(&self) -> String {
         let v = self.json();
         let msgs = v["messages"].as_array().cloned().unwrap_or_default();
-        let last = msgs.iter().rev().find(|m| m["role"] == "user").cloned().unwrap_or_default();
+        let last = msgs
+            .iter()
+            .rev()
+            .find(|m| m["role"] == "user")
+            .cloned()
+            .unwrap_or_default();
         last["content"]
             .as_array()
-            .map(|parts| parts.iter().filter_map(|p| p["text"].as_str()).collect::<Vec<_>>().join("\n"))
+            .map(|parts| {
+                parts
+                    .iter()
+                    .filter_map(|p| p["text"].as_str())
+                    .collect::<Vec<_>>()
+                    .join("\n")
+            })
             .unwrap_or_default()
     }
 }
@@ -64,7 +75,9 @@ pub struct FakeServer {
 }
 
 fn read_request(stream: &mut TcpStream) -> Option<Received> {
-    stream.set_read_timeout(Some(Duration::from_secs(10))).ok()?;
+    stream
+        .set_read_timeout(Some(Duration::from_secs(10)))
+        .ok()?;
     let mut buf = Vec::new();
     let mut chunk = [0u8; 65536];
     let head_end = loop {
@@ -82,7 +95,8 @@ fn read_request(stream: &mut TcpStream) -> Option<Received> {
         .lines()
         .find_map(|l| {
             let (k, v) = l.split_once(':')?;
-            k.eq_ignore_ascii_case("content-length").then(|| v.trim().parse::<usize>().ok())?
+            k.eq_ignore_ascii_case("content-length")
+                .then(|| v.trim().parse::<usize>().ok())?
         })
         .unwrap_or(0);
     while buf.len() < head_end + length {
@@ -128,11 +142,15 @@ impl FakeServer {
             let mut script = script.into_iter();
             for stream in listener.incoming() {
                 let Ok(mut stream) = stream else { continue };
-                let Some(req) = read_request(&mut stream) else { continue };
+                let Some(req) = read_request(&mut stream) else {
+                    continue;
+                };
                 seen.lock().unwrap().push(req);
                 match script.next() {
                     Some(Step::Answer(text)) => respond(&mut stream, 200, &[], &completion(&text)),
-                    Some(Step::Status(code, headers, body)) => respond(&mut stream, code, &headers, &body),
+                    Some(Step::Status(code, headers, body)) => {
+                        respond(&mut stream, code, &headers, &body)
+                    }
                     Some(Step::Raw(body)) => respond(&mut stream, 200, &[], &body),
                     Some(Step::Stall(d)) => {
                         // Hold the connection open, silent, off the accept loop.

@@ -17,7 +17,8 @@ pub const KEY_VAR: &str = "COPAC_TEST_API_KEY";
 
 fn scratch() -> &'static Path {
     static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
-    DIR.get_or_init(|| tempfile::tempdir().expect("temp dir")).path()
+    DIR.get_or_init(|| tempfile::tempdir().expect("temp dir"))
+        .path()
 }
 
 /// A fresh empty folder for one test.
@@ -34,7 +35,18 @@ pub fn recording(task: &str) -> PathBuf {
     let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
     let path = scratch().join(format!("{task}.mcap"));
     if !path.exists() {
-        let out = run(&["scene", "synth", task, "--seed", "1", "-o", path.to_str().unwrap()], Duration::from_secs(60));
+        let out = run(
+            &[
+                "scene",
+                "synth",
+                task,
+                "--seed",
+                "1",
+                "-o",
+                path.to_str().unwrap(),
+            ],
+            Duration::from_secs(60),
+        );
         assert_eq!(out.code, 0, "synth {task}: {}", out.stderr);
     }
     path
@@ -107,7 +119,10 @@ fn files(dir: &Path, out: &mut Vec<PathBuf>) {
 /// Every file under `dirs`, and the logs, are free of the key; returns
 /// how many files were looked at.
 pub fn assert_no_key(dirs: &[&Path], ran: &Ran) -> usize {
-    assert!(!ran.stdout.contains(KEY) && !ran.stderr.contains(KEY), "the key is in the output");
+    assert!(
+        !ran.stdout.contains(KEY) && !ran.stderr.contains(KEY),
+        "the key is in the output"
+    );
     let mut all = Vec::new();
     for d in dirs {
         files(d, &mut all);
@@ -129,7 +144,11 @@ pub fn assert_no_partial(dir: &Path) {
     files(dir, &mut all);
     for f in all {
         let name = f.file_name().unwrap().to_string_lossy().to_string();
-        assert!(!name.contains(".tmp-"), "partial file left: {}", f.display());
+        assert!(
+            !name.contains(".tmp-"),
+            "partial file left: {}",
+            f.display()
+        );
     }
 }
 
