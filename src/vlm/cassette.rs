@@ -128,6 +128,7 @@ struct Recorded {
 }
 
 /// `--replay DIR`: answers from the cassette only; no network.
+#[derive(Debug)]
 pub struct Replayer {
     dir: PathBuf,
     pub meta: Meta,
