@@ -11,8 +11,10 @@
 //!   - "Open A": hold, then back 10 cm;
 //!   - "Pour from A to B": A 5 cm above B, then rotate the hand 180°;
 //!   - "Put A into/onto B": A 5 cm above B, then open the gripper;
-//!   - an instruction naming only one object ("Find A"): A held 10 cm higher.
-//!   An instruction naming no object of the scene is an error.
+//!   - "Find A" (or get, fetch, bring, pick, lift, hand, give): A held 10 cm
+//!     higher.
+//!   Any other instruction, or one naming no object of the scene, is an
+//!   error (the baseline has no rule for it).
 //! - `--no-constraint`: [`poses_as_numbers`]: the model gets the parts'
 //!   geometry as numbers and answers, through a JSON schema, each target
 //!   TCP position (m) and approach direction with the actions after it;
@@ -126,9 +128,15 @@ fn rule(task: &str, named: &[String]) -> Result<(&'static str, String, Option<St
             let (h, t) = two(0)?;
             Ok(("put", h, t))
         }
-        _ if named.len() == 1 => Ok(("lift", named[0].clone(), None)),
-        _ if named.len() >= 2 => Ok(("put", named[0].clone(), Some(named[1].clone()))),
-        _ => Err("the instruction names no object of the scene".into()),
+        "find" | "get" | "fetch" | "bring" | "pick" | "lift" | "hand" | "give"
+            if !named.is_empty() =>
+        {
+            Ok(("lift", named[0].clone(), None))
+        }
+        _ if named.is_empty() => Err("the instruction names no object of the scene".into()),
+        _ => Err(format!(
+            "no rule starts with {first:?} (hammer, press, open, pour, put, find)"
+        )),
     }
 }
 
@@ -409,6 +417,8 @@ mod tests {
             "lift"
         );
         assert!(rule("Select a tool to sweep nuts aside.", &n(&[])).is_err());
+        let e = rule("Select a tool to sweep nuts aside.", &n(&["nuts"])).unwrap_err();
+        assert!(e.contains("no rule starts with \"select\""), "{e}");
         assert_eq!(stem("flowers"), "flower");
         assert_eq!(stem("glasses"), "glass");
     }
