@@ -180,18 +180,8 @@ mod no_coarse_to_fine {
                   eraser_drawer, flower_vase, glasses_shelf, spoon_cup, sweep_nuts);
 }
 
-const TASKS: [&str; 10] = [
-    "hammer_nail",
-    "find_scissors",
-    "press_button",
-    "open_drawer",
-    "pour_water",
-    "eraser_drawer",
-    "flower_vase",
-    "glasses_shelf",
-    "spoon_cup",
-    "sweep_nuts",
-];
+/// The ten tasks, from the synthetic generator (examples/TASKS.md).
+const TASKS: &[&str] = copac::scene::synth::TASKS;
 
 fn copy_dir(from: &Path, to: &Path) {
     std::fs::create_dir_all(to).unwrap();
@@ -215,7 +205,8 @@ fn bless() {
         _ => MAIN,
     };
     for task in TASKS
-        .into_iter()
+        .iter()
+        .copied()
         .filter(|t| only.is_empty() || only.split(',').any(|o| o == *t))
     {
         let answers = script(task, variant);
