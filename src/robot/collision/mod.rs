@@ -20,6 +20,7 @@ mod robot_spheres;
 mod solid;
 mod surface;
 mod sweep;
+mod tally;
 mod world;
 
 pub use checker::Checker;

@@ -14,7 +14,8 @@
 //! than `resolution`, the step is that many metres of the fastest motion:
 //! the motion is then checked at configurations that close together.
 
-use super::exact::{Contact, ExactChecker, Rates};
+use super::exact::{Contact, ExactChecker};
+use super::tally::Rates;
 
 /// Exact distances are computed for pairs closer than this, metres; farther
 /// pairs count with their bounding-box distance.
