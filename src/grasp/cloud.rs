@@ -53,37 +53,35 @@ fn fuse_view(
     within: Option<&(Point3<f64>, Point3<f64>)>,
 ) -> Vec<CloudPoint> {
     let mut points = Vec::new();
-    {
-        let Some(depth) = &view.depth else {
-            return points;
-        };
-        let cam = &view.camera;
-        if depth.data.len() != (depth.width as usize) * (depth.height as usize) {
-            return points;
-        }
-        // Normals are computed in the camera frame (a rotation preserves
-        // the cross product) and turned once: a quarter of the transforms.
-        let rotation = cam.base_from_camera.rotation.to_rotation_matrix();
-        let translation = cam.base_from_camera.translation.vector;
-        for y in (0..depth.height as i64).step_by(stride) {
-            for x in (0..depth.width as i64).step_by(stride) {
-                let Some(d) = depth.get(x, y) else { continue };
-                let local = camera_point(cam, x, y, d);
-                let position = Point3::from(rotation * local.coords + translation);
-                if within.is_some_and(|(lo, hi)| !in_box(&position, lo, hi)) {
-                    continue;
-                }
-                let label = view.labels.as_ref().map_or(0, |l| l.get(x, y));
-                points.push(CloudPoint {
-                    position,
-                    normal: camera_normal(cam, depth, x, y, d).map(|n| {
-                        let towards_camera = if n.dot(&local.coords) > 0.0 { -n } else { n };
-                        rotation * towards_camera
-                    }),
-                    label,
-                    view: view_index,
-                });
+    let Some(depth) = &view.depth else {
+        return points;
+    };
+    let cam = &view.camera;
+    if depth.data.len() != (depth.width as usize) * (depth.height as usize) {
+        return points;
+    }
+    // Normals are computed in the camera frame (a rotation preserves
+    // the cross product) and turned once: a quarter of the transforms.
+    let rotation = cam.base_from_camera.rotation.to_rotation_matrix();
+    let translation = cam.base_from_camera.translation.vector;
+    for y in (0..depth.height as i64).step_by(stride) {
+        for x in (0..depth.width as i64).step_by(stride) {
+            let Some(d) = depth.get(x, y) else { continue };
+            let local = camera_point(cam, x, y, d);
+            let position = Point3::from(rotation * local.coords + translation);
+            if within.is_some_and(|(lo, hi)| !in_box(&position, lo, hi)) {
+                continue;
             }
+            let label = view.labels.as_ref().map_or(0, |l| l.get(x, y));
+            points.push(CloudPoint {
+                position,
+                normal: camera_normal(cam, depth, x, y, d).map(|n| {
+                    let towards_camera = if n.dot(&local.coords) > 0.0 { -n } else { n };
+                    rotation * towards_camera
+                }),
+                label,
+                view: view_index,
+            });
         }
     }
     points

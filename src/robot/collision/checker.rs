@@ -7,7 +7,7 @@
 //! world only when its bound touches something. No allocation per call.
 
 use super::solid::Solid;
-use super::world::{plane_invariant, World};
+use super::world::{plane_invariant, Attached, World};
 use crate::robot::geometry::Sphere;
 use crate::robot::Robot;
 use nalgebra::{Matrix3, Point3, Vector3};
@@ -189,7 +189,8 @@ impl<'a> Checker<'a> {
     /// The attached object, coarse to fine: its bound, then each group's
     /// bound, then the group's spheres (placed once per configuration).
     fn attached_free(&mut self) -> bool {
-        let Some(att) = &self.world.attached else {
+        let world: &'a World = self.world;
+        let Some(att) = &world.attached else {
             return true;
         };
         let n = self.robot.dof();
@@ -219,12 +220,7 @@ impl<'a> Checker<'a> {
                     if !o.near(&gb.center, gb.radius + margin) {
                         continue;
                     }
-                    if !self.group_placed[gi] {
-                        for k in range.clone() {
-                            self.attached_world[k] = place(&att.spheres[k]);
-                        }
-                        self.group_placed[gi] = true;
-                    }
+                    self.place_group(att, gi, &r, &t);
                     if self.attached_world[range.clone()]
                         .iter()
                         .any(|s| o.solid.hits(&s.center, s.radius + margin))
@@ -248,12 +244,7 @@ impl<'a> Checker<'a> {
                 if !overlap(&b, &self.group_bounds[gi]) {
                     continue;
                 }
-                if !self.group_placed[gi] {
-                    for k in range.clone() {
-                        self.attached_world[k] = place(&att.spheres[k]);
-                    }
-                    self.group_placed[gi] = true;
-                }
+                self.place_group(att, gi, &r, &t);
                 self.move_set(i);
                 for sa in &self.attached_world[range.clone()] {
                     if self.world_spheres[i].iter().any(|sb| overlap(sa, sb)) {
@@ -266,6 +257,25 @@ impl<'a> Checker<'a> {
     }
 }
 
+impl Checker<'_> {
+    /// Moves group `gi` of the attached spheres into the world by (r, t),
+    /// once per configuration.
+    #[inline]
+    fn place_group(&mut self, att: &Attached, gi: usize, r: &Matrix3<f64>, t: &Vector3<f64>) {
+        if self.group_placed[gi] {
+            return;
+        }
+        for k in att.groups[gi].1.clone() {
+            let s = &att.spheres[k];
+            self.attached_world[k] = Sphere {
+                center: Point3::from(r * s.center.coords + t),
+                radius: s.radius,
+            };
+        }
+        self.group_placed[gi] = true;
+    }
+}
+
 #[inline(always)]
 fn overlap(a: &Sphere, b: &Sphere) -> bool {
     (a.center - b.center).norm_squared() < (a.radius + b.radius).powi(2)
@@ -273,7 +283,7 @@ fn overlap(a: &Sphere, b: &Sphere) -> bool {
 
 /// Rⱼ of [`Checker::displacement_bound`]: the largest of
 /// [`reach_by_frame`]'s row j.
-pub(crate) fn reach(robot: &Robot, world: &World) -> Vec<f64> {
+fn reach(robot: &Robot, world: &World) -> Vec<f64> {
     reach_by_frame(robot, world)
         .iter()
         .map(|row| row.iter().copied().fold(0.0, f64::max))

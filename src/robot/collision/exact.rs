@@ -195,7 +195,8 @@ impl<'a> ExactChecker<'a> {
                             radius: *radius,
                         })
                         .collect();
-                    let (sorted, groups) = super::world::group_spheres(spheres, 0.04);
+                    let (sorted, groups) =
+                        super::world::group_spheres(spheres, super::world::ATTACHED_GROUP_CELL);
                     held_cloud = Some(HeldCloud {
                         points: sorted.iter().map(|s| s.center).collect(),
                         radius: *radius,

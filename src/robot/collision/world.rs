@@ -207,7 +207,7 @@ impl World {
 }
 
 /// Cell size of the attached object's coarse sphere groups, metres.
-const ATTACHED_GROUP_CELL: f64 = 0.04;
+pub(crate) const ATTACHED_GROUP_CELL: f64 = 0.04;
 
 /// Sorts spheres into groups by the cubic cell (side `cell`) of their
 /// centres, each group with its bounding sphere: the coarse level of a
