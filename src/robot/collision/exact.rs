@@ -331,11 +331,9 @@ impl<'a> ExactChecker<'a> {
         for &(i, k) in &self.self_pairs {
             let (a, b) = (&placed[i], &placed[k]);
             let gap = box_gap(&a.lo, &a.hi, &b.lo, &b.hi);
-            let d = if gap >= tally.cap {
-                gap
-            } else {
+            let d = refined(gap, tally.cap, || {
                 distance(&a.pose, &self.parts[i].shape, &b.pose, &self.parts[k].shape)
-            };
+            });
             let names = || {
                 (
                     self.name(self.parts[i].owner),
@@ -363,11 +361,7 @@ impl<'a> ExactChecker<'a> {
                 hi,
             } => {
                 let gap = box_gap(&at.lo, &at.hi, lo, hi);
-                if gap >= cap {
-                    gap
-                } else {
-                    distance(&at.pose, &part.shape, pose, shape)
-                }
+                refined(gap, cap, || distance(&at.pose, &part.shape, pose, shape))
             }
             Env::Plane {
                 normal,
@@ -376,11 +370,7 @@ impl<'a> ExactChecker<'a> {
                 shape,
             } => {
                 let gap = plane_gap(normal, *offset, &at.lo, &at.hi);
-                if gap >= cap {
-                    gap
-                } else {
-                    distance(&at.pose, &part.shape, pose, shape)
-                }
+                refined(gap, cap, || distance(&at.pose, &part.shape, pose, shape))
             }
             Env::Points(grid) => {
                 let Some((glo, ghi)) = grid.aabb() else {
@@ -514,6 +504,17 @@ type Single = std::iter::Empty<f64>;
 
 fn ball_box_gap(c: &Point3<f64>, r: f64, lo: &Vector3<f64>, hi: &Vector3<f64>) -> f64 {
     box_gap(&c.coords, &c.coords, lo, hi) - r
+}
+
+/// The broad phase's lower bound `gap` when it reaches `cap`, else the
+/// exact distance.
+#[inline(always)]
+fn refined(gap: f64, cap: f64, exact: impl FnOnce() -> f64) -> f64 {
+    if gap >= cap {
+        gap
+    } else {
+        exact()
+    }
 }
 
 fn distance(pa: &Pose3, a: &SharedShape, pb: &Pose3, b: &SharedShape) -> f64 {
