@@ -1,7 +1,10 @@
 //! Timing of planned paths on the MotionBenchMaker problems shipped with the
-//! tests: the clarabel TOPP of one blended piece, and the whole free-path
-//! timing (blending with its collision checks, TOPP, filter, 1 kHz sampling
-//! and limit checks).
+//! tests: the reachability TOPP of one blended piece beside the same problem
+//! as a clarabel cone program, and the whole free-path timing (blending with
+//! its collision checks, TOPP, filter, 1 kHz sampling and limit checks).
+
+#[path = "../tests/support/topp_socp.rs"]
+mod topp_socp;
 
 use copac::plan::moveit::{request_problem, scene_world};
 use copac::plan::plan_motion;
@@ -41,9 +44,12 @@ fn timing(c: &mut Criterion) {
             let exact = ExactChecker::new(&robot, &world);
             let pieces = smooth(&robot, &exact, &plan.path, &SmoothOptions::default()).pieces;
             let piece = pieces[0].clone();
-            let grid = ((piece.end() * 5.0).ceil() as usize).clamp(30, 250);
+            let grid = copac::plan::topp::default_grid(&piece);
             c.bench_function(&format!("topp_{folder}_{id}"), |b| {
                 b.iter(|| black_box(copac::plan::topp::solve(&piece, &vel, &acc, grid).is_ok()))
+            });
+            c.bench_function(&format!("topp_socp_clarabel_{folder}_{id}"), |b| {
+                b.iter(|| black_box(topp_socp::optimal_duration(&piece, &vel, &acc, grid).is_ok()))
             });
             c.bench_function(&format!("time_free_{folder}_{id}"), |b| {
                 b.iter(|| {

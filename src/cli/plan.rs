@@ -168,7 +168,7 @@ pub(super) fn motion_text(result: &JobResult) -> String {
             );
             let _ = writeln!(
                 s,
-                "timing: {:.2} ms (clarabel TOPP {:.2} ms)",
+                "timing: {:.2} ms (TOPP {:.2} ms)",
                 timing * 1e3,
                 topp * 1e3
             );

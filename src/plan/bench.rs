@@ -24,7 +24,7 @@ pub struct ProblemResult {
     pub checks: u64,
     /// Trajectory duration, seconds.
     pub duration: f64,
-    /// Seconds clarabel spent on the time-optimal parameterisation, and
+    /// Seconds spent on the time-optimal parameterisation, and
     /// seconds of the whole timing (TOPP, filtering, 1 kHz sampling and
     /// limit checks; not the blend collision checks).
     pub topp_time: f64,

@@ -10,7 +10,7 @@
 //!   waypoint starts holding them and put down when it stops. Every segment
 //!   is re-checked densely with the exact (parry) model, then timed
 //!   ([`timing`]): free paths are blended ([`smooth`], B-splines from
-//!   [`spline`]), parameterised time-optimally ([`topp`], clarabel) and
+//!   [`spline`]), parameterised time-optimally ([`topp`], reachability analysis) and
 //!   jerk-limited ([`profile`]); lines follow the TCP line with a ruckig
 //!   law ([`line`], [`jerk`]). The result is one [`JointTrajectory`] sampled
 //!   at 1 kHz ([`sample`]) and checked against every limit.

@@ -198,7 +198,6 @@ mod tests {
             du: 0.1,
             b,
             solve_time: 0.0,
-            iterations: 0,
         }
     }
 

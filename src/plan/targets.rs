@@ -70,7 +70,7 @@ pub struct SegmentInfo {
     /// Path corners where the arm stops because a blend would collide.
     pub stops: usize,
     /// Seconds spent timing this segment (TOPP, filter, 1 kHz samples and
-    /// their limit checks), and the part of it in clarabel.
+    /// their limit checks), and the part of it in the TOPP solves.
     pub timing_time: f64,
     pub topp_time: f64,
     /// Seconds spent planning this segment.

@@ -3,7 +3,7 @@
 //!
 //! - Free-space paths are blended through their corners ([`super::smooth`]),
 //!   each rest-to-rest piece gets the time-optimal law under the joint
-//!   velocity and acceleration limits ([`super::topp`], clarabel), and that
+//!   velocity and acceleration limits ([`super::topp`], reachability), and that
 //!   law is box-filtered ([`super::profile::BoxFiltered`]) so acceleration is
 //!   continuous and jerk bounded. The filter width grows until the sampled
 //!   jerk is within the limits; whatever the discretisation leaves over is
@@ -73,11 +73,9 @@ impl Default for TimingOptions {
 pub struct SegmentTiming {
     /// Trajectory time at the segment's end, s.
     pub end_time: f64,
-    /// Seconds clarabel spent on the TOPP programs, how many it solved and
-    /// their interior-point iterations.
+    /// Seconds the TOPP solves took, and how many there were.
     pub topp_time: f64,
     pub topp_solves: usize,
-    pub topp_iterations: u32,
     /// Seconds spent on timing, sampling and checking the limits (not the
     /// collision checks of blends and lines).
     pub timing_time: f64,
@@ -158,10 +156,7 @@ fn time_piece(
     stats: &mut SegmentTiming,
 ) -> Result<Vec<TrajectoryPoint>, String> {
     let dt = CONTROL_PERIOD;
-    // Five intervals per spline segment: the acceleration bound holds at
-    // both ends of each, and the samples are checked anyway. The program's
-    // size (≈ 30 rows per interval) is what the solve time scales with.
-    let grid = ((path.end() * 5.0).ceil() as usize).clamp(30, 250);
+    let grid = super::topp::default_grid(path);
     let (mut v_margin, mut a_margin) = (options.topp_margin, options.topp_margin);
     let mut law = None;
     for _ in 0..3 {
@@ -170,7 +165,6 @@ fn time_piece(
         let sol = super::topp::solve(path, &vel, &acc, grid)?;
         stats.topp_time += sol.solve_time;
         stats.topp_solves += 1;
-        stats.topp_iterations += sol.iterations;
         let mut filtered = BoxFiltered {
             inner: Piecewise::from_topp(&sol),
             width: options.filter_width.max(2.0 * dt),

@@ -1,20 +1,31 @@
-//! Time-optimal path parameterisation (TOPP) as a second-order cone program
-//! solved by clarabel: the convex formulation of Verscheure et al. (2009).
+//! Time-optimal path parameterisation (TOPP) by reachability analysis, the
+//! TOPP-RA method of Pham & Pham (2018).
 //!
-//! Along a path q(u), u ∈ [0, U], the unknowns are b(u) = u̇² and a(u) = ü
-//! on a uniform grid u₀…u_N. Joint velocity and acceleration are then linear
+//! Along a path q(u), the unknowns are b = u̇² and a = ü on a uniform grid
+//! σ₀…σ_N of σ = u / U ∈ [0, 1]. Joint velocity and acceleration are linear
 //! in them: q̇ = q′u̇ (so |q̇ₖ| ≤ vₖ ⇔ q′ₖ² b ≤ vₖ²) and q̈ = q′a + q″b. With a
-//! constant on each interval, b is linear there (b_{i+1} − b_i = 2Δu·a_i), and
-//! the traversal time Σ 2Δu / (√b_i + √b_{i+1}) is convex. It is written with
-//! c_i ≤ √b_i (a rotated cone: c_i² ≤ b_i) and d_i ≥ 1 / (c_i + c_{i+1}) (a
-//! hyperbolic cone), minimising Σ 2Δu·d_i. The acceleration bound is imposed
-//! at both ends of every interval, which keeps the discretisation error small
-//! (the sampled trajectory is checked afterwards anyway). The motion starts
-//! and ends at rest (b₀ = b_N = 0).
+//! constant on each interval, b_{i+1} = b_i + 2Δσ·a_i. The velocity bound
+//! holds at every grid point and the acceleration bound at both ends of
+//! every interval, which keeps the discretisation error small (the sampled
+//! trajectory is checked afterwards anyway). The motion starts and ends at
+//! rest.
+//!
+//! So stage i is a polygon of feasible (b_i, a_i). A backward pass computes
+//! the controllable sets K_i = [0, k_i], the b_i from which the path can
+//! still be brought to rest at its end; each k_i is a two-variable linear
+//! program, solved exactly by [`largest_feasible`]. A forward pass from rest
+//! then takes the largest acceleration that stays controllable.
+//!
+//! With the acceleration bound at both ends of an interval, this greedy law
+//! can fall short of the optimum of the same discretisation (the convex
+//! cone program of Verscheure et al., 2009) by a fraction that shrinks with
+//! the grid; the tests solve that program with clarabel and hold the gap at
+//! [`default_grid`] under 0.5%. Reachability is O(N·joints) arithmetic, so
+//! the grid can be fine: the cone program's interior-point solve took tens
+//! of ms on a grid four times coarser.
 
 use super::spline::BSpline;
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use std::time::Instant;
 
 /// A solved parameterisation on a uniform grid.
 #[derive(Clone, Debug, PartialEq)]
@@ -23,10 +34,8 @@ pub struct ToppSolution {
     pub du: f64,
     /// b = u̇² at the N + 1 grid points, (1/s)².
     pub b: Vec<f64>,
-    /// Seconds clarabel spent.
+    /// Seconds the two passes took.
     pub solve_time: f64,
-    /// Interior-point iterations.
-    pub iterations: u32,
 }
 
 impl ToppSolution {
@@ -39,28 +48,79 @@ impl ToppSolution {
     }
 }
 
-/// Sparse matrix rows gathered as triplets, with their right-hand sides.
-#[derive(Default)]
-struct Rows {
-    i: Vec<usize>,
-    j: Vec<usize>,
-    v: Vec<f64>,
-    rhs: Vec<f64>,
+/// The grid for `path`: twenty intervals per spline segment, so the limits
+/// checked at grid points hold closely between them too (the samples are
+/// checked anyway), within [120, 1000].
+pub fn default_grid(path: &BSpline) -> usize {
+    ((path.end() * 20.0).ceil() as usize).clamp(120, 1000)
 }
 
-impl Rows {
-    /// Adds the row Σ coef·x_col + s = rhs.
-    fn push(&mut self, entries: &[(usize, f64)], rhs: f64) {
-        let row = self.rhs.len();
-        for &(col, val) in entries {
-            if val != 0.0 {
-                self.i.push(row);
-                self.j.push(col);
-                self.v.push(val);
+/// One linear constraint `cb·b + ca·a ≤ rhs` on a stage's (b, a).
+#[derive(Clone, Copy, Debug)]
+struct Row {
+    cb: f64,
+    ca: f64,
+    rhs: f64,
+}
+
+/// The interval of accelerations `a` that satisfy `rows` at speed² `b`,
+/// as (lowest, highest) with the rows that set them; empty when lowest >
+/// highest. A row without `a` that `b` violates empties it.
+fn accelerations(rows: &[Row], b: f64) -> (f64, f64, usize, usize) {
+    let (mut lo, mut hi, mut lo_row, mut hi_row) = (f64::NEG_INFINITY, f64::INFINITY, 0, 0);
+    for (j, r) in rows.iter().enumerate() {
+        let room = r.rhs - r.cb * b;
+        if r.ca > 0.0 {
+            let bound = room / r.ca;
+            if bound < hi {
+                (hi, hi_row) = (bound, j);
             }
+        } else if r.ca < 0.0 {
+            let bound = room / r.ca;
+            if bound > lo {
+                (lo, lo_row) = (bound, j);
+            }
+        } else if room < -1e-12 * (1.0 + r.rhs.abs()) {
+            return (f64::INFINITY, f64::NEG_INFINITY, j, j);
         }
-        self.rhs.push(rhs);
     }
+    (lo, hi, lo_row, hi_row)
+}
+
+/// The largest b ∈ [0, `cap`] for which some `a` satisfies `rows`, given
+/// that b = 0 does (a = 0 always works here).
+///
+/// The width g(b) = highest(b) − lowest(b) of the acceleration interval is
+/// concave and piecewise linear, so Newton's method from the right, along
+/// the active rows' slopes, lands on its last root from above in at most as
+/// many steps as there are rows.
+fn largest_feasible(rows: &[Row], cap: f64) -> f64 {
+    let mut b = rows
+        .iter()
+        .filter(|r| r.ca == 0.0 && r.cb > 0.0)
+        .map(|r| r.rhs / r.cb)
+        .fold(cap, f64::min);
+    for _ in 0..=rows.len() {
+        let (lo, hi, lo_row, hi_row) = accelerations(rows, b);
+        let width = hi - lo;
+        if width >= -1e-12 * (1.0 + lo.abs().max(hi.abs())) {
+            return b;
+        }
+        if !width.is_finite() {
+            return 0.0;
+        }
+        // d/db of (rhs − cb·b)/ca for each active row.
+        let slope = -rows[hi_row].cb / rows[hi_row].ca + rows[lo_row].cb / rows[lo_row].ca;
+        if !(slope < 0.0) {
+            return 0.0; // only rounding makes b = 0 look infeasible
+        }
+        let next = b - width / slope;
+        if !(next < b) || next <= 0.0 {
+            return next.clamp(0.0, b);
+        }
+        b = next;
+    }
+    b
 }
 
 /// Solves the TOPP of `path` on `grid` intervals under per-joint velocity
@@ -71,6 +131,7 @@ pub fn solve(
     acceleration: &[f64],
     grid: usize,
 ) -> Result<ToppSolution, String> {
+    let started = Instant::now();
     let dof = path.dof();
     if velocity.len() != dof || acceleration.len() != dof {
         return Err(format!(
@@ -91,9 +152,52 @@ pub fn solve(
     if !(end > 0.0) {
         return Err("the path has no length".into());
     }
-    // Solved in σ = u / U ∈ [0, 1], so b stays near the squared inverse
-    // duration whatever the path's parameter range: dq/dσ = U·dq/du.
+    let stages = stage_rows(path, velocity, acceleration, n);
     let ds = 1.0 / n as f64;
+    // Backward: k[i] is the largest b_i from which rest at σ = 1 is reachable.
+    // Solved in σ, b stays near the squared inverse duration, so 1e12 (1 µs
+    // paths) caps only a path that no joint limit binds.
+    let mut k = vec![0.0; n + 1];
+    let mut rows = Vec::new();
+    for i in (0..n).rev() {
+        rows.clear();
+        rows.extend_from_slice(&stages[i]);
+        rows.push(Row { cb: 1.0, ca: 2.0 * ds, rhs: k[i + 1] });
+        k[i] = largest_feasible(&rows, 1e12);
+    }
+    if k[1..n].iter().any(|&x| !(x > 0.0)) {
+        return Err("the TOPP solution stops inside the path".into());
+    }
+    // Forward: from rest, the largest acceleration that stays controllable.
+    let mut b = vec![0.0; n + 1];
+    for i in 0..n {
+        rows.clear();
+        rows.extend_from_slice(&stages[i]);
+        rows.push(Row { cb: 1.0, ca: 2.0 * ds, rhs: k[i + 1] });
+        let (lo, hi, _, _) = accelerations(&rows, b[i]);
+        // Rounding can leave b_i a hair outside K_i; the mid-point then
+        // errs by as little.
+        let a = if hi >= lo { hi } else { 0.5 * (lo + hi) };
+        b[i + 1] = (b[i] + 2.0 * ds * a).clamp(0.0, k[i + 1]);
+    }
+    b[n] = 0.0;
+    if b.windows(2).any(|w| !(w[0].sqrt() + w[1].sqrt() > 1e-12)) {
+        return Err("the TOPP solution stops inside the path".into());
+    }
+    // Back to the path parameter: u̇ = U·σ̇.
+    let b = b.into_iter().map(|x| x * end * end).collect();
+    Ok(ToppSolution {
+        du: ds * end,
+        b,
+        solve_time: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// The constraints of each of the `n` stages on (b_i, a_i), with the limits
+/// normalised to 1 so that one tolerance fits every row.
+fn stage_rows(path: &BSpline, velocity: &[f64], acceleration: &[f64], n: usize) -> Vec<Vec<Row>> {
+    let (ds, end) = (1.0 / n as f64, path.end());
+    // dq/dσ = U·dq/du, d²q/dσ² = U²·d²q/du².
     let points: Vec<_> = (0..=n)
         .map(|i| {
             let mut p = path.eval(i as f64 * ds * end);
@@ -102,111 +206,43 @@ pub fn solve(
             p
         })
         .collect();
-    // Variable layout: b_0..b_N, a_0..a_{N−1}, c_0..c_N, d_0..d_{N−1}.
-    let ib = |i: usize| i;
-    let ia = |i: usize| n + 1 + i;
-    let ic = |i: usize| 2 * n + 1 + i;
-    let id = |i: usize| 3 * n + 2 + i;
-    let nvar = 4 * n + 2;
-
-    let mut rows = Rows::default();
-    // Zero cone: b_{i+1} − b_i − 2Δu·a_i = 0 and rest at both ends.
-    for i in 0..n {
-        rows.push(&[(ib(i + 1), 1.0), (ib(i), -1.0), (ia(i), -2.0 * ds)], 0.0);
-    }
-    rows.push(&[(ib(0), 1.0)], 0.0);
-    rows.push(&[(ib(n), 1.0)], 0.0);
-    let zero_rows = rows.rhs.len();
-    // Nonnegative cone: b ≥ 0, the velocity bound, the acceleration bounds.
-    for (i, p) in points.iter().enumerate() {
-        rows.push(&[(ib(i), -1.0)], 0.0);
-        // max_k (q′_k / v_k)² · b ≤ 1.
-        let w =
-            p.dq.iter()
-                .zip(velocity)
-                .map(|(d, v)| (d / v) * (d / v))
-                .fold(0.0, f64::max);
-        if w > 1e-12 {
-            rows.push(&[(ib(i), w)], 1.0);
-        }
-    }
-    for i in 0..n {
-        for e in [i, i + 1] {
-            let p = &points[e];
-            for k in 0..dof {
-                // Rows normalised by the limit: |q′a + q″b| / a_max ≤ 1.
-                let (alpha, beta) = (p.dq[k] / acceleration[k], p.ddq[k] / acceleration[k]);
-                if alpha.abs() < 1e-12 && beta.abs() < 1e-12 {
-                    continue; // a joint that does not move here cannot bind
-                }
-                rows.push(&[(ia(i), alpha), (ib(e), beta)], 1.0);
-                rows.push(&[(ia(i), -alpha), (ib(e), -beta)], 1.0);
-            }
-        }
-    }
-    let nonneg_rows = rows.rhs.len() - zero_rows;
-    // Second-order cones. c_i² ≤ b_i ⇔ ‖(2c_i, b_i − 1)‖ ≤ b_i + 1.
-    for i in 0..=n {
-        rows.push(&[(ib(i), -1.0)], 1.0);
-        rows.push(&[(ic(i), -2.0)], 0.0);
-        rows.push(&[(ib(i), -1.0)], -1.0);
-    }
-    // d_i·(c_i + c_{i+1}) ≥ 1 ⇔ ‖(2, c_i + c_{i+1} − d_i)‖ ≤ c_i + c_{i+1} + d_i.
-    for i in 0..n {
-        rows.push(&[(ic(i), -1.0), (ic(i + 1), -1.0), (id(i), -1.0)], 0.0);
-        rows.push(&[], 2.0);
-        rows.push(&[(ic(i), -1.0), (ic(i + 1), -1.0), (id(i), 1.0)], 0.0);
-    }
-    let mut cones = vec![
-        SupportedConeT::ZeroConeT(zero_rows),
-        SupportedConeT::NonnegativeConeT(nonneg_rows),
-    ];
-    cones.extend((0..2 * n + 1).map(|_| SupportedConeT::SecondOrderConeT(3)));
-
-    let m = rows.rhs.len();
-    let a = CscMatrix::new_from_triplets(m, nvar, rows.i, rows.j, rows.v);
-    let p = CscMatrix::zeros((nvar, nvar));
-    let mut q = vec![0.0; nvar];
-    for i in 0..n {
-        q[id(i)] = 2.0 * ds;
-    }
-    // 1e-6 on b (in 1/s², b ≈ 1/T²) is far below what the 1 kHz sampling
-    // resolves; tighter tolerances only cost iterations.
-    let settings = DefaultSettings {
-        verbose: false,
-        max_iter: 200,
-        tol_gap_abs: 1e-6,
-        tol_gap_rel: 1e-6,
-        tol_feas: 1e-6,
-        max_threads: 1,
-        ..DefaultSettings::default()
+    let speed_weight = |i: usize| {
+        points[i]
+            .dq
+            .iter()
+            .zip(velocity)
+            .map(|(d, v)| (d / v) * (d / v))
+            .fold(0.0, f64::max)
     };
-    let mut solver = DefaultSolver::new(&p, &q, &a, &rows.rhs, &cones, settings)
-        .map_err(|e| format!("clarabel rejected the TOPP problem: {e:?}"))?;
-    solver.solve();
-    let sol = &solver.solution;
-    match sol.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-        other => {
-            return Err(format!(
-                "clarabel could not solve the TOPP problem: {other:?}"
-            ))
-        }
-    }
-    let mut b: Vec<f64> = (0..=n).map(|i| sol.x[ib(i)].max(0.0)).collect();
-    b[0] = 0.0;
-    b[n] = 0.0;
-    if b.windows(2).any(|w| w[0].sqrt() + w[1].sqrt() < 1e-12) {
-        return Err("the TOPP solution stops inside the path".into());
-    }
-    // Back to the path parameter: u̇ = U·σ̇.
-    let b = b.into_iter().map(|x| x * end * end).collect();
-    Ok(ToppSolution {
-        du: ds * end,
-        b,
-        solve_time: sol.solve_time,
-        iterations: sol.iterations,
-    })
+    (0..n)
+        .map(|i| {
+            let mut rows = Vec::with_capacity(4 * velocity.len() + 2);
+            // max_k (q′_k / v_k)² · b_i ≤ 1; b_{i+1} is bounded at stage i + 1.
+            let w = speed_weight(i);
+            if w > 1e-12 {
+                rows.push(Row { cb: w, ca: 0.0, rhs: 1.0 });
+            }
+            // b_{i+1} = b_i + 2Δσ·a_i ≥ 0.
+            rows.push(Row { cb: -1.0, ca: -2.0 * ds, rhs: 0.0 });
+            for (e, p) in [(i, &points[i]), (i + 1, &points[i + 1])] {
+                for j in 0..velocity.len() {
+                    // |q′a + q″b_e| / a_max ≤ 1, with b_e in terms of b_i.
+                    let (alpha, beta) = (p.dq[j] / acceleration[j], p.ddq[j] / acceleration[j]);
+                    let (cb, ca) = if e == i {
+                        (beta, alpha)
+                    } else {
+                        (beta, alpha + 2.0 * ds * beta)
+                    };
+                    if cb.abs() < 1e-12 && ca.abs() < 1e-12 {
+                        continue; // a joint that does not move here cannot bind
+                    }
+                    rows.push(Row { cb, ca, rhs: 1.0 });
+                    rows.push(Row { cb: -cb, ca: -ca, rhs: 1.0 });
+                }
+            }
+            rows
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -243,6 +279,29 @@ mod tests {
             .unwrap()
             .duration();
         assert!(slow > fast * 1.5, "{slow} vs {fast}");
+    }
+
+    #[test]
+    fn a_tight_speed_limit_mid_path_is_met_and_passed() {
+        // Joint 0 moves 1 rad; joint 1 sweeps out and back in the middle.
+        let pts: Vec<Vec<f64>> = (0..=20)
+            .map(|k| {
+                let s = k as f64 / 20.0;
+                vec![s, (std::f64::consts::PI * s).sin() * 0.5]
+            })
+            .collect();
+        let path = BSpline::from_controls(&pts).unwrap();
+        let (vel, acc) = ([1.0, 0.3], [2.0, 1.0]);
+        let sol = solve(&path, &vel, &acc, 200).unwrap();
+        assert_eq!(sol.b[0], 0.0);
+        assert_eq!(*sol.b.last().unwrap(), 0.0);
+        for (i, &b) in sol.b.iter().enumerate() {
+            let p = path.eval(i as f64 * sol.du);
+            for (d, v) in p.dq.iter().zip(vel) {
+                assert!(d * d * b <= v * v * (1.0 + 1e-9), "point {i}: {} > {v}", d.abs() * b.sqrt());
+            }
+        }
+        assert!(sol.b.iter().skip(1).take(199).all(|&b| b > 0.0));
     }
 
     #[test]
