@@ -48,9 +48,13 @@ fn timing(c: &mut Criterion) {
             c.bench_function(&format!("topp_{folder}_{id}"), |b| {
                 b.iter(|| black_box(copac::plan::topp::solve(&piece, &vel, &acc, grid).is_ok()))
             });
-            c.bench_function(&format!("topp_socp_clarabel_{folder}_{id}"), |b| {
+            // Seconds per solve: ten samples are enough.
+            let mut oracle = c.benchmark_group("topp_socp_clarabel");
+            oracle.sample_size(10);
+            oracle.bench_function(format!("{folder}_{id}"), |b| {
                 b.iter(|| black_box(topp_socp::optimal_duration(&piece, &vel, &acc, grid).is_ok()))
             });
+            oracle.finish();
             c.bench_function(&format!("time_free_{folder}_{id}"), |b| {
                 b.iter(|| {
                     let mut out = JointTrajectory::new(robot.joint_names());

@@ -11,6 +11,7 @@
 //! the pooled covariance), flipped towards the camera that saw the voxel. A coarser bucket grid answers box queries.
 
 use crate::scene::observation::{CloudPoint, Observation};
+use crate::scene::model::Plane;
 use nalgebra::{Matrix3, Point3, SymmetricEigen, Unit, Vector3};
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
@@ -19,16 +20,24 @@ use std::hash::{BuildHasherDefault, Hasher};
 /// of all views into base-frame points with their labels and per-pixel
 /// normals (see [`pixel_normal`]).
 pub fn fuse_views(observation: &Observation, stride: usize) -> Vec<CloudPoint> {
-    fuse_views_within(observation, stride, None)
+    fuse_views_within(observation, stride, Crop::default())
 }
 
-/// [`fuse_views`] keeping only the points inside the box `(lower, upper)`;
-/// normals are computed only for those, which is most of the cost.
-pub fn fuse_views_within(
-    observation: &Observation,
-    stride: usize,
-    within: Option<&(Point3<f64>, Point3<f64>)>,
-) -> Vec<CloudPoint> {
+/// Which points fusion keeps.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Crop<'a> {
+    /// Only points inside this box `(lower, upper)`; only the pixels whose
+    /// rays can reach it are visited.
+    pub within: Option<&'a (Point3<f64>, Point3<f64>)>,
+    /// `(table, band)`: drop unlabelled points less than `band` above the
+    /// table (or below it), the noisy samples of the table that
+    /// [`super::hand::near_floor`] skips anyway; the plane stands in for them.
+    pub floor: Option<(&'a Plane, f64)>,
+}
+
+/// [`fuse_views`] keeping only the points `crop` keeps; normals are
+/// computed only for those, which is most of the cost.
+pub fn fuse_views_within(observation: &Observation, stride: usize, crop: Crop) -> Vec<CloudPoint> {
     let stride = stride.max(1);
     // One thread per view; the views are joined in order, so the result is
     // the same as a sequential pass.
@@ -37,7 +46,7 @@ pub fn fuse_views_within(
             .views
             .iter()
             .enumerate()
-            .map(|(i, view)| scope.spawn(move || fuse_view(view, i as u16, stride, within)))
+            .map(|(i, view)| scope.spawn(move || fuse_view(view, i as u16, stride, crop)))
             .collect();
         workers
             .into_iter()
@@ -50,7 +59,7 @@ fn fuse_view(
     view: &crate::scene::observation::CameraView,
     view_index: u16,
     stride: usize,
-    within: Option<&(Point3<f64>, Point3<f64>)>,
+    crop: Crop,
 ) -> Vec<CloudPoint> {
     let mut points = Vec::new();
     let Some(depth) = &view.depth else {
@@ -64,15 +73,29 @@ fn fuse_view(
     // the cross product) and turned once: a quarter of the transforms.
     let rotation = cam.base_from_camera.rotation.to_rotation_matrix();
     let translation = cam.base_from_camera.translation.vector;
-    for y in (0..depth.height as i64).step_by(stride) {
-        for x in (0..depth.width as i64).step_by(stride) {
+    let (columns, rows) = crop
+        .within
+        .and_then(|(lo, hi)| pixels_seeing(cam, (depth.width, depth.height), lo, hi))
+        .unwrap_or((0..depth.width as i64, 0..depth.height as i64));
+    // Snapped to the stride grid, so a crop visits the pixels a full pass
+    // would.
+    let on_grid = |r: std::ops::Range<i64>| r.start.div_euclid(stride as i64) * stride as i64..r.end;
+    let (columns, rows) = (on_grid(columns), on_grid(rows));
+    for y in rows.step_by(stride) {
+        for x in columns.clone().step_by(stride) {
             let Some(d) = depth.get(x, y) else { continue };
             let local = camera_point(cam, x, y, d);
             let position = Point3::from(rotation * local.coords + translation);
-            if within.is_some_and(|(lo, hi)| !in_box(&position, lo, hi)) {
+            if crop.within.is_some_and(|(lo, hi)| !in_box(&position, lo, hi)) {
                 continue;
             }
             let label = view.labels.as_ref().map_or(0, |l| l.get(x, y));
+            let on_table = |(table, band): (&Plane, f64)| {
+                (position - table.point).dot(&table.normal) < band
+            };
+            if label == 0 && crop.floor.is_some_and(on_table) {
+                continue;
+            }
             points.push(CloudPoint {
                 position,
                 normal: camera_normal(cam, depth, x, y, d).map(|n| {
@@ -85,6 +108,34 @@ fn fuse_view(
         }
     }
     points
+}
+
+/// The pixel columns and rows whose rays can meet the box: the bounds of its
+/// projected corners (a pinhole image of a convex body lies in the hull of
+/// its corners' images), one pixel wider. None if a corner is behind the
+/// camera, where that bound fails.
+fn pixels_seeing(
+    cam: &crate::scene::camera::PinholeCamera,
+    (width, height): (u32, u32),
+    lo: &Point3<f64>,
+    hi: &Point3<f64>,
+) -> Option<(std::ops::Range<i64>, std::ops::Range<i64>)> {
+    let (mut u0, mut u1, mut v0, mut v1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for k in 0..8 {
+        let corner = Point3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        );
+        let (px, _) = cam.project(&corner)?;
+        (u0, u1, v0, v1) = (u0.min(px.x), u1.max(px.x), v0.min(px.y), v1.max(px.y));
+    }
+    let clamp = |a: f64, b: f64, size: u32| {
+        let start = (a.floor() as i64 - 1).clamp(0, size as i64);
+        let end = (b.ceil() as i64 + 2).clamp(0, size as i64);
+        start..end.max(start)
+    };
+    Some((clamp(u0, u1, width), clamp(v0, v1, height)))
 }
 
 fn in_box(q: &Point3<f64>, lo: &Point3<f64>, hi: &Point3<f64>) -> bool {
@@ -125,17 +176,23 @@ pub fn labelled_box(
 
 /// The points around the object labelled with one of `labels`: the box of
 /// its points inflated by `margin` metres (all points when none carries
-/// the labels). The same as cropping [`fuse_views`], at a fraction of the
-/// cost. Only the neighbourhood of the object matters for grasping it; the
-/// rest of the scene is the planner's.
+/// the labels), without the table's own samples when `floor` is given (see
+/// [`Crop::floor`]). The same as cropping [`fuse_views`], at a fraction of
+/// the cost. Only the neighbourhood of the object matters for grasping it;
+/// the rest of the scene is the planner's.
 pub fn fuse_around(
     observation: &Observation,
     stride: usize,
     labels: &[u16],
     margin: f64,
+    floor: Option<(&Plane, f64)>,
 ) -> Vec<CloudPoint> {
     let bounds = labelled_box(observation, stride, labels, margin);
-    fuse_views_within(observation, stride, bounds.as_ref())
+    let crop = Crop {
+        within: bounds.as_ref(),
+        floor,
+    };
+    fuse_views_within(observation, stride, crop)
 }
 
 /// The surface normal at a depth pixel from central differences of its

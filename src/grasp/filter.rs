@@ -16,7 +16,10 @@
 //!    not penetrate the cloud (when there is one) or the table, and the
 //!    opening must fit the hand. (A sampled grasp pose was checked against
 //!    the same cloud by the sampler and is not checked twice.)
-//! 4. The highest score wins (ties: the earlier candidate).
+//! 4. The highest score wins (ties: the earlier candidate). On a vector
+//!    part (a handle, a stem: a thin rod), candidates whose fingers close
+//!    across its axis (within 45° of perpendicular) rank before those that
+//!    pinch it end to end, which hold it by two small faces.
 //!
 //! Every drop is recorded with its reason.
 
@@ -28,7 +31,7 @@ use super::reach::Reachability;
 use super::sampler::SamplerStats;
 use super::stage::{stage_poses, GraspConfig};
 use crate::scene::model::{PartGeometry, Plane};
-use nalgebra::Point3;
+use nalgebra::{Point3, Vector3};
 use serde::Serialize;
 
 /// Which stage pose a drop refers to.
@@ -177,13 +180,15 @@ pub struct Obstacles<'a> {
     pub hand: &'a PandaHand,
 }
 
-/// Runs the filter on `candidates`.
+/// Runs the filter on `candidates`; `part_axis` is the grasped part's
+/// direction when it is a vector part.
 pub fn filter_candidates(
     candidates: &[GraspCandidate],
     region: &PartRegion,
     reach: &dyn Reachability,
     obstacles: &Obstacles,
     config: &GraspConfig,
+    part_axis: Option<Vector3<f64>>,
 ) -> FilterReport {
     let mut drops = Vec::new();
     let (mask_method, in_mask, in_dilated, mut alive) =
@@ -217,11 +222,16 @@ pub fn filter_candidates(
     });
     let collision_free = alive.len();
 
+    let along = |i: usize| {
+        part_axis.is_some_and(|axis| {
+            candidates[i].closing().dot(&axis).abs() > std::f64::consts::FRAC_1_SQRT_2 * axis.norm()
+        })
+    };
     let mut ranked = alive;
     ranked.sort_by(|&a, &b| {
-        candidates[b]
-            .score
-            .total_cmp(&candidates[a].score)
+        along(a)
+            .cmp(&along(b))
+            .then(candidates[b].score.total_cmp(&candidates[a].score))
             .then(a.cmp(&b))
     });
     let chosen = ranked.first().copied();

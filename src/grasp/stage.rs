@@ -22,7 +22,7 @@ use super::mask::part_masks;
 use super::reach::Reachability;
 use super::sampler::{sample_grasps, SamplerConfig};
 use super::GraspError;
-use crate::scene::model::{GripperState, Held, Scene};
+use crate::scene::model::{GripperState, Held, PartGeometry, Scene};
 use crate::scene::observation::Observation;
 use crate::solve::targets::{Motion, Origin, TargetSequence, Waypoint};
 use nalgebra::{Isometry3, Translation3};
@@ -200,7 +200,8 @@ pub fn grasp_stage(
         .map(|obs| obs.labels.ids_of_object(object).collect())
         .unwrap_or_default();
     let cloud = observation.map(|obs| {
-        let points = fuse_around(obs, config.pixel_stride, &object_ids, config.crop_margin);
+        let floor = Some((&scene.table, config.sampler.table_band));
+        let points = fuse_around(obs, config.pixel_stride, &object_ids, config.crop_margin, floor);
         VoxelCloud::build(&points, &view_origins(obs), config.voxel_size)
     });
     let label = match observation {
@@ -274,7 +275,11 @@ pub fn grasp_stage(
         table: &scene.table,
         hand: &config.hand,
     };
-    let mut report = filter_candidates(&candidates, &region, reach, &obstacles, config);
+    let part_axis = match target_part.geometry {
+        PartGeometry::Vector { .. } => Some(target_part.geometry.direction().into_inner()),
+        PartGeometry::Surface { .. } => None,
+    };
+    let mut report = filter_candidates(&candidates, &region, reach, &obstacles, config, part_axis);
     report.sampler = sampler_stats;
     let Some(chosen) = report.chosen else {
         return Err(GraspError::from_report(object, part, report));

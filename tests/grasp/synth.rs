@@ -176,3 +176,27 @@ fn cli_on_a_recorded_bag() {
     assert_eq!(run.status.code(), Some(4));
     assert!(String::from_utf8_lossy(&run.stderr).contains("bad.mcap"));
 }
+
+/// Cropped fusion (only the pixels that can see the box, no table samples)
+/// keeps exactly the points of a full fusion that lie in the box and are
+/// not unlabelled samples within the band above the table.
+#[test]
+fn cropped_fusion_is_the_full_fusion_filtered() {
+    use copac::grasp::cloud::{fuse_around, fuse_views, labelled_box};
+    let out = synth::generate("spoon_cup", 2).unwrap();
+    let (obs, table) = (&out.observation, &out.ground_truth.table);
+    let ids: Vec<u16> = obs.labels.ids_of_object("spoon").collect();
+    let (margin, band) = (0.1, 0.008);
+    for stride in [1, 3] {
+        let (lo, hi) = labelled_box(obs, stride, &ids, margin).expect("spoon pixels");
+        let kept = |p: &&copac::scene::observation::CloudPoint| {
+            let inside = (0..3).all(|k| p.position[k] >= lo[k] && p.position[k] <= hi[k]);
+            let on_table = p.label == 0 && (p.position - table.point).dot(&table.normal) < band;
+            inside && !on_table
+        };
+        let expected: Vec<_> = fuse_views(obs, stride).iter().filter(kept).cloned().collect();
+        let cropped = fuse_around(obs, stride, &ids, margin, Some((table, band)));
+        assert!(expected.len() > 100, "stride {stride}: {} points", expected.len());
+        assert_eq!(cropped, expected, "stride {stride}");
+    }
+}
