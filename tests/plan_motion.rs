@@ -32,6 +32,29 @@ fn solves_shipped_motionbenchmaker_problems() {
 }
 
 /// Tool pointing down (TCP z = −z world) at `p`.
+/// The generated narrow passages (a cage with a window, a shelf slot): the
+/// first problems of each set, written, read back and solved, each path
+/// certified on the exact shapes. `copac bench narrow` + `bench motion`
+/// measure the full sets.
+#[test]
+fn solves_narrow_passage_problems() {
+    use copac::plan::narrow::{generate, write_problem, NarrowKind};
+    let robot = Robot::panda_mbm();
+    let dir = tempfile::tempdir().unwrap();
+    for kind in [NarrowKind::Cage, NarrowKind::Slot] {
+        for index in 1..=4 {
+            let problem = generate(&robot, kind, index).expect("a feasible draw");
+            let (scene, request) = write_problem(&problem, &robot, "narrow");
+            let scene_path = dir.path().join(format!("scene{index}.yaml"));
+            let request_path = dir.path().join(format!("request{index}.yaml"));
+            std::fs::write(&scene_path, scene).unwrap();
+            std::fs::write(&request_path, request).unwrap();
+            let r = run_problem(&robot, &scene_path, &request_path, &PlanOptions::default());
+            assert!(r.solved, "{kind:?} {index}: {:?}", r.error);
+        }
+    }
+}
+
 fn down(p: [f64; 3]) -> Isometry3<f64> {
     Isometry3::from_parts(
         Translation3::new(p[0], p[1], p[2]),

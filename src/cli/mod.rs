@@ -106,6 +106,8 @@ pub enum BenchKind {
     Motion(robot::BenchMotionArgs),
     /// Time the main job from synthetic recordings of the ten tasks (seeds per task).
     Recordings(bench_recordings::BenchRecordingsArgs),
+    /// Write narrow-passage problems (a cage with a window, a shelf slot) in the MotionBenchMaker format.
+    Narrow(robot::BenchNarrowArgs),
 }
 
 const SUBCOMMANDS: &[&str] = &[
@@ -165,6 +167,7 @@ pub fn run(command: Command) -> CliResult {
         Command::Bench(b) => match b.kind {
             BenchKind::Motion(a) => robot::run_bench_motion(a),
             BenchKind::Recordings(a) => bench_recordings::run(a),
+            BenchKind::Narrow(a) => robot::run_bench_narrow(a),
         },
     }
 }

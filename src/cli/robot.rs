@@ -127,6 +127,15 @@ pub struct BenchMotionArgs {
     pub as_cloud: Option<f64>,
 }
 
+#[derive(clap::Args, Debug)]
+pub struct BenchNarrowArgs {
+    /// Folder to write `cage_window_panda/` and `shelf_slot_panda/` into.
+    pub out: PathBuf,
+    /// Problems per set.
+    #[arg(long, default_value_t = 100)]
+    pub count: usize,
+}
+
 fn load_robot(choice: &str) -> Result<Robot, CliError> {
     match choice {
         "panda" => Ok(Robot::panda()),
@@ -387,6 +396,41 @@ pub fn run_bench_motion(args: BenchMotionArgs) -> CliResult {
     }
     for r in all.iter().filter(|r| !r.solved) {
         eprintln!("failed: {}: {}", r.name, r.error.as_deref().unwrap_or("?"));
+    }
+    Ok(())
+}
+
+/// Writes the narrow-passage sets; solve them with `copac bench motion`.
+pub fn run_bench_narrow(args: BenchNarrowArgs) -> CliResult {
+    use crate::plan::narrow::{generate, write_problem, NarrowKind};
+    let robot = Robot::panda_mbm();
+    for kind in [NarrowKind::Cage, NarrowKind::Slot] {
+        let dir = args.out.join(kind.set_name());
+        std::fs::create_dir_all(&dir)
+            .map_err(|e| CliError::input(format!("error: cannot create {}: {e}", dir.display())))?;
+        let (mut written, mut index) = (0, 0u64);
+        // A draw with no feasible goal is skipped; 10× the count bounds the search.
+        while written < args.count && index < 10 * args.count as u64 {
+            index += 1;
+            let Some(problem) = generate(&robot, kind, index) else {
+                continue;
+            };
+            written += 1;
+            let name = format!("{}_{written:04}", kind.set_name());
+            let (scene, request) = write_problem(&problem, &robot, &name);
+            for (file, text) in [("scene", scene), ("request", request)] {
+                let path = dir.join(format!("{file}{written:04}.yaml"));
+                crate::cli::write_atomic(&path, text.as_bytes())?;
+            }
+        }
+        println!("{}: {written} problems", dir.display());
+        if written < args.count {
+            return Err(CliError::input(format!(
+                "error: {}: only {written} of {} draws were feasible",
+                kind.set_name(),
+                args.count
+            )));
+        }
     }
     Ok(())
 }

@@ -3,7 +3,7 @@
 //! exact model and the timed trajectory against the limits, and summarise
 //! the time distribution.
 
-use super::motion::plan_motion;
+use super::motion::plan_motion_certified;
 use super::moveit::{request_problem, scene_world};
 use super::timing::{limit_violations, time_free};
 use super::trajectory::JointTrajectory;
@@ -129,12 +129,19 @@ pub fn run_problem_with(
         }
     }
     let mut checker = Checker::new(robot, &world);
-    let plan = match plan_motion(
+    let exact = ExactChecker::new(robot, &world);
+    // The dense re-check with the exact shapes; a path it rejects is planned
+    // again. Planning times count the search and simplification only.
+    let certify = |path: &[Vec<f64>]| {
+        check_path(robot, &exact, path, VALIDATION_RESOLUTION).map_err(|e| format!("dense re-check: {e}"))
+    };
+    let plan = match plan_motion_certified(
         &mut checker,
         &problem.start,
         &problem.goal,
         &options.rrt,
         &options.simplify,
+        certify,
     ) {
         Ok(p) => p,
         Err(e) => return fail(format!("{e:?}")),
@@ -151,12 +158,6 @@ pub fn run_problem_with(
         timing_time: 0.0,
         error: None,
     };
-    let exact = ExactChecker::new(robot, &world);
-    if let Err(e) = check_path(robot, &exact, &plan.path, VALIDATION_RESOLUTION) {
-        result.solved = false;
-        result.error = Some(format!("dense re-check: {e}"));
-        return result;
-    }
     let mut traj = JointTrajectory::new(robot.joint_names());
     match time_free(robot, &exact, &plan.path, &options.timing, &mut traj) {
         Ok(t) => {

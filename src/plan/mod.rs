@@ -14,7 +14,8 @@
 //!   jerk-limited ([`profile`]); lines follow the TCP line with a ruckig
 //!   law ([`line`], [`jerk`]). The result is one [`JointTrajectory`] sampled
 //!   at 1 kHz ([`sample`]) and checked against every limit.
-//! - [`moveit`]: MoveIt planning-scene and motion-plan-request YAML.
+//! - [`moveit`]: MoveIt planning-scene and motion-plan-request YAML;
+//!   [`narrow`] writes narrow-passage problems in that format.
 
 pub mod bench;
 pub mod cartesian;
@@ -24,6 +25,7 @@ pub mod jerk;
 pub mod line;
 mod motion;
 pub mod moveit;
+pub mod narrow;
 pub mod profile;
 pub mod ros;
 pub mod rrt;
@@ -37,7 +39,7 @@ pub mod topp;
 pub mod trajectory;
 pub mod validate;
 
-pub use motion::{plan_motion, MotionPlan};
+pub use motion::{plan_motion, plan_motion_certified, MotionFailure, MotionPlan, CERTIFY_ATTEMPTS};
 pub(crate) use targets::{contacts_text, line_error};
 pub use targets::{
     describe, plan_targets, trajectory_json, PlanError, PlanOptions, PlanOutput, SegmentInfo,

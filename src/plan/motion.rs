@@ -24,7 +24,63 @@ pub struct MotionPlan {
 pub enum MotionFailure {
     StartInCollision,
     GoalInCollision,
-    NoPath { iterations: usize, nodes: usize },
+    /// The search gave up after `iterations`, with `nodes` in its trees,
+    /// after `elapsed` seconds.
+    NoPath { iterations: usize, nodes: usize, elapsed: f64 },
+    /// Every attempt's path was rejected by the exact re-check; the last
+    /// rejection.
+    Uncertified { attempts: usize, detail: String },
+}
+
+/// How many times [`plan_motion_certified`] plans before it gives up.
+pub const CERTIFY_ATTEMPTS: usize = 3;
+
+/// [`plan_motion`] until `certify` (the exact re-check) accepts the path.
+///
+/// The planner checks its edges at discrete steps with the sphere model; a
+/// contact between two steps is rare but real, and the exact re-check
+/// finds it. Such a path is planned again from the next seed, up to
+/// [`CERTIFY_ATTEMPTS`] times. Search failures are not retried: the search
+/// already spent its budget. Times and checks add up over the attempts.
+pub fn plan_motion_certified(
+    checker: &mut Checker,
+    start: &[f64],
+    goal: &[f64],
+    rrt: &RrtOptions,
+    simplify_options: &SimplifyOptions,
+    mut certify: impl FnMut(&[Vec<f64>]) -> Result<(), String>,
+) -> Result<MotionPlan, MotionFailure> {
+    let (mut planning_time, mut simplify_time, mut checks) = (0.0, 0.0, 0);
+    let mut detail = String::new();
+    for attempt in 0..CERTIFY_ATTEMPTS {
+        let seeded = RrtOptions {
+            seed: rrt.seed.wrapping_add(attempt as u64),
+            ..*rrt
+        };
+        let shortcut_seeded = SimplifyOptions {
+            seed: simplify_options.seed.wrapping_add(attempt as u64),
+            ..*simplify_options
+        };
+        let plan = plan_motion(checker, start, goal, &seeded, &shortcut_seeded)?;
+        planning_time += plan.planning_time;
+        simplify_time += plan.simplify_time;
+        checks += plan.checks;
+        match certify(&plan.path) {
+            Ok(()) => {
+                return Ok(MotionPlan {
+                    planning_time,
+                    simplify_time,
+                    checks,
+                    ..plan
+                })
+            }
+            Err(why) => detail = why,
+        }
+    }
+    Err(MotionFailure::Uncertified {
+        attempts: CERTIFY_ATTEMPTS,
+        detail,
+    })
 }
 
 /// Plans `start → goal` (both must have the robot's dof entries).
@@ -46,6 +102,7 @@ pub fn plan_motion(
     let raw = rrt_connect(checker, start, goal, rrt).map_err(|f| MotionFailure::NoPath {
         iterations: f.iterations,
         nodes: f.nodes,
+        elapsed: f.elapsed,
     })?;
     let planning_time = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();

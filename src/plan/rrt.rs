@@ -3,14 +3,19 @@
 //! Two trees grow from the start and the goal. Each iteration samples a
 //! configuration uniformly within the joint limits, extends one tree by at
 //! most [`RrtOptions::range`] towards it, then greedily connects the other
-//! tree to the new node; the trees swap roles every iteration. Every edge is
-//! checked with [`super::edge::edge_free`]. The straight start→goal motion is
+//! tree to the new node; the trees swap roles every iteration. A search
+//! still going after [`RETREAT_AFTER`] iterations seeds each tree with its
+//! root's retreat ([`retreat`]): the hand backed out along its approach
+//! axis, which is how a hand inside a cage, a shelf or a drawer gets out,
+//! and which uniform samples almost never find. Every edge is checked with [`super::edge::edge_free`]. The straight start→goal motion is
 //! tried first. Sampling uses [`crate::robot::rng::Rng`] from the seed, so a
-//! run is deterministic.
+//! run that ends by success or by the iteration cap is deterministic; the
+//! search also stops at [`RrtOptions::time_budget`], whichever comes first.
 
 use super::edge::{distance, edge_free};
 use crate::robot::collision::Checker;
 use crate::robot::rng::Rng;
+use crate::robot::IkOptions;
 
 /// RRT-Connect settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -21,6 +26,8 @@ pub struct RrtOptions {
     pub resolution: f64,
     /// Iterations before giving up.
     pub max_iterations: usize,
+    /// Seconds of search before giving up.
+    pub time_budget: f64,
     pub seed: u64,
 }
 
@@ -29,7 +36,8 @@ impl Default for RrtOptions {
         RrtOptions {
             range: 0.5,
             resolution: super::edge::PLANNING_RESOLUTION,
-            max_iterations: 20_000,
+            max_iterations: 1_000_000,
+            time_budget: 2.0,
             seed: 1,
         }
     }
@@ -98,6 +106,8 @@ enum Extend {
 pub struct SearchFailure {
     pub iterations: usize,
     pub nodes: usize,
+    /// Seconds searched.
+    pub elapsed: f64,
 }
 
 /// A collision-free piecewise-linear path from `start` to `goal` (both
@@ -112,12 +122,27 @@ pub fn rrt_connect(
     if edge_free(checker, start, goal, options.resolution, &mut scratch) {
         return Ok(vec![start.to_vec(), goal.to_vec()]);
     }
+    let started = std::time::Instant::now();
     let limits = checker.robot().limits().to_vec();
     let mut rng = Rng::new(options.seed);
     let mut trees = [Tree::new(start), Tree::new(goal)];
     let mut sample = vec![0.0; start.len()];
     let mut step = vec![0.0; start.len()];
+    let mut iterations = 0;
     for iteration in 0..options.max_iterations {
+        iterations = iteration + 1;
+        // The clock is read every 64 iterations: cheap next to the checks.
+        if iteration % 64 == 63 && started.elapsed().as_secs_f64() > options.time_budget {
+            break;
+        }
+        if iteration == RETREAT_AFTER {
+            for tree in &mut trees {
+                let mut parent = 0;
+                for q in retreat(checker, &tree.node(0).to_vec(), options, &mut scratch) {
+                    parent = tree.push(&q, parent);
+                }
+            }
+        }
         for (v, l) in sample.iter_mut().zip(&limits) {
             *v = rng.range(l.lower, l.upper);
         }
@@ -150,9 +175,61 @@ pub fn rrt_connect(
         }
     }
     Err(SearchFailure {
-        iterations: options.max_iterations,
+        iterations,
         nodes: trees[0].len() + trees[1].len(),
+        elapsed: started.elapsed().as_secs_f64(),
     })
+}
+
+/// Iterations of plain search before the trees get their retreats: most
+/// problems are solved by then, and a retreat costs some thirty IK solves.
+const RETREAT_AFTER: usize = 64;
+/// How far [`retreat`] backs the hand out, and in what steps, metres.
+const RETREAT_LENGTH: f64 = 0.3;
+const RETREAT_STEP: f64 = 0.02;
+/// The retreat only seeds the tree (its edges are checked like any other),
+/// so 1 mm and 0.5° will do; a goal at a joint limit often allows no better.
+const RETREAT_IK: IkOptions = IkOptions {
+    position_tolerance: 1e-3,
+    orientation_tolerance: 0.5 * std::f64::consts::PI / 180.0,
+    restarts: 0,
+    iterations: 60,
+    q7_step: 0.02,
+};
+
+/// The configurations that back the TCP of `root` straight out along its
+/// approach axis (−z of the TCP frame), in [`RETREAT_STEP`]s up to
+/// [`RETREAT_LENGTH`], each solved by IK near the one before; the chain
+/// stops at the first step that IK misses, that jumps in joint space or
+/// whose edge is not free.
+fn retreat(
+    checker: &mut Checker,
+    root: &[f64],
+    options: &RrtOptions,
+    scratch: &mut Vec<f64>,
+) -> Vec<Vec<f64>> {
+    let robot = checker.robot();
+    let tcp = robot.fk_tcp(root);
+    let back = tcp.rotation * -nalgebra::Vector3::z();
+    let mut chain: Vec<Vec<f64>> = Vec::new();
+    let steps = (RETREAT_LENGTH / RETREAT_STEP).round() as usize;
+    for k in 1..=steps {
+        let previous = chain.last().map_or(root, |q| q.as_slice()).to_vec();
+        let mut target = tcp;
+        target.translation.vector += back * (k as f64 * RETREAT_STEP);
+        let Ok(q) = robot.ik_tcp_with(&target, &previous, &RETREAT_IK) else {
+            break;
+        };
+        // A step of 2 cm moves no joint far; more means IK flipped branch.
+        if distance(&previous, &q) > options.range
+            || !checker.is_free(&q)
+            || !edge_free(checker, &previous, &q, options.resolution, scratch)
+        {
+            break;
+        }
+        chain.push(q);
+    }
+    chain
 }
 
 fn extend(

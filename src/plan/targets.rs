@@ -10,7 +10,7 @@
 //! everything.
 
 use super::cartesian::{line_path, CartesianOptions, LineFailure};
-use super::motion::{plan_motion, MotionFailure};
+use super::motion::{plan_motion_certified, MotionFailure};
 use super::rrt::RrtOptions;
 use super::simplify::SimplifyOptions;
 use super::timing::{dwell, limit_violations, time_motion, TimingOptions};
@@ -107,12 +107,13 @@ pub enum PlanError {
         origin: String,
         contacts: String,
     },
-    #[error("waypoint {waypoint} ({origin}): no collision-free path after {iterations} iterations ({nodes} tree nodes)")]
+    #[error("waypoint {waypoint} ({origin}): no collision-free path after {iterations} iterations in {seconds:.2} s ({nodes} tree nodes)")]
     NoPath {
         waypoint: usize,
         origin: String,
         iterations: usize,
         nodes: usize,
+        seconds: f64,
     },
     #[error(
         "waypoint {waypoint} ({origin}): the straight TCP line fails at {percent:.0}%: {reason}"
@@ -219,11 +220,24 @@ pub fn plan_targets(
             released = None;
         }
         let mut checker = Checker::new(robot, &seg_world);
+        // Free paths are re-checked inside the planning loop, which plans
+        // again if the check fails; the time is the re-check's all the same.
+        let mut recheck_time = 0.0;
         let path = match wp.motion {
             Motion::InPlace => vec![q.clone()],
             Motion::Free => {
                 let goal = free_goal(robot, &mut checker, &seg_world, wp, &q, options, i, &origin)?;
-                plan_motion(&mut checker, &q, &goal, &options.rrt, &options.simplify)
+                let exact = ExactChecker::new(robot, &seg_world);
+                let certify = |path: &[Vec<f64>]| {
+                    let t = std::time::Instant::now();
+                    let verdict = match options.validate {
+                        true => check_path(robot, &exact, path, VALIDATION_RESOLUTION),
+                        false => Ok(()),
+                    };
+                    recheck_time += t.elapsed().as_secs_f64();
+                    verdict
+                };
+                plan_motion_certified(&mut checker, &q, &goal, &options.rrt, &options.simplify, certify)
                     .map_err(|f| match f {
                         MotionFailure::StartInCollision => PlanError::Invalid {
                             waypoint: i,
@@ -238,11 +252,21 @@ pub fn plan_targets(
                             origin: origin.clone(),
                             contacts: contacts_text(robot, &seg_world, &goal),
                         },
-                        MotionFailure::NoPath { iterations, nodes } => PlanError::NoPath {
+                        MotionFailure::NoPath {
+                            iterations,
+                            nodes,
+                            elapsed,
+                        } => PlanError::NoPath {
                             waypoint: i,
                             origin: origin.clone(),
                             iterations,
                             nodes,
+                            seconds: elapsed,
+                        },
+                        MotionFailure::Uncertified { attempts, detail } => PlanError::Invalid {
+                            waypoint: i,
+                            origin: origin.clone(),
+                            detail: format!("{detail} (planned {attempts} times, each path rejected by the exact re-check)"),
                         },
                     })?
                     .path
@@ -256,9 +280,9 @@ pub fn plan_targets(
             )
             .map_err(|f| line_error(f, i, &origin, robot, &seg_world))?,
         };
-        let planning_time = t_plan.elapsed().as_secs_f64();
+        let planning_time = t_plan.elapsed().as_secs_f64() - recheck_time;
         let t_check = std::time::Instant::now();
-        if options.validate {
+        if options.validate && wp.motion != Motion::Free {
             let exact = ExactChecker::new(robot, &seg_world);
             check_path(robot, &exact, &path, VALIDATION_RESOLUTION).map_err(|detail| {
                 PlanError::Invalid {
@@ -268,7 +292,7 @@ pub fn plan_targets(
                 }
             })?;
         }
-        let recheck_time = t_check.elapsed().as_secs_f64();
+        let recheck_time = recheck_time + t_check.elapsed().as_secs_f64();
         let start_time = time;
         let exact = ExactChecker::new(robot, &seg_world);
         let timed = time_motion(
