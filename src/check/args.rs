@@ -6,12 +6,12 @@
 //! what was expected, what was found, and how to write it (`write 5 cm`).
 
 use super::cx::{Cx, PlaneVal, Val};
-use super::defs::{Def, ParamSig, ParamTy};
+use super::signatures::{Def, ParamSig, ParamTy};
 use super::elab::Env;
 use super::hir::Ty;
 use super::types::{a, ty_name};
 use crate::diag::Span;
-use crate::syntax::ast::{self, Arg, ExprKind};
+use crate::syntax::ast::{self, Arg};
 use crate::syntax::suggest;
 
 impl Cx<'_> {
@@ -163,7 +163,7 @@ impl Cx<'_> {
                 if have == t {
                     return Some(v.clone());
                 }
-                let help = unitless_help(arg, have, t).or_else(|| match (have, t) {
+                let help = super::units::unitless_help(arg, have, t).or_else(|| match (have, t) {
                     (Ty::Length, Ty::Angle) => Some("an angle is written in deg or rad, e.g. `5 deg`".into()),
                     (Ty::Angle, Ty::Length) => Some("a length is written in mm, cm or m, e.g. `5 cm`".into()),
                     (Ty::Vector, Ty::Point) => Some("a vector is a displacement; a point is `q + v` or a part's `.head`/`.center`".into()),
@@ -224,23 +224,4 @@ impl Cx<'_> {
             }
         }
     }
-}
-
-/// "write 5 cm" when a bare number stands where a length or angle is needed.
-pub fn unitless_help(e: &ast::Expr, have: Ty, want: Ty) -> Option<String> {
-    if have != Ty::Scalar || !matches!(want, Ty::Length | Ty::Angle) {
-        return None;
-    }
-    let (value, neg) = match &e.kind {
-        ExprKind::Number { value, unit: None } => (*value, ""),
-        ExprKind::Neg(inner) => match &inner.kind {
-            ExprKind::Number { value, unit: None } => (*value, "-"),
-            _ => return None,
-        },
-        _ => return None,
-    };
-    let unit = if want == Ty::Length { "cm" } else { "deg" };
-    Some(format!(
-        "a bare number has no unit: write `{neg}{value} {unit}` (units: mm, cm, m, deg, rad)"
-    ))
 }

@@ -8,7 +8,7 @@
 //! the arena the checker tracks each node's [`Motion`] (does it move with the
 //! gripper?) for the rigidity rule.
 
-use super::defs::Defs;
+use super::signatures::Defs;
 use super::hir::{self, Expr, ExprId, PartRef, Ty};
 use crate::diag::{Diagnostic, Span};
 use crate::scene::model::{PartGeometry, Scene};

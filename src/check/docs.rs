@@ -5,7 +5,8 @@
 //! reference and the library never drift. The text is also meant to be
 //! pasted into a model's prompt.
 
-use super::defs::{stdlib, DefKind};
+use super::defs::stdlib;
+use super::signatures::DefKind;
 use super::elab::PRIMITIVES;
 use super::scope::PART_VIEWS;
 use std::fmt::Write;

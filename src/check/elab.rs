@@ -7,9 +7,9 @@
 //! inlined. Every error is reported where it was written, with did-you-mean
 //! for names and the expected signature for calls.
 
-use super::args::unitless_help;
+use super::units::unitless_help;
 use super::cx::{Cx, Motion, PlaneVal, Site, Val};
-use super::defs::{Def, DefKind};
+use super::signatures::{Def, DefKind};
 use super::hir::{BinaryOp, Expr, ExprId, Ty, UnaryOp};
 use super::scope::{GRIPPER_VIEWS, TABLE_VIEWS, WORLD_VIEWS};
 use super::types::{self, ty_name};
@@ -379,7 +379,7 @@ impl<'a> Cx<'a> {
             let Some(ids) = ids else { return Val::Error };
             return self.primitive(&name.name, &ids, span, sig);
         }
-        let defs: &'a super::defs::Defs = self.defs;
+        let defs: &'a super::signatures::Defs = self.defs;
         let Some(def) = defs.find(&name.name, self.visible) else {
             let mut all: Vec<&str> = self.defs.names(self.visible);
             all.extend(PRIMITIVES.iter().map(|p| p.0));

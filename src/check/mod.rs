@@ -24,6 +24,7 @@ mod load;
 mod program;
 mod relate;
 mod scope;
+pub mod signatures;
 pub mod types;
 pub mod units;
 

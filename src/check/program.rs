@@ -8,7 +8,8 @@
 //! and is accepted.
 
 use super::cx::{Cx, Held, Motion};
-use super::defs::{add_definition, stdlib, Defs};
+use super::defs::{add_definition, stdlib};
+use super::signatures::Defs;
 use super::elab::a;
 use super::hir::{self, Action, Constraint, GripperAxis, PartRef, Pose, Step, Ty};
 use super::relate::Rel;
@@ -458,7 +459,7 @@ impl Cx<'_> {
         let id = self.value(e, &[])?;
         let have = self.ty(id);
         if have != want {
-            let help = super::args::unitless_help(e, have, want)
+            let help = super::units::unitless_help(e, have, want)
                 .unwrap_or_else(|| format!("write e.g. `{example}`"));
             self.error(
                 "copa::type",

@@ -7,9 +7,9 @@
 //! flipped `<=`; `<` and `>` mean `<=` and `>=` (a solver cannot tell them
 //! apart).
 
-use super::args::unitless_help;
+use super::units::unitless_help;
 use super::cx::{Cx, Motion};
-use super::defs::DefKind;
+use super::signatures::DefKind;
 use super::elab::{a, Env, PRIMITIVES};
 use super::hir::{ExprId, Relation, Strength, Ty};
 use super::types::{eq_compatible, is_number, ty_name};
@@ -261,7 +261,7 @@ impl<'a> Cx<'a> {
             );
             return Vec::new();
         }
-        let defs: &'a super::defs::Defs = self.defs;
+        let defs: &'a super::signatures::Defs = self.defs;
         let def = match defs.find(&name.name, self.visible) {
             Some(d) if d.is_constraint() => d,
             Some(d) => {

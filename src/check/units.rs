@@ -6,6 +6,7 @@
 //! copa is metric.
 
 use super::hir::Ty;
+use crate::syntax::ast::{self, ExprKind};
 
 /// Accepted unit words, for suggestions and docs.
 pub const UNITS: &[&str] = &["mm", "cm", "m", "deg", "rad"];
@@ -46,4 +47,23 @@ pub fn unknown_unit_help(word: &str) -> String {
         Some(u) => format!("did you mean `{u}`? units are mm, cm, m, deg, rad"),
         None => "units are mm, cm, m, deg, rad".into(),
     }
+}
+
+/// "write 5 cm" when a bare number stands where a length or angle is needed.
+pub fn unitless_help(e: &ast::Expr, have: Ty, want: Ty) -> Option<String> {
+    if have != Ty::Scalar || !matches!(want, Ty::Length | Ty::Angle) {
+        return None;
+    }
+    let (value, neg) = match &e.kind {
+        ExprKind::Number { value, unit: None } => (*value, ""),
+        ExprKind::Neg(inner) => match &inner.kind {
+            ExprKind::Number { value, unit: None } => (*value, "-"),
+            _ => return None,
+        },
+        _ => return None,
+    };
+    let unit = if want == Ty::Length { "cm" } else { "deg" };
+    Some(format!(
+        "a bare number has no unit: write `{neg}{value} {unit}` (units: mm, cm, m, deg, rad)"
+    ))
 }

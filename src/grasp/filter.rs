@@ -26,7 +26,7 @@ use super::hand::{HandPart, PandaHand};
 use super::mask::PartMask;
 use super::reach::Reachability;
 use super::sampler::SamplerStats;
-use super::stage::{stage_poses, GraspConfig};
+use super::config::{stage_poses, GraspConfig};
 use crate::scene::model::{PartGeometry, Plane};
 use nalgebra::Point3;
 use serde::Serialize;

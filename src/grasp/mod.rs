@@ -12,6 +12,7 @@
 
 pub mod candidate;
 pub mod cloud;
+pub mod config;
 pub mod fallback;
 pub mod filter;
 pub mod hand;
@@ -25,7 +26,8 @@ pub mod stage;
 pub use candidate::{GraspCandidate, GraspSource};
 pub use filter::{DropReason, FilterReport};
 pub use reach::{Reachability, RobotReach, WorkspaceReach};
-pub use stage::{grasp_stage, GraspConfig, GraspOutcome};
+pub use config::GraspConfig;
+pub use stage::{grasp_stage, GraspOutcome};
 
 use filter::DropReason as Reason;
 

@@ -12,8 +12,7 @@ use super::spline::BSpline;
 use super::trajectory::TrajectoryPoint;
 use crate::robot::JointLimits;
 
-/// The Franka control period, seconds (1 kHz).
-pub const CONTROL_PERIOD: f64 = 0.001;
+pub use super::trajectory::CONTROL_PERIOD;
 
 /// Relative tolerance of the limit checks (floating-point slack only).
 const TOLERANCE: f64 = 1e-6;

@@ -27,7 +27,7 @@ use super::chat::{Message, Role};
 use super::generate::Accepted;
 use super::grounding::{Grounded, PartName};
 use super::prompts;
-use super::session::{Ctx, RoundKind, SessionError};
+use super::context::{Ctx, RoundKind, SessionError};
 use crate::check::{load_with, LoadOptions};
 use crate::diag::{has_errors, render_text};
 use crate::scene::model::{PartGeometry, Scene};

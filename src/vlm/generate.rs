@@ -22,7 +22,7 @@
 use super::chat::{Message, Role};
 use super::grounding::Grounded;
 use super::prompts;
-use super::session::{Ctx, RoundKind, SessionError};
+use super::context::{Ctx, RoundKind, SessionError};
 use crate::check::{hir, load_with, LoadOptions};
 use crate::diag::{has_errors, render_text};
 use crate::pipeline::JobResult;

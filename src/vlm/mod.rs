@@ -30,6 +30,7 @@ pub mod ablation;
 pub mod answer;
 pub mod cassette;
 pub mod chat;
+pub mod context;
 pub mod files;
 pub mod generate;
 pub mod grounding;

@@ -17,6 +17,7 @@
 use super::bridge;
 use super::points::PointGrid;
 use super::solid::Solid;
+pub use super::tally::Contact;
 use super::tally::Rates;
 use super::tally::Tally;
 use super::world::{placed_shape, plane_invariant, World};
@@ -28,15 +29,6 @@ use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3
 use parry3d_f64::math::Pose3;
 use parry3d_f64::shape::{ConvexPolyhedron, SharedShape};
 use std::sync::Arc;
-
-/// Two things that touch (or come closer than the margin).
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct Contact {
-    pub a: String,
-    pub b: String,
-    /// Separation in metres (0 when overlapping).
-    pub distance: f64,
-}
 
 /// Owner of the attached object's shapes.
 const ATTACHED: usize = usize::MAX;

@@ -3,7 +3,14 @@
 //! straight motion, the earliest fraction of it at which any pair could
 //! touch (see [`super::sweep`]).
 
-use super::exact::Contact;
+/// Two things that touch (or come closer than the margin).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Contact {
+    pub a: String,
+    pub b: String,
+    /// Separation in metres (0 when overlapping).
+    pub distance: f64,
+}
 
 /// Where a pair's distance goes: the contacts, and with motion rates the
 /// earliest time any pair could touch.
