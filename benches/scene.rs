@@ -6,7 +6,7 @@
 use copac::scene::mcap::reader::Recording;
 use copac::scene::observation::Observation;
 use copac::scene::perception::{model_scene, PerceptionOptions};
-use copac::scene::sensors::{load_mcap, read_observation, SensorOptions};
+use copac::scene::sensors::{load_mcap, read_observation};
 use copac::scene::synth::{generate, render};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
@@ -39,7 +39,7 @@ fn reading(c: &mut Criterion) {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("s.mcap");
     std::fs::write(&path, synth.to_ros2_bag().unwrap()).unwrap();
-    let opts = SensorOptions::default();
+    let opts = copac::robot::panda_sensor_options();
     c.bench_function("read+decode ROS 2 bag (2 RGB-D cameras)", |b| {
         b.iter(|| {
             let rec = Recording::read(&path).unwrap();

@@ -7,7 +7,8 @@
 //! (trust-region SE(3) solve → [`solve::targets`]) → [`plan`] (IK, collision-free
 //! time-parameterised trajectory). Beside them: [`scene`] (scene model, file
 //! and sensor I/O, perception), [`robot`] (URDF, kinematics, collision) and
-//! [`grasp`] (task-oriented grasp selection). [`diag`] holds diagnostics as data;
+//! [`grasp`] (task-oriented grasp selection); [`output`] writes results
+//! (results MCAP, trajectory JSON/CSV, ROS 2 messages) above [`plan`]. [`diag`] holds diagnostics as data;
 //! [`cli`] is the only place that prints.
 
 pub mod check;
@@ -15,6 +16,7 @@ pub mod cli;
 pub mod diag;
 pub mod grasp;
 pub mod ir;
+pub mod output;
 pub mod pipeline;
 pub mod plan;
 pub mod robot;

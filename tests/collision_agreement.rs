@@ -12,7 +12,7 @@ use copac::robot::rng::Rng;
 use copac::robot::Robot;
 use copac::scene::mcap::reader::Recording;
 use copac::scene::model::{CollisionGeometry, Scene};
-use copac::scene::sensors::{from_recording, SensorOptions};
+use copac::scene::sensors::from_recording;
 use copac::scene::synth;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use std::path::Path;
@@ -21,7 +21,7 @@ fn perceived(task: &str, seed: u64) -> Scene {
     let synth = synth::generate(task, seed).expect("synthetic scene");
     let bytes = synth.to_ros2_bag().expect("bag");
     let recording = Recording::from_bytes(&bytes, Path::new("synth.mcap")).expect("read bag");
-    from_recording(&recording, &SensorOptions::default())
+    from_recording(&recording, &copac::robot::panda_sensor_options())
         .expect("perceive")
         .scene
 }

@@ -305,18 +305,18 @@ fn trajectory_round_trips_through_a_ros2_mcap() {
         &PlanOptions::default(),
     )
     .unwrap();
-    let bytes = copac::plan::ros::trajectory_mcap(&out.trajectory, "panda_link0").unwrap();
+    let bytes = copac::output::ros2::trajectory_mcap(&out.trajectory, "panda_link0").unwrap();
     let messages: Vec<_> = mcap::MessageStream::new(&bytes)
         .unwrap()
         .collect::<Result<_, _>>()
         .unwrap();
     // The waypoints, then every 1 kHz sample as a second message.
     assert_eq!(messages.len(), 2);
-    assert_eq!(messages[1].channel.topic, copac::plan::ros::SAMPLES_TOPIC);
+    assert_eq!(messages[1].channel.topic, copac::output::ros2::SAMPLES_TOPIC);
     assert!(messages[1].data.len() > messages[0].data.len());
     assert!(!out.trajectory.samples.is_empty());
     let m = &messages[0];
-    assert_eq!(m.channel.topic, copac::plan::ros::TOPIC);
+    assert_eq!(m.channel.topic, copac::output::ros2::TOPIC);
     assert_eq!(m.channel.message_encoding, "cdr");
     let schema = m.channel.schema.as_ref().unwrap();
     assert_eq!(schema.name, "trajectory_msgs/msg/JointTrajectory");

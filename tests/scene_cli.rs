@@ -126,12 +126,12 @@ fn inspect_independent_bag() {
 /// label table, are added to a recording and read back.
 #[test]
 fn label_command_adds_segmentation() {
-    use copac::scene::sensors::{load_mcap, SensorOptions};
+    use copac::scene::sensors::load_mcap;
     let dir = tempfile::tempdir().unwrap();
     let p = |n: &str| dir.path().join(n).to_string_lossy().to_string();
     let original = load_mcap(
         Path::new(&data("python_ros2.mcap")),
-        &SensorOptions::default(),
+        &copac::robot::panda_sensor_options(),
     )
     .unwrap();
     let mut args = vec![
@@ -167,7 +167,7 @@ fn label_command_adds_segmentation() {
         .args(&args)
         .output()
         .unwrap());
-    let relabelled = load_mcap(Path::new(&p("labelled.mcap")), &SensorOptions::default()).unwrap();
+    let relabelled = load_mcap(Path::new(&p("labelled.mcap")), &copac::robot::panda_sensor_options()).unwrap();
     let lid = relabelled
         .scene
         .part("crate", "lid")

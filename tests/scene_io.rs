@@ -5,7 +5,7 @@
 
 use copac::scene::mcap::ros2;
 use copac::scene::model::PartGeometry;
-use copac::scene::sensors::{load_mcap, SensorOptions};
+use copac::scene::sensors::load_mcap;
 use copac::scene::synth::{bag::Flavor, generate};
 use std::borrow::Cow;
 use std::collections::BTreeMap;
@@ -19,7 +19,7 @@ fn data(name: &str) -> PathBuf {
 
 #[test]
 fn independent_ros2_bag_reads_correctly() {
-    let s = load_mcap(&data("python_ros2.mcap"), &SensorOptions::default()).unwrap();
+    let s = load_mcap(&data("python_ros2.mcap"), &copac::robot::panda_sensor_options()).unwrap();
     let obs = &s.observation;
     assert_eq!(obs.views.len(), 2);
     let cam = obs
@@ -88,8 +88,8 @@ fn foxglove_json_recording_reads_like_the_ros2_bag() {
     std::fs::write(&ros, synth.to_mcap(Flavor::Ros2).unwrap()).unwrap();
     std::fs::write(&fox, synth.to_mcap(Flavor::Foxglove).unwrap()).unwrap();
     let (a, b) = (
-        load_mcap(&ros, &SensorOptions::default()).unwrap(),
-        load_mcap(&fox, &SensorOptions::default()).unwrap(),
+        load_mcap(&ros, &copac::robot::panda_sensor_options()).unwrap(),
+        load_mcap(&fox, &copac::robot::panda_sensor_options()).unwrap(),
     );
     for (va, vb) in a.observation.views.iter().zip(&b.observation.views) {
         assert_eq!(va.camera, vb.camera);
@@ -177,7 +177,7 @@ fn error_of(name: &str, edit: impl Fn(&str, &[u8]) -> Option<Vec<u8>>) -> String
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join(format!("{name}.mcap"));
     rewrite(&data("python_ros2.mcap"), &path, edit);
-    let direct = load_mcap(&path, &SensorOptions::default())
+    let direct = load_mcap(&path, &copac::robot::panda_sensor_options())
         .unwrap_err()
         .to_string();
     let cli = annotate_fails(&path);

@@ -2,7 +2,7 @@
 //! ground-truth parts within tolerance, through a real ROS 2 bag.
 
 use copac::scene::model::{PartGeometry, Scene};
-use copac::scene::sensors::{load_mcap, SensorOptions};
+use copac::scene::sensors::load_mcap;
 use copac::scene::synth::{generate, TASKS};
 
 /// Tolerances (issue 4): surface normal ≤ 5°, center ≤ 1 cm, vector
@@ -81,7 +81,7 @@ fn all_tasks_model_within_tolerance_through_a_ros2_bag() {
         let synth = generate(task, 11 + k as u64).unwrap();
         let path = dir.path().join(format!("{task}.mcap"));
         std::fs::write(&path, synth.to_ros2_bag().unwrap()).unwrap();
-        let loaded = load_mcap(&path, &SensorOptions::default()).unwrap();
+        let loaded = load_mcap(&path, &copac::robot::panda_sensor_options()).unwrap();
         assert_eq!(
             loaded.observation.views.len(),
             2,
@@ -119,7 +119,7 @@ fn arm_pixels_are_filtered_from_masks() {
     }
     assert!(painted > 500, "the arm is in view ({painted} px)");
     std::fs::write(&path, leaky.to_ros2_bag().unwrap()).unwrap();
-    let filtered = load_mcap(&path, &SensorOptions::default()).unwrap();
+    let filtered = load_mcap(&path, &copac::robot::panda_sensor_options()).unwrap();
     assert!(filtered
         .warnings
         .iter()

@@ -14,7 +14,7 @@ use crate::pipeline::{run_job, JobOptions, JobTimes};
 use crate::plan::bench::distribution;
 use crate::robot::Robot;
 use crate::scene::mcap::reader::Recording;
-use crate::scene::sensors::{from_recording, SensorOptions};
+use crate::scene::sensors::from_recording;
 use crate::scene::synth;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -55,7 +55,7 @@ fn run_one(task: &str, seed: u64, program_text: &str, robot: &Robot) -> Result<R
         Recording::from_bytes(&bytes, Path::new("synth.mcap")).map_err(|e| e.to_string())?;
     let read = t0.elapsed().as_secs_f64();
     let sensed =
-        from_recording(&recording, &SensorOptions::default()).map_err(|e| e.to_string())?;
+        from_recording(&recording, &crate::robot::panda_sensor_options()).map_err(|e| e.to_string())?;
     let loaded = crate::check::load(task, program_text, Some(&sensed.scene));
     let Some(program) = loaded
         .program

@@ -9,7 +9,7 @@ use super::{read_text, CliError};
 use crate::diag::render_text;
 use crate::scene::model::Scene;
 use crate::scene::observation::Observation;
-use crate::scene::sensors::{load_mcap, SensorOptions};
+use crate::scene::sensors::load_mcap;
 use std::path::Path;
 
 /// A scene and, for recordings, what was observed.
@@ -66,7 +66,7 @@ pub fn load_scene_file(path: &Path) -> Result<LoadedScene, CliError> {
             })
         }
         "mcap" => {
-            let sensed = load_mcap(path, &SensorOptions::default())
+            let sensed = load_mcap(path, &crate::robot::panda_sensor_options())
                 .map_err(|e| CliError::input(format!("error: {name}: {e}")))?;
             Ok(LoadedScene {
                 scene: sensed.scene,

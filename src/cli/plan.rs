@@ -232,7 +232,7 @@ pub(super) fn results_mcap(
     result: &JobResult,
     trajectory: &crate::plan::trajectory::JointTrajectory,
 ) -> Result<Vec<u8>, CliError> {
-    use crate::scene::export::{coloured_cloud, write_results, Results};
+    use crate::output::results_mcap::{coloured_cloud, write_results, Results};
     let cloud = loaded
         .observation
         .as_ref()
@@ -402,10 +402,10 @@ pub fn run_plan(args: PlanArgs) -> CliResult {
     // Side files first, so a failure to write them leaves nothing half-done.
     if let Some(traj) = trajectory {
         if let Some(path) = &args.trajectory {
-            write_atomic(path, crate::plan::export::json(traj).as_bytes())?;
+            write_atomic(path, crate::output::trajectory_files::json(traj).as_bytes())?;
         }
         if let Some(path) = &args.franka_csv {
-            write_atomic(path, crate::plan::export::franka_csv(traj).as_bytes())?;
+            write_atomic(path, crate::output::trajectory_files::franka_csv(traj).as_bytes())?;
         }
         if let Some(path) = &args.mcap {
             write_atomic(path, &results_mcap(&robot, &loaded, &result, traj)?)?;

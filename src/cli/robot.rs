@@ -324,9 +324,9 @@ fn plan_problem(a: PlanProblemArgs) -> CliResult {
     let duration = time_free(&robot, &exact, &plan.path, &options.timing, &mut traj)
         .map_err(|e| CliError::new(Failure::Internal, format!("error: timing: {e}")))?
         .end_time;
-    let json = crate::plan::export::json(&traj);
+    let json = crate::output::trajectory_files::json(&traj);
     if let Some(path) = &a.mcap {
-        let bytes = crate::plan::ros::trajectory_mcap(&traj, robot.base_and_tip().0)
+        let bytes = crate::output::ros2::trajectory_mcap(&traj, robot.base_and_tip().0)
             .map_err(|e| CliError::new(Failure::Internal, format!("error: {e}")))?;
         super::write_atomic(path, &bytes)?;
     }

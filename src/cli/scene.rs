@@ -2,7 +2,7 @@
 
 use super::{write_atomic, CliError, CliResult, Failure};
 use crate::scene::annotate::{self, GRASP_MARGIN, TASK_MARGIN};
-use crate::scene::export;
+use crate::output::results_mcap as export;
 use crate::scene::model::PartGeometry;
 use crate::scene::sensors::{load_mcap, CameraTopics, SensorOptions, SensorScene};
 use crate::scene::synth::{self, bag::Flavor};
@@ -34,7 +34,7 @@ impl SensorArgs {
         let mut o = SensorOptions {
             base_frame: self.base_frame.clone(),
             labels_topic: self.labels_topic.clone(),
-            ..SensorOptions::default()
+            ..crate::robot::panda_sensor_options()
         };
         o.cameras.extend(
             self.cameras

@@ -16,11 +16,11 @@
 //! - `/copac/trajectory/samples` — the same type, every 1 kHz sample (for a
 //!   controller that streams positions).
 
+use super::ros2::write_trajectory;
 use crate::plan::trajectory::JointTrajectory;
 use crate::scene::error::SceneError;
 use crate::scene::mcap::foxglove::{encode_frame_transforms, frame_transform_value};
 use crate::scene::mcap::messages::FrameTransform;
-use crate::scene::mcap::ros2::encode_joint_trajectory;
 use crate::scene::mcap::writer::McapOut;
 use crate::scene::model::{PartGeometry, Scene};
 use crate::scene::observation::{CloudPoint, Observation};
@@ -211,20 +211,8 @@ pub fn write_results(frame: &str, r: &Results) -> Result<Vec<u8>, SceneError> {
         }
     }
     if let Some(traj) = r.trajectory {
-        let ch = out.ros2_channel("/copac/trajectory", "trajectory_msgs/msg/JointTrajectory")?;
-        out.write(ch, T0, &encode_joint_trajectory(traj, frame, T0))?;
-        if !traj.samples.is_empty() {
-            let dense = JointTrajectory {
-                points: traj.samples.clone(),
-                samples: Vec::new(),
-                ..traj.clone()
-            };
-            let ch = out.ros2_channel(
-                "/copac/trajectory/samples",
-                "trajectory_msgs/msg/JointTrajectory",
-            )?;
-            out.write(ch, T0, &encode_joint_trajectory(&dense, frame, T0))?;
-        }
+        let topics = ("/copac/trajectory", "/copac/trajectory/samples");
+        write_trajectory(&mut out, topics, traj, frame, T0)?;
     }
     out.finish()
 }

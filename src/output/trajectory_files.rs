@@ -9,7 +9,7 @@
 //!   joint-position motion generator to stream (cycle k returns row k's
 //!   positions).
 
-use super::trajectory::JointTrajectory;
+use crate::plan::trajectory::JointTrajectory;
 use std::fmt::Write;
 
 /// The trajectory as compact JSON.

@@ -19,13 +19,11 @@
 pub mod bench;
 pub mod cartesian;
 pub mod edge;
-pub mod export;
 pub mod jerk;
 pub mod line;
 mod motion;
 pub mod moveit;
 pub mod profile;
-pub mod ros;
 pub mod rrt;
 pub mod sample;
 pub mod simplify;

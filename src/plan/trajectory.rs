@@ -5,11 +5,14 @@
 //! from the start (s). Two samplings of the same motion: `points`, the
 //! waypoints (every segment end and at most `TimingOptions::sample_period`
 //! apart), and `samples`, every control period (1 kHz) from 0 to the end,
-//! for a controller that streams them. Written as JSON and CSV by the CLI
-//! ([`super::export`]) and as ROS 2 messages in an MCAP by the scene
-//! exporter. Formats: docs/trajectory-format.md.
+//! for a controller that streams them. Written as JSON, CSV and ROS 2
+//! messages by the `output` module, above this one. Formats:
+//! docs/trajectory-format.md.
 
 use serde::{Deserialize, Serialize};
+
+/// The Franka control period, seconds (1 kHz): the spacing of `samples`.
+pub const CONTROL_PERIOD: f64 = 0.001;
 
 /// One sample of a joint trajectory.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -40,7 +43,7 @@ impl JointTrajectory {
     pub fn new(joint_names: &[String]) -> JointTrajectory {
         JointTrajectory {
             joint_names: joint_names.to_vec(),
-            control_period: super::sample::CONTROL_PERIOD,
+            control_period: CONTROL_PERIOD,
             points: Vec::new(),
             samples: Vec::new(),
         }

@@ -6,7 +6,7 @@
 //! that contain it ([`sphere_cover`]), so a configuration free for the spheres
 //! is free for the exact shapes.
 
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 /// One collision shape in its own frame.
 #[derive(Clone, Debug, PartialEq)]
@@ -190,6 +190,15 @@ pub fn bounding_sphere(spheres: &[Sphere]) -> Sphere {
         .map(|s| (s.center - center).norm() + s.radius)
         .fold(0.0, f64::max);
     Sphere { center, radius }
+}
+
+/// A URDF `<origin>` (xyz, then roll-pitch-yaw about fixed axes) as an isometry.
+pub(crate) fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
+    let (t, r) = (p.xyz.0, p.rpy.0);
+    Isometry3::from_parts(
+        Translation3::new(t[0], t[1], t[2]),
+        UnitQuaternion::from_euler_angles(r[0], r[1], r[2]),
+    )
 }
 
 #[cfg(test)]

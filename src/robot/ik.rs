@@ -11,7 +11,8 @@
 
 use super::error::{IkError, IkFailure};
 use super::kinematics::{pose_error, Frames};
-use super::model::{Robot, MAX_JOINTS};
+use super::chain::MAX_JOINTS;
+use super::model::Robot;
 use super::panda_ik;
 use super::rng::Rng;
 use nalgebra::{Isometry3, Matrix6, Vector6};
@@ -74,7 +75,7 @@ impl Robot {
             });
         }
         let seed = self.clamped_seed(seed);
-        if self.analytic_panda {
+        if self.has_analytic_ik() {
             if let Some(q) = self.ik_panda(target, &seed, options) {
                 return Ok(q);
             }

@@ -4,8 +4,8 @@
 //! and Jacobian columns into a caller-owned slice, so planners and IK can
 //! call these in their inner loops.
 
-use super::model::{ChainJoint, JointKind};
-use super::model::{Robot, MAX_JOINTS};
+use super::chain::{RtMotion, MAX_JOINTS};
+use super::model::Robot;
 use nalgebra::{Isometry3, Matrix3, Vector3, Vector6};
 
 /// World poses of the chain frames: index 0 is the root, index k the child
@@ -82,12 +82,12 @@ impl Robot {
             let frame = &frames.poses[k + 1];
             let axis = frame.rotation * joint.axis.into_inner();
             *column = match joint.kind {
-                super::model::JointKind::Revolute => {
+                super::chain::JointKind::Revolute => {
                     let lever = p_tcp - frame.translation.vector;
                     let v = axis.cross(&lever);
                     Vector6::new(v.x, v.y, v.z, axis.x, axis.y, axis.z)
                 }
-                super::model::JointKind::Prismatic => {
+                super::chain::JointKind::Prismatic => {
                     Vector6::new(axis.x, axis.y, axis.z, 0.0, 0.0, 0.0)
                 }
             };
@@ -101,40 +101,6 @@ pub fn pose_error(target: &Isometry3<f64>, actual: &Isometry3<f64>) -> (f64, f64
     let dp = (target.translation.vector - actual.translation.vector).norm();
     let dr = target.rotation.angle_to(&actual.rotation);
     (dp, dr)
-}
-
-/// A chain joint as rotation matrix + translation, with the motion's form.
-#[derive(Clone, Debug)]
-pub(crate) struct JointRt {
-    r: Matrix3<f64>,
-    t: Vector3<f64>,
-    motion: RtMotion,
-}
-
-#[derive(Clone, Debug)]
-enum RtMotion {
-    /// Revolute about ±z: the common case, done without a general rotation.
-    AboutZ(f64),
-    Revolute(nalgebra::Unit<Vector3<f64>>),
-    Prismatic(Vector3<f64>),
-}
-
-impl JointRt {
-    pub(crate) fn new(j: &ChainJoint) -> JointRt {
-        let a = j.axis.into_inner();
-        let motion = match j.kind {
-            JointKind::Revolute if a.x.abs() < 1e-12 && a.y.abs() < 1e-12 => {
-                RtMotion::AboutZ(a.z.signum())
-            }
-            JointKind::Revolute => RtMotion::Revolute(j.axis),
-            JointKind::Prismatic => RtMotion::Prismatic(a),
-        };
-        JointRt {
-            r: *j.origin.rotation.to_rotation_matrix().matrix(),
-            t: j.origin.translation.vector,
-            motion,
-        }
-    }
 }
 
 impl Robot {

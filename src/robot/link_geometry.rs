@@ -6,9 +6,8 @@
 //! fused into one capsule, the usual way URDFs without `<capsule>` write one.
 
 use super::error::RobotError;
-use super::geometry::{PlacedShape, Shape};
+use super::geometry::{pose, PlacedShape, Shape};
 use super::mesh::mesh_vertices;
-use super::model::pose;
 use nalgebra::{Isometry3, Point3, Vector3};
 use std::path::{Path, PathBuf};
 

@@ -9,6 +9,8 @@
 //! `<stem>.limits.yaml` (or `<robot name>.limits.yaml`) for acceleration and
 //! jerk limits (see [`limits`]).
 
+mod arm_model;
+mod chain;
 pub mod collision;
 mod error;
 pub mod geometry;
@@ -22,11 +24,13 @@ pub mod panda_ik;
 pub mod rng;
 mod srdf;
 
+pub use arm_model::panda_sensor_options;
 pub use error::{IkError, IkFailure, RobotError};
 pub use ik::IkOptions;
 pub use kinematics::{pose_error, Frames};
 pub use limits::JointLimits;
-pub use model::{ChainJoint, JointKind, Link, ModelSources, Robot, MAX_JOINTS};
+pub use chain::{ChainJoint, JointKind, MAX_JOINTS};
+pub use model::{Link, ModelSources, Robot};
 
 use nalgebra::Point3;
 use std::path::Path;
@@ -137,7 +141,9 @@ impl Robot {
 
     /// Whether the analytic Panda IK is used for this model.
     pub fn has_analytic_ik(&self) -> bool {
-        self.analytic_panda
+        *self
+            .analytic_panda
+            .get_or_init(|| panda_ik::matches_panda(self))
     }
 
     /// The sphere model used by the fast checker.

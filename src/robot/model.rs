@@ -8,51 +8,14 @@
 //! their nearest chain ancestor; movable joints off the chain are *passive*:
 //! held at a set value ([`Robot::set_passive_joint`]), with `<mimic>` honoured.
 
+use super::chain::{motion, ChainJoint, JointKind, JointRt, MAX_JOINTS};
 use super::error::RobotError;
-use super::geometry::PlacedShape;
+use super::geometry::{pose, PlacedShape};
 use super::limits::{JointLimits, LimitSidecar};
 use super::link_geometry::link_shapes;
-use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Unit, Vector3};
 use std::path::Path;
-
-/// The most movable joints on the root→TCP chain.
-pub const MAX_JOINTS: usize = 16;
-
-/// Kind of a movable joint.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum JointKind {
-    Revolute,
-    Prismatic,
-}
-
-/// A movable joint of the chain: `origin` (from the previous frame, fixed
-/// joints folded in) then a motion about/along `axis`.
-#[derive(Clone, Debug)]
-pub struct ChainJoint {
-    pub name: String,
-    pub origin: Isometry3<f64>,
-    pub axis: Unit<Vector3<f64>>,
-    pub kind: JointKind,
-}
-
-impl ChainJoint {
-    /// The joint's own motion at `value`.
-    pub fn motion(&self, value: f64) -> Isometry3<f64> {
-        motion(self.kind, &self.axis, value)
-    }
-}
-
-fn motion(kind: JointKind, axis: &Unit<Vector3<f64>>, value: f64) -> Isometry3<f64> {
-    match kind {
-        JointKind::Revolute => Isometry3::from_parts(
-            Translation3::identity(),
-            UnitQuaternion::from_axis_angle(axis, value),
-        ),
-        JointKind::Prismatic => {
-            Isometry3::translation(axis.x * value, axis.y * value, axis.z * value)
-        }
-    }
-}
+use std::sync::OnceLock;
 
 /// A link with collision geometry, mounted on a chain frame.
 #[derive(Clone, Debug)]
@@ -98,9 +61,10 @@ pub struct Robot {
     tree_links: Vec<(String, Vec<PlacedShape>)>,
     passive: Vec<(String, f64)>,
     pub(crate) spheres: super::collision::RobotSpheres,
-    pub(crate) analytic_panda: bool,
+    /// Whether the analytic Panda IK applies: decided by the IK on first use.
+    pub(crate) analytic_panda: OnceLock<bool>,
     /// The chain joints in matrix form for the fast checker.
-    pub(crate) joint_rt: Vec<super::kinematics::JointRt>,
+    pub(crate) joint_rt: Vec<JointRt>,
 }
 
 /// Text inputs of a model, with names for error messages.
@@ -325,7 +289,7 @@ impl Robot {
             tree_links,
             passive,
             spheres: Default::default(),
-            analytic_panda: false,
+            analytic_panda: OnceLock::new(),
             joint_rt: Vec::new(),
         };
         robot.rebuild(root, &parent_joint, tip).map_err(model_err)?;
@@ -347,7 +311,6 @@ impl Robot {
             None => Vec::new(),
         };
         robot.set_allowed(&pairs);
-        robot.analytic_panda = super::panda_ik::matches_panda(&robot);
         Ok(robot)
     }
 
@@ -403,7 +366,7 @@ impl Robot {
         self.joint_rt = self
             .joints
             .iter()
-            .map(super::kinematics::JointRt::new)
+            .map(JointRt::new)
             .collect();
         let (tip_frame, tip_offset) = mount[tip].ok_or("the TCP link is not connected")?;
         if tip_frame != self.joints.len() {
@@ -534,12 +497,4 @@ fn unit_axis(xyz: &[f64; 3], joint: &str, file: &str) -> Result<Unit<Vector3<f64
         file: file.to_string(),
         message: format!("joint {joint}: the axis is zero"),
     })
-}
-
-pub(crate) fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
-    let (t, r) = (p.xyz.0, p.rpy.0);
-    Isometry3::from_parts(
-        Translation3::new(t[0], t[1], t[2]),
-        UnitQuaternion::from_euler_angles(r[0], r[1], r[2]),
-    )
 }

@@ -183,7 +183,7 @@ pub fn matches_panda(robot: &Robot) -> bool {
     if robot
         .joints
         .iter()
-        .any(|j| j.kind != super::model::JointKind::Revolute)
+        .any(|j| j.kind != super::chain::JointKind::Revolute)
     {
         return false;
     }

@@ -1,5 +1,5 @@
 //! Scenes: the shared in-memory model, cameras, sensor observations, and
-//! scene I/O.
+//! scene input (results output is [`crate::output`], above the planner).
 //!
 //! - [`model`], [`camera`], [`observation`]: the shared contracts.
 //! - [`file`]: the hand-written YAML scene format.
@@ -10,12 +10,10 @@
 //! - [`perception`]: back-projection, table RANSAC, part modeling, arm filter.
 //! - [`synth`]: synthetic RGB-D scenes of the ten paper tasks.
 //! - [`annotate`]: Set-of-Mark and part annotation images.
-//! - [`export`]: results MCAP for Foxglove.
 
 pub mod annotate;
 pub mod camera;
 pub mod error;
-pub mod export;
 pub mod file;
 pub mod label_writer;
 pub mod mcap;

@@ -11,7 +11,6 @@
 //! [`CameraTopics`]. Every camera's pose comes from /tf and /tf_static
 //! (`base_frame` ← image `frame_id`), so clouds fuse in the base frame.
 
-use crate::robot::Robot;
 use crate::scene::camera::{LabelImage, PinholeCamera};
 use crate::scene::error::SceneError;
 use crate::scene::mcap::messages::{Calibration, RawImage};
@@ -19,10 +18,12 @@ use crate::scene::mcap::reader::Recording;
 use crate::scene::mcap::tf::TfTree;
 use crate::scene::model::Scene;
 use crate::scene::observation::{CameraView, DepthImage, LabelMap, Observation, RgbImage};
-use crate::scene::perception::{self, arm, Perceived, PerceptionOptions};
+use crate::scene::perception::arm::{self, ArmModel};
+use crate::scene::perception::{self, Perceived, PerceptionOptions};
 use crate::scene::segmentation::{self, SegmentationTable};
 use nalgebra::{Isometry3, Translation3};
 use std::path::Path;
+use std::sync::Arc;
 
 /// Topics of one camera.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -57,11 +58,21 @@ pub struct SensorOptions {
     pub joint_state_topic: String,
     /// Frame of the TCP on /tf, if the robot publishes it.
     pub tcp_frame: String,
-    /// Use the embedded Panda model (`Robot::panda`) with the recorded
-    /// joint state for the arm's collision capsules and, when /tf has no
-    /// TCP frame, the TCP pose.
-    pub use_robot_model: bool,
+    /// A robot model, used with the recorded joint state for the arm's
+    /// collision capsules and, when /tf has no TCP frame, the TCP pose.
+    /// None: the arm is masked from the link frames on /tf only. The model
+    /// comes from above (`robot` implements [`ArmModel`]), so the scene never
+    /// imports the robot.
+    pub arm_model: Option<Arc<dyn ArmModel>>,
     pub perception: PerceptionOptions,
+}
+
+impl SensorOptions {
+    /// These options with a robot model for arm masking and the TCP pose.
+    pub fn with_arm(mut self, model: Arc<dyn ArmModel>) -> Self {
+        self.arm_model = Some(model);
+        self
+    }
 }
 
 impl Default for SensorOptions {
@@ -72,7 +83,7 @@ impl Default for SensorOptions {
             labels_topic: segmentation::LABELS_TOPIC.into(),
             joint_state_topic: "/joint_states".into(),
             tcp_frame: "panda_hand_tcp".into(),
-            use_robot_model: true,
+            arm_model: None,
             perception: PerceptionOptions::default(),
         }
     }
@@ -201,29 +212,28 @@ pub fn read_observation(
             LabelMap::default()
         }
     };
-    let robot = options.use_robot_model.then(Robot::panda);
+    let robot = options.arm_model.as_deref();
     let joints = match rec.joint_state(&options.joint_state_topic)? {
         Some(js) => arm_joints(
             &js,
-            robot.as_ref(),
+            robot,
             &options.joint_state_topic,
             &mut warnings,
         ),
         None => None,
     };
     let model_q = robot
-        .as_ref()
         .zip(joints.as_ref())
-        .filter(|(r, q)| q.len() == r.dof());
+        .filter(|(r, q)| q.len() == r.joint_names().len());
     let tcp = if tf.has(&options.tcp_frame) {
         Some(tf.lookup(base, &options.tcp_frame)?)
     } else if tf.has("panda_hand") {
         Some(tf.lookup(base, "panda_hand")? * Translation3::new(0.0, 0.0, 0.1034))
     } else {
-        model_q.map(|(r, q)| r.fk_tcp(q))
+        model_q.map(|(r, q)| r.tcp(q))
     };
     let capsules = if let Some((r, q)) = model_q {
-        r.collision_capsules(q)
+        r.capsules(q)
     } else if tf.has("panda_link1") {
         arm::panda_capsules_from_frames(|link| {
             tf.has(link).then(|| tf.lookup(base, link).ok()).flatten()
@@ -251,7 +261,7 @@ pub fn read_observation(
 /// JointState (matched by name; the first positions if names don't match).
 fn arm_joints(
     js: &crate::scene::mcap::messages::JointStateMsg,
-    robot: Option<&Robot>,
+    robot: Option<&dyn ArmModel>,
     topic: &str,
     warnings: &mut Vec<String>,
 ) -> Option<Vec<f64>> {

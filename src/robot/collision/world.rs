@@ -274,7 +274,7 @@ pub(crate) fn plane_invariant(robot: &Robot, frame: usize, normal: &Vector3<f64>
     match frame {
         0 => true,
         1 => robot.joints.first().is_some_and(|j| {
-            j.kind == crate::robot::model::JointKind::Revolute
+            j.kind == crate::robot::JointKind::Revolute
                 && (j.origin.rotation * j.axis.into_inner()).dot(normal).abs() > 0.999
         }),
         _ => false,

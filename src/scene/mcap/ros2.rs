@@ -2,13 +2,12 @@
 //!
 //! Decoders for `sensor_msgs/msg/Image`, `sensor_msgs/msg/CameraInfo`,
 //! `tf2_msgs/msg/TFMessage`, `sensor_msgs/msg/JointState` and
-//! `std_msgs/msg/String`; encoders for the same plus
-//! `trajectory_msgs/msg/JointTrajectory`. Field names in errors are the
+//! `std_msgs/msg/String`; encoders for the same (the trajectory's encoder is
+//! results output and lives in the `output` module). Field names in errors are the
 //! `.msg` field paths (e.g. `transforms[2].transform.rotation`).
 
 use super::cdr::{CdrError, CdrReader, CdrWriter};
 use super::messages::{Calibration, FrameTransform, JointStateMsg, RawImage};
-use crate::plan::trajectory::JointTrajectory;
 
 /// Header stamp and frame id.
 fn read_header(r: &mut CdrReader) -> Result<String, CdrError> {
@@ -17,7 +16,8 @@ fn read_header(r: &mut CdrReader) -> Result<String, CdrError> {
     r.string("header.frame_id")
 }
 
-fn write_header(w: &mut CdrWriter, stamp_ns: u64, frame_id: &str) {
+/// The `std_msgs/Header` fields, as every stamped message starts.
+pub fn write_header(w: &mut CdrWriter, stamp_ns: u64, frame_id: &str) {
     w.i32((stamp_ns / 1_000_000_000) as i32);
     w.u32((stamp_ns % 1_000_000_000) as u32);
     w.string(frame_id);
@@ -155,24 +155,6 @@ pub fn decode_string(buf: &[u8]) -> Result<String, CdrError> {
 pub fn encode_string(s: &str) -> Vec<u8> {
     let mut w = CdrWriter::new();
     w.string(s);
-    w.finish()
-}
-
-/// `trajectory_msgs/msg/JointTrajectory`; `frame_id` is the base frame.
-pub fn encode_joint_trajectory(t: &JointTrajectory, frame_id: &str, stamp_ns: u64) -> Vec<u8> {
-    let mut w = CdrWriter::new();
-    write_header(&mut w, stamp_ns, frame_id);
-    w.string_seq(&t.joint_names);
-    w.u32(t.points.len() as u32);
-    for p in &t.points {
-        w.f64_seq(&p.positions);
-        w.f64_seq(&p.velocities);
-        w.f64_seq(&p.accelerations);
-        w.f64_seq(&[]);
-        let time = p.time.max(0.0);
-        w.i32(time.floor() as i32);
-        w.u32(((time - time.floor()) * 1e9).round().min(999_999_999.0) as u32);
-    }
     w.finish()
 }
 

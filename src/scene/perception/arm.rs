@@ -1,8 +1,8 @@
 //! Robot-arm filtering: render the arm's collision capsules into a camera
 //! and drop the pixels they cover from masks and clouds.
 //!
-//! The capsule list comes from the robot model (`Robot::collision_capsules`)
-//! when available, or from the Panda link frames recorded on /tf with the
+//! The capsule list comes from a robot model ([`ArmModel`], implemented by
+//! the robot module above the scene) when available, or from the Panda link frames recorded on /tf with the
 //! franka_description capsule table (REFERENCE §2), see
 //! [`panda_capsules_from_frames`].
 
@@ -11,6 +11,16 @@ use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 
 /// A capsule in the base frame: segment end points and radius (m).
 pub type Capsule = (Point3<f64>, Point3<f64>, f64);
+
+/// What arm masking needs from a robot model: its joint names (the order
+/// of a configuration), the TCP pose and the collision capsules at a
+/// configuration, all in the base frame. The robot implements it; the scene
+/// only calls it, so the arrow points from robot down to scene.
+pub trait ArmModel: std::fmt::Debug + Send + Sync {
+    fn joint_names(&self) -> &[String];
+    fn tcp(&self, q: &[f64]) -> Isometry3<f64>;
+    fn capsules(&self, q: &[f64]) -> Vec<Capsule>;
+}
 
 /// A pixel whose measured point lies within this distance (m) in front of
 /// the capsule surface still counts as arm (depth noise).
