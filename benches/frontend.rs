@@ -1,5 +1,7 @@
-//! Front-end speed: parse, and parse + check, of every example, of a
-//! 30-line program, and of a CoPa-format response (import + check).
+//! Front-end speed: parse (pest alone, the one parser) of every example and
+//! of the 42-line program calling every stdlib constraint; parse + check of
+//! every example, of a 30-line program, and of a CoPa-format response
+//! (import + check).
 //!
 //! Run: `cargo bench --bench frontend`.
 
@@ -48,6 +50,9 @@ fn thirty_lines() -> String {
     s
 }
 
+/// The 42-line program that calls every stdlib constraint once.
+const EVERY_STDLIB: &str = include_str!("../tests/ir/every_stdlib_constraint/program.copa");
+
 const RESPONSE: &str = include_str!("../tests/import/sloppy_numbering_units.txt");
 
 fn frontend(c: &mut Criterion) {
@@ -55,6 +60,9 @@ fn frontend(c: &mut Criterion) {
     for (name, src) in EXAMPLES {
         group.bench_function(*name, |b| b.iter(|| copac::syntax::parse(black_box(src))));
     }
+    group.bench_function("every_stdlib_constraint", |b| {
+        b.iter(|| copac::syntax::parse(black_box(EVERY_STDLIB)))
+    });
     group.finish();
 
     let mut group = c.benchmark_group("parse+check");

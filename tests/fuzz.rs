@@ -87,20 +87,7 @@ fn apply(mut s: String, edits: &[Edit]) -> String {
     s
 }
 
-/// The fast path and the pest grammar agree on the tree and every diagnostic.
-fn paths_agree(s: &str) {
-    let fast = parse(s);
-    let slow = copac::syntax::parse_with_pest_only(s);
-    assert!(
-        fast == slow,
-        "fast path and pest differ on:\n{s}\n--- fast\n{:?}\n--- pest\n{:?}",
-        fast,
-        slow
-    );
-}
-
 fn never_panics(s: &str) {
-    paths_agree(s);
     let (_, diags) = parse(s);
     for d in &diags {
         let span = &d.labels[0].span;
@@ -145,38 +132,6 @@ fn round_trips(s: &str) {
         tree == again,
         "round trip changed the tree:\n{s}\n---\n{once}"
     );
-}
-
-#[test]
-fn fast_path_agrees_on_shipped_programs() {
-    for s in EXAMPLES {
-        paths_agree(s);
-    }
-    for s in [
-        include_str!("syntax/parens_and_precedence.copa"),
-        include_str!("syntax/messy_spacing.copa"),
-        include_str!("syntax/blank_lines_and_docs.copa"),
-        include_str!("check/ok/unicode_and_comments.copa"),
-        include_str!("check/ok/long_horizon.copa"),
-        include_str!("../stdlib/geometry.copa"),
-        include_str!("../stdlib/paper.copa"),
-        include_str!("../stdlib/measure.copa"),
-    ] {
-        paths_agree(s);
-    }
-}
-
-#[test]
-fn fast_path_agrees_on_the_malformed_corpus() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/check/errors");
-    let mut n = 0;
-    for entry in std::fs::read_dir(dir).expect("corpus") {
-        let path = entry.expect("entry").path();
-        let text = std::fs::read_to_string(&path).expect("file");
-        paths_agree(&text);
-        n += 1;
-    }
-    assert!(n >= 40);
 }
 
 proptest! {

@@ -99,34 +99,46 @@ impl Builder<'_> {
     }
 
     pub fn expr(&mut self, pair: Pair<'_, Rule>) -> Option<Expr> {
-        // expr = neg* primary (infix neg* primary)*: precedence climbing over
-        // a flat list of operands and operators.
+        // expr = term (infix term)*: precedence climbing over a flat list
+        // of operands and operators.
         let mut operands: Vec<Expr> = Vec::new();
         let mut ops: Vec<BinOp> = Vec::new();
-        let mut negs: Vec<Span> = Vec::new();
         for p in pair.into_inner() {
             match p.as_rule() {
-                Rule::neg => negs.push(self.span(&p)),
                 Rule::infix => ops.push(match p.as_str() {
                     "+" => BinOp::Add,
                     "-" | "−" => BinOp::Sub,
                     "*" | "×" => BinOp::Mul,
                     _ => BinOp::Div,
                 }),
-                _ => {
-                    let mut e = self.primary(p)?;
-                    while let Some(neg) = negs.pop() {
-                        let span = neg.start..e.span.end;
-                        e = Expr {
-                            kind: ExprKind::Neg(Box::new(e)),
-                            span,
-                        };
-                    }
-                    operands.push(e);
-                }
+                Rule::negated => operands.push(self.negated(p)?),
+                _ => operands.push(self.primary(p)?),
             }
         }
         climb(operands, ops)
+    }
+
+    /// `negated`: signs (`-` or `−`, perhaps spaced) before one operand; each
+    /// sign negates everything after it, so the innermost is the last.
+    fn negated(&mut self, pair: Pair<'_, Rule>) -> Option<Expr> {
+        let start = pair.as_span().start();
+        let text = pair.as_str();
+        let operand = pair.into_inner().next()?;
+        let signs_end = operand.as_span().start() - start;
+        let signs: Vec<usize> = text[..signs_end]
+            .char_indices()
+            .filter(|(_, c)| matches!(c, '-' | '−'))
+            .map(|(i, _)| self.offset + start + i)
+            .collect();
+        let mut e = self.primary(operand)?;
+        for sign in signs.into_iter().rev() {
+            let span = sign..e.span.end;
+            e = Expr {
+                kind: ExprKind::Neg(Box::new(e)),
+                span,
+            };
+        }
+        Some(e)
     }
 
     fn primary(&mut self, pair: Pair<'_, Rule>) -> Option<Expr> {

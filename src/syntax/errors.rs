@@ -36,7 +36,7 @@ fn statement_form(rule: Rule) -> &'static str {
 /// A friendly name for what a grammar rule matches.
 fn rule_name(rule: Rule) -> Option<&'static str> {
     Some(match rule {
-        Rule::expr | Rule::primary | Rule::paren | Rule::neg => "an expression",
+        Rule::expr | Rule::paren | Rule::negated => "an expression",
         Rule::quantity | Rule::number | Rule::signed => "a number",
         Rule::unit => "a unit",
         Rule::ident | Rule::path | Rule::reference => "a name",

@@ -1,9 +1,13 @@
 //! The syntax phase: copa source text to a syntax tree, plus the two ways a
 //! model's answer reaches the parser.
 //!
-//! - [`parse`]: the pest grammar (grammar/copa.pest) applied statement by
-//!   statement ([`layout`], [`parse`](mod@parse)), giving a [`ast::File`] and
-//!   every syntax error in one pass.
+//! - [`parse`]: one parser, the pest grammar (grammar/copa.pest), in two
+//!   passes. The layout pass ([`layout`]) cuts the text into statements at
+//!   line ends, `;` and braces, which pest cannot do while recovering; the
+//!   statement pass (`parse.rs`) parses each statement with the rule its
+//!   first word selects and assembles blocks, recovering from a bad line, a
+//!   stray `}` or a missing one. The result is an [`ast::File`] and every
+//!   syntax error in one pass.
 //! - [`fmt`]: the canonical form (`copac fmt`).
 //! - [`extract`]: finds the program inside a chatty answer (a ```copa fence,
 //!   prose before or after) without moving spans.
@@ -16,7 +20,6 @@ pub mod ast;
 mod build;
 mod errors;
 pub mod extract;
-mod fast;
 pub mod fmt;
 pub mod import;
 pub mod layout;
@@ -36,18 +39,8 @@ pub struct CopaParser;
 /// to parse are left out of the tree; the rest are kept, so the checker can
 /// still report their errors.
 pub fn parse(source: &str) -> (Option<ast::File>, Vec<Diagnostic>) {
-    parse_with(source, true)
-}
 
-/// [`parse`] using only the pest grammar, never the hand-written fast path.
-/// Tests use it to check that both give the same tree and diagnostics.
-#[doc(hidden)]
-pub fn parse_with_pest_only(source: &str) -> (Option<ast::File>, Vec<Diagnostic>) {
-    parse_with(source, false)
-}
-
-fn parse_with(source: &str, fast: bool) -> (Option<ast::File>, Vec<Diagnostic>) {
-    let (file, mut diagnostics) = parse::parse_file(source, fast);
+    let (file, mut diagnostics) = parse::parse_file(source);
     diagnostics.sort_by_key(|d| d.labels.first().map_or(0, |l| l.span.start));
     if file.items.is_empty() && diagnostics.is_empty() && source.trim().is_empty() {
         return (None, diagnostics);

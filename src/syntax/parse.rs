@@ -57,8 +57,6 @@ struct State<'s> {
     /// The open (or pending) block's header already failed to parse: do not
     /// also report its missing braces.
     quiet_block: bool,
-    /// Try [`super::fast`] before pest (off only to test that both agree).
-    fast: bool,
     source: &'s str,
     items: Vec<Item>,
     diagnostics: Vec<Diagnostic>,
@@ -69,10 +67,9 @@ struct State<'s> {
 }
 
 /// Parses a whole source text. Never panics; see [`super::parse`].
-pub fn parse_file(source: &str, fast: bool) -> (File, Vec<Diagnostic>) {
+pub fn parse_file(source: &str) -> (File, Vec<Diagnostic>) {
     let mut st = State {
         quiet_block: false,
-        fast,
         source,
         items: Vec::new(),
         diagnostics: Vec::new(),
@@ -169,14 +166,6 @@ impl State<'_> {
         };
         let clean = super::layout::without_comments(text);
         let text = clean.as_ref();
-        if let Some(fast) = self
-            .fast
-            .then(|| super::fast::statement(word, text, offset))
-            .flatten()
-        {
-            self.accept_fast(fast, docs, span, blank);
-            return;
-        }
         let pairs = match CopaParser::parse(rule, text) {
             Ok(p) => p,
             Err(e) => {
@@ -263,37 +252,6 @@ impl State<'_> {
         }
     }
 
-    /// Takes a statement read by the fast path (see [`super::fast`]).
-    fn accept_fast(&mut self, fast: super::fast::Fast, docs: Vec<String>, span: Span, blank: bool) {
-        use super::fast::Fast;
-        match fast {
-            Fast::Item(kind) => self.push_item(kind, span, blank),
-            Fast::Pose(name) => {
-                self.pending = Some(Pending::Pose { name, span });
-                self.quiet_block = false;
-            }
-            Fast::Def(name, params) => {
-                self.quiet_block = false;
-                self.pending = Some(Pending::Def {
-                    doc: docs,
-                    name,
-                    params,
-                    span,
-                })
-            }
-            Fast::Fn(name, params, ret, value) => {
-                let def = Definition {
-                    doc: docs,
-                    name,
-                    params,
-                    body: DefBody::Function { ret, value },
-                    span: span.clone(),
-                };
-                self.push_item(ItemKind::Def(def), span, blank);
-            }
-        }
-    }
-
     /// A statement the grammar accepted but the builder could not use: never
     /// drop it silently.
     fn unreadable(&mut self, before: usize, span: Span) {
@@ -311,21 +269,6 @@ impl State<'_> {
         let text = &self.source[span.clone()];
         let clean = super::layout::without_comments(text);
         let text = clean.as_ref();
-        let fast = self
-            .fast
-            .then(|| super::fast::constraint(text, span.start))
-            .flatten()
-            .map(|(strength, first, rest, weight)| ConstraintStmt {
-                strength,
-                first,
-                rest,
-                weight,
-                span: span.clone(),
-            });
-        if let Some(c) = fast {
-            self.push_constraint(Some(c), span, blank);
-            return;
-        }
         let stmt = match CopaParser::parse(Rule::constraint_stmt, text) {
             Ok(mut pairs) => pairs.next(),
             Err(e) => {
