@@ -217,3 +217,45 @@ fn bench_recordings_times_the_main_job() {
     assert!(stdout.contains("all: 1/1 planned; wall time"), "{stdout}");
     assert!(stdout.contains("stage medians: decode "), "{stdout}");
 }
+
+#[test]
+fn a_preference_that_gives_way_leaves_the_pose_solved_with_a_warning() {
+    let case = "tests/solve/preference_gives_way";
+    let program = format!("{case}/program.copa");
+    let scene = format!("{case}/scene.yaml");
+    let out = copac(&[&program, "--scene", &scene, "--no-motion", "--json"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert_eq!(json["status"], "solved");
+    let pose = &json["poses"][0];
+    assert_eq!(pose["status"], "solved");
+    assert_eq!(pose["unmet"], serde_json::json!([]));
+    let label = "above_table(spoon.handle.head, 19 cm)";
+    assert_eq!(pose["far_preferences"], serde_json::json!([label]));
+    let preference = pose["constraints"]
+        .as_array()
+        .and_then(|cs| cs.iter().find(|c| c["label"] == label))
+        .expect("the preference is reported");
+    assert_eq!(preference["hard"], false);
+    assert_eq!(preference["weight"], 2.0);
+    assert_eq!(preference["met"], false);
+    let residual = preference["residual"].as_f64().expect("residual");
+    assert!((residual - 40.0).abs() < 1.0, "{residual} mm");
+    let warning = json["diagnostics"]
+        .as_array()
+        .and_then(|ds| ds.iter().find(|d| d["code"] == "copac::preference-far"))
+        .expect("a warning names the preference");
+    assert_eq!(warning["severity"], "warning");
+    assert!(warning["message"].as_str().is_some_and(|m| m.contains(label)));
+    assert!(text(&out.stderr).contains("copac::preference-far"));
+
+    let out = copac(&[&program, "--scene", &scene, "--no-motion"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let stdout = text(&out.stdout);
+    assert!(stdout.contains("pose upright: solved"), "{stdout}");
+    assert!(stdout.contains("off   prefer w=2"), "{stdout}");
+    assert!(
+        stdout.contains(&format!("warning: the preference `{label}` is left 40.0 mm")),
+        "{stdout}"
+    );
+}

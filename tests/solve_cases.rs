@@ -47,16 +47,23 @@ fn summary(dir: &Path) -> String {
             !(hard_unmet && p.status == PoseStatus::Solved),
             "solved with a hard constraint unmet"
         );
-        assert_eq!(
-            p.status == PoseStatus::Solved,
-            p.constraints.iter().all(|c| c.met)
-        );
+        // Only hard constraints decide: a preference gives way.
+        if p.status == PoseStatus::Unmet {
+            assert!(hard_unmet, "unmet with every hard constraint met");
+        }
+        if p.conflict.is_empty() && p.rejections.is_empty() {
+            assert_eq!(p.status == PoseStatus::Solved, !hard_unmet);
+        }
         let _ = writeln!(s, "pose {}: {:?}", p.name, p.status);
         for c in &p.constraints {
             let _ = writeln!(
                 s,
                 "  {} {} {:.2} {:?} {}",
-                if c.met { "met  " } else { "UNMET" },
+                match (c.met, c.hard) {
+                    (true, _) => "met  ",
+                    (false, true) => "UNMET",
+                    (false, false) => "off  ",
+                },
                 if c.hard { "hard" } else { "soft" },
                 c.residual + 0.0,
                 c.unit,

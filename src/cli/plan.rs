@@ -419,6 +419,10 @@ pub fn run_plan(args: PlanArgs) -> CliResult {
     if !merged.all_solved() || result.steps.len() < program.steps.len() {
         return Err(unmet_error(&name, &text, &merged));
     }
+    if !merged.diagnostics.is_empty() {
+        // Warnings of a solved job, e.g. a preference left far from its target.
+        eprint!("{}", render_text(&name, &text, &merged.diagnostics));
+    }
     match &result.motion {
         Some(Err(e)) => Err(CliError::new(
             Failure::NoMotion,
@@ -442,14 +446,8 @@ fn unmet_error(name: &str, text: &str, outcome: &solve::SolveOutcome) -> CliErro
         let unmet: Vec<String> = p
             .constraints
             .iter()
-            .filter(|c| !c.met)
-            .map(|c| {
-                let unit = match c.unit {
-                    solve::ReportUnit::Mm => "mm",
-                    solve::ReportUnit::Deg => "°",
-                };
-                format!("`{}` off by {:.3} {unit}", c.label, c.residual)
-            })
+            .filter(|c| c.hard && !c.met)
+            .map(|c| format!("`{}` off by {:.3} {}", c.label, c.residual, c.unit_text()))
             .collect();
         let status = match p.status {
             solve::PoseStatus::Infeasible => "infeasible",

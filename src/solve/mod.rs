@@ -10,8 +10,10 @@
 //! The result is a [`SolveOutcome`]: one [`PoseResult`] per pose block and
 //! the [`targets::TargetSequence`] for the planner.
 //!
-//! Status per pose: `solved` (every constraint met), `unmet` (some are not,
-//! listed with their residuals), `unreachable` (solutions met the hard
+//! Status per pose: `solved` (every hard constraint met; preferences give
+//! way, each reported with its residual and weight, and a warning names
+//! those left far from their target), `unmet` (some hard constraint is not,
+//! listed with its residual), `unreachable` (solutions met the hard
 //! constraints but the caller's acceptance test, [`solve_program_with`],
 //! rejected every one; the reasons are kept) or `infeasible` (the hard
 //! constraints contradict each other; a minimal contradictory set is named
@@ -48,9 +50,9 @@ pub struct SolveOptions {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PoseStatus {
-    /// Every constraint is met within tolerance.
+    /// Every hard constraint is met within tolerance (preferences may not be).
     Solved,
-    /// Some constraint is not met (see the reports).
+    /// Some hard constraint is not met (see the reports).
     Unmet,
     /// Solutions met the hard constraints, but the acceptance test of
     /// [`solve_program_with`] rejected all of them (see `rejections`).
@@ -266,11 +268,16 @@ fn run(
                 PoseStatus::Infeasible
             } else if solved.unreachable {
                 PoseStatus::Unreachable
-            } else if solved.constraints.iter().all(|r| r.met) {
+            } else if solved.constraints.iter().all(|r| r.met || !r.hard) {
                 PoseStatus::Solved
             } else {
                 PoseStatus::Unmet
             };
+            for (c, r) in loss.constraints.iter().zip(&solved.constraints) {
+                if r.far_from_target() {
+                    diagnostics.push(far_preference_warning(&block.name, c.span.clone(), r));
+                }
+            }
             if let Some(set) = &solved.conflict {
                 diagnostics.push(conflict_diagnostic(
                     &loss,
@@ -371,6 +378,26 @@ fn emit_block(
 
 /// `copac::infeasible` on the first constraint of the conflict, with the
 /// others as secondary labels.
+/// The warning for a preference the solved pose left far from its target.
+fn far_preference_warning(pose: &str, span: crate::diag::Span, r: &ConstraintReport) -> Diagnostic {
+    let unit = r.unit_text();
+    Diagnostic::warning(
+        "copac::preference-far",
+        format!(
+            "pose `{pose}`: the preference `{}` is left {:.1} {unit} from its target (weight {})",
+            r.label,
+            r.residual,
+            r.weight.unwrap_or(1.0)
+        ),
+        span,
+        format!("{:.1} {unit} off (tolerance {:.1} {unit})", r.residual, r.tolerance),
+    )
+    .with_help(
+        "the hard constraints pull the other way and the pose is solved without it; \
+         raise its weight, or write `require` if it must hold",
+    )
+}
+
 fn conflict_diagnostic(
     loss: &ir::LossGraph,
     set: &[usize],

@@ -104,7 +104,8 @@ fn pose_result_json(p: &PoseResult) -> Value {
         "tcp": pose_json(&p.tcp),
         "gripper": gripper_name(p.gripper),
         "constraints": p.constraints,
-        "unmet": p.constraints.iter().filter(|c| !c.met).map(|c| c.label.clone()).collect::<Vec<_>>(),
+        "unmet": p.constraints.iter().filter(|c| c.hard && !c.met).map(|c| c.label.clone()).collect::<Vec<_>>(),
+        "far_preferences": p.constraints.iter().filter(|c| c.far_from_target()).map(|c| c.label.clone()).collect::<Vec<_>>(),
         "conflict": p.conflict.iter().map(label).collect::<Vec<_>>(),
         "iterations": p.iterations,
         "start": p.start,
@@ -185,22 +186,31 @@ pub fn to_text(outcome: &SolveOutcome) -> String {
             let _ = writeln!(out, "  rejected {r}");
         }
         for c in &p.constraints {
-            let unit = match c.unit {
-                super::ReportUnit::Mm => "mm",
-                super::ReportUnit::Deg => "°",
-            };
+            let unit = c.unit_text();
             let strength = match c.weight {
                 None => "require".to_string(),
                 Some(w) => format!("prefer w={w}"),
             };
+            // A preference out of tolerance gave way ("off"); only a hard one is UNMET.
+            let verdict = match (c.met, c.hard) {
+                (true, _) => "met  ",
+                (false, true) => "UNMET",
+                (false, false) => "off  ",
+            };
             let _ = writeln!(
                 out,
-                "  {} {:<14} {:>9.3} {unit:<2} (tol {:.1} {unit}) {}",
-                if c.met { "met  " } else { "UNMET" },
-                strength,
+                "  {verdict} {:<14} {:>9.3} {unit:<2} (tol {:.1} {unit}) {}",
+                strength, c.residual, c.tolerance, c.label
+            );
+        }
+        for c in p.constraints.iter().filter(|c| c.far_from_target()) {
+            let _ = writeln!(
+                out,
+                "  warning: the preference `{}` is left {:.1} {} from its target (weight {})",
+                c.label,
                 c.residual,
-                c.tolerance,
-                c.label
+                c.unit_text(),
+                c.weight.unwrap_or(1.0)
             );
         }
     }

@@ -5,11 +5,17 @@
 //! vectors `|Δ|` to the angle `2·asin(|Δ|/2)` between them; a dimensionless
 //! value of unit vectors (a dot or cross product, a sine) to `asin(|r|)`.
 //! A constraint is met when its residual is within the tolerance of its
-//! quantity (1 mm, 0.5°; see [`crate::ir::Quantity`]).
+//! quantity (1 mm, 0.5°; see [`crate::ir::Quantity`]). Only hard constraints
+//! decide whether a pose is solved; a preference gives way, and one left
+//! more than [`FAR_FROM_TARGET`] tolerances from its target is warned about.
 
 use crate::check::hir::Strength;
 use crate::ir::{LossGraph, Quantity, RowKind, Value};
 use serde::Serialize;
+
+/// A preference whose residual exceeds this many tolerances (10 mm, 5°) is
+/// "far from its target" and named in a warning.
+pub const FAR_FROM_TARGET: f64 = 10.0;
 
 /// The unit a residual is reported in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -35,6 +41,21 @@ pub struct ConstraintReport {
     pub tolerance: f64,
     pub unit: ReportUnit,
     pub met: bool,
+}
+
+impl ConstraintReport {
+    /// A preference left more than [`FAR_FROM_TARGET`] tolerances away.
+    pub fn far_from_target(&self) -> bool {
+        !self.hard && !(self.residual <= FAR_FROM_TARGET * self.tolerance)
+    }
+
+    /// The unit as printed.
+    pub fn unit_text(&self) -> &'static str {
+        match self.unit {
+            ReportUnit::Mm => "mm",
+            ReportUnit::Deg => "°",
+        }
+    }
 }
 
 /// The violation of one constraint in SI: the norm of its equality rows and

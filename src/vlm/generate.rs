@@ -204,7 +204,7 @@ pub fn solver_report(result: &JobResult, accepted: &Accepted) -> String {
             let status = match p.status {
                 PoseStatus::Infeasible => "infeasible: its hard constraints contradict each other",
                 PoseStatus::Unreachable => "unreachable: the arm cannot reach any solution",
-                _ => "unmet: not every constraint holds",
+                _ => "unmet: not every `require` holds",
             };
             let _ = writeln!(out, "pose `{}` is {status}", p.name);
             for c in p.constraints.iter().filter(|c| !c.met) {
