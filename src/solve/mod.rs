@@ -376,19 +376,12 @@ fn emit_block(
     Ok(())
 }
 
-/// `copac::infeasible` on the first constraint of the conflict, with the
-/// others as secondary labels.
 /// The warning for a preference the solved pose left far from its target.
 fn far_preference_warning(pose: &str, span: crate::diag::Span, r: &ConstraintReport) -> Diagnostic {
     let unit = r.unit_text();
     Diagnostic::warning(
         "copac::preference-far",
-        format!(
-            "pose `{pose}`: the preference `{}` is left {:.1} {unit} from its target (weight {})",
-            r.label,
-            r.residual,
-            r.weight.unwrap_or(1.0)
-        ),
+        format!("pose `{pose}`: {}", r.far_from_target_text()),
         span,
         format!("{:.1} {unit} off (tolerance {:.1} {unit})", r.residual, r.tolerance),
     )
@@ -398,6 +391,8 @@ fn far_preference_warning(pose: &str, span: crate::diag::Span, r: &ConstraintRep
     )
 }
 
+/// `copac::infeasible` on the first constraint of the conflict, with the
+/// others as secondary labels.
 fn conflict_diagnostic(
     loss: &ir::LossGraph,
     set: &[usize],

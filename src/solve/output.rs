@@ -204,14 +204,7 @@ pub fn to_text(outcome: &SolveOutcome) -> String {
             );
         }
         for c in p.constraints.iter().filter(|c| c.far_from_target()) {
-            let _ = writeln!(
-                out,
-                "  warning: the preference `{}` is left {:.1} {} from its target (weight {})",
-                c.label,
-                c.residual,
-                c.unit_text(),
-                c.weight.unwrap_or(1.0)
-            );
+            let _ = writeln!(out, "  warning: {}", c.far_from_target_text());
         }
     }
     let status = overall_status(outcome);

@@ -49,6 +49,17 @@ impl ConstraintReport {
         !self.hard && !(self.residual <= FAR_FROM_TARGET * self.tolerance)
     }
 
+    /// "the preference `label` is left 40.0 mm from its target (weight 2)".
+    pub fn far_from_target_text(&self) -> String {
+        format!(
+            "the preference `{}` is left {:.1} {} from its target (weight {})",
+            self.label,
+            self.residual,
+            self.unit_text(),
+            self.weight.unwrap_or(1.0)
+        )
+    }
+
     /// The unit as printed.
     pub fn unit_text(&self) -> &'static str {
         match self.unit {
