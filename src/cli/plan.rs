@@ -232,7 +232,7 @@ pub(super) fn results_mcap(
     result: &JobResult,
     trajectory: &crate::plan::trajectory::JointTrajectory,
 ) -> Result<Vec<u8>, CliError> {
-    use crate::scene::export::{coloured_cloud, write_results, Results};
+    use crate::output::results_mcap::{coloured_cloud, write_results, Results};
     let cloud = loaded
         .observation
         .as_ref()
@@ -402,10 +402,10 @@ pub fn run_plan(args: PlanArgs) -> CliResult {
     // Side files first, so a failure to write them leaves nothing half-done.
     if let Some(traj) = trajectory {
         if let Some(path) = &args.trajectory {
-            write_atomic(path, crate::plan::export::json(traj).as_bytes())?;
+            write_atomic(path, crate::output::trajectory_files::json(traj).as_bytes())?;
         }
         if let Some(path) = &args.franka_csv {
-            write_atomic(path, crate::plan::export::franka_csv(traj).as_bytes())?;
+            write_atomic(path, crate::output::trajectory_files::franka_csv(traj).as_bytes())?;
         }
         if let Some(path) = &args.mcap {
             write_atomic(path, &results_mcap(&robot, &loaded, &result, traj)?)?;
@@ -418,6 +418,10 @@ pub fn run_plan(args: PlanArgs) -> CliResult {
 
     if !merged.all_solved() || result.steps.len() < program.steps.len() {
         return Err(unmet_error(&name, &text, &merged));
+    }
+    if !merged.diagnostics.is_empty() {
+        // Warnings of a solved job, e.g. a preference left far from its target.
+        eprint!("{}", render_text(&name, &text, &merged.diagnostics));
     }
     match &result.motion {
         Some(Err(e)) => Err(CliError::new(
@@ -442,14 +446,8 @@ fn unmet_error(name: &str, text: &str, outcome: &solve::SolveOutcome) -> CliErro
         let unmet: Vec<String> = p
             .constraints
             .iter()
-            .filter(|c| !c.met)
-            .map(|c| {
-                let unit = match c.unit {
-                    solve::ReportUnit::Mm => "mm",
-                    solve::ReportUnit::Deg => "°",
-                };
-                format!("`{}` off by {:.3} {unit}", c.label, c.residual)
-            })
+            .filter(|c| c.hard && !c.met)
+            .map(|c| format!("`{}` off by {:.3} {}", c.label, c.residual, c.unit_text()))
             .collect();
         let status = match p.status {
             solve::PoseStatus::Infeasible => "infeasible",

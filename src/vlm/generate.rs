@@ -22,7 +22,7 @@
 use super::chat::{Message, Role};
 use super::grounding::Grounded;
 use super::prompts;
-use super::session::{Ctx, RoundKind, SessionError};
+use super::context::{Ctx, RoundKind, SessionError};
 use crate::check::{hir, load_with, LoadOptions};
 use crate::diag::{has_errors, render_text};
 use crate::pipeline::JobResult;
@@ -204,7 +204,7 @@ pub fn solver_report(result: &JobResult, accepted: &Accepted) -> String {
             let status = match p.status {
                 PoseStatus::Infeasible => "infeasible: its hard constraints contradict each other",
                 PoseStatus::Unreachable => "unreachable: the arm cannot reach any solution",
-                _ => "unmet: not every constraint holds",
+                _ => "unmet: not every `require` holds",
             };
             let _ = writeln!(out, "pose `{}` is {status}", p.name);
             for c in p.constraints.iter().filter(|c| !c.met) {
