@@ -10,6 +10,7 @@
 //! [`grasp`] (task-oriented grasp selection). [`diag`] holds diagnostics as data;
 //! [`cli`] is the only place that prints.
 
+pub mod bench;
 pub mod check;
 pub mod cli;
 pub mod diag;
@@ -19,6 +20,7 @@ pub mod pipeline;
 pub mod plan;
 pub mod robot;
 pub mod scene;
+pub mod sim;
 pub mod solve;
 pub mod syntax;
 pub mod vlm;

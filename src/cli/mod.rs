@@ -14,6 +14,7 @@
 //! - 70: internal error (a bug in copac)
 
 pub mod bench_recordings;
+pub mod bench_tasks;
 pub mod grasp;
 pub mod inputs;
 pub mod lang;
@@ -106,6 +107,10 @@ pub enum BenchKind {
     Motion(robot::BenchMotionArgs),
     /// Time the main job from synthetic recordings of the ten tasks (seeds per task).
     Recordings(bench_recordings::BenchRecordingsArgs),
+    /// CoPa-bench: the ten tasks over seeds, executed in a physics simulation and judged.
+    Tasks(bench_tasks::BenchTasksArgs),
+    /// Join bench results files (JSON or JSON lines) into one table.
+    Merge(bench_tasks::BenchMergeArgs),
 }
 
 const SUBCOMMANDS: &[&str] = &[
@@ -165,6 +170,8 @@ pub fn run(command: Command) -> CliResult {
         Command::Bench(b) => match b.kind {
             BenchKind::Motion(a) => robot::run_bench_motion(a),
             BenchKind::Recordings(a) => bench_recordings::run(a),
+            BenchKind::Tasks(a) => bench_tasks::run_tasks(a),
+            BenchKind::Merge(a) => bench_tasks::run_merge(a),
         },
     }
 }

@@ -56,6 +56,27 @@ pub struct SynthOutput {
     pub links: Vec<(String, Isometry3<f64>)>,
     /// Everything rendered (objects and the arm), base frame.
     pub primitives: Vec<Primitive>,
+    /// The objects one by one, for the simulator.
+    pub bodies: Vec<SynthBody>,
+}
+
+/// One object as a physics simulation needs it: where it was placed, its
+/// primitives and its parts, in the base frame.
+#[derive(Clone, Debug)]
+pub struct SynthBody {
+    pub name: String,
+    pub pose: Isometry3<f64>,
+    pub primitives: Vec<Primitive>,
+    pub parts: Vec<BodyPart>,
+}
+
+/// A named part of a [`SynthBody`].
+#[derive(Clone, Debug)]
+pub struct BodyPart {
+    pub name: String,
+    /// True when the part rides on the object's moving primitives.
+    pub moving: bool,
+    pub geometry: PartGeometry,
 }
 
 impl SynthOutput {
@@ -131,6 +152,9 @@ fn task_objects(task: &str, l: &mut Labels) -> Result<Vec<ObjectSpec>, SceneErro
         "glasses_shelf" => vec![shelf(l), glasses(l)],
         "spoon_cup" => vec![spoon(l), cup(l)],
         "sweep_nuts" => vec![rasp(l), nuts(l), brush(l)],
+        // The paper's long-horizon demos: several grasp steps on one table.
+        "pour_over_coffee" => vec![kettle(l), funnel(l), cup(l)],
+        "romantic_table" => vec![flower(l), vase(l), spoon(l), cup(l)],
         // Not a paper task: ten parts on one table, for benchmarks.
         "clutter" => vec![spoon(l), cup(l), rasp(l), brush(l), eraser(l), vase(l)],
         other => {
@@ -265,6 +289,7 @@ pub fn generate(task: &str, seed: u64) -> Result<SynthOutput, SceneError> {
     let mut prims = Vec::new();
     let mut gt_objects = Vec::new();
     let mut entries = Vec::new();
+    let mut bodies = Vec::new();
     for (s, pose) in specs.iter().zip(&poses) {
         entries.push(LabelEntry {
             id: s.body_label,
@@ -292,6 +317,22 @@ pub fn generate(task: &str, seed: u64) -> Result<SynthOutput, SceneError> {
                 })
                 .collect(),
             collision: placed.iter().filter_map(collision_of).collect(),
+        });
+        bodies.push(SynthBody {
+            name: s.name.clone(),
+            pose: *pose,
+            parts: s
+                .parts
+                .iter()
+                .map(|(name, id, g)| BodyPart {
+                    name: name.clone(),
+                    moving: placed.iter().any(|p| {
+                        p.moving && (p.label == *id || p.face_labels.iter().any(|(_, l)| l == id))
+                    }),
+                    geometry: head_away(g.transformed(pose)),
+                })
+                .collect(),
+            primitives: placed.clone(),
         });
         prims.extend(placed);
     }
@@ -366,6 +407,7 @@ pub fn generate(task: &str, seed: u64) -> Result<SynthOutput, SceneError> {
         arm_masks,
         links,
         primitives: prims,
+        bodies,
     })
 }
 

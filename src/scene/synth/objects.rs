@@ -154,7 +154,8 @@ pub fn button(l: &mut Labels) -> ObjectSpec {
             [0.85, 0.1, 0.1],
             s.body(),
         )
-        .with_face(Face::Top, top),
+        .with_face(Face::Top, top)
+        .moving(),
     );
     s.done()
 }
@@ -243,6 +244,10 @@ pub fn drawer(l: &mut Labels, open: bool) -> ObjectSpec {
                 s.body(),
             ));
         }
+    }
+    // Everything but the cabinet (the first primitive) slides with the tray.
+    for p in s.0.prims.iter_mut().skip(1) {
+        p.moving = true;
     }
     s.done()
 }

@@ -55,6 +55,10 @@ pub struct Primitive {
     pub face_labels: Vec<(Face, u16)>,
     /// True for robot geometry (for ground-truth arm masks).
     pub arm: bool,
+    /// True for the part of an object that moves on the object's one joint
+    /// (a drawer's tray, a button's cap); the simulator builds it as its own
+    /// body.
+    pub moving: bool,
 }
 
 impl Primitive {
@@ -66,7 +70,14 @@ impl Primitive {
             label,
             face_labels: Vec::new(),
             arm: false,
+            moving: false,
         }
+    }
+
+    /// Marks the primitive as riding on the object's joint.
+    pub fn moving(mut self) -> Self {
+        self.moving = true;
+        self
     }
 
     pub fn with_face(mut self, face: Face, label: u16) -> Self {
