@@ -451,8 +451,9 @@ fn single_step(program: &hir::Program, index: usize) -> hir::Program {
     single
 }
 
-/// The scene after a step's waypoints: the held object moved rigidly with
-/// the TCP to the last waypoint, released if the gripper ended open.
+/// The scene after a step's waypoints: the held object, and what rests on
+/// it, moved rigidly with the TCP to the last waypoint, released if the
+/// gripper ended open.
 fn advance(scene: &Scene, targets: &TargetSequence) -> Scene {
     let mut next = scene.clone();
     let Some(last) = targets.waypoints.last() else {
@@ -460,14 +461,8 @@ fn advance(scene: &Scene, targets: &TargetSequence) -> Scene {
     };
     if let Some(held) = &scene.held {
         let motion: Isometry3<f64> = last.tcp * held.tcp.inverse();
-        if let Some(object) = next.objects.iter_mut().find(|o| o.name == held.object) {
-            for part in &mut object.parts {
-                part.geometry = part.geometry.transformed(&motion);
-            }
-            for g in &mut object.collision {
-                *g = g.transformed(&motion);
-            }
-        }
+        // What rests on the held object (a spoon put in the cup) goes too.
+        next.move_with_load(&held.object, &motion);
         next.held = match last.gripper {
             GripperState::Closed => Some(crate::scene::model::Held {
                 tcp: last.tcp,

@@ -7,6 +7,8 @@
 
 use super::tasks::{instruction, program_path};
 use crate::check;
+use crate::check::hir::Program;
+use crate::scene::model::Scene;
 use crate::diag::has_errors;
 use crate::pipeline::{run_job, JobError, JobOptions, JobResult};
 use crate::plan::sample::violations;
@@ -190,21 +192,8 @@ fn plan(task: &str, source: &Source, sensed: &SensorScene, robot: &Robot) -> Res
             let text = std::fs::read_to_string(&path).map_err(|e| {
                 Failed(Stage::Grounding, format!("cannot read {}: {e}", path.display()))
             })?;
-            let loaded = check::load(&path.display().to_string(), &text, Some(&sensed.scene));
-            let program = match loaded.program {
-                Some(p) if !has_errors(&loaded.diagnostics) => p,
-                _ => {
-                    let first = loaded
-                        .diagnostics
-                        .iter()
-                        .find(|d| d.is_error())
-                        .map_or("errors".to_string(), |d| d.message.clone());
-                    return Err(Failed(
-                        Stage::Grounding,
-                        format!("the program does not fit the perceived scene: {first}"),
-                    ));
-                }
-            };
+            let program = checked_program(&path.display().to_string(), &text, &sensed.scene)
+                .map_err(|why| Failed(Stage::Grounding, why))?;
             run_job(
                 &program,
                 &sensed.scene,
@@ -218,16 +207,20 @@ fn plan(task: &str, source: &Source, sensed: &SensorScene, robot: &Robot) -> Res
         Source::Rules | Source::Replay(_) => {
             let task_text = instruction(task)
                 .ok_or_else(|| Failed(Stage::Grounding, format!("no instruction for `{task}`")))?;
-            let (mode, model): (Mode, Option<Box<dyn crate::vlm::Model>>) = match source {
-                Source::Replay(dir) => {
-                    let r = Replayer::open(&dir.join(task))
-                        .map_err(|e| Failed(Stage::Grounding, format!("cassette: {e}")))?;
-                    (Mode::Constraints, Some(Box::new(r)))
-                }
-                _ => (Mode::NoFoundation, None),
-            };
+            // A replay asks as the recorded model did: the model's name is
+            // part of every request's key.
+            let (mode, model, name): (Mode, Option<Box<dyn crate::vlm::Model>>, String) =
+                match source {
+                    Source::Replay(dir) => {
+                        let r = Replayer::open(&dir.join(task))
+                            .map_err(|e| Failed(Stage::Grounding, format!("cassette: {e}")))?;
+                        let name = r.meta.model.clone();
+                        (Mode::Constraints, Some(Box::new(r)), name)
+                    }
+                    _ => (Mode::NoFoundation, None, String::new()),
+                };
             let mut sink = Discard;
-            let mut cx = Ctx::new(model, &mut sink, &source.label());
+            let mut cx = Ctx::new(model, &mut sink, &name);
             let options = RunOptions {
                 task: task_text.to_string(),
                 mode,
@@ -242,6 +235,22 @@ fn plan(task: &str, source: &Source, sensed: &SensorScene, robot: &Robot) -> Res
         }
     };
     Ok(job)
+}
+
+/// The program checked against a (perceived) scene, or its first error.
+pub fn checked_program(name: &str, text: &str, scene: &Scene) -> Result<Program, String> {
+    let loaded = check::load(name, text, Some(scene));
+    match loaded.program {
+        Some(p) if !has_errors(&loaded.diagnostics) => Ok(p),
+        _ => {
+            let first = loaded
+                .diagnostics
+                .iter()
+                .find(|d| d.is_error())
+                .map_or("errors", |d| d.message.as_str());
+            Err(format!("the program does not fit the perceived scene: {first}"))
+        }
+    }
 }
 
 fn job_failure(e: JobError) -> Failed {

@@ -26,8 +26,10 @@ fn ordered<'a>(items: impl Iterator<Item = &'a str>) -> Vec<String> {
 }
 
 /// (successes, cases) per source and task.
-fn counts(results: &[CaseResult]) -> BTreeMap<(String, String), (usize, usize)> {
-    let mut m: BTreeMap<(String, String), (usize, usize)> = BTreeMap::new();
+type Counts = BTreeMap<(String, String), (usize, usize)>;
+
+fn counts(results: &[CaseResult]) -> Counts {
+    let mut m = Counts::new();
     for r in results {
         let e = m.entry((r.source.clone(), r.task.clone())).or_default();
         e.0 += r.success as usize;
@@ -49,6 +51,30 @@ fn seeds_text(results: &[CaseResult]) -> String {
     }
 }
 
+/// One cell of Table I: "successes/cases", or "-".
+fn cell(c: &Counts, source: &str, task: &str) -> String {
+    c.get(&(source.to_string(), task.to_string()))
+        .map_or("-".to_string(), |(k, n)| format!("{k}/{n}"))
+}
+
+/// (successes, cases, percent) of one source over all tasks.
+fn total(c: &Counts, source: &str) -> (usize, usize, f64) {
+    let (k, n) = c
+        .iter()
+        .filter(|((so, _), _)| so == source)
+        .fold((0, 0), |(k, n), (_, (a, b))| (k + a, n + b));
+    let p = if n > 0 { 100.0 * k as f64 / n as f64 } else { 0.0 };
+    (k, n, p)
+}
+
+/// Cases per failure stage of one source.
+fn stage_count(results: &[CaseResult], source: &str, stage: Stage) -> usize {
+    results
+        .iter()
+        .filter(|r| r.source == source && r.stage == stage)
+        .count()
+}
+
 /// Table I: successes per task and source, and the totals.
 pub fn table(results: &[CaseResult]) -> String {
     let sources = ordered(results.iter().map(|r| r.source.as_str()));
@@ -66,22 +92,15 @@ pub fn table(results: &[CaseResult]) -> String {
     for t in &tasks {
         let _ = write!(s, "{t:<18}");
         for src in &sources {
-            let cell = c
-                .get(&(src.clone(), t.clone()))
-                .map_or("-".to_string(), |(k, n)| format!("{k}/{n}"));
-            let _ = write!(s, " {cell:>12}");
+            let _ = write!(s, " {:>12}", cell(&c, src, t));
         }
         s.push('\n');
     }
     let _ = write!(s, "{:<18}", "total");
     let mut percent = format!("{:<18}", "");
     for src in &sources {
-        let (k, n) = c
-            .iter()
-            .filter(|((so, _), _)| so == src)
-            .fold((0, 0), |(k, n), (_, (a, b))| (k + a, n + b));
+        let (k, n, p) = total(&c, src);
         let _ = write!(s, " {:>12}", format!("{k}/{n}"));
-        let p = if n > 0 { 100.0 * k as f64 / n as f64 } else { 0.0 };
         let _ = write!(percent, " {:>12}", format!("{p:.1} %"));
     }
     s.push('\n');
@@ -101,11 +120,7 @@ pub fn histogram(results: &[CaseResult]) -> String {
     for stage in Stage::FAILURES {
         let _ = write!(s, "{:<24}", stage.label());
         for src in &sources {
-            let n = results
-                .iter()
-                .filter(|r| &r.source == src && r.stage == stage)
-                .count();
-            let _ = write!(s, " {n:>12}");
+            let _ = write!(s, " {:>12}", stage_count(results, src, stage));
         }
         s.push('\n');
     }
@@ -158,20 +173,13 @@ pub fn markdown(results: &[CaseResult]) -> String {
     for t in &tasks {
         let _ = write!(s, "| {t} |");
         for src in &sources {
-            let cell = c
-                .get(&(src.clone(), t.clone()))
-                .map_or("-".to_string(), |(k, n)| format!("{k}/{n}"));
-            let _ = write!(s, " {cell} |");
+            let _ = write!(s, " {} |", cell(&c, src, t));
         }
         s.push('\n');
     }
     s.push_str("| **total** |");
     for src in &sources {
-        let (k, n) = c
-            .iter()
-            .filter(|((so, _), _)| so == src)
-            .fold((0, 0), |(k, n), (_, (a, b))| (k + a, n + b));
-        let p = if n > 0 { 100.0 * k as f64 / n as f64 } else { 0.0 };
+        let (k, n, p) = total(&c, src);
         let _ = write!(s, " **{k}/{n} ({p:.1} %)** |");
     }
     s.push_str("\n\n## Failures by stage\n\n| stage |");
@@ -184,11 +192,7 @@ pub fn markdown(results: &[CaseResult]) -> String {
     for stage in Stage::FAILURES {
         let _ = write!(s, "| {} |", stage.label());
         for src in &sources {
-            let n = results
-                .iter()
-                .filter(|r| &r.source == src && r.stage == stage)
-                .count();
-            let _ = write!(s, " {n} |");
+            let _ = write!(s, " {} |", stage_count(results, src, stage));
         }
         s.push('\n');
     }

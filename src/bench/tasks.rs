@@ -19,8 +19,7 @@ pub const INSTRUCTIONS: &[(&str, &str)] = &[
     ("romantic_table", "Set up a romantic table."),
 ];
 
-/// The long-horizon demos (several grasp steps each).
-pub const LONG_HORIZON: &[&str] = &["pour_over_coffee", "romantic_table"];
+pub use crate::sim::judge::LONG_HORIZON;
 
 /// The instruction of a task.
 pub fn instruction(task: &str) -> Option<&'static str> {

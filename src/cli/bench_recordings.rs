@@ -56,19 +56,7 @@ fn run_one(task: &str, seed: u64, program_text: &str, robot: &Robot) -> Result<R
     let read = t0.elapsed().as_secs_f64();
     let sensed =
         from_recording(&recording, &SensorOptions::default()).map_err(|e| e.to_string())?;
-    let loaded = crate::check::load(task, program_text, Some(&sensed.scene));
-    let Some(program) = loaded
-        .program
-        .filter(|_| !crate::diag::has_errors(&loaded.diagnostics))
-    else {
-        let first = loaded
-            .diagnostics
-            .first()
-            .map_or("errors", |d| d.message.as_str());
-        return Err(format!(
-            "the program does not check against this scene: {first}"
-        ));
-    };
+    let program = crate::bench::case::checked_program(task, program_text, &sensed.scene)?;
     let result = run_job(
         &program,
         &sensed.scene,

@@ -132,10 +132,11 @@ fn task_list(args: &BenchTasksArgs) -> Result<Vec<String>, CliError> {
         tasks.extend(LONG_HORIZON.iter().map(|t| t.to_string()));
     }
     for t in &tasks {
-        if !crate::sim::judge::JUDGED.contains(&t.as_str()) {
+        if !crate::sim::judge::judged(t) {
             return Err(usage(format!(
-                "error: --task {t}: unknown task; tasks: {}",
-                crate::sim::judge::JUDGED.join(", ")
+                "error: --task {t}: unknown task; tasks: {}, {}",
+                synth::TASKS.join(", "),
+                LONG_HORIZON.join(", ")
             )));
         }
     }

@@ -336,14 +336,8 @@ pub fn lifted_scene(
         nalgebra::UnitQuaternion::identity(),
     );
     let mut out = scene.clone();
-    for o in out.objects.iter_mut().filter(|o| o.name == object) {
-        for p in &mut o.parts {
-            p.geometry = p.geometry.transformed(&motion);
-        }
-        for c in &mut o.collision {
-            *c = c.transformed(&motion);
-        }
-    }
+    // What rests on the object is lifted with it.
+    out.move_with_load(object, &motion);
     out.robot.tcp = poses.lift;
     out.robot.gripper = GripperState::Closed;
     out.robot.joints = None;

@@ -24,6 +24,7 @@ pub mod observation;
 pub mod perception;
 pub mod segmentation;
 pub mod sensors;
+pub mod support;
 pub mod synth;
 
 pub use error::SceneError;

@@ -137,6 +137,11 @@ pub struct SimWorld {
     pub physics: PhysicsWorld,
     pub objects: Vec<SimObject>,
     pub arm: Vec<ArmLink>,
+    /// Free bodies not yet touched: held still (kinematic) where the cameras
+    /// saw them until something touches them, so that a shape of the
+    /// generator that would not balance alone (glasses standing on their
+    /// temples) does not move before the robot acts.
+    pub frozen: Vec<RigidBodyHandle>,
 }
 
 fn groups_arm() -> InteractionGroups {
@@ -345,10 +350,21 @@ pub fn build(bodies: &[SynthBody], robot: &Robot) -> SimWorld {
             body,
         });
     }
+    let mut frozen = Vec::new();
+    for o in &objects {
+        let bodies = (!o.fixed).then_some(o.body).into_iter().chain(o.link.map(|(h, _)| h));
+        for h in bodies {
+            if let Some(b) = physics.bodies.get_mut(h) {
+                b.set_body_type(RigidBodyType::KinematicPositionBased, false);
+                frozen.push(h);
+            }
+        }
+    }
     SimWorld {
         physics,
         objects,
         arm,
+        frozen,
     }
 }
 

@@ -180,6 +180,17 @@ impl SimOutcome {
             "arm_collisions": self.arm_collisions.iter().map(|c| json!({
                 "time_s": c.time, "link": c.link, "other": c.other, "depth_m": c.depth,
             })).collect::<Vec<_>>(),
+            // Every 0.25 s: each object's position (m) and tilt from its
+            // start (degrees).
+            "track": self.trace.iter().step_by(25).map(|f| json!({
+                "time_s": f.time,
+                "held": f.held,
+                "objects": f.poses.iter().zip(&self.objects).map(|(p, o)| json!([
+                    o.name,
+                    [p.translation.x, p.translation.y, p.translation.z],
+                    (p.rotation * o.initial.rotation.inverse()).angle().to_degrees(),
+                ])).collect::<Vec<_>>(),
+            })).collect::<Vec<_>>(),
             "objects": self.objects.iter().map(|o| json!({
                 "name": o.name, "piece": o.piece,
                 "initial": pose_json(&o.initial), "last": pose_json(&o.last),

@@ -34,8 +34,9 @@ pub struct SimOptions {
     /// A drawer slips out of the hand when the hand is this far off its
     /// rail, metres.
     pub slip_distance: f64,
-    /// An arm link deeper than this in something counts as a collision,
-    /// metres (below it: contact-solver noise).
+    /// An arm link this deep in something counts as a collision, metres
+    /// (0: any contact; a free body pushed by the arm yields, so its
+    /// penetration stays small).
     pub penetration: f64,
 }
 
@@ -46,10 +47,14 @@ impl Default for SimOptions {
             trace_period: 0.01,
             grasp_reach: 0.015,
             slip_distance: 0.02,
-            penetration: 0.002,
+            penetration: 0.0,
         }
     }
 }
+
+/// The arm is checked for collisions every this many steps (4 ms: the TCP
+/// moves at most 1 mm in that time, below the penetration threshold).
+const ARM_SCAN_EVERY: usize = 4;
 
 /// The object in the hand.
 struct Hold {
@@ -158,6 +163,12 @@ pub fn simulate(
                 }
             }
         }
+        unfreeze_touched(
+            &mut w,
+            hold.as_ref().map(|h| h.body),
+            k % ARM_SCAN_EVERY == 0,
+            phase.map(|p| p.may_touch.as_slice()).unwrap_or(&[]),
+        );
         let before = hold.as_ref().map(|h| h.previous);
         if let Some(h) = &mut hold {
             let mut target = tcp * h.offset;
@@ -201,6 +212,7 @@ pub fn simulate(
             options,
             t,
             dt,
+            k % ARM_SCAN_EVERY == 0,
             &mut touched,
             &mut collided,
             &mut out,
@@ -298,6 +310,7 @@ fn take(
         return None;
     }
     let at = body_pose(w, body);
+    w.frozen.retain(|f| *f != body);
     set_type(w, body, RigidBodyType::KinematicPositionBased);
     Some(Hold {
         object: index,
@@ -308,11 +321,59 @@ fn take(
     })
 }
 
+/// Unfreezes every frozen body that something moving touches: the held
+/// object, the arm (except on what the hand is about to take or let go,
+/// which the fingers hold still), and free bodies in motion.
+fn unfreeze_touched(w: &mut SimWorld, held: Option<RigidBodyHandle>, arm: bool, may_touch: &[String]) {
+    if w.frozen.is_empty() {
+        return;
+    }
+    let mut movers: Vec<RigidBodyHandle> = held.into_iter().collect();
+    if arm {
+        movers.extend(w.arm.iter().map(|l| l.body));
+    }
+    movers.extend(
+        w.physics
+            .bodies
+            .iter()
+            .filter(|(_, b)| b.is_dynamic() && vector(b.linvel()).norm() > 1e-3)
+            .map(|(h, _)| h),
+    );
+    let exempt: Vec<RigidBodyHandle> = w
+        .objects
+        .iter()
+        .filter(|o| may_touch.contains(&o.name))
+        .flat_map(|o| std::iter::once(o.body).chain(o.link.map(|(h, _)| h)))
+        .collect();
+    let arm_bodies: Vec<RigidBodyHandle> = w.arm.iter().map(|l| l.body).collect();
+    let mut touched = Vec::new();
+    for body in movers {
+        let by_arm = arm_bodies.contains(&body);
+        let hits = overlaps(w, body, |o| matches!(o, Owner::Object(_)));
+        touched.extend(
+            hits.into_iter()
+                .map(|(_, parent, _)| parent)
+                .filter(|p| w.frozen.contains(p) && !(by_arm && exempt.contains(p))),
+        );
+    }
+    for h in touched {
+        if w.frozen.contains(&h) {
+            w.frozen.retain(|f| *f != h);
+            set_type(w, h, RigidBodyType::Dynamic);
+        }
+    }
+}
+
 /// Colliders of other bodies that `body`'s colliders overlap, each with
-/// the penetration depth in metres (0 when only touching). A query, not
-/// the contact graph: rapier keeps no contacts between a kinematic body and
-/// a fixed one (the held hammer on the nail, the arm on the cabinet).
-fn overlaps(w: &SimWorld, body: RigidBodyHandle) -> Vec<(Owner, f64)> {
+/// the penetration depth in metres (0 when only touching). An exact query
+/// over every collider's bounds, not the contact graph: rapier keeps no
+/// contacts between a kinematic body and a fixed one (the held hammer on the
+/// nail, the arm on the cabinet).
+fn overlaps(
+    w: &SimWorld,
+    body: RigidBodyHandle,
+    wanted: impl Fn(Owner) -> bool,
+) -> Vec<(Owner, RigidBodyHandle, f64)> {
     let Some(b) = w.physics.bodies.get(body) else {
         return Vec::new();
     };
@@ -321,19 +382,26 @@ fn overlaps(w: &SimWorld, body: RigidBodyHandle) -> Vec<(Owner, f64)> {
         let Some(c) = w.physics.colliders.get(*h) else {
             continue;
         };
-        let filter = QueryFilter::new().exclude_rigid_body(body);
-        for (_, other) in w.physics.intersect_shape(*c.position(), c.shape(), filter) {
-            let depth = rapier3d_f64::parry::query::contact(
+        let aabb = c.compute_aabb();
+        for (_, other) in w.physics.colliders.iter() {
+            let parent = other.parent();
+            if parent == Some(body) {
+                continue;
+            }
+            let owner = Owner::decode(other.user_data);
+            if !wanted(owner) || !aabb.intersects(&other.compute_aabb()) {
+                continue;
+            }
+            let contact = rapier3d_f64::parry::query::contact(
                 c.position(),
                 c.shape(),
                 other.position(),
                 other.shape(),
                 0.0,
-            )
-            .ok()
-            .flatten()
-            .map_or(0.0, |k| (-k.dist).max(0.0));
-            out.push((Owner::decode(other.user_data), depth));
+            );
+            if let Ok(Some(k)) = contact {
+                out.push((owner, parent.unwrap_or(body), (-k.dist).max(0.0)));
+            }
         }
     }
     out
@@ -349,6 +417,7 @@ fn scan_contacts(
     options: &SimOptions,
     t: f64,
     dt: f64,
+    scan_arm: bool,
     touched: &mut Vec<usize>,
     collided: &mut Vec<(usize, String)>,
     out: &mut SimOutcome,
@@ -359,19 +428,19 @@ fn scan_contacts(
         Owner::Arm(i) => w.arm[i].name.clone(),
         Owner::Object(i) => w.objects[i].name.clone(),
     };
-    for (li, link) in w.arm.iter().enumerate() {
-        for (other, depth) in overlaps(w, link.body) {
-            if depth <= options.penetration || matches!(other, Owner::Arm(_)) {
-                continue;
+    for (li, link) in w.arm.iter().enumerate().filter(|_| scan_arm) {
+        // The base stands on the table; the hand may touch what it holds or
+        // is about to take.
+        let wanted = |o: Owner| match o {
+            Owner::Arm(_) => false,
+            Owner::Table => li >= 2,
+            Owner::Object(i) => {
+                Some(i) != held_object && !may_touch.contains(&w.objects[i].name)
             }
+        };
+        for (other, _, depth) in overlaps(w, link.body, wanted) {
             let other_name = name_of(other);
-            // The base stands on the table.
-            let base_on_table = other == Owner::Table && li < 2;
-            let allowed = match other {
-                Owner::Object(i) => Some(i) == held_object || may_touch.contains(&other_name),
-                _ => false,
-            };
-            if base_on_table || allowed || collided.contains(&(li, other_name.clone())) {
+            if depth < options.penetration || collided.contains(&(li, other_name.clone())) {
                 continue;
             }
             collided.push((li, other_name.clone()));
@@ -386,12 +455,15 @@ fn scan_contacts(
     let (Some(h), Some(before)) = (hold, before) else {
         return;
     };
-    for (other, _) in overlaps(w, h.body) {
+    let wanted = |o: Owner| match o {
+        Owner::Arm(_) => false,
+        Owner::Object(i) => i != h.object && !touched.contains(&i),
+        Owner::Table => !touched.contains(&usize::MAX),
+    };
+    for (other, _, _) in overlaps(w, h.body, wanted) {
         let key = match other {
-            Owner::Arm(_) => continue,
-            Owner::Object(i) if i == h.object => continue,
             Owner::Object(i) => i,
-            Owner::Table => usize::MAX,
+            _ => usize::MAX,
         };
         if touched.contains(&key) {
             continue;

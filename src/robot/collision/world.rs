@@ -34,6 +34,9 @@ pub struct Attached {
     pub name: String,
     /// Geometry in the TCP frame.
     pub geometry: Vec<CollisionGeometry>,
+    /// The object each piece of `geometry` belongs to: `name`, or an object
+    /// resting on it and carried along.
+    pub owners: Vec<String>,
     /// Covering spheres, sorted by group.
     pub(crate) spheres: Vec<Sphere>,
     /// Coarse groups of nearby spheres: a bound and its range in `spheres`.
@@ -79,13 +82,10 @@ impl World {
         }
         if let Some(h) = held {
             if let Some(object) = scene.object(&h.object) {
-                let to_tcp = h.tcp.inverse();
-                let local: Vec<CollisionGeometry> = object
-                    .collision
-                    .iter()
-                    .map(|g| g.transformed(&to_tcp))
-                    .collect();
-                world.attach(&h.object, local);
+                for g in &object.collision {
+                    world.add(&object.name, g);
+                }
+                world.pick_up(&h.object, &h.tcp);
             }
         }
         world
@@ -170,6 +170,7 @@ impl World {
         let bound = bounding_sphere(&spheres);
         self.attached = Some(Attached {
             name: name.to_string(),
+            owners: vec![name.to_string(); geometry.len()],
             geometry,
             spheres,
             groups,
@@ -284,29 +285,52 @@ pub(crate) fn plane_invariant(robot: &Robot, frame: usize, normal: &Vector3<f64>
 impl World {
     /// Picks up obstacle `name`: disables it and attaches its geometry to the
     /// hand, given the TCP pose at the grasp. Returns false if no such object.
+    /// Objects resting on it (`scene::support`) are picked up with it.
     pub fn pick_up(&mut self, name: &str, tcp: &Isometry3<f64>) -> bool {
         let to_tcp = tcp.inverse();
-        let local: Vec<CollisionGeometry> = self
-            .obstacles
-            .iter()
-            .filter(|o| o.name == name && o.enabled)
-            .filter_map(|o| o.geometry.as_ref())
-            .map(|g| g.transformed(&to_tcp))
-            .collect();
-        if local.is_empty() {
+        let geometry_of = |n: &str| -> Vec<CollisionGeometry> {
+            self.obstacles
+                .iter()
+                .filter(|o| o.name == n && o.enabled)
+                .filter_map(|o| o.geometry.clone())
+                .collect()
+        };
+        let names: Vec<&str> = {
+            let mut v: Vec<&str> = Vec::new();
+            for o in self.obstacles.iter().filter(|o| o.geometry.is_some()) {
+                if !v.contains(&o.name.as_str()) {
+                    v.push(&o.name);
+                }
+            }
+            v
+        };
+        let mut owners_of = vec![name.to_string()];
+        owners_of.extend(crate::scene::support::load_of(name, geometry_of, names.iter().copied()));
+        let mut local = Vec::new();
+        let mut owners = Vec::new();
+        for owner in &owners_of {
+            for g in geometry_of(owner) {
+                local.push(g.transformed(&to_tcp));
+                owners.push(owner.clone());
+            }
+        }
+        if owners.first().is_none_or(|o| o != name) {
             return false;
         }
-        self.obstacles.retain(|o| o.name != name);
+        self.obstacles.retain(|o| !owners_of.contains(&o.name));
         self.attach(name, local);
+        if let Some(att) = self.attached.as_mut() {
+            att.owners = owners;
+        }
         true
     }
 
-    /// Releases the attached object where the TCP is now: it becomes
-    /// obstacles again.
+    /// Releases the attached object (and its load) where the TCP is now:
+    /// they become obstacles again.
     pub fn put_down(&mut self, tcp: &Isometry3<f64>) {
         if let Some(att) = self.attached.take() {
-            for g in &att.geometry {
-                self.add(&att.name, &g.transformed(tcp));
+            for (g, owner) in att.geometry.iter().zip(&att.owners) {
+                self.add(owner, &g.transformed(tcp));
             }
         }
     }
@@ -328,5 +352,39 @@ impl Obstacle {
             }
         }
         self.solid.hits(c, r)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cylinder(z: f64, radius: f64, half_height: f64) -> CollisionGeometry {
+        CollisionGeometry::Cylinder {
+            pose: Isometry3::translation(0.5, 0.0, z),
+            radius,
+            half_height,
+        }
+    }
+
+    #[test]
+    fn picking_up_a_cup_carries_the_spoon_in_it_and_putting_it_down_keeps_names() {
+        let mut w = World::new(0.0);
+        w.add("cup", &cylinder(0.05, 0.04, 0.05));
+        w.add("spoon", &cylinder(0.1, 0.007, 0.07));
+        w.add("block", &CollisionGeometry::Sphere {
+            center: nalgebra::Point3::new(0.2, 0.3, 0.02),
+            radius: 0.02,
+        });
+        let tcp = Isometry3::translation(0.5, 0.0, 0.12);
+        assert!(w.pick_up("cup", &tcp));
+        let att = w.attached().unwrap();
+        assert_eq!(att.owners, vec!["cup".to_string(), "spoon".to_string()]);
+        assert!(w.obstacles().iter().all(|o| o.name == "block"));
+        w.put_down(&Isometry3::translation(0.3, 0.1, 0.12));
+        let mut names: Vec<&str> = w.obstacles().iter().map(|o| o.name.as_str()).collect();
+        names.sort();
+        assert_eq!(names, vec!["block", "cup", "spoon"]);
+        assert!(!w.pick_up("nothing", &tcp));
     }
 }

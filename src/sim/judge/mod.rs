@@ -49,22 +49,14 @@ impl Verdict {
     }
 }
 
-/// The tasks that have a predicate: the ten of examples/TASKS.md and the
-/// long-horizon programs.
-pub const JUDGED: &[&str] = &[
-    "hammer_nail",
-    "find_scissors",
-    "press_button",
-    "open_drawer",
-    "pour_water",
-    "eraser_drawer",
-    "flower_vase",
-    "glasses_shelf",
-    "spoon_cup",
-    "sweep_nuts",
-    "pour_over_coffee",
-    "romantic_table",
-];
+/// The paper's long-horizon demos, judged here beside the ten tasks of
+/// [`crate::scene::synth::TASKS`].
+pub const LONG_HORIZON: &[&str] = &["pour_over_coffee", "romantic_table"];
+
+/// Whether a task has a predicate.
+pub fn judged(task: &str) -> bool {
+    crate::scene::synth::TASKS.contains(&task) || LONG_HORIZON.contains(&task)
+}
 
 /// The task's predicate on a simulated outcome, after the common checks.
 pub fn judge(task: &str, bodies: &[SynthBody], outcome: &SimOutcome) -> Verdict {
