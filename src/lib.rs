@@ -11,6 +11,7 @@
 //! (results MCAP, trajectory JSON/CSV, ROS 2 messages) above [`plan`]. [`diag`] holds diagnostics as data;
 //! [`cli`] is the only place that prints.
 
+pub mod bench;
 pub mod check;
 pub mod cli;
 pub mod diag;
@@ -21,6 +22,7 @@ pub mod pipeline;
 pub mod plan;
 pub mod robot;
 pub mod scene;
+pub mod sim;
 pub mod solve;
 pub mod syntax;
 pub mod vlm;

@@ -14,6 +14,7 @@
 //! - 70: internal error (a bug in copac)
 
 pub mod bench_recordings;
+pub mod bench_tasks;
 pub mod grasp;
 pub mod inputs;
 pub mod lang;
@@ -108,6 +109,10 @@ pub enum BenchKind {
     Recordings(bench_recordings::BenchRecordingsArgs),
     /// Write narrow-passage problems (a cage with a window, a shelf slot) in the MotionBenchMaker format.
     Narrow(robot::BenchNarrowArgs),
+    /// CoPa-bench: the ten tasks over seeds, executed in a physics simulation and judged.
+    Tasks(bench_tasks::BenchTasksArgs),
+    /// Join bench results files (JSON or JSON lines) into one table.
+    Merge(bench_tasks::BenchMergeArgs),
 }
 
 const SUBCOMMANDS: &[&str] = &[
@@ -168,6 +173,8 @@ pub fn run(command: Command) -> CliResult {
             BenchKind::Motion(a) => robot::run_bench_motion(a),
             BenchKind::Recordings(a) => bench_recordings::run(a),
             BenchKind::Narrow(a) => robot::run_bench_narrow(a),
+            BenchKind::Tasks(a) => bench_tasks::run_tasks(a),
+            BenchKind::Merge(a) => bench_tasks::run_merge(a),
         },
     }
 }
