@@ -222,3 +222,65 @@ fn inspect_synthetic_hammer_nail() {
         insta::assert_snapshot!("inspect_synth_hammer_nail", text);
     });
 }
+
+/// A recording with no label topic is segmented geometrically: `scene
+/// inspect` lists objects and parts by mark, `scene label --auto` writes the
+/// masks into a copy that reads back as recorded labels.
+#[test]
+fn inspect_unlabelled_recording_lists_marks() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).to_string_lossy().to_string();
+    ok(&copac(&[
+        "scene",
+        "synth",
+        "press_button",
+        "--seed",
+        "2",
+        "-o",
+        &p("s.mcap"),
+    ]));
+    let text = ok(&copac(&[
+        "scene",
+        "inspect",
+        &p("s.mcap"),
+        "--segmenter",
+        "geometric",
+    ]));
+    assert!(text.contains("labels geometric"), "{text}");
+    assert!(text.contains("segmented geometrically"), "{text}");
+    assert!(
+        text.contains("#1 object1:") && text.contains("#2 object2:"),
+        "{text}"
+    );
+    assert!(
+        text.lines()
+            .any(|l| l.trim_start().starts_with("#1 object") && l.contains(".part1 ")),
+        "{text}"
+    );
+    // No ground-truth name leaks into the geometric scene.
+    assert!(
+        !text.contains("stick.shaft") && !text.contains("button.top"),
+        "{text}"
+    );
+    ok(&copac(&[
+        "scene",
+        "label",
+        &p("s.mcap"),
+        "--auto",
+        "-o",
+        &p("auto.mcap"),
+    ]));
+    let again = ok(&copac(&[
+        "scene",
+        "inspect",
+        &p("auto.mcap"),
+        "--segmenter",
+        "recorded",
+    ]));
+    assert!(
+        again.contains("labels yes") && again.contains("#1 object1:"),
+        "{again}"
+    );
+    let parts = |t: &str| t.lines().filter(|l| l.contains(".part")).count();
+    assert_eq!(parts(&again), parts(&text), "{again}");
+}

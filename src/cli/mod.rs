@@ -14,6 +14,7 @@
 //! - 70: internal error (a bug in copac)
 
 pub mod bench_recordings;
+pub mod bench_segmentation;
 pub mod grasp;
 pub mod inputs;
 pub mod lang;
@@ -106,6 +107,8 @@ pub enum BenchKind {
     Motion(robot::BenchMotionArgs),
     /// Time the main job from synthetic recordings of the ten tasks (seeds per task).
     Recordings(bench_recordings::BenchRecordingsArgs),
+    /// Score the geometric segmenter on synthetic recordings (labels ignored): IoU and time.
+    Segmentation(bench_segmentation::BenchSegmentationArgs),
 }
 
 const SUBCOMMANDS: &[&str] = &[
@@ -165,6 +168,7 @@ pub fn run(command: Command) -> CliResult {
         Command::Bench(b) => match b.kind {
             BenchKind::Motion(a) => robot::run_bench_motion(a),
             BenchKind::Recordings(a) => bench_recordings::run(a),
+            BenchKind::Segmentation(a) => bench_segmentation::run(a),
         },
     }
 }

@@ -4,7 +4,8 @@ use super::{write_atomic, CliError, CliResult, Failure};
 use crate::scene::annotate::{self, GRASP_MARGIN, TASK_MARGIN};
 use crate::scene::export;
 use crate::scene::model::PartGeometry;
-use crate::scene::sensors::{load_mcap, CameraTopics, SensorOptions, SensorScene};
+use crate::scene::segmentation::SegmentationTable;
+use crate::scene::sensors::{load_mcap, CameraTopics, Segmenter, SensorOptions, SensorScene};
 use crate::scene::synth::{self, bag::Flavor};
 use crate::scene::SceneError;
 use std::path::PathBuf;
@@ -26,6 +27,14 @@ pub struct SensorArgs {
     /// Topic of the segmentation label table.
     #[arg(long, default_value = crate::scene::segmentation::LABELS_TOPIC)]
     pub labels_topic: String,
+    /// Masks from: auto (the label topic, else geometric segmentation),
+    /// geometric (ignore recorded labels), recorded (label topic only).
+    #[arg(long, default_value = "auto", value_parser = ["auto", "geometric", "recorded"])]
+    pub segmenter: String,
+    /// A geometric segmenter threshold NAME=VALUE, unit in the name
+    /// (voxel_mm, smooth_angle_deg, split_touching, ...); repeatable.
+    #[arg(long = "segment-option", value_name = "NAME=VALUE")]
+    pub segment_options: Vec<String>,
 }
 
 impl SensorArgs {
@@ -34,8 +43,18 @@ impl SensorArgs {
         let mut o = SensorOptions {
             base_frame: self.base_frame.clone(),
             labels_topic: self.labels_topic.clone(),
+            segmenter: match self.segmenter.as_str() {
+                "geometric" => Segmenter::Geometric,
+                "recorded" => Segmenter::Recorded,
+                _ => Segmenter::Auto,
+            },
             ..SensorOptions::default()
         };
+        for assignment in &self.segment_options {
+            o.segment.set(assignment).map_err(|e| {
+                CliError::new(Failure::Usage, format!("error: --segment-option {e}"))
+            })?;
+        }
         o.cameras.extend(
             self.cameras
                 .iter()
@@ -88,14 +107,23 @@ pub struct LabelArgs {
     /// The recording to copy.
     pub mcap: PathBuf,
     /// Label table JSON (copac.segmentation/1).
-    #[arg(long)]
-    pub table: PathBuf,
+    #[arg(long, required_unless_present = "auto")]
+    pub table: Option<PathBuf>,
     /// PREFIX=mask.png: 8/16-bit grayscale label PNG for the camera under
     /// PREFIX (e.g. /camera/camera=mask.png); repeatable.
-    #[arg(long = "mask", value_name = "PREFIX=PNG", required = true)]
+    #[arg(
+        long = "mask",
+        value_name = "PREFIX=PNG",
+        required_unless_present = "auto"
+    )]
     pub masks: Vec<String>,
+    /// Segment geometrically and write those masks (no --table, --mask).
+    #[arg(long, conflicts_with_all = ["table", "masks"])]
+    pub auto: bool,
     #[arg(short, long)]
     pub output: PathBuf,
+    #[command(flatten)]
+    pub sensors: SensorArgs,
 }
 
 #[derive(clap::Args, Debug)]
@@ -169,11 +197,52 @@ pub fn run(args: SceneArgs) -> CliResult {
     }
 }
 
+/// The geometric segmentation of a recording: its label table and one
+/// mask per camera prefix.
+fn auto_masks(
+    a: &LabelArgs,
+) -> Result<
+    (
+        SegmentationTable,
+        Vec<(String, crate::scene::camera::LabelImage)>,
+    ),
+    CliError,
+> {
+    let mut sensors = a.sensors.clone();
+    sensors.segmenter = "geometric".into();
+    let s = load(&a.mcap, &sensors)?;
+    let mut masks = Vec::new();
+    for v in &s.observation.views {
+        let Some(prefix) = v.camera.name.strip_suffix("/color/image_raw") else {
+            return Err(CliError::input(format!(
+                "error: camera {} does not follow the RealSense topic names (PREFIX/color/image_raw), so its label topic cannot be named",
+                v.camera.name
+            )));
+        };
+        let Some(labels) = &v.labels else { continue };
+        masks.push((prefix.to_string(), labels.clone()));
+    }
+    Ok((
+        SegmentationTable::from_label_map(&s.observation.labels),
+        masks,
+    ))
+}
+
 fn run_label(a: LabelArgs) -> CliResult {
-    use crate::scene::label_writer::{add_segmentation, label_image_from_png};
-    let table_text = super::read_text(&a.table)?;
-    let table = crate::scene::segmentation::SegmentationTable::from_json(&table_text)
-        .map_err(|e| CliError::input(format!("error: {}: {e}", a.table.display())))?;
+    use crate::scene::label_writer::label_image_from_png;
+    if a.auto {
+        let (table, masks) = auto_masks(&a)?;
+        return write_labelled(&a, &table, &masks);
+    }
+    let Some(table_path) = &a.table else {
+        return Err(CliError::new(
+            Failure::Usage,
+            "error: --table is required without --auto",
+        ));
+    };
+    let table_text = super::read_text(table_path)?;
+    let table = SegmentationTable::from_json(&table_text)
+        .map_err(|e| CliError::input(format!("error: {}: {e}", table_path.display())))?;
     let mut masks = Vec::new();
     for spec in &a.masks {
         let Some((prefix, png)) = spec.split_once('=') else {
@@ -189,9 +258,19 @@ fn run_label(a: LabelArgs) -> CliResult {
             label_image_from_png(&bytes, png).map_err(input)?,
         ));
     }
+    write_labelled(&a, &table, &masks)
+}
+
+/// Copies the recording with `table` and `masks` as its segmentation.
+fn write_labelled(
+    a: &LabelArgs,
+    table: &SegmentationTable,
+    masks: &[(String, crate::scene::camera::LabelImage)],
+) -> CliResult {
     let bytes = std::fs::read(&a.mcap)
         .map_err(|e| CliError::input(format!("error: cannot read {}: {e}", a.mcap.display())))?;
-    let out = add_segmentation(&bytes, &a.mcap, &table, &masks).map_err(input)?;
+    let out = crate::scene::label_writer::add_segmentation(&bytes, &a.mcap, table, masks)
+        .map_err(input)?;
     write_atomic(&a.output, &out)?;
     println!(
         "wrote {} with {} label image(s) and {} labelled object(s)",
@@ -295,7 +374,11 @@ fn run_inspect(a: InspectArgs) -> CliResult {
             "  {}: {}×{} px, fx {:.1} px, fy {:.1} px, at ({:.1}, {:.1}, {:.1}) cm in {}; depth {}, labels {}",
             c.name, c.width, c.height, c.fx, c.fy, p.x * 100.0, p.y * 100.0, p.z * 100.0, s.scene.frame,
             if v.depth.is_some() { "yes" } else { "no" },
-            if v.labels.is_some() { "yes" } else { "no" }
+            match (&v.labels, s.auto_segmented) {
+                (None, _) => "no",
+                (Some(_), true) => "geometric",
+                (Some(_), false) => "yes",
+            }
         );
     }
     let t = &s.scene.table;

@@ -5,6 +5,7 @@
 //! - [`file`]: the hand-written YAML scene format.
 //! - [`mcap`]: ROS 2 / Foxglove MCAP codecs, reader, writer, transforms.
 //! - [`segmentation`]: the label-image + label-table format for masks.
+//! - [`segment`]: built-in geometric segmentation when a recording has none.
 //! - [`sensors`]: `load_mcap`, a recording to an [`observation::Observation`]
 //!   and a perceived [`model::Scene`].
 //! - [`perception`]: back-projection, table RANSAC, part modeling, arm filter.
@@ -22,6 +23,7 @@ pub mod mcap;
 pub mod model;
 pub mod observation;
 pub mod perception;
+pub mod segment;
 pub mod segmentation;
 pub mod sensors;
 pub mod synth;

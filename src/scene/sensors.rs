@@ -10,6 +10,8 @@
 //! [`crate::scene::segmentation`]). Other names are set with
 //! [`CameraTopics`]. Every camera's pose comes from /tf and /tf_static
 //! (`base_frame` ← image `frame_id`), so clouds fuse in the base frame.
+//! A recording without a label topic is segmented geometrically
+//! ([`crate::scene::segment`]) unless [`Segmenter::Recorded`] is asked for.
 
 use crate::robot::Robot;
 use crate::scene::camera::{LabelImage, PinholeCamera};
@@ -20,6 +22,7 @@ use crate::scene::mcap::tf::TfTree;
 use crate::scene::model::Scene;
 use crate::scene::observation::{CameraView, DepthImage, LabelMap, Observation, RgbImage};
 use crate::scene::perception::{self, arm, Perceived, PerceptionOptions};
+use crate::scene::segment::{self as auto, SegmentOptions};
 use crate::scene::segmentation::{self, SegmentationTable};
 use nalgebra::{Isometry3, Translation3};
 use std::path::Path;
@@ -46,6 +49,17 @@ impl CameraTopics {
     }
 }
 
+/// Where object and part masks come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Segmenter {
+    /// The recorded label topic; geometric segmentation without one.
+    Auto,
+    /// Geometric segmentation; recorded labels are ignored.
+    Geometric,
+    /// Only the recorded label topic; without one the scene has no objects.
+    Recorded,
+}
+
 /// How to read a recording.
 #[derive(Clone, Debug)]
 pub struct SensorOptions {
@@ -62,6 +76,8 @@ pub struct SensorOptions {
     /// TCP frame, the TCP pose.
     pub use_robot_model: bool,
     pub perception: PerceptionOptions,
+    pub segmenter: Segmenter,
+    pub segment: SegmentOptions,
 }
 
 impl Default for SensorOptions {
@@ -74,6 +90,8 @@ impl Default for SensorOptions {
             tcp_frame: "panda_hand_tcp".into(),
             use_robot_model: true,
             perception: PerceptionOptions::default(),
+            segmenter: Segmenter::Auto,
+            segment: SegmentOptions::default(),
         }
     }
 }
@@ -91,8 +109,11 @@ pub struct SensorScene {
     pub channels: Vec<(String, String, usize)>,
     /// Seconds spent reading and decoding the recording.
     pub decode_time: f64,
-    /// Seconds spent on perception (table, parts, collision clouds).
+    /// Seconds spent on perception (segmentation when geometric, table,
+    /// parts, collision clouds).
     pub perception_time: f64,
+    /// True when the masks come from geometric segmentation.
+    pub auto_segmented: bool,
 }
 
 /// Reads `path` and perceives the scene. See the module docs for topics.
@@ -108,11 +129,24 @@ pub fn load_mcap(path: &Path, options: &SensorOptions) -> Result<SensorScene, Sc
 /// [`load_mcap`] on an already-indexed recording.
 pub fn from_recording(rec: &Recording, options: &SensorOptions) -> Result<SensorScene, SceneError> {
     let t0 = std::time::Instant::now();
-    let (observation, capsules, mut warnings) = read_observation(rec, options)?;
+    let (mut observation, capsules, mut warnings) = read_observation(rec, options)?;
     let decode_time = t0.elapsed().as_secs_f64();
     let mut popts = options.perception.clone();
     if popts.arm_capsules.is_empty() {
         popts.arm_capsules = capsules;
+    }
+    let auto_segmented =
+        options.segmenter != Segmenter::Recorded && observation.labels.entries.is_empty();
+    if auto_segmented {
+        let seg = auto::segment(&observation, &popts.arm_capsules, &options.segment, &popts)?;
+        auto::apply(&mut observation, &seg);
+        let parts: usize = seg.table.objects.iter().map(|o| o.parts.len()).sum();
+        warnings.push(format!(
+            "no label topic {}: segmented geometrically ({} objects, {parts} part proposals, {:.1} ms)",
+            options.labels_topic,
+            seg.table.objects.len(),
+            seg.seconds() * 1000.0
+        ));
     }
     let Perceived {
         scene,
@@ -135,6 +169,7 @@ pub fn from_recording(rec: &Recording, options: &SensorOptions) -> Result<Sensor
         channels,
         decode_time,
         perception_time,
+        auto_segmented,
     })
 }
 
@@ -180,10 +215,19 @@ pub fn read_observation(
     let (tf, mut warnings) = TfTree::new(&rec.transforms);
     let base = options.base_frame.as_str();
     let mut views = Vec::new();
-    for topics in camera_topics(rec, options)? {
+    let geometric = options.segmenter == Segmenter::Geometric;
+    for mut topics in camera_topics(rec, options)? {
+        if geometric {
+            topics.labels = None;
+        }
         views.push(read_view(rec, &topics, &tf, base, &mut warnings)?);
     }
-    let labels = match rec.text(&options.labels_topic)? {
+    let table = if geometric {
+        None
+    } else {
+        rec.text(&options.labels_topic)?
+    };
+    let labels = match table {
         Some(text) => SegmentationTable::from_json(&text)?.label_map(),
         None => {
             if views.iter().any(|v| v.labels.is_some()) {
@@ -194,10 +238,12 @@ pub fn read_observation(
                     ),
                 });
             }
-            warnings.push(format!(
-                "no segmentation ({} missing): the scene has a table but no objects",
-                options.labels_topic
-            ));
+            if options.segmenter == Segmenter::Recorded {
+                warnings.push(format!(
+                    "no segmentation ({} missing): the scene has a table but no objects",
+                    options.labels_topic
+                ));
+            }
             LabelMap::default()
         }
     };

@@ -111,7 +111,7 @@ struct LabelData {
 }
 
 /// Checks that every view's images match its camera.
-fn check_views(obs: &Observation) -> Result<(), SceneError> {
+pub fn check_views(obs: &Observation) -> Result<(), SceneError> {
     if obs.views.is_empty() {
         return Err(SceneError::NoCameras {
             detail: "the observation has no camera views".into(),
@@ -162,7 +162,7 @@ fn check_views(obs: &Observation) -> Result<(), SceneError> {
 }
 
 /// Per-view arm masks (empty when no capsules are known).
-fn arm_masks(obs: &Observation, capsules: &[Capsule]) -> Vec<Option<Vec<bool>>> {
+pub fn arm_masks(obs: &Observation, capsules: &[Capsule]) -> Vec<Option<Vec<bool>>> {
     obs.views
         .iter()
         .map(|v| {
@@ -435,7 +435,12 @@ pub fn ready_tcp() -> Isometry3<f64> {
     )
 }
 
-fn fit_table(background: &[Point3<f64>], opts: &PerceptionOptions) -> Result<Plane, SceneError> {
+/// The table: the RANSAC plane of `background` within the allowed tilt,
+/// normal up.
+pub fn fit_table(
+    background: &[Point3<f64>],
+    opts: &PerceptionOptions,
+) -> Result<Plane, SceneError> {
     let cos_tilt = opts.table_max_tilt_deg.to_radians().cos();
     let fit = ransac_table(background, opts, cos_tilt).ok_or_else(|| {
         SceneError::invalid(format!(

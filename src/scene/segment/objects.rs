@@ -1,0 +1,354 @@
+//! Objects: Euclidean clustering of what stands on the table.
+//!
+//! Touching voxels (26-neighbourhood) of one colour form pieces; a voxel
+//! holding two materials (its points' colours spread) joins the
+//! neighbouring piece closest in colour. Touching pieces of different
+//! colour are one object, unless their boundary looks like one object set
+//! on another: most contacts fold inwards with the normals turning by more
+//! than `object_split_angle` (a nail standing on a block). Pieces closer than `object_gap` across empty
+//! space then join (a handle the sensor sees apart from its blade; objects
+//! on a table stand farther apart than that), unless they touch somewhere:
+//! then the split above was deliberate. Clusters with fewer than
+//! `min_object_voxels` are depth noise and dropped.
+
+use super::disjoint::DisjointSets;
+use super::voxels::{colour_difference, is_concave, normal_angle, Voxel, VoxelGrid};
+use super::SegmentOptions;
+use std::collections::{HashMap, HashSet};
+
+/// Marks a voxel that belongs to no object.
+pub const NO_OBJECT: u32 = u32::MAX;
+
+/// True when the fold between `a` and `b` looks like one object set on
+/// another: the normals turn sharply and the surface folds inwards.
+fn folds_in(a: &Voxel, b: &Voxel, opts: &SegmentOptions) -> bool {
+    normal_angle(a, b) > opts.object_split_angle && is_concave(a, b, opts.concave_tolerance)
+}
+
+/// True when `a` and `b` are of one colour for the object stage.
+fn one_colour(a: &Voxel, b: &Voxel, opts: &SegmentOptions) -> bool {
+    let (chroma, brightness) = colour_difference(a, b);
+    chroma <= opts.object_chroma && brightness <= opts.object_brightness
+}
+
+/// Pieces of one colour: voxels linked to touching voxels of their colour;
+/// a voxel holding two materials joins the neighbour closest in colour.
+fn colour_pieces(grid: &VoxelGrid, opts: &SegmentOptions) -> (Vec<u32>, usize) {
+    let n = grid.voxels.len();
+    let v = &grid.voxels;
+    let mixed = |x: &Voxel| x.colour_spread > opts.object_chroma / 2.0;
+    let mut sets = DisjointSets::new(n);
+    for a in (0..n).filter(|&a| !mixed(&v[a])) {
+        for &b in grid.neighbours(a) {
+            let b = b as usize;
+            if b > a && !mixed(&v[b]) && one_colour(&v[a], &v[b], opts) {
+                sets.union(a as u32, b as u32);
+            }
+        }
+    }
+    for a in (0..n).filter(|&a| mixed(&v[a])) {
+        let closest = grid
+            .neighbours(a)
+            .iter()
+            .filter(|&&b| !mixed(&v[b as usize]))
+            .map(|&b| (colour_difference(&v[a], &v[b as usize]).0, b))
+            .min_by(|x, y| x.0.total_cmp(&y.0));
+        if let Some((_, b)) = closest {
+            sets.union(a as u32, b);
+        }
+    }
+    sets.components()
+}
+
+/// Object of every voxel (or [`NO_OBJECT`]) and the number of objects,
+/// numbered by first voxel (deterministic; marks are assigned later).
+///
+/// Touching pieces of different colour stay apart when at least
+/// `object_split_share` of the voxel contacts between them fold in
+/// ([`folds_in`]); a vote over the whole boundary, so that one blurred
+/// normal at a corner does not decide it.
+pub fn cluster_objects(grid: &VoxelGrid, opts: &SegmentOptions) -> (Vec<u32>, usize) {
+    let n = grid.voxels.len();
+    let (piece, pieces) = colour_pieces(grid, opts);
+    // Per pair of touching pieces: (contacts, contacts that fold in).
+    let mut contacts: HashMap<(u32, u32), (usize, usize)> = HashMap::new();
+    for a in 0..n {
+        for &b in grid.neighbours(a) {
+            let (pa, pb) = (piece[a], piece[b as usize]);
+            if pa < pb {
+                let tally = contacts.entry((pa, pb)).or_default();
+                tally.0 += 1;
+                tally.1 += folds_in(&grid.voxels[a], &grid.voxels[b as usize], opts) as usize;
+            }
+        }
+    }
+    let mut joined = DisjointSets::new(pieces);
+    let mut touching = HashSet::new();
+    let mut pairs: Vec<_> = contacts.into_iter().collect();
+    pairs.sort_unstable();
+    for ((p, q), (all, folding)) in pairs {
+        let apart = opts.split_touching && folding as f64 >= opts.object_split_share * all as f64;
+        if apart {
+            touching.extend([(p, q), (q, p)]);
+        } else {
+            joined.union(p, q);
+        }
+    }
+    bridge_gaps(grid, &piece, &touching, &mut joined, opts.object_gap);
+    let (component, count) = joined.components();
+    let component: Vec<u32> = piece.iter().map(|&p| component[p as usize]).collect();
+    let mut size = vec![0usize; count];
+    for &c in &component {
+        size[c as usize] += 1;
+    }
+    let mut renumber = vec![NO_OBJECT; count];
+    let mut objects = 0u32;
+    for (c, &s) in size.iter().enumerate() {
+        if s >= opts.min_object_voxels {
+            renumber[c] = objects;
+            objects += 1;
+        }
+    }
+    let of_voxel = component.iter().map(|&c| renumber[c as usize]).collect();
+    (of_voxel, objects as usize)
+}
+
+/// Joins pieces with voxel centroids closer than `gap` through empty
+/// space. Voxels are bucketed in cells of edge `gap`; only pairs of pieces
+/// met in one cell or two adjacent cells are measured.
+fn bridge_gaps(
+    grid: &VoxelGrid,
+    piece: &[u32],
+    touching: &HashSet<(u32, u32)>,
+    joined: &mut DisjointSets,
+    gap: f64,
+) {
+    if gap <= 0.0 {
+        return;
+    }
+    let cell = |v: &Voxel| {
+        let c = v.centroid;
+        [
+            (c.x / gap).floor() as i32,
+            (c.y / gap).floor() as i32,
+            (c.z / gap).floor() as i32,
+        ]
+    };
+    let mut cells: HashMap<[i32; 3], Vec<u32>> = HashMap::new();
+    for (i, v) in grid.voxels.iter().enumerate() {
+        cells.entry(cell(v)).or_default().push(i as u32);
+    }
+    let mut keys: Vec<[i32; 3]> = cells.keys().copied().collect();
+    keys.sort_unstable();
+    for k in &keys {
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let other = [k[0] + dx, k[1] + dy, k[2] + dz];
+                    // Each unordered pair of cells once.
+                    if other < *k {
+                        continue;
+                    }
+                    let (Some(a), Some(b)) = (cells.get(k), cells.get(&other)) else {
+                        continue;
+                    };
+                    join_close(grid, piece, touching, joined, (a, b), gap);
+                }
+            }
+        }
+    }
+}
+
+/// Joins the pieces of the voxels in cells `a` and `b` that come within
+/// `gap` of each other and were not kept apart on purpose.
+fn join_close(
+    grid: &VoxelGrid,
+    piece: &[u32],
+    touching: &HashSet<(u32, u32)>,
+    joined: &mut DisjointSets,
+    (a, b): (&Vec<u32>, &Vec<u32>),
+    gap: f64,
+) {
+    let first = joined.find(piece[a[0] as usize]);
+    if a.iter()
+        .chain(b)
+        .all(|&v| joined.find(piece[v as usize]) == first)
+    {
+        return;
+    }
+    for &u in a {
+        for &w in b {
+            let (pu, pw) = (piece[u as usize], piece[w as usize]);
+            if joined.find(pu) != joined.find(pw)
+                && !touching.contains(&(pu, pw))
+                && (grid.voxels[u as usize].centroid - grid.voxels[w as usize].centroid).norm()
+                    < gap
+            {
+                joined.union(pu, pw);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::voxels::VoxelInput;
+    use super::*;
+    use nalgebra::{Point3, Vector3};
+
+    /// Points on the top and the −x, −y faces of an axis-aligned box (what
+    /// a camera at −x, −y sees), 1 mm apart.
+    pub(crate) fn box_points(
+        min: [f64; 3],
+        max: [f64; 3],
+        rgb: [f32; 3],
+        out: &mut Vec<VoxelInput>,
+    ) {
+        box_faces(min, max, rgb, false, out)
+    }
+
+    /// [`box_points`], with the +x and +y faces too when `all_sides` (two
+    /// cameras on opposite sides).
+    fn box_faces(
+        min: [f64; 3],
+        max: [f64; 3],
+        rgb: [f32; 3],
+        all_sides: bool,
+        out: &mut Vec<VoxelInput>,
+    ) {
+        let step = 0.001;
+        let count = |a: f64, b: f64| ((b - a) / step).round() as usize + 1;
+        let (nx, ny, nz) = (
+            count(min[0], max[0]),
+            count(min[1], max[1]),
+            count(min[2], max[2]),
+        );
+        let up = Vector3::new(-0.3, -0.3, 1.0).normalize();
+        for i in 0..nx {
+            for j in 0..ny {
+                let p = Point3::new(min[0] + i as f64 * step, min[1] + j as f64 * step, max[2]);
+                out.push(VoxelInput {
+                    position: p,
+                    rgb,
+                    to_camera: up,
+                });
+            }
+        }
+        for i in 0..nx {
+            for k in 0..nz {
+                let p = Point3::new(min[0] + i as f64 * step, min[1], min[2] + k as f64 * step);
+                out.push(VoxelInput {
+                    position: p,
+                    rgb,
+                    to_camera: up,
+                });
+            }
+        }
+        for j in 0..ny {
+            for k in 0..nz {
+                let p = Point3::new(min[0], min[1] + j as f64 * step, min[2] + k as f64 * step);
+                out.push(VoxelInput {
+                    position: p,
+                    rgb,
+                    to_camera: up,
+                });
+            }
+        }
+        if !all_sides {
+            return;
+        }
+        let back = Vector3::new(0.3, 0.3, 1.0).normalize();
+        for i in 0..nx {
+            for k in 0..nz {
+                let p = Point3::new(min[0] + i as f64 * step, max[1], min[2] + k as f64 * step);
+                out.push(VoxelInput {
+                    position: p,
+                    rgb,
+                    to_camera: back,
+                });
+            }
+        }
+        for j in 0..ny {
+            for k in 0..nz {
+                let p = Point3::new(max[0], min[1] + j as f64 * step, min[2] + k as f64 * step);
+                out.push(VoxelInput {
+                    position: p,
+                    rgb,
+                    to_camera: back,
+                });
+            }
+        }
+    }
+
+    #[test]
+    fn two_boxes_apart_are_two_objects_and_noise_is_dropped() {
+        let mut pts = Vec::new();
+        box_points(
+            [0.0, 0.0, 0.0],
+            [0.05, 0.05, 0.04],
+            [0.8, 0.2, 0.2],
+            &mut pts,
+        );
+        box_points(
+            [0.1, 0.0, 0.0],
+            [0.15, 0.04, 0.03],
+            [0.8, 0.2, 0.2],
+            &mut pts,
+        );
+        // A speck of noise far from both.
+        for k in 0..5 {
+            pts.push(VoxelInput {
+                position: Point3::new(0.3, 0.3, 0.01 + k as f64 * 1e-4),
+                rgb: [0.5; 3],
+                to_camera: Vector3::z(),
+            });
+        }
+        let opts = SegmentOptions::default();
+        let (grid, of_input) =
+            VoxelGrid::build(&pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
+        let (of_voxel, n) = cluster_objects(&grid, &opts);
+        assert_eq!(n, 2);
+        let first = of_voxel[of_input[0] as usize];
+        let last_box = of_voxel[of_input[of_input.len() - 6] as usize];
+        assert_ne!(first, last_box);
+        assert_eq!(of_voxel[of_input[of_input.len() - 1] as usize], NO_OBJECT);
+    }
+
+    #[test]
+    fn a_rod_standing_on_a_block_of_another_colour_is_its_own_object() {
+        let mut pts = Vec::new();
+        box_points(
+            [0.0, 0.0, 0.0],
+            [0.08, 0.08, 0.04],
+            [0.55, 0.38, 0.2],
+            &mut pts,
+        );
+        // The block's top under the rod is hidden.
+        pts.retain(|p| {
+            let q = p.position;
+            !(q.z > 0.039 && (0.035..=0.045).contains(&q.x) && (0.035..=0.045).contains(&q.y))
+        });
+        box_faces(
+            [0.035, 0.035, 0.04],
+            [0.045, 0.045, 0.09],
+            [0.62, 0.64, 0.68],
+            true,
+            &mut pts,
+        );
+        let opts = SegmentOptions::default();
+        let (grid, of_input) =
+            VoxelGrid::build(&pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
+        let (of_voxel, n) = cluster_objects(&grid, &opts);
+        assert_eq!(n, 2, "block and rod");
+        let rod_top = pts.iter().position(|p| p.position.z > 0.089).unwrap();
+        assert_ne!(
+            of_voxel[of_input[0] as usize],
+            of_voxel[of_input[rod_top] as usize]
+        );
+        let same = SegmentOptions {
+            split_touching: false,
+            ..SegmentOptions::default()
+        };
+        assert_eq!(cluster_objects(&grid, &same).1, 1);
+    }
+}

@@ -1,0 +1,243 @@
+//! Part proposals inside each object: region growing on normals and
+//! colour, split at concavities.
+//!
+//! 1. Seeds: flat voxels (surface variation under `flat_curvature`) join
+//!    their flat neighbours of the same colour whose normal turns by less
+//!    than `smooth_angle`: planar faces and gently curved walls.
+//! 2. Growth: curved voxels (creases, rims, rods) join the adjacent region
+//!    with the closest normal, in waves from the seeds, if the colour
+//!    matches and the normal turns by less than `smooth_angle`.
+//! 3. What is left (thin rods, handles: curved everywhere) links up among
+//!    itself by colour with up to `curved_angle` of turn, never across a
+//!    concave fold sharper than `concave_angle`.
+//! 4. Regions under `min_part_voxels` merge into the neighbour region they
+//!    share most voxel contacts with, within the same object.
+
+use super::disjoint::DisjointSets;
+use super::objects::NO_OBJECT;
+use super::voxels::{colour_difference, is_concave, normal_angle, Voxel, VoxelGrid};
+use super::SegmentOptions;
+
+/// Marks a voxel outside every object.
+pub const NO_PART: u32 = u32::MAX;
+
+/// Part regions: the region of every voxel and the object of every region.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Regions {
+    pub of_voxel: Vec<u32>,
+    pub object_of_region: Vec<u32>,
+}
+
+fn same_colour(a: &Voxel, b: &Voxel, opts: &SegmentOptions) -> bool {
+    let (chroma, brightness) = colour_difference(a, b);
+    chroma <= opts.part_chroma && brightness <= opts.part_brightness
+}
+
+/// Grows the part regions of every object.
+pub fn grow_parts(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) -> Regions {
+    let n = grid.voxels.len();
+    let v = &grid.voxels;
+    let smooth = opts.smooth_angle;
+    let flat: Vec<bool> = v
+        .iter()
+        .map(|x| x.curvature < opts.flat_curvature)
+        .collect();
+    let same_object =
+        |a: usize, b: usize| object_of[a] != NO_OBJECT && object_of[a] == object_of[b];
+    // 1. Seeds.
+    let mut sets = DisjointSets::new(n);
+    for a in 0..n {
+        for &b in grid.neighbours(a) {
+            let b = b as usize;
+            if b > a
+                && flat[a]
+                && flat[b]
+                && same_object(a, b)
+                && same_colour(&v[a], &v[b], opts)
+                && normal_angle(&v[a], &v[b]) < smooth
+            {
+                sets.union(a as u32, b as u32);
+            }
+        }
+    }
+    // 2. Growth in waves: a curved voxel joins the best adjacent assigned one.
+    let mut assigned: Vec<bool> = (0..n)
+        .map(|a| flat[a] && object_of[a] != NO_OBJECT)
+        .collect();
+    loop {
+        let mut joins = Vec::new();
+        for a in (0..n).filter(|&a| !assigned[a] && object_of[a] != NO_OBJECT) {
+            let best = grid
+                .neighbours(a)
+                .iter()
+                .map(|&b| b as usize)
+                .filter(|&b| assigned[b] && same_object(a, b) && same_colour(&v[a], &v[b], opts))
+                .map(|b| (normal_angle(&v[a], &v[b]), b))
+                .filter(|(angle, _)| *angle < smooth)
+                .min_by(|x, y| x.0.total_cmp(&y.0));
+            if let Some((_, b)) = best {
+                joins.push((a, b));
+            }
+        }
+        if joins.is_empty() {
+            break;
+        }
+        for (a, b) in joins {
+            sets.union(a as u32, b as u32);
+            assigned[a] = true;
+        }
+    }
+    // 3. The rest links among itself.
+    let curved = opts.curved_angle;
+    let concave = opts.concave_angle;
+    for a in (0..n).filter(|&a| !assigned[a]) {
+        for &b in grid.neighbours(a) {
+            let b = b as usize;
+            if b <= a || assigned[b] || !same_object(a, b) || !same_colour(&v[a], &v[b], opts) {
+                continue;
+            }
+            let angle = normal_angle(&v[a], &v[b]);
+            let folds = angle > concave && is_concave(&v[a], &v[b], opts.concave_tolerance);
+            if angle < curved && !folds {
+                sets.union(a as u32, b as u32);
+            }
+        }
+    }
+    let (mut region, count) = sets.components();
+    absorb_small(grid, object_of, &mut region, count, opts.min_part_voxels);
+    compact(object_of, region)
+}
+
+/// 4. Merges every region smaller than `min_voxels` into the neighbour
+/// region of its object it touches most, smallest regions first.
+fn absorb_small(
+    grid: &VoxelGrid,
+    object_of: &[u32],
+    region: &mut [u32],
+    count: usize,
+    min_voxels: usize,
+) {
+    let mut size = vec![0usize; count];
+    for (a, &r) in region.iter().enumerate() {
+        if object_of[a] != NO_OBJECT {
+            size[r as usize] += 1;
+        }
+    }
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); count];
+    for (a, &r) in region.iter().enumerate() {
+        if object_of[a] != NO_OBJECT {
+            members[r as usize].push(a);
+        }
+    }
+    let mut small: Vec<usize> = (0..count)
+        .filter(|&r| size[r] > 0 && size[r] < min_voxels)
+        .collect();
+    small.sort_by_key(|&r| (size[r], r));
+    for r in small {
+        if size[r] == 0 || size[r] >= min_voxels {
+            continue;
+        }
+        let mut contacts: std::collections::BTreeMap<u32, usize> = Default::default();
+        for &a in &members[r] {
+            for &b in grid.neighbours(a) {
+                let rb = region[b as usize];
+                if rb as usize != r && object_of[b as usize] == object_of[a] {
+                    *contacts.entry(rb).or_default() += 1;
+                }
+            }
+        }
+        let Some((&target, _)) = contacts
+            .iter()
+            .max_by_key(|(r, c)| (**c, std::cmp::Reverse(**r)))
+        else {
+            continue;
+        };
+        let moved = std::mem::take(&mut members[r]);
+        for &a in &moved {
+            region[a] = target;
+        }
+        size[target as usize] += moved.len();
+        size[r] = 0;
+        members[target as usize].extend(moved);
+    }
+}
+
+/// Renumbers the regions of object voxels 0.. in first-seen order.
+fn compact(object_of: &[u32], region: Vec<u32>) -> Regions {
+    let mut renumber: std::collections::HashMap<u32, u32> = Default::default();
+    let mut object_of_region = Vec::new();
+    let of_voxel = region
+        .iter()
+        .zip(object_of)
+        .map(|(&r, &o)| {
+            if o == NO_OBJECT {
+                return NO_PART;
+            }
+            *renumber.entry(r).or_insert_with(|| {
+                object_of_region.push(o);
+                object_of_region.len() as u32 - 1
+            })
+        })
+        .collect();
+    Regions {
+        of_voxel,
+        object_of_region,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::objects::cluster_objects;
+    use super::super::voxels::VoxelInput;
+    use super::*;
+    use nalgebra::{Point3, Vector3};
+
+    fn part_count(pts: &[VoxelInput]) -> (usize, usize, Regions, Vec<u32>) {
+        let opts = SegmentOptions::default();
+        let (grid, of_input) =
+            VoxelGrid::build(pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
+        let (objects, n) = cluster_objects(&grid, &opts);
+        let regions = grow_parts(&grid, &objects, &opts);
+        (n, regions.object_of_region.len(), regions, of_input)
+    }
+
+    #[test]
+    fn a_plate_is_one_flat_part() {
+        let mut pts = Vec::new();
+        for i in 0..80 {
+            for j in 0..60 {
+                pts.push(VoxelInput {
+                    position: Point3::new(i as f64 * 0.001, j as f64 * 0.001, 0.02),
+                    rgb: [0.3, 0.4, 0.5],
+                    to_camera: Vector3::z(),
+                });
+            }
+        }
+        let (objects, parts, _, _) = part_count(&pts);
+        assert_eq!((objects, parts), (1, 1));
+    }
+
+    #[test]
+    fn a_two_coloured_plate_has_two_parts() {
+        let mut pts = Vec::new();
+        for i in 0..100 {
+            for j in 0..40 {
+                let rgb = if i < 50 {
+                    [0.8, 0.2, 0.2]
+                } else {
+                    [0.2, 0.3, 0.8]
+                };
+                pts.push(VoxelInput {
+                    position: Point3::new(i as f64 * 0.001 + 0.0005, j as f64 * 0.001, 0.01),
+                    rgb,
+                    to_camera: Vector3::z(),
+                });
+            }
+        }
+        let (objects, parts, regions, of_input) = part_count(&pts);
+        assert_eq!((objects, parts), (1, 2));
+        let left = regions.of_voxel[of_input[0] as usize];
+        let right = regions.of_voxel[of_input[pts.len() - 1] as usize];
+        assert_ne!(left, right);
+    }
+}
