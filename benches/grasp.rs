@@ -28,7 +28,13 @@ fn bench(c: &mut Criterion) {
 
     // The measured work: fuse around the object, voxelise, sample, filter.
     let pipeline = || {
-        let cropped = fuse_around(obs, 1, &ids, config.crop_margin, Some((&f.scene.table, config.sampler.table_band)));
+        let cropped = fuse_around(
+            obs,
+            1,
+            &ids,
+            config.crop_margin,
+            Some((&f.scene.table, config.sampler.table_band)),
+        );
         let cloud = VoxelCloud::build(&cropped, &origins, config.voxel_size);
         let (candidates, _) = sample_grasps(
             &cloud,
@@ -73,7 +79,13 @@ fn bench(c: &mut Criterion) {
     group.bench_function("fuse-around+voxelise+sample+filter (300k points)", |b| {
         b.iter(|| black_box(pipeline()))
     });
-    let cropped = fuse_around(obs, 1, &ids, config.crop_margin, Some((&f.scene.table, config.sampler.table_band)));
+    let cropped = fuse_around(
+        obs,
+        1,
+        &ids,
+        config.crop_margin,
+        Some((&f.scene.table, config.sampler.table_band)),
+    );
     eprintln!("cropped cloud: {} points", cropped.len());
     let cloud = VoxelCloud::build(&cropped, &origins, config.voxel_size);
     eprintln!("voxels: {}", cloud.voxels.len());

@@ -29,7 +29,11 @@ fn gap(path: &BSpline, vel: &[f64], acc: &[f64], grid: usize) -> f64 {
     let ours = copac::plan::topp::solve(path, vel, acc, grid).expect("reachability solves");
     let best = topp_socp::optimal_duration(path, vel, acc, grid).expect("clarabel solves");
     // Never faster than the optimum (beyond the cone solver's tolerance).
-    assert!(ours.duration() >= best * (1.0 - 1e-5), "{} s < optimum {best} s", ours.duration());
+    assert!(
+        ours.duration() >= best * (1.0 - 1e-5),
+        "{} s < optimum {best} s",
+        ours.duration()
+    );
     (ours.duration() - best) / best
 }
 
@@ -57,7 +61,11 @@ fn random_paths_are_timed_optimally() {
         let path = BSpline::from_controls(&pts).unwrap();
         worst = worst.max(gap(&path, &vel, &acc, default_grid(&path)));
     }
-    assert!(worst < 5e-3, "worst gap to the optimum {:.4}%", worst * 100.0);
+    assert!(
+        worst < 5e-3,
+        "worst gap to the optimum {:.4}%",
+        worst * 100.0
+    );
 }
 
 #[test]
@@ -84,7 +92,11 @@ fn planned_pieces_are_timed_optimally() {
         let exact = ExactChecker::new(&robot, &world);
         for piece in smooth(&robot, &exact, &plan.path, &SmoothOptions::default()).pieces {
             let g = gap(&piece, &vel, &acc, default_grid(&piece));
-            assert!(g < 5e-3, "{folder}: {:.4}% slower than the optimum", g * 100.0);
+            assert!(
+                g < 5e-3,
+                "{folder}: {:.4}% slower than the optimum",
+                g * 100.0
+            );
             pieces += 1;
         }
     }

@@ -14,7 +14,7 @@ use crate::pipeline::{run_job, JobOptions, JobTimes};
 use crate::plan::bench::distribution;
 use crate::robot::Robot;
 use crate::scene::mcap::reader::Recording;
-use crate::scene::sensors::{from_recording, SensorOptions};
+use crate::scene::sensors::{from_recording, Segmenter, SensorOptions};
 use crate::scene::synth;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -33,6 +33,10 @@ pub struct BenchRecordingsArgs {
     /// Folder of the example programs.
     #[arg(long, default_value = "examples")]
     pub examples: PathBuf,
+    /// Ignore the recorded labels, segment geometrically, and run each
+    /// program rewritten to name parts by mark (`#3`).
+    #[arg(long)]
+    pub geometric: bool,
 }
 
 /// One timed run.
@@ -47,15 +51,41 @@ struct Run {
     failure: Option<String>,
 }
 
-fn run_one(task: &str, seed: u64, program_text: &str, robot: &Robot) -> Result<Run, String> {
+fn run_one(
+    task: &str,
+    seed: u64,
+    program_text: &str,
+    robot: &Robot,
+    geometric: bool,
+) -> Result<Run, String> {
     let synth = synth::generate(task, seed).map_err(|e| e.to_string())?;
     let bytes = synth.to_ros2_bag().map_err(|e| e.to_string())?;
     let t0 = Instant::now();
     let recording =
         Recording::from_bytes(&bytes, Path::new("synth.mcap")).map_err(|e| e.to_string())?;
     let read = t0.elapsed().as_secs_f64();
-    let sensed =
-        from_recording(&recording, &SensorOptions::default()).map_err(|e| e.to_string())?;
+    let sensors = SensorOptions {
+        segmenter: if geometric {
+            Segmenter::Geometric
+        } else {
+            Segmenter::Auto
+        },
+        ..SensorOptions::default()
+    };
+    let sensed = from_recording(&recording, &sensors).map_err(|e| e.to_string())?;
+    let by_mark;
+    let program_text = if geometric {
+        by_mark = super::bench_marks::with_marks(
+            program_text,
+            &synth.observation,
+            &sensed.observation,
+            &sensed.scene,
+            sensors.perception.min_mask_pixels,
+        )?;
+        by_mark.as_str()
+    } else {
+        program_text
+    };
     let loaded = crate::check::load(task, program_text, Some(&sensed.scene));
     let Some(program) = loaded
         .program
@@ -140,16 +170,17 @@ pub fn run(args: BenchRecordingsArgs) -> CliResult {
         for seed in args.first_seed..args.first_seed + args.seeds {
             eprintln!("copac bench: {task} seed {seed}");
             // A recording the job cannot use is a failed run, not the end of the bench.
-            let run = run_one(task, seed, &text, &robot).unwrap_or_else(|why| Run {
-                task: task.clone(),
-                seed,
-                planned: false,
-                wall: 0.0,
-                decode: 0.0,
-                perception: 0.0,
-                job: JobTimes::default(),
-                failure: Some(why),
-            });
+            let run =
+                run_one(task, seed, &text, &robot, args.geometric).unwrap_or_else(|why| Run {
+                    task: task.clone(),
+                    seed,
+                    planned: false,
+                    wall: 0.0,
+                    decode: 0.0,
+                    perception: 0.0,
+                    job: JobTimes::default(),
+                    failure: Some(why),
+                });
             mine.push(run);
         }
         let walls: Vec<f64> = mine

@@ -13,6 +13,7 @@
 //! - 6: `copac run`: the model server failed or its answers stayed unusable
 //! - 70: internal error (a bug in copac)
 
+pub mod bench_marks;
 pub mod bench_recordings;
 pub mod bench_segmentation;
 pub mod grasp;

@@ -10,8 +10,8 @@
 //! over the same-label 3×3×3 voxel neighbourhood (smallest eigenvector of
 //! the pooled covariance), flipped towards the camera that saw the voxel. A coarser bucket grid answers box queries.
 
-use crate::scene::observation::{CloudPoint, Observation};
 use crate::scene::model::Plane;
+use crate::scene::observation::{CloudPoint, Observation};
 use nalgebra::{Matrix3, Point3, SymmetricEigen, Unit, Vector3};
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
@@ -79,20 +79,23 @@ fn fuse_view(
         .unwrap_or((0..depth.width as i64, 0..depth.height as i64));
     // Snapped to the stride grid, so a crop visits the pixels a full pass
     // would.
-    let on_grid = |r: std::ops::Range<i64>| r.start.div_euclid(stride as i64) * stride as i64..r.end;
+    let on_grid =
+        |r: std::ops::Range<i64>| r.start.div_euclid(stride as i64) * stride as i64..r.end;
     let (columns, rows) = (on_grid(columns), on_grid(rows));
     for y in rows.step_by(stride) {
         for x in columns.clone().step_by(stride) {
             let Some(d) = depth.get(x, y) else { continue };
             let local = camera_point(cam, x, y, d);
             let position = Point3::from(rotation * local.coords + translation);
-            if crop.within.is_some_and(|(lo, hi)| !in_box(&position, lo, hi)) {
+            if crop
+                .within
+                .is_some_and(|(lo, hi)| !in_box(&position, lo, hi))
+            {
                 continue;
             }
             let label = view.labels.as_ref().map_or(0, |l| l.get(x, y));
-            let on_table = |(table, band): (&Plane, f64)| {
-                (position - table.point).dot(&table.normal) < band
-            };
+            let on_table =
+                |(table, band): (&Plane, f64)| (position - table.point).dot(&table.normal) < band;
             if label == 0 && crop.floor.is_some_and(on_table) {
                 continue;
             }
@@ -120,7 +123,12 @@ fn pixels_seeing(
     lo: &Point3<f64>,
     hi: &Point3<f64>,
 ) -> Option<(std::ops::Range<i64>, std::ops::Range<i64>)> {
-    let (mut u0, mut u1, mut v0, mut v1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let (mut u0, mut u1, mut v0, mut v1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for k in 0..8 {
         let corner = Point3::new(
             if k & 1 == 0 { lo.x } else { hi.x },

@@ -201,7 +201,13 @@ pub fn grasp_stage(
         .unwrap_or_default();
     let cloud = observation.map(|obs| {
         let floor = Some((&scene.table, config.sampler.table_band));
-        let points = fuse_around(obs, config.pixel_stride, &object_ids, config.crop_margin, floor);
+        let points = fuse_around(
+            obs,
+            config.pixel_stride,
+            &object_ids,
+            config.crop_margin,
+            floor,
+        );
         VoxelCloud::build(&points, &view_origins(obs), config.voxel_size)
     });
     let label = match observation {

@@ -162,7 +162,11 @@ pub fn solve(
     for i in (0..n).rev() {
         rows.clear();
         rows.extend_from_slice(&stages[i]);
-        rows.push(Row { cb: 1.0, ca: 2.0 * ds, rhs: k[i + 1] });
+        rows.push(Row {
+            cb: 1.0,
+            ca: 2.0 * ds,
+            rhs: k[i + 1],
+        });
         k[i] = largest_feasible(&rows, 1e12);
     }
     if k[1..n].iter().any(|&x| !(x > 0.0)) {
@@ -173,7 +177,11 @@ pub fn solve(
     for i in 0..n {
         rows.clear();
         rows.extend_from_slice(&stages[i]);
-        rows.push(Row { cb: 1.0, ca: 2.0 * ds, rhs: k[i + 1] });
+        rows.push(Row {
+            cb: 1.0,
+            ca: 2.0 * ds,
+            rhs: k[i + 1],
+        });
         let (lo, hi, _, _) = accelerations(&rows, b[i]);
         // Rounding can leave b_i a hair outside K_i; the mid-point then
         // errs by as little.
@@ -220,10 +228,18 @@ fn stage_rows(path: &BSpline, velocity: &[f64], acceleration: &[f64], n: usize) 
             // max_k (q′_k / v_k)² · b_i ≤ 1; b_{i+1} is bounded at stage i + 1.
             let w = speed_weight(i);
             if w > 1e-12 {
-                rows.push(Row { cb: w, ca: 0.0, rhs: 1.0 });
+                rows.push(Row {
+                    cb: w,
+                    ca: 0.0,
+                    rhs: 1.0,
+                });
             }
             // b_{i+1} = b_i + 2Δσ·a_i ≥ 0.
-            rows.push(Row { cb: -1.0, ca: -2.0 * ds, rhs: 0.0 });
+            rows.push(Row {
+                cb: -1.0,
+                ca: -2.0 * ds,
+                rhs: 0.0,
+            });
             for (e, p) in [(i, &points[i]), (i + 1, &points[i + 1])] {
                 for j in 0..velocity.len() {
                     // |q′a + q″b_e| / a_max ≤ 1, with b_e in terms of b_i.
@@ -237,7 +253,11 @@ fn stage_rows(path: &BSpline, velocity: &[f64], acceleration: &[f64], n: usize) 
                         continue; // a joint that does not move here cannot bind
                     }
                     rows.push(Row { cb, ca, rhs: 1.0 });
-                    rows.push(Row { cb: -cb, ca: -ca, rhs: 1.0 });
+                    rows.push(Row {
+                        cb: -cb,
+                        ca: -ca,
+                        rhs: 1.0,
+                    });
                 }
             }
             rows
@@ -298,7 +318,11 @@ mod tests {
         for (i, &b) in sol.b.iter().enumerate() {
             let p = path.eval(i as f64 * sol.du);
             for (d, v) in p.dq.iter().zip(vel) {
-                assert!(d * d * b <= v * v * (1.0 + 1e-9), "point {i}: {} > {v}", d.abs() * b.sqrt());
+                assert!(
+                    d * d * b <= v * v * (1.0 + 1e-9),
+                    "point {i}: {} > {v}",
+                    d.abs() * b.sqrt()
+                );
             }
         }
         assert!(sol.b.iter().skip(1).take(199).all(|&b| b > 0.0));

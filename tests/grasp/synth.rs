@@ -194,9 +194,17 @@ fn cropped_fusion_is_the_full_fusion_filtered() {
             let on_table = p.label == 0 && (p.position - table.point).dot(&table.normal) < band;
             inside && !on_table
         };
-        let expected: Vec<_> = fuse_views(obs, stride).iter().filter(kept).cloned().collect();
+        let expected: Vec<_> = fuse_views(obs, stride)
+            .iter()
+            .filter(kept)
+            .cloned()
+            .collect();
         let cropped = fuse_around(obs, stride, &ids, margin, Some((table, band)));
-        assert!(expected.len() > 100, "stride {stride}: {} points", expected.len());
+        assert!(
+            expected.len() > 100,
+            "stride {stride}: {} points",
+            expected.len()
+        );
         assert_eq!(cropped, expected, "stride {stride}");
     }
 }

@@ -70,12 +70,11 @@ pub fn optimal_duration(
     let zero_rows = rows.rhs.len();
     for (i, p) in points.iter().enumerate() {
         rows.push(&[(ib(i), -1.0)], 0.0);
-        let w = p
-            .dq
-            .iter()
-            .zip(velocity)
-            .map(|(d, v)| (d / v) * (d / v))
-            .fold(0.0, f64::max);
+        let w =
+            p.dq.iter()
+                .zip(velocity)
+                .map(|(d, v)| (d / v) * (d / v))
+                .fold(0.0, f64::max);
         if w > 1e-12 {
             rows.push(&[(ib(i), w)], 1.0);
         }

@@ -77,8 +77,16 @@ pub struct SegmentOptions {
     pub curved_angle: f64,
     /// Concave folds sharper than this split curved parts, rad.
     pub concave_angle: f64,
+    /// Waves of growth from flat seeds into curved voxels.
+    pub grow_waves: usize,
     /// Regions with fewer voxels merge into a neighbour.
     pub min_part_voxels: usize,
+    /// Merge planar regions of one object, colour and plane.
+    pub merge_coplanar: bool,
+    /// Largest angle between the normals of coplanar regions, rad.
+    pub coplanar_angle: f64,
+    /// Largest offset between, and thickness of, coplanar regions, m.
+    pub coplanar_distance: f64,
     /// Regions under this many pixels in their best camera are no part
     /// of their own (perception's minimum mask).
     pub min_part_pixels: usize,
@@ -108,7 +116,11 @@ impl Default for SegmentOptions {
             smooth_angle: 15f64.to_radians(),
             curved_angle: 45f64.to_radians(),
             concave_angle: 25f64.to_radians(),
+            grow_waves: 1000,
             min_part_voxels: 8,
+            merge_coplanar: true,
+            coplanar_angle: 10f64.to_radians(),
+            coplanar_distance: 0.004,
             min_part_pixels: PerceptionOptions::default().min_mask_pixels,
             fill_passes: 2,
         }
@@ -128,11 +140,15 @@ impl SegmentOptions {
             .split_once('=')
             .ok_or_else(|| format!("`{assignment}`: expected NAME=VALUE"))?;
         let (name, value) = (name.trim(), value.trim());
-        if name == "split_touching" {
-            self.split_touching = value
-                .parse()
-                .map_err(|_| format!("{name}: `{value}` is not true or false"))?;
-            return Ok(());
+        let flag = |value: &str| {
+            value
+                .parse::<bool>()
+                .map_err(|_| format!("{name}: `{value}` is not true or false"))
+        };
+        match name {
+            "split_touching" => return Ok(self.split_touching = flag(value)?),
+            "merge_coplanar" => return Ok(self.merge_coplanar = flag(value)?),
+            _ => {}
         }
         let v: f64 = value
             .parse()
@@ -159,11 +175,14 @@ impl SegmentOptions {
             "smooth_angle_deg" => self.smooth_angle = v.to_radians(),
             "curved_angle_deg" => self.curved_angle = v.to_radians(),
             "concave_angle_deg" => self.concave_angle = v.to_radians(),
+            "grow_waves" => self.grow_waves = count,
             "min_part_voxels" => self.min_part_voxels = count,
+            "coplanar_angle_deg" => self.coplanar_angle = v.to_radians(),
+            "coplanar_distance_mm" => self.coplanar_distance = v / 1000.0,
             "min_part_pixels" => self.min_part_pixels = count,
             "fill_passes" => self.fill_passes = count,
             _ => return Err(format!(
-                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, max_height_mm, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, concave_tolerance, object_gap_mm, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, curved_angle_deg, concave_angle_deg, min_part_voxels, min_part_pixels, fill_passes)"
+                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, max_height_mm, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, concave_tolerance, object_gap_mm, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, curved_angle_deg, concave_angle_deg, grow_waves, min_part_voxels, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, min_part_pixels, fill_passes)"
             )),
         }
         Ok(())

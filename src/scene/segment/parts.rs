@@ -4,19 +4,26 @@
 //! 1. Seeds: flat voxels (surface variation under `flat_curvature`) join
 //!    their flat neighbours of the same colour whose normal turns by less
 //!    than `smooth_angle`: planar faces and gently curved walls.
-//! 2. Growth: curved voxels (creases, rims, rods) join the adjacent region
-//!    with the closest normal, in waves from the seeds, if the colour
-//!    matches and the normal turns by less than `smooth_angle`.
+//! 2. Growth: curved voxels (creases, rims) join the adjacent region with
+//!    the closest normal, in waves from the seeds (at most `grow_waves`),
+//!    if the colour matches and the normal turns by less than
+//!    `smooth_angle`.
 //! 3. What is left (thin rods, handles: curved everywhere) links up among
 //!    itself by colour with up to `curved_angle` of turn, never across a
 //!    concave fold sharper than `concave_angle`.
 //! 4. Regions under `min_part_voxels` merge into the neighbour region they
 //!    share most voxel contacts with, within the same object.
+//! 5. Planar regions of one object, colour and plane merge into one
+//!    surface even when apart (two lenses, the loops of scissors).
 
 use super::disjoint::DisjointSets;
 use super::objects::NO_OBJECT;
-use super::voxels::{colour_difference, is_concave, normal_angle, Voxel, VoxelGrid};
+use super::voxels::{
+    colour_difference, is_concave, normal_angle, rgb_difference, Voxel, VoxelGrid,
+};
 use super::SegmentOptions;
+use crate::scene::perception::plane::principal_axes;
+use nalgebra::{Point3, Vector3};
 
 /// Marks a voxel outside every object.
 pub const NO_PART: u32 = u32::MAX;
@@ -64,7 +71,7 @@ pub fn grow_parts(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) ->
     let mut assigned: Vec<bool> = (0..n)
         .map(|a| flat[a] && object_of[a] != NO_OBJECT)
         .collect();
-    loop {
+    for _ in 0..opts.grow_waves {
         let mut joins = Vec::new();
         for a in (0..n).filter(|&a| !assigned[a] && object_of[a] != NO_OBJECT) {
             let best = grid
@@ -105,6 +112,9 @@ pub fn grow_parts(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) ->
     }
     let (mut region, count) = sets.components();
     absorb_small(grid, object_of, &mut region, count, opts.min_part_voxels);
+    if opts.merge_coplanar {
+        merge_coplanar(grid, object_of, &mut region, count, opts);
+    }
     compact(object_of, region)
 }
 
@@ -162,6 +172,85 @@ fn absorb_small(
     }
 }
 
+/// A region's plane: centroid, unit normal, thickness (m), mean colour.
+struct RegionPlane {
+    object: u32,
+    centroid: Point3<f64>,
+    normal: Vector3<f64>,
+    thickness: f64,
+    rgb: [f64; 3],
+}
+
+/// 5. Unions regions of one object that lie in one plane (normals within
+/// `coplanar_angle`, each centroid within `coplanar_distance` of the other's
+/// plane, both thinner than that) and share a colour.
+fn merge_coplanar(
+    grid: &VoxelGrid,
+    object_of: &[u32],
+    region: &mut [u32],
+    count: usize,
+    opts: &SegmentOptions,
+) {
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); count];
+    for (a, &r) in region.iter().enumerate() {
+        if object_of[a] != NO_OBJECT {
+            members[r as usize].push(a);
+        }
+    }
+    let planes: Vec<Option<RegionPlane>> = members
+        .iter()
+        .map(|m| {
+            let first = *m.first()?;
+            let points: Vec<Point3<f64>> = m.iter().map(|&a| grid.voxels[a].centroid).collect();
+            let idx: Vec<usize> = (0..points.len()).collect();
+            let (centroid, e) = principal_axes(&points, &idx)?;
+            let k = (0..3).min_by(|&i, &j| e.eigenvalues[i].total_cmp(&e.eigenvalues[j]))?;
+            let mut rgb = [0.0; 3];
+            for &a in m {
+                for (acc, c) in rgb.iter_mut().zip(grid.voxels[a].rgb) {
+                    *acc += c / m.len() as f64;
+                }
+            }
+            Some(RegionPlane {
+                object: object_of[first],
+                centroid,
+                normal: e.eigenvectors.column(k).into_owned(),
+                thickness: e.eigenvalues[k].max(0.0).sqrt(),
+                rgb,
+            })
+        })
+        .collect();
+    let flat: Vec<usize> = (0..count)
+        .filter(|&r| {
+            planes[r].as_ref().is_some_and(|p| {
+                p.thickness < opts.coplanar_distance && members[r].len() >= opts.min_part_voxels
+            })
+        })
+        .collect();
+    let mut sets = DisjointSets::new(count);
+    for (i, &r) in flat.iter().enumerate() {
+        for &q in &flat[i + 1..] {
+            let (Some(a), Some(b)) = (&planes[r], &planes[q]) else {
+                continue;
+            };
+            let (chroma, brightness) = rgb_difference(&a.rgb, &b.rgb);
+            let offset = b.centroid - a.centroid;
+            if a.object == b.object
+                && a.normal.dot(&b.normal).abs() > opts.coplanar_angle.cos()
+                && a.normal.dot(&offset).abs() < opts.coplanar_distance
+                && b.normal.dot(&offset).abs() < opts.coplanar_distance
+                && chroma <= opts.part_chroma
+                && brightness <= opts.part_brightness
+            {
+                sets.union(r as u32, q as u32);
+            }
+        }
+    }
+    for r in region.iter_mut() {
+        *r = sets.find(*r);
+    }
+}
+
 /// Renumbers the regions of object voxels 0.. in first-seen order.
 fn compact(object_of: &[u32], region: Vec<u32>) -> Regions {
     let mut renumber: std::collections::HashMap<u32, u32> = Default::default();
@@ -190,7 +279,6 @@ mod tests {
     use super::super::objects::cluster_objects;
     use super::super::voxels::VoxelInput;
     use super::*;
-    use nalgebra::{Point3, Vector3};
 
     fn part_count(pts: &[VoxelInput]) -> (usize, usize, Regions, Vec<u32>) {
         let opts = SegmentOptions::default();

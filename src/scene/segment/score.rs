@@ -20,6 +20,8 @@ pub struct Match {
     pub pixels: usize,
     /// Intersection over union with the best proposal, 0 if none overlaps.
     pub iou: f64,
+    /// The best proposal's label (a part label for a part), if any overlaps.
+    pub best: Option<u16>,
 }
 
 /// Every scored object and part.
@@ -93,6 +95,22 @@ fn objects_of(map: &LabelMap) -> Vec<(String, Vec<u16>)> {
     out
 }
 
+/// The highest IoU and its label; (0, None) when nothing overlaps.
+fn best_of(candidates: impl Iterator<Item = (f64, u16)>) -> (f64, Option<u16>) {
+    candidates
+        .filter(|(iou, _)| *iou > 0.0)
+        .fold(
+            (0.0, None),
+            |acc, (iou, id)| {
+                if iou > acc.0 {
+                    (iou, Some(id))
+                } else {
+                    acc
+                }
+            },
+        )
+}
+
 /// Scores the proposals `found` against the ground truth `truth`.
 pub fn score(
     truth_images: &[&LabelImage],
@@ -121,14 +139,12 @@ pub fn score(
             out.unscored.push(name);
             continue;
         }
-        let iou = proposals
-            .iter()
-            .map(|(_, f)| overlap.iou(&ids, f))
-            .fold(0.0, f64::max);
+        let (iou, best) = best_of(proposals.iter().map(|(_, f)| (overlap.iou(&ids, f), f[0])));
         out.objects.push(Match {
             name,
             pixels: px,
             iou,
+            best,
         });
     }
     for e in truth.entries.iter() {
@@ -139,14 +155,12 @@ pub fn score(
             out.unscored.push(name);
             continue;
         }
-        let iou = part_ids
-            .iter()
-            .map(|&f| overlap.iou(&[e.id], &[f]))
-            .fold(0.0, f64::max);
+        let (iou, best) = best_of(part_ids.iter().map(|&f| (overlap.iou(&[e.id], &[f]), f)));
         out.parts.push(Match {
             name,
             pixels: px,
             iou,
+            best,
         });
     }
     out
@@ -184,6 +198,7 @@ mod tests {
         assert!((s.objects[0].iou - 3.0 / 5.0).abs() < 1e-12);
         assert!((s.parts[0].iou - 1.0 / 5.0).abs() < 1e-12);
         assert!((s.parts[1].iou - 2.0 / 4.0).abs() < 1e-12);
+        assert_eq!(s.parts[1].best, Some(7));
         let s = score(&[&t], &truth, &[&f], &found, 3);
         assert_eq!(s.unscored, vec!["a.x".to_string(), "a.y".to_string()]);
     }

@@ -245,7 +245,7 @@ fn chromaticity(c: &[f64; 3]) -> Vector3<f64> {
 }
 
 /// [`colour_difference`] of two mean colours.
-fn rgb_difference(a: &[f64; 3], b: &[f64; 3]) -> (f64, f64) {
+pub fn rgb_difference(a: &[f64; 3], b: &[f64; 3]) -> (f64, f64) {
     let chroma = (chromaticity(a) - chromaticity(b)).norm();
     (chroma, (brightness(a) / brightness(b)).ln().abs())
 }
