@@ -66,10 +66,18 @@ fn colour_pieces(grid: &VoxelGrid, opts: &SegmentOptions) -> (Vec<u32>, usize) {
 /// Touching pieces of different colour stay apart when at least
 /// `object_split_share` of the voxel contacts between them fold in
 /// ([`folds_in`]); a vote over the whole boundary, so that one blurred
-/// normal at a corner does not decide it.
+/// normal at a corner does not decide it. Two pieces that both reach down
+/// to the table (lower than `support_height`) are never set apart that
+/// way: they lie side by side, like the head and handle of a hammer, while
+/// one object set on another does not touch the table itself.
 pub fn cluster_objects(grid: &VoxelGrid, opts: &SegmentOptions) -> (Vec<u32>, usize) {
     let n = grid.voxels.len();
     let (piece, pieces) = colour_pieces(grid, opts);
+    let mut lowest = vec![f64::INFINITY; pieces];
+    for (v, &p) in grid.voxels.iter().zip(&piece) {
+        lowest[p as usize] = lowest[p as usize].min(v.centroid.z);
+    }
+    let on_table = |p: u32| lowest[p as usize] < opts.support_height;
     // Per pair of touching pieces: (contacts, contacts that fold in).
     let mut contacts: HashMap<(u32, u32), (usize, usize)> = HashMap::new();
     for a in 0..n {
@@ -87,7 +95,9 @@ pub fn cluster_objects(grid: &VoxelGrid, opts: &SegmentOptions) -> (Vec<u32>, us
     let mut pairs: Vec<_> = contacts.into_iter().collect();
     pairs.sort_unstable();
     for ((p, q), (all, folding)) in pairs {
-        let apart = opts.split_touching && folding as f64 >= opts.object_split_share * all as f64;
+        let apart = opts.split_touching
+            && !(on_table(p) && on_table(q))
+            && folding as f64 >= opts.object_split_share * all as f64;
         if apart {
             touching.extend([(p, q), (q, p)]);
         } else {
