@@ -13,8 +13,10 @@
 //! - 6: `copac run`: the model server failed or its answers stayed unusable
 //! - 70: internal error (a bug in copac)
 
+pub mod bench_marks;
 pub mod bench_recordings;
 pub mod bench_tasks;
+pub mod bench_segmentation;
 pub mod grasp;
 pub mod inputs;
 pub mod lang;
@@ -113,6 +115,8 @@ pub enum BenchKind {
     Tasks(bench_tasks::BenchTasksArgs),
     /// Join bench results files (JSON or JSON lines) into one table.
     Merge(bench_tasks::BenchMergeArgs),
+    /// Score the geometric segmenter on synthetic recordings (labels ignored): IoU and time.
+    Segmentation(bench_segmentation::BenchSegmentationArgs),
 }
 
 const SUBCOMMANDS: &[&str] = &[
@@ -175,6 +179,7 @@ pub fn run(command: Command) -> CliResult {
             BenchKind::Narrow(a) => robot::run_bench_narrow(a),
             BenchKind::Tasks(a) => bench_tasks::run_tasks(a),
             BenchKind::Merge(a) => bench_tasks::run_merge(a),
+            BenchKind::Segmentation(a) => bench_segmentation::run(a),
         },
     }
 }
