@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 
 /// The floors, bottom first, as ARCHITECTURE.md states them.
 const FLOORS: &[&str] = &[
-    "diag", "scene", "robot", "syntax", "check", "ir", "solve", "grasp", "plan", "output",
-    "pipeline", "vlm", "cli",
+    "diag", "scene", "robot", "syntax", "check", "ir", "solve", "grasp", "plan", "output", "sim",
+    "pipeline", "vlm", "bench", "cli",
 ];
 
 /// Every `.rs` file under `src/` but the crate roots, by module path
