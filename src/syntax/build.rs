@@ -53,8 +53,14 @@ impl Builder<'_> {
 
     /// A number literal that fits in an f64.
     fn finite(&mut self, pair: &Pair<'_, Rule>) -> Option<f64> {
-        let text = pair.as_str().replace('−', "-");
-        match text.parse::<f64>() {
+        // Only a literal with the Unicode minus needs a copy.
+        let text = pair.as_str();
+        let parsed = if text.contains('−') {
+            text.replace('−', "-").parse::<f64>()
+        } else {
+            text.parse::<f64>()
+        };
+        match parsed {
             Ok(v) if v.is_finite() => Some(v),
             _ => {
                 self.diagnostics.push(Diagnostic::error(
@@ -100,10 +106,16 @@ impl Builder<'_> {
 
     pub fn expr(&mut self, pair: Pair<'_, Rule>) -> Option<Expr> {
         // expr = term (infix term)*: precedence climbing over a flat list
-        // of operands and operators.
-        let mut operands: Vec<Expr> = Vec::new();
+        // of operands and operators. Most expressions are one operand: no
+        // lists are allocated for them.
+        let mut inner = pair.into_inner();
+        let first = self.operand(inner.next()?)?;
+        if inner.len() == 0 {
+            return Some(first);
+        }
+        let mut operands: Vec<Expr> = vec![first];
         let mut ops: Vec<BinOp> = Vec::new();
-        for p in pair.into_inner() {
+        for p in inner {
             match p.as_rule() {
                 Rule::infix => ops.push(match p.as_str() {
                     "+" => BinOp::Add,
@@ -111,11 +123,18 @@ impl Builder<'_> {
                     "*" | "×" => BinOp::Mul,
                     _ => BinOp::Div,
                 }),
-                Rule::negated => operands.push(self.negated(p)?),
-                _ => operands.push(self.primary(p)?),
+                _ => operands.push(self.operand(p)?),
             }
         }
         climb(operands, ops)
+    }
+
+    /// One operand of an `expr`: a `negated` or a primary.
+    fn operand(&mut self, p: Pair<'_, Rule>) -> Option<Expr> {
+        match p.as_rule() {
+            Rule::negated => self.negated(p),
+            _ => self.primary(p),
+        }
     }
 
     /// `negated`: signs (`-` or `−`, perhaps spaced) before one operand; each
