@@ -33,7 +33,10 @@ fn modules() -> BTreeMap<String, PathBuf> {
     walk(&src, &mut files);
     let mut out = BTreeMap::new();
     for path in files {
-        let rel = path.strip_prefix(&src).expect("under src").with_extension("");
+        let rel = path
+            .strip_prefix(&src)
+            .expect("under src")
+            .with_extension("");
         let mut parts: Vec<String> = rel
             .components()
             .map(|c| c.as_os_str().to_string_lossy().into_owned())
@@ -123,8 +126,9 @@ fn no_module_imports_a_floor_above_it() {
 
 #[test]
 fn the_floor_order_is_the_documented_one() {
-    let doc = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("ARCHITECTURE.md"))
-        .expect("ARCHITECTURE.md");
+    let doc =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("ARCHITECTURE.md"))
+            .expect("ARCHITECTURE.md");
     let stated = format!("`{}`", FLOORS.join("` < `"));
     assert!(
         doc.contains(&stated),
@@ -146,8 +150,8 @@ fn file_edges() -> BTreeMap<String, BTreeSet<String>> {
                 .map(|k| named[..k].join("::"))
                 .find(|cand| modules.contains_key(cand));
             if let Some(t) = target {
-                let nested = module.starts_with(&format!("{t}::"))
-                    || t.starts_with(&format!("{module}::"));
+                let nested =
+                    module.starts_with(&format!("{t}::")) || t.starts_with(&format!("{module}::"));
                 if t != *module && !nested {
                     targets.insert(t);
                 }

@@ -8,7 +8,10 @@ use copac::robot::Robot;
 use std::path::PathBuf;
 
 fn examples() -> Source {
-    Source::Reference(PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/examples")))
+    Source::Reference(PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples"
+    )))
 }
 
 #[test]
@@ -26,7 +29,11 @@ fn spoon_into_cup_succeeds_in_simulation_and_is_deterministic() {
 fn the_stick_presses_the_spring_loaded_button() {
     let r = run_case("press_button", 1, &examples(), &Robot::panda());
     assert!(r.success, "{r:?}");
-    assert!(r.reason.contains("mm of its 12.0 mm stroke"), "{}", r.reason);
+    assert!(
+        r.reason.contains("mm of its 12.0 mm stroke"),
+        "{}",
+        r.reason
+    );
 }
 
 #[test]

@@ -246,7 +246,9 @@ fn a_preference_that_gives_way_leaves_the_pose_solved_with_a_warning() {
         .and_then(|ds| ds.iter().find(|d| d["code"] == "copac::preference-far"))
         .expect("a warning names the preference");
     assert_eq!(warning["severity"], "warning");
-    assert!(warning["message"].as_str().is_some_and(|m| m.contains(label)));
+    assert!(warning["message"]
+        .as_str()
+        .is_some_and(|m| m.contains(label)));
     assert!(text(&out.stderr).contains("copac::preference-far"));
 
     let out = copac(&[&program, "--scene", &scene, "--no-motion"]);
@@ -255,7 +257,9 @@ fn a_preference_that_gives_way_leaves_the_pose_solved_with_a_warning() {
     assert!(stdout.contains("pose upright: solved"), "{stdout}");
     assert!(stdout.contains("off   prefer w=2"), "{stdout}");
     assert!(
-        stdout.contains(&format!("warning: the preference `{label}` is left 40.0 mm")),
+        stdout.contains(&format!(
+            "warning: the preference `{label}` is left 40.0 mm"
+        )),
         "{stdout}"
     );
 }

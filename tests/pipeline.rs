@@ -121,7 +121,8 @@ fn run_synth(task: &str) {
     let synth = synth::generate(task, 1).expect("synthetic scene");
     let bytes = synth.to_ros2_bag().expect("bag");
     let recording = Recording::from_bytes(&bytes, Path::new("synth.mcap")).expect("read bag");
-    let sensed = from_recording(&recording, &copac::robot::panda_sensor_options()).expect("perceive");
+    let sensed =
+        from_recording(&recording, &copac::robot::panda_sensor_options()).expect("perceive");
     let path = format!("examples/{task}.copa");
     let text = std::fs::read_to_string(&path).expect("example");
     let loaded = copac::check::load(&path, &text, Some(&sensed.scene));

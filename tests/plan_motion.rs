@@ -335,7 +335,10 @@ fn trajectory_round_trips_through_a_ros2_mcap() {
         .unwrap();
     // The waypoints, then every 1 kHz sample as a second message.
     assert_eq!(messages.len(), 2);
-    assert_eq!(messages[1].channel.topic, copac::output::ros2::SAMPLES_TOPIC);
+    assert_eq!(
+        messages[1].channel.topic,
+        copac::output::ros2::SAMPLES_TOPIC
+    );
     assert!(messages[1].data.len() > messages[0].data.len());
     assert!(!out.trajectory.samples.is_empty());
     let m = &messages[0];

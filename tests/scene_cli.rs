@@ -167,7 +167,11 @@ fn label_command_adds_segmentation() {
         .args(&args)
         .output()
         .unwrap());
-    let relabelled = load_mcap(Path::new(&p("labelled.mcap")), &copac::robot::panda_sensor_options()).unwrap();
+    let relabelled = load_mcap(
+        Path::new(&p("labelled.mcap")),
+        &copac::robot::panda_sensor_options(),
+    )
+    .unwrap();
     let lid = relabelled
         .scene
         .part("crate", "lid")

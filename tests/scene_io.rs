@@ -19,7 +19,11 @@ fn data(name: &str) -> PathBuf {
 
 #[test]
 fn independent_ros2_bag_reads_correctly() {
-    let s = load_mcap(&data("python_ros2.mcap"), &copac::robot::panda_sensor_options()).unwrap();
+    let s = load_mcap(
+        &data("python_ros2.mcap"),
+        &copac::robot::panda_sensor_options(),
+    )
+    .unwrap();
     let obs = &s.observation;
     assert_eq!(obs.views.len(), 2);
     let cam = obs

@@ -8,13 +8,13 @@
 use super::tasks::{instruction, program_path};
 use crate::check;
 use crate::check::hir::Program;
-use crate::scene::model::Scene;
 use crate::diag::has_errors;
 use crate::pipeline::{run_job, JobError, JobOptions, JobResult};
 use crate::plan::sample::violations;
 use crate::plan::PlanError;
 use crate::robot::Robot;
 use crate::scene::mcap::reader::Recording;
+use crate::scene::model::Scene;
 use crate::scene::sensors::{from_recording, SensorScene};
 use crate::scene::synth::{self, SynthOutput};
 use crate::sim::{judge, simulate, Schedule, SimOptions};
@@ -185,12 +185,20 @@ fn perceive(synth: &SynthOutput) -> Result<SensorScene, Failed> {
 }
 
 /// The job's result for the source's program, or the stage that failed.
-fn plan(task: &str, source: &Source, sensed: &SensorScene, robot: &Robot) -> Result<JobResult, Failed> {
+fn plan(
+    task: &str,
+    source: &Source,
+    sensed: &SensorScene,
+    robot: &Robot,
+) -> Result<JobResult, Failed> {
     let job = match source {
         Source::Reference(examples) => {
             let path = program_path(examples, task);
             let text = std::fs::read_to_string(&path).map_err(|e| {
-                Failed(Stage::Grounding, format!("cannot read {}: {e}", path.display()))
+                Failed(
+                    Stage::Grounding,
+                    format!("cannot read {}: {e}", path.display()),
+                )
             })?;
             let program = checked_program(&path.display().to_string(), &text, &sensed.scene)
                 .map_err(|why| Failed(Stage::Grounding, why))?;
@@ -248,7 +256,9 @@ pub fn checked_program(name: &str, text: &str, scene: &Scene) -> Result<Program,
                 .iter()
                 .find(|d| d.is_error())
                 .map_or("errors", |d| d.message.as_str());
-            Err(format!("the program does not fit the perceived scene: {first}"))
+            Err(format!(
+                "the program does not fit the perceived scene: {first}"
+            ))
         }
     }
 }
@@ -262,9 +272,10 @@ fn job_failure(e: JobError) -> Failed {
                 d.first().map_or("errors", |d| d.message.as_str())
             ),
         ),
-        JobError::Grasp { step, error, .. } => {
-            Failed(Stage::Grasp, format!("step {}: no feasible grasp: {error}", step + 1))
-        }
+        JobError::Grasp { step, error, .. } => Failed(
+            Stage::Grasp,
+            format!("step {}: no feasible grasp: {error}", step + 1),
+        ),
         JobError::Start(why) => Failed(Stage::Unreachable, format!("start: {why}")),
     }
 }
@@ -289,10 +300,17 @@ fn job_stage(job: &JobResult) -> Result<&crate::plan::PlanOutput, Failed> {
                     .constraints
                     .iter()
                     .filter(|c| c.hard && !c.met)
-                    .map(|c| format!("{} off by {:.1} {}", c.label, c.residual, match c.unit {
-                        crate::solve::report::ReportUnit::Mm => "mm",
-                        crate::solve::report::ReportUnit::Deg => "deg",
-                    }))
+                    .map(|c| {
+                        format!(
+                            "{} off by {:.1} {}",
+                            c.label,
+                            c.residual,
+                            match c.unit {
+                                crate::solve::report::ReportUnit::Mm => "mm",
+                                crate::solve::report::ReportUnit::Deg => "deg",
+                            }
+                        )
+                    })
                     .collect();
                 let detail = if p.status == PoseStatus::Unreachable {
                     p.rejections.first().cloned().unwrap_or_default()
@@ -303,7 +321,9 @@ fn job_stage(job: &JobResult) -> Result<&crate::plan::PlanOutput, Failed> {
             };
             match p.status {
                 PoseStatus::Solved => {}
-                PoseStatus::Unreachable => return Err(Failed(Stage::Unreachable, why("unreachable"))),
+                PoseStatus::Unreachable => {
+                    return Err(Failed(Stage::Unreachable, why("unreachable")))
+                }
                 PoseStatus::Unmet => return Err(Failed(Stage::Solve, why("unmet"))),
                 PoseStatus::Infeasible => return Err(Failed(Stage::Solve, why("infeasible"))),
             }
@@ -336,7 +356,12 @@ fn execute(
     let out = job_stage(job)?;
     let trajectory = &out.trajectory;
     result.trajectory_s = trajectory.duration();
-    let over = violations(&trajectory.samples, robot.limits(), trajectory.control_period, 1);
+    let over = violations(
+        &trajectory.samples,
+        robot.limits(),
+        trajectory.control_period,
+        1,
+    );
     if let Some(v) = over.first() {
         return Err(Failed(Stage::TaskFailed, format!("limits: {v}")));
     }

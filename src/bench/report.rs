@@ -39,9 +39,9 @@ fn counts(results: &[CaseResult]) -> Counts {
 }
 
 fn seeds_text(results: &[CaseResult]) -> String {
-    let (lo, hi) = results
-        .iter()
-        .fold((u64::MAX, 0), |(lo, hi), r| (lo.min(r.seed), hi.max(r.seed)));
+    let (lo, hi) = results.iter().fold((u64::MAX, 0), |(lo, hi), r| {
+        (lo.min(r.seed), hi.max(r.seed))
+    });
     if results.is_empty() {
         "no cases".into()
     } else if lo == hi {
@@ -63,7 +63,11 @@ fn total(c: &Counts, source: &str) -> (usize, usize, f64) {
         .iter()
         .filter(|((so, _), _)| so == source)
         .fold((0, 0), |(k, n), (_, (a, b))| (k + a, n + b));
-    let p = if n > 0 { 100.0 * k as f64 / n as f64 } else { 0.0 };
+    let p = if n > 0 {
+        100.0 * k as f64 / n as f64
+    } else {
+        0.0
+    };
     (k, n, p)
 }
 
@@ -112,7 +116,11 @@ pub fn table(results: &[CaseResult]) -> String {
 /// Failure reasons per source: how many cases stopped at each stage.
 pub fn histogram(results: &[CaseResult]) -> String {
     let sources = ordered(results.iter().map(|r| r.source.as_str()));
-    let mut s = format!("failures by stage (simulated, {})\n{:<24}", seeds_text(results), "stage");
+    let mut s = format!(
+        "failures by stage (simulated, {})\n{:<24}",
+        seeds_text(results),
+        "stage"
+    );
     for src in &sources {
         let _ = write!(s, " {src:>12}");
     }
@@ -146,7 +154,10 @@ pub fn failures(results: &[CaseResult]) -> String {
 
 /// Median of the case wall times, seconds (plan + simulation).
 pub fn median_wall(results: &[CaseResult]) -> Option<f64> {
-    let mut v: Vec<f64> = results.iter().map(|r| r.plan_wall_s + r.sim_wall_s).collect();
+    let mut v: Vec<f64> = results
+        .iter()
+        .map(|r| r.plan_wall_s + r.sim_wall_s)
+        .collect();
     if v.is_empty() {
         return None;
     }
@@ -234,8 +245,7 @@ pub fn parse(name: &str, text: &str) -> Result<Vec<CaseResult>, String> {
                     return Err(format!("{name}: format is {format:?}, expected {FORMAT:?}"));
                 }
                 let cases = v.get("cases").cloned().unwrap_or(Value::Null);
-                return serde_json::from_value(cases)
-                    .map_err(|e| format!("{name}: `cases`: {e}"));
+                return serde_json::from_value(cases).map_err(|e| format!("{name}: `cases`: {e}"));
             }
         }
     }
@@ -295,9 +305,16 @@ mod tests {
         ];
         let t = table(&r);
         assert!(t.contains("simulated"), "{t}");
-        assert!(t.contains("1/2") && t.contains("0/1") && t.contains("50.0 %"), "{t}");
+        assert!(
+            t.contains("1/2") && t.contains("0/1") && t.contains("50.0 %"),
+            "{t}"
+        );
         let h = histogram(&r);
-        assert!(h.lines().any(|l| l.starts_with("grounding") && l.ends_with('1')), "{h}");
+        assert!(
+            h.lines()
+                .any(|l| l.starts_with("grounding") && l.ends_with('1')),
+            "{h}"
+        );
         let md = markdown(&r);
         assert!(md.contains("| spoon_cup | 1/2 | 0/1 |"), "{md}");
         assert_eq!(median_wall(&r), Some(0.75));
@@ -305,7 +322,8 @@ mod tests {
 
     #[test]
     fn merge_joins_files_and_refuses_duplicates() {
-        let a = serde_json::to_string(&to_json(&[case("a", 1, "reference", Stage::Success)])).unwrap();
+        let a =
+            serde_json::to_string(&to_json(&[case("a", 1, "reference", Stage::Success)])).unwrap();
         let b = serde_json::to_string(&case("a", 2, "reference", Stage::Solve)).unwrap();
         let merged = merge(&[("a.json".into(), a.clone()), ("b.jsonl".into(), b)]).unwrap();
         assert_eq!(merged.len(), 2);

@@ -6,9 +6,9 @@
 //! what was expected, what was found, and how to write it (`write 5 cm`).
 
 use super::cx::{Cx, PlaneVal, Val};
-use super::signatures::{Def, ParamSig, ParamTy};
 use super::elab::Env;
 use super::hir::Ty;
+use super::signatures::{Def, ParamSig, ParamTy};
 use super::types::{a, ty_name};
 use crate::diag::Span;
 use crate::syntax::ast::{self, Arg};

@@ -8,8 +8,8 @@
 //! the arena the checker tracks each node's [`Motion`] (does it move with the
 //! gripper?) for the rigidity rule.
 
-use super::signatures::Defs;
 use super::hir::{self, Expr, ExprId, PartRef, Ty};
+use super::signatures::Defs;
 use crate::diag::{Diagnostic, Span};
 use crate::scene::model::{PartGeometry, Scene};
 use std::collections::HashMap;

@@ -6,9 +6,9 @@
 //! pasted into a model's prompt.
 
 use super::defs::stdlib;
-use super::signatures::DefKind;
 use super::elab::PRIMITIVES;
 use super::scope::PART_VIEWS;
+use super::signatures::DefKind;
 use std::fmt::Write;
 
 /// `(signature, doc)` of every stdlib constraint and function, in file order.

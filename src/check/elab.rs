@@ -7,13 +7,13 @@
 //! inlined. Every error is reported where it was written, with did-you-mean
 //! for names and the expected signature for calls.
 
-use super::units::unitless_help;
 use super::cx::{Cx, Motion, PlaneVal, Site, Val};
-use super::signatures::{Def, DefKind};
 use super::hir::{BinaryOp, Expr, ExprId, Ty, UnaryOp};
 use super::scope::{GRIPPER_VIEWS, TABLE_VIEWS, WORLD_VIEWS};
+use super::signatures::{Def, DefKind};
 use super::types::{self, ty_name};
 use super::units;
+use super::units::unitless_help;
 use crate::diag::Span;
 use crate::syntax::ast::{self, Arg, ExprKind, Ident};
 use crate::syntax::suggest;

@@ -9,10 +9,10 @@
 
 use super::cx::{Cx, Held, Motion};
 use super::defs::{add_definition, stdlib};
-use super::signatures::Defs;
 use super::elab::a;
 use super::hir::{self, Action, Constraint, GripperAxis, PartRef, Pose, Step, Ty};
 use super::relate::Rel;
+use super::signatures::Defs;
 use super::types::ty_name;
 use crate::diag::{Diagnostic, Severity, Span};
 use crate::scene::model::Scene;

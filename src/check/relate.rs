@@ -7,12 +7,12 @@
 //! flipped `<=`; `<` and `>` mean `<=` and `>=` (a solver cannot tell them
 //! apart).
 
-use super::units::unitless_help;
 use super::cx::{Cx, Motion};
-use super::signatures::DefKind;
 use super::elab::{a, Env, PRIMITIVES};
 use super::hir::{ExprId, Relation, Strength, Ty};
+use super::signatures::DefKind;
 use super::types::{eq_compatible, is_number, ty_name};
+use super::units::unitless_help;
 use crate::diag::Span;
 use crate::syntax::ast::{self, CmpOp, ExprKind, StrengthKw};
 use crate::syntax::suggest;

@@ -143,7 +143,11 @@ fn task_list(args: &BenchTasksArgs) -> Result<Vec<String>, CliError> {
     Ok(tasks)
 }
 
-fn write_outputs(results: &[CaseResult], json: &Option<PathBuf>, md: &Option<PathBuf>) -> CliResult {
+fn write_outputs(
+    results: &[CaseResult],
+    json: &Option<PathBuf>,
+    md: &Option<PathBuf>,
+) -> CliResult {
     if let Some(path) = json {
         let text = serde_json::to_string_pretty(&report::to_json(results))
             .map_err(|e| CliError::new(Failure::Internal, format!("error: {e}")))?;
@@ -196,9 +200,9 @@ pub fn run_tasks(args: BenchTasksArgs) -> CliResult {
         }
         return Ok(());
     }
-    let jobs = args.jobs.unwrap_or_else(|| {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    });
+    let jobs = args
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
         .build()
@@ -243,7 +247,14 @@ mod tests {
             .map(|s| s.to_string())
             .collect();
         let g = group_sources(&v);
-        assert_eq!(g, vec![vec!["reference".to_string()], vec!["replay".into(), "cassettes".into()], vec!["rules".into()]]);
+        assert_eq!(
+            g,
+            vec![
+                vec!["reference".to_string()],
+                vec!["replay".into(), "cassettes".into()],
+                vec!["rules".into()]
+            ]
+        );
         let e = parse_sources(&["replay".to_string()], &PathBuf::from("examples")).unwrap_err();
         assert!(e.message.contains("replay DIR"), "{}", e.message);
     }

@@ -15,8 +15,8 @@
 
 pub mod bench_marks;
 pub mod bench_recordings;
-pub mod bench_tasks;
 pub mod bench_segmentation;
+pub mod bench_tasks;
 pub mod grasp;
 pub mod inputs;
 pub mod lang;

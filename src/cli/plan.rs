@@ -405,7 +405,10 @@ pub fn run_plan(args: PlanArgs) -> CliResult {
             write_atomic(path, crate::output::trajectory_files::json(traj).as_bytes())?;
         }
         if let Some(path) = &args.franka_csv {
-            write_atomic(path, crate::output::trajectory_files::franka_csv(traj).as_bytes())?;
+            write_atomic(
+                path,
+                crate::output::trajectory_files::franka_csv(traj).as_bytes(),
+            )?;
         }
         if let Some(path) = &args.mcap {
             write_atomic(path, &results_mcap(&robot, &loaded, &result, traj)?)?;

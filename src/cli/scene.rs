@@ -1,8 +1,8 @@
 //! `copac scene synth|inspect` and `copac annotate`.
 
 use super::{write_atomic, CliError, CliResult, Failure};
-use crate::scene::annotate::{self, GRASP_MARGIN, TASK_MARGIN};
 use crate::output::results_mcap as export;
+use crate::scene::annotate::{self, GRASP_MARGIN, TASK_MARGIN};
 use crate::scene::model::PartGeometry;
 use crate::scene::segmentation::SegmentationTable;
 use crate::scene::sensors::{load_mcap, CameraTopics, Segmenter, SensorOptions, SensorScene};

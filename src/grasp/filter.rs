@@ -25,11 +25,11 @@
 
 use super::candidate::{GraspCandidate, GraspSource};
 use super::cloud::VoxelCloud;
+use super::config::{stage_poses, GraspConfig};
 use super::hand::{HandPart, PandaHand};
 use super::mask::PartMask;
 use super::reach::Reachability;
 use super::sampler::SamplerStats;
-use super::config::{stage_poses, GraspConfig};
 use crate::scene::model::{PartGeometry, Plane};
 use nalgebra::{Point3, Vector3};
 use serde::Serialize;

@@ -24,9 +24,9 @@ pub mod sampler;
 pub mod stage;
 
 pub use candidate::{GraspCandidate, GraspSource};
+pub use config::GraspConfig;
 pub use filter::{DropReason, FilterReport};
 pub use reach::{Reachability, RobotReach, WorkspaceReach};
-pub use config::GraspConfig;
 pub use stage::{grasp_stage, GraspOutcome};
 
 use filter::DropReason as Reason;

@@ -14,8 +14,8 @@
 //! TCP from there.
 
 use super::candidate::GraspCandidate;
-use super::config::{stage_poses, GraspConfig, StagePoses};
 use super::cloud::{fuse_around, view_origins, VoxelCloud};
+use super::config::{stage_poses, GraspConfig, StagePoses};
 use super::fallback::part_model_grasps;
 use super::filter::{filter_candidates, FilterReport, Obstacles, PartRegion};
 use super::mask::part_masks;

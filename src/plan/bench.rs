@@ -133,7 +133,8 @@ pub fn run_problem_with(
     // The dense re-check with the exact shapes; a path it rejects is planned
     // again. Planning times count the search and simplification only.
     let certify = |path: &[Vec<f64>]| {
-        check_path(robot, &exact, path, VALIDATION_RESOLUTION).map_err(|e| format!("dense re-check: {e}"))
+        check_path(robot, &exact, path, VALIDATION_RESOLUTION)
+            .map_err(|e| format!("dense re-check: {e}"))
     };
     let plan = match plan_motion_certified(
         &mut checker,

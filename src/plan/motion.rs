@@ -26,10 +26,17 @@ pub enum MotionFailure {
     GoalInCollision,
     /// The search gave up after `iterations`, with `nodes` in its trees,
     /// after `elapsed` seconds.
-    NoPath { iterations: usize, nodes: usize, elapsed: f64 },
+    NoPath {
+        iterations: usize,
+        nodes: usize,
+        elapsed: f64,
+    },
     /// Every attempt's path was rejected by the exact re-check; the last
     /// rejection.
-    Uncertified { attempts: usize, detail: String },
+    Uncertified {
+        attempts: usize,
+        detail: String,
+    },
 }
 
 /// How many times [`plan_motion_certified`] plans before it gives up.

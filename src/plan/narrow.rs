@@ -136,32 +136,68 @@ fn inward_tcp(rng: &mut Rng, at: [f64; 3]) -> Isometry3<f64> {
         Vector3::new(0.0, 1.0, 0.0),
         Vector3::new(1.0, 0.0, 0.0),
     ]);
-    let roll = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), rng.range(-10.0, 10.0).to_radians());
-    let tilt = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), rng.range(-5.0, 5.0).to_radians());
+    let roll =
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), rng.range(-10.0, 10.0).to_radians());
+    let tilt =
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), rng.range(-5.0, 5.0).to_radians());
     Isometry3::from_parts(Translation3::new(at[0], at[1], at[2]), tilt * roll * base)
 }
 
 /// A cage of inner size 24 × 30 × 22 cm with a window of 22–26 cm × 12–15
 /// cm (hand width × hand height) in the wall facing the arm.
 fn cage(rng: &mut Rng) -> (Vec<(Isometry3<f64>, Vector3<f64>)>, Isometry3<f64>) {
-    let c = [rng.range(0.5, 0.65), rng.range(-0.3, 0.3), rng.range(0.25, 0.55)];
+    let c = [
+        rng.range(0.5, 0.65),
+        rng.range(-0.3, 0.3),
+        rng.range(0.25, 0.55),
+    ];
     let (hx, hy, hz) = (0.12, 0.15, 0.11);
     let (wy, wz) = (rng.range(0.22, 0.26) / 2.0, rng.range(0.12, 0.15) / 2.0);
     let front = c[0] - hx - WALL / 2.0;
     let mut boxes = vec![
-        block([c[0] + hx + WALL / 2.0, c[1], c[2]], [WALL, 2.0 * hy, 2.0 * hz]),
-        block([c[0], c[1], c[2] + hz + WALL / 2.0], [2.0 * hx + 2.0 * WALL, 2.0 * hy, WALL]),
-        block([c[0], c[1], c[2] - hz - WALL / 2.0], [2.0 * hx + 2.0 * WALL, 2.0 * hy, WALL]),
-        block([c[0], c[1] + hy + WALL / 2.0, c[2]], [2.0 * hx + 2.0 * WALL, WALL, 2.0 * hz + 2.0 * WALL]),
-        block([c[0], c[1] - hy - WALL / 2.0, c[2]], [2.0 * hx + 2.0 * WALL, WALL, 2.0 * hz + 2.0 * WALL]),
+        block(
+            [c[0] + hx + WALL / 2.0, c[1], c[2]],
+            [WALL, 2.0 * hy, 2.0 * hz],
+        ),
+        block(
+            [c[0], c[1], c[2] + hz + WALL / 2.0],
+            [2.0 * hx + 2.0 * WALL, 2.0 * hy, WALL],
+        ),
+        block(
+            [c[0], c[1], c[2] - hz - WALL / 2.0],
+            [2.0 * hx + 2.0 * WALL, 2.0 * hy, WALL],
+        ),
+        block(
+            [c[0], c[1] + hy + WALL / 2.0, c[2]],
+            [2.0 * hx + 2.0 * WALL, WALL, 2.0 * hz + 2.0 * WALL],
+        ),
+        block(
+            [c[0], c[1] - hy - WALL / 2.0, c[2]],
+            [2.0 * hx + 2.0 * WALL, WALL, 2.0 * hz + 2.0 * WALL],
+        ),
     ];
     // The front wall around the window: above, below, left, right.
-    boxes.push(block([front, c[1], (c[2] + wz + c[2] + hz) / 2.0], [WALL, 2.0 * hy, hz - wz]));
-    boxes.push(block([front, c[1], (c[2] - wz + c[2] - hz) / 2.0], [WALL, 2.0 * hy, hz - wz]));
-    boxes.push(block([front, (c[1] + wy + c[1] + hy) / 2.0, c[2]], [WALL, hy - wy, 2.0 * wz]));
-    boxes.push(block([front, (c[1] - wy + c[1] - hy) / 2.0, c[2]], [WALL, hy - wy, 2.0 * wz]));
+    boxes.push(block(
+        [front, c[1], (c[2] + wz + c[2] + hz) / 2.0],
+        [WALL, 2.0 * hy, hz - wz],
+    ));
+    boxes.push(block(
+        [front, c[1], (c[2] - wz + c[2] - hz) / 2.0],
+        [WALL, 2.0 * hy, hz - wz],
+    ));
+    boxes.push(block(
+        [front, (c[1] + wy + c[1] + hy) / 2.0, c[2]],
+        [WALL, hy - wy, 2.0 * wz],
+    ));
+    boxes.push(block(
+        [front, (c[1] - wy + c[1] - hy) / 2.0, c[2]],
+        [WALL, hy - wy, 2.0 * wz],
+    ));
     // A table under the cage.
-    boxes.push(block([c[0], c[1], c[2] - hz - WALL - 0.01], [0.6, 0.8, 0.02]));
+    boxes.push(block(
+        [c[0], c[1], c[2] - hz - WALL - 0.01],
+        [0.6, 0.8, 0.02],
+    ));
     let depth = rng.range(-0.01, 0.03);
     let goal = inward_tcp(rng, [c[0] + depth, c[1], c[2]]);
     (boxes, goal)
@@ -170,7 +206,11 @@ fn cage(rng: &mut Rng) -> (Vec<(Isometry3<f64>, Vector3<f64>)>, Isometry3<f64>) 
 /// A bookcase 30 cm deep and 70 cm wide with three boards; the middle slot
 /// is 13–17 cm tall and the goal is 10–14 cm deep inside it.
 fn slot(rng: &mut Rng) -> (Vec<(Isometry3<f64>, Vector3<f64>)>, Isometry3<f64>) {
-    let (x0, y, z0) = (rng.range(0.45, 0.6), rng.range(-0.2, 0.2), rng.range(0.2, 0.45));
+    let (x0, y, z0) = (
+        rng.range(0.45, 0.6),
+        rng.range(-0.2, 0.2),
+        rng.range(0.2, 0.45),
+    );
     let gap = rng.range(0.13, 0.17);
     let (depth, width) = (0.3, 0.7);
     let xc = x0 + depth / 2.0;
@@ -182,9 +222,18 @@ fn slot(rng: &mut Rng) -> (Vec<(Isometry3<f64>, Vector3<f64>)>, Isometry3<f64>) 
         board(z0),
         board(z0 + gap + 2.0 * WALL),
         board(top),
-        block([x0 + depth + WALL / 2.0, y, (top + z0 - 0.25) / 2.0], [WALL, width, height]),
-        block([xc, y + width / 2.0 + WALL / 2.0, (top + z0 - 0.25) / 2.0], [depth, WALL, height]),
-        block([xc, y - width / 2.0 - WALL / 2.0, (top + z0 - 0.25) / 2.0], [depth, WALL, height]),
+        block(
+            [x0 + depth + WALL / 2.0, y, (top + z0 - 0.25) / 2.0],
+            [WALL, width, height],
+        ),
+        block(
+            [xc, y + width / 2.0 + WALL / 2.0, (top + z0 - 0.25) / 2.0],
+            [depth, WALL, height],
+        ),
+        block(
+            [xc, y - width / 2.0 - WALL / 2.0, (top + z0 - 0.25) / 2.0],
+            [depth, WALL, height],
+        ),
     ];
     let inside = rng.range(0.10, 0.14);
     let aside = rng.range(-0.1, 0.1);
@@ -205,14 +254,22 @@ pub fn write_problem(problem: &NarrowProblem, robot: &Robot, name: &str) -> (Str
         );
     }
     let names = robot.joint_names();
-    let list = |v: &[f64]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", ");
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|x| x.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     let mut request = format!(
         "group_name: panda_arm\nstart_state:\n  joint_state:\n    name: [{}]\n    position: [{}]\ngoal_constraints:\n  - joint_constraints:\n",
         names.join(", "),
         list(&problem.start)
     );
     for (joint, q) in names.iter().zip(&problem.goal) {
-        let _ = writeln!(request, "      - joint_name: {joint}\n        position: {q}");
+        let _ = writeln!(
+            request,
+            "      - joint_name: {joint}\n        position: {q}"
+        );
     }
     (scene, request)
 }
@@ -237,7 +294,13 @@ mod tests {
             assert!(checker.is_free(&p.goal));
             let mut scratch = Vec::new();
             let resolution = crate::plan::edge::PLANNING_RESOLUTION;
-            assert!(!crate::plan::edge::edge_free(&mut checker, &p.start, &p.goal, resolution, &mut scratch));
+            assert!(!crate::plan::edge::edge_free(
+                &mut checker,
+                &p.start,
+                &p.goal,
+                resolution,
+                &mut scratch
+            ));
         }
     }
 }

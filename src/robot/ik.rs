@@ -9,9 +9,9 @@
 //! and then from deterministic random restarts. A failure reports the
 //! position and orientation error of the closest configuration found.
 
+use super::chain::MAX_JOINTS;
 use super::error::{IkError, IkFailure};
 use super::kinematics::{pose_error, Frames};
-use super::chain::MAX_JOINTS;
 use super::model::Robot;
 use super::panda_ik;
 use super::rng::Rng;

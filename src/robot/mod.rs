@@ -25,11 +25,11 @@ pub mod rng;
 mod srdf;
 
 pub use arm_model::panda_sensor_options;
+pub use chain::{ChainJoint, JointKind, MAX_JOINTS};
 pub use error::{IkError, IkFailure, RobotError};
 pub use ik::IkOptions;
 pub use kinematics::{pose_error, Frames};
 pub use limits::JointLimits;
-pub use chain::{ChainJoint, JointKind, MAX_JOINTS};
 pub use model::{Link, ModelSources, Robot};
 
 use nalgebra::Point3;

@@ -363,11 +363,7 @@ impl Robot {
             .into_iter()
             .collect::<Option<Vec<_>>>()
             .ok_or("a chain joint was not reached")?;
-        self.joint_rt = self
-            .joints
-            .iter()
-            .map(JointRt::new)
-            .collect();
+        self.joint_rt = self.joints.iter().map(JointRt::new).collect();
         let (tip_frame, tip_offset) = mount[tip].ok_or("the TCP link is not connected")?;
         if tip_frame != self.joints.len() {
             return Err("internal: the TCP link is not at the end of the chain".into());

@@ -260,12 +260,7 @@ pub fn read_observation(
     };
     let robot = options.arm_model.as_deref();
     let joints = match rec.joint_state(&options.joint_state_topic)? {
-        Some(js) => arm_joints(
-            &js,
-            robot,
-            &options.joint_state_topic,
-            &mut warnings,
-        ),
+        Some(js) => arm_joints(&js, robot, &options.joint_state_topic, &mut warnings),
         None => None,
     };
     let model_q = robot

@@ -36,8 +36,8 @@ pub fn bounds(geometry: &[CollisionGeometry]) -> Option<(Point3<f64>, Point3<f64
                 half_height,
             } => {
                 let a = pose.rotation * Vector3::z();
-                let e = a.abs() * *half_height
-                    + a.map(|ai| (1.0 - ai * ai).max(0.0).sqrt()) * *radius;
+                let e =
+                    a.abs() * *half_height + a.map(|ai| (1.0 - ai * ai).max(0.0).sqrt()) * *radius;
                 grow(Point3::from(pose.translation.vector), e);
             }
             CollisionGeometry::Sphere { center, radius } => {
@@ -97,7 +97,11 @@ impl Scene {
                 .map(|o| o.collision.clone())
                 .unwrap_or_default()
         };
-        load_of(object, geometry_of, self.objects.iter().map(|o| o.name.as_str()))
+        load_of(
+            object,
+            geometry_of,
+            self.objects.iter().map(|o| o.name.as_str()),
+        )
     }
 
     /// Moves `object` rigidly, and everything resting on it with it.

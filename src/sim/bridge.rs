@@ -35,6 +35,9 @@ mod tests {
         let back = isometry(&pose(&iso));
         assert!((back.translation.vector - iso.translation.vector).norm() < 1e-12);
         assert!(back.rotation.angle_to(&iso.rotation) < 1e-12);
-        assert!((vector(vec3(&Vector3::new(1.0, 2.0, 3.0))) - Vector3::new(1.0, 2.0, 3.0)).norm() < 1e-12);
+        assert!(
+            (vector(vec3(&Vector3::new(1.0, 2.0, 3.0))) - Vector3::new(1.0, 2.0, 3.0)).norm()
+                < 1e-12
+        );
     }
 }

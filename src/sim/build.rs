@@ -201,7 +201,8 @@ fn primitive_shapes(p: &Primitive) -> Vec<(Isometry3<f64>, ColliderBuilder)> {
 fn is_cylinder(p: &Primitive, index: usize) -> bool {
     // The tube's first shape is its floor disc; cylinders are z-axis in
     // copac and y-axis in rapier.
-    matches!(p.solid, Solid::Cylinder { .. }) || (matches!(p.solid, Solid::Tube { .. }) && index == 0)
+    matches!(p.solid, Solid::Cylinder { .. })
+        || (matches!(p.solid, Solid::Tube { .. }) && index == 0)
 }
 
 /// Adds the primitives as colliders of `body`, which sits at `body_pose`.
@@ -265,7 +266,14 @@ pub fn build(bodies: &[SynthBody], robot: &Robot) -> SimWorld {
                 for (k, p) in b.primitives.iter().enumerate() {
                     let at = p.pose;
                     let body = physics.insert_body(body_builder(false, &at));
-                    add_primitives(&mut physics, body, &at, &[p], density, Owner::Object(objects.len()));
+                    add_primitives(
+                        &mut physics,
+                        body,
+                        &at,
+                        &[p],
+                        density,
+                        Owner::Object(objects.len()),
+                    );
                     objects.push(SimObject {
                         name: b.name.clone(),
                         piece: Some(k),
@@ -285,11 +293,25 @@ pub fn build(bodies: &[SynthBody], robot: &Robot) -> SimWorld {
                 let (still, moving): (Vec<&Primitive>, Vec<&Primitive>) =
                     b.primitives.iter().partition(|p| !p.moving);
                 let body = physics.insert_body(body_builder(fixed, &b.pose));
-                add_primitives(&mut physics, body, &b.pose, &still, density, Owner::Object(index));
+                add_primitives(
+                    &mut physics,
+                    body,
+                    &b.pose,
+                    &still,
+                    density,
+                    Owner::Object(index),
+                );
                 let link = (!moving.is_empty()).then(|| {
                     let joint = joint_of(b);
                     let link_body = physics.insert_body(body_builder(false, &b.pose));
-                    add_primitives(&mut physics, link_body, &b.pose, &moving, 700.0, Owner::Object(index));
+                    add_primitives(
+                        &mut physics,
+                        link_body,
+                        &b.pose,
+                        &moving,
+                        700.0,
+                        Owner::Object(index),
+                    );
                     physics.insert_impulse_joint(body, link_body, rapier_joint(&joint));
                     (link_body, joint)
                 });
@@ -311,23 +333,22 @@ pub fn build(bodies: &[SynthBody], robot: &Robot) -> SimWorld {
         }
         let body = physics.insert_body(RigidBodyBuilder::kinematic_position_based());
         for placed in &link.shapes {
-            let builder = match &placed.shape {
-                Shape::Sphere { radius } => Some(ColliderBuilder::ball(*radius)),
-                Shape::Capsule { a, b, radius } => Some(ColliderBuilder::capsule_from_endpoints(
-                    point3(a),
-                    point3(b),
-                    *radius,
-                )),
-                Shape::Box { half_extents: h } => Some(ColliderBuilder::cuboid(h.x, h.y, h.z)),
-                Shape::Cylinder {
-                    radius,
-                    half_height,
-                } => Some(ColliderBuilder::cylinder(*half_height, *radius)),
-                Shape::Hull { points } => {
-                    let pts: Vec<_> = points.iter().map(point3).collect();
-                    ColliderBuilder::convex_hull(&pts)
-                }
-            };
+            let builder =
+                match &placed.shape {
+                    Shape::Sphere { radius } => Some(ColliderBuilder::ball(*radius)),
+                    Shape::Capsule { a, b, radius } => Some(
+                        ColliderBuilder::capsule_from_endpoints(point3(a), point3(b), *radius),
+                    ),
+                    Shape::Box { half_extents: h } => Some(ColliderBuilder::cuboid(h.x, h.y, h.z)),
+                    Shape::Cylinder {
+                        radius,
+                        half_height,
+                    } => Some(ColliderBuilder::cylinder(*half_height, *radius)),
+                    Shape::Hull { points } => {
+                        let pts: Vec<_> = points.iter().map(point3).collect();
+                        ColliderBuilder::convex_hull(&pts)
+                    }
+                };
             let Some(builder) = builder else { continue };
             let at = if matches!(placed.shape, Shape::Cylinder { .. }) {
                 cylinder_pose(&placed.pose)
@@ -352,7 +373,10 @@ pub fn build(bodies: &[SynthBody], robot: &Robot) -> SimWorld {
     }
     let mut frozen = Vec::new();
     for o in &objects {
-        let bodies = (!o.fixed).then_some(o.body).into_iter().chain(o.link.map(|(h, _)| h));
+        let bodies = (!o.fixed)
+            .then_some(o.body)
+            .into_iter()
+            .chain(o.link.map(|(h, _)| h));
         for h in bodies {
             if let Some(b) = physics.bodies.get_mut(h) {
                 b.set_body_type(RigidBodyType::KinematicPositionBased, false);
@@ -400,12 +424,12 @@ fn rapier_joint(joint: &Joint) -> GenericJoint {
                 .into()
         }
         Joint::Button { stroke } => PrismaticJointBuilder::new(vec3(&Vector3::z()))
-                .limits([-stroke, 0.0])
-                .motor_model(MotorModel::ForceBased)
-                .motor_position(0.0, BUTTON_STIFFNESS, BUTTON_DAMPING)
-                .contacts_enabled(false)
-                .build()
-                .into(),
+            .limits([-stroke, 0.0])
+            .motor_model(MotorModel::ForceBased)
+            .motor_position(0.0, BUTTON_STIFFNESS, BUTTON_DAMPING)
+            .contacts_enabled(false)
+            .build()
+            .into(),
     }
 }
 

@@ -324,7 +324,12 @@ fn take(
 /// Unfreezes every frozen body that something moving touches: the held
 /// object, the arm (except on what the hand is about to take or let go,
 /// which the fingers hold still), and free bodies in motion.
-fn unfreeze_touched(w: &mut SimWorld, held: Option<RigidBodyHandle>, arm: bool, may_touch: &[String]) {
+fn unfreeze_touched(
+    w: &mut SimWorld,
+    held: Option<RigidBodyHandle>,
+    arm: bool,
+    may_touch: &[String],
+) {
     if w.frozen.is_empty() {
         return;
     }
@@ -434,9 +439,7 @@ fn scan_contacts(
         let wanted = |o: Owner| match o {
             Owner::Arm(_) => false,
             Owner::Table => li >= 2,
-            Owner::Object(i) => {
-                Some(i) != held_object && !may_touch.contains(&w.objects[i].name)
-            }
+            Owner::Object(i) => Some(i) != held_object && !may_touch.contains(&w.objects[i].name),
         };
         for (other, _, depth) in overlaps(w, link.body, wanted) {
             let other_name = name_of(other);

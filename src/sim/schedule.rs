@@ -49,7 +49,10 @@ impl Schedule {
             };
             // A waypoint that opens the gripper lets go of what it held:
             // the hand is empty from that segment on.
-            let holding = wp.holding.clone().filter(|_| wp.gripper == GripperState::Closed);
+            let holding = wp
+                .holding
+                .clone()
+                .filter(|_| wp.gripper == GripperState::Closed);
             if previous_holding.is_some() && holding != previous_holding {
                 released = previous_holding.clone();
             }
@@ -58,7 +61,9 @@ impl Schedule {
             }
             let mut may_touch: Vec<String> = wp.holding.iter().cloned().collect();
             if seg.motion != Motion::Free {
-                let next = waypoints.get(seg.waypoint + 1).and_then(|n| n.holding.clone());
+                let next = waypoints
+                    .get(seg.waypoint + 1)
+                    .and_then(|n| n.holding.clone());
                 may_touch.extend(next);
                 may_touch.extend(released.clone());
             }

@@ -383,7 +383,10 @@ fn far_preference_warning(pose: &str, span: crate::diag::Span, r: &ConstraintRep
         "copac::preference-far",
         format!("pose `{pose}`: {}", r.far_from_target_text()),
         span,
-        format!("{:.1} {unit} off (tolerance {:.1} {unit})", r.residual, r.tolerance),
+        format!(
+            "{:.1} {unit} off (tolerance {:.1} {unit})",
+            r.residual, r.tolerance
+        ),
     )
     .with_help(
         "the hard constraints pull the other way and the pose is solved without it; \

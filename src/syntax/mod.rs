@@ -39,7 +39,6 @@ pub struct CopaParser;
 /// to parse are left out of the tree; the rest are kept, so the checker can
 /// still report their errors.
 pub fn parse(source: &str) -> (Option<ast::File>, Vec<Diagnostic>) {
-
     let (file, mut diagnostics) = parse::parse_file(source);
     diagnostics.sort_by_key(|d| d.labels.first().map_or(0, |l| l.span.start));
     if file.items.is_empty() && diagnostics.is_empty() && source.trim().is_empty() {

@@ -24,10 +24,10 @@
 
 use super::answer::find_json;
 use super::chat::{Message, Role};
+use super::context::{Ctx, RoundKind, SessionError};
 use super::generate::Accepted;
 use super::grounding::{Grounded, PartName};
 use super::prompts;
-use super::context::{Ctx, RoundKind, SessionError};
 use crate::check::{load_with, LoadOptions};
 use crate::diag::{has_errors, render_text};
 use crate::scene::model::{PartGeometry, Scene};

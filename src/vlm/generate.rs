@@ -20,9 +20,9 @@
 //! `rounds/<n>_diagnostics.txt`.
 
 use super::chat::{Message, Role};
+use super::context::{Ctx, RoundKind, SessionError};
 use super::grounding::Grounded;
 use super::prompts;
-use super::context::{Ctx, RoundKind, SessionError};
 use crate::check::{hir, load_with, LoadOptions};
 use crate::diag::{has_errors, render_text};
 use crate::pipeline::JobResult;

@@ -17,8 +17,8 @@
 
 use super::answer::{read_pick, Pick};
 use super::chat::{Message, Role};
-use super::prompts;
 use super::context::{Ctx, SessionError};
+use super::prompts;
 use crate::scene::annotate::{self, GRASP_MARGIN, TASK_MARGIN};
 use crate::scene::model::{PartGeometry, Scene};
 use crate::scene::observation::Observation;

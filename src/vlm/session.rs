@@ -14,10 +14,10 @@
 //! files, supplied by the CLI) and the record of every request and round,
 //! which stays readable after a failure.
 
+use super::ablation;
 pub use super::context::{Ctx, Exchange, Round, RoundKind, SessionError, Sink};
 use super::generate::{self, Accepted, Conversation};
 use super::grounding::{self, Grounded};
-use super::ablation;
 use crate::check::hir;
 use crate::diag::render_text;
 use crate::pipeline::{self, JobError, JobOptions, JobResult};

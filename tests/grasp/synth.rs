@@ -120,7 +120,8 @@ fn from_a_recorded_bag() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("hammer.mcap");
     std::fs::write(&path, out.to_ros2_bag().unwrap()).unwrap();
-    let loaded = copac::scene::sensors::load_mcap(&path, &copac::robot::panda_sensor_options()).unwrap();
+    let loaded =
+        copac::scene::sensors::load_mcap(&path, &copac::robot::panda_sensor_options()).unwrap();
     let outcome = grasp(&loaded.scene, &loaded.observation, "hammer", "handle");
     assert_on_part(
         &loaded.scene,

@@ -305,7 +305,11 @@ impl World {
             v
         };
         let mut owners_of = vec![name.to_string()];
-        owners_of.extend(crate::scene::support::load_of(name, geometry_of, names.iter().copied()));
+        owners_of.extend(crate::scene::support::load_of(
+            name,
+            geometry_of,
+            names.iter().copied(),
+        ));
         let mut local = Vec::new();
         let mut owners = Vec::new();
         for owner in &owners_of {
@@ -372,10 +376,13 @@ mod tests {
         let mut w = World::new(0.0);
         w.add("cup", &cylinder(0.05, 0.04, 0.05));
         w.add("spoon", &cylinder(0.1, 0.007, 0.07));
-        w.add("block", &CollisionGeometry::Sphere {
-            center: nalgebra::Point3::new(0.2, 0.3, 0.02),
-            radius: 0.02,
-        });
+        w.add(
+            "block",
+            &CollisionGeometry::Sphere {
+                center: nalgebra::Point3::new(0.2, 0.3, 0.02),
+                radius: 0.02,
+            },
+        );
         let tcp = Isometry3::translation(0.5, 0.0, 0.12);
         assert!(w.pick_up("cup", &tcp));
         let att = w.attached().unwrap();

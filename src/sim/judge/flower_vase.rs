@@ -28,10 +28,14 @@ pub fn judge(bodies: &[SynthBody], outcome: &SimOutcome) -> Result<Verdict, Stri
     let vase = record(outcome, "vase")?;
     let vase_lean = angle_deg(&(vase.motion().rotation * Vector3::z()), &Vector3::z());
     if vase_lean > MAX_LEAN {
-        return Ok(Verdict::fail(format!("the vase fell over ({vase_lean:.0}° from upright)")));
+        return Ok(Verdict::fail(format!(
+            "the vase fell over ({vase_lean:.0}° from upright)"
+        )));
     }
     if let Err(why) = inside_tube(&head, &mouth, VASE_INNER, VASE_DEPTH) {
-        return Ok(Verdict::fail(format!("the stem's end is not in the vase: {why}")));
+        return Ok(Verdict::fail(format!(
+            "the stem's end is not in the vase: {why}"
+        )));
     }
     let lean = angle_deg(&(head - tail), &-Vector3::z());
     if lean > MAX_LEAN {

@@ -24,17 +24,24 @@ pub fn pour_over_coffee(bodies: &[SynthBody], outcome: &SimOutcome) -> Result<Ve
     let foot = funnel.last * Point3::origin();
     let lean = angle_deg(&(funnel.motion().rotation * Vector3::z()), &Vector3::z());
     if lean > MAX_LEAN {
-        return Ok(Verdict::fail(format!("the funnel lies {lean:.0}° from upright")));
+        return Ok(Verdict::fail(format!(
+            "the funnel lies {lean:.0}° from upright"
+        )));
     }
     if let Err(why) = inside_tube(&foot, &rim, spoon_cup::CUP_INNER, spoon_cup::CUP_DEPTH) {
-        return Ok(Verdict::fail(format!("the funnel is not on the cup: its stem is {why}")));
+        return Ok(Verdict::fail(format!(
+            "the funnel is not on the cup: its stem is {why}"
+        )));
     }
     at_rest(funnel)?;
     let pour = pour_water::judge(bodies, outcome)?;
     if !pour.success {
         return Ok(pour);
     }
-    Ok(Verdict::pass(format!("the funnel sits on the cup; {}", pour.reason)))
+    Ok(Verdict::pass(format!(
+        "the funnel sits on the cup; {}",
+        pour.reason
+    )))
 }
 
 pub fn romantic_table(bodies: &[SynthBody], outcome: &SimOutcome) -> Result<Verdict, String> {
@@ -46,5 +53,8 @@ pub fn romantic_table(bodies: &[SynthBody], outcome: &SimOutcome) -> Result<Verd
     if !spoon.success {
         return Ok(spoon);
     }
-    Ok(Verdict::pass(format!("{}; {}", flower.reason, spoon.reason)))
+    Ok(Verdict::pass(format!(
+        "{}; {}",
+        flower.reason, spoon.reason
+    )))
 }

@@ -31,7 +31,9 @@ pub fn judge(bodies: &[SynthBody], outcome: &SimOutcome) -> Result<Verdict, Stri
     let cup = record(outcome, "cup")?;
     let cup_lean = angle_deg(&(cup.motion().rotation * Vector3::z()), &Vector3::z());
     if cup_lean > MAX_CUP_LEAN {
-        return Ok(Verdict::fail(format!("the cup tipped over ({cup_lean:.0}° from upright)")));
+        return Ok(Verdict::fail(format!(
+            "the cup tipped over ({cup_lean:.0}° from upright)"
+        )));
     }
     if let Err(why) = inside_tube(&bowl, &rim, CUP_INNER, CUP_DEPTH) {
         return Ok(Verdict::fail(format!("the bowl is not in the cup: {why}")));

@@ -37,7 +37,8 @@ pub fn judge(_bodies: &[SynthBody], outcome: &SimOutcome) -> Result<Verdict, Str
             swept += 1;
         }
     }
-    let text = format!(
+    let text =
+        format!(
         "{swept} of {} nuts crossed the line {:.0} cm from the pile's center (need {MIN_SWEPT}){}",
         nuts.len(),
         TARGET_LINE * 100.0,

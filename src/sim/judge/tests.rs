@@ -4,7 +4,7 @@
 use super::*;
 use crate::scene::model::PartGeometry;
 use crate::scene::synth::{self, SynthBody};
-use crate::sim::outcome::{part_initial, ArmCollision, ObjectRecord, TraceFrame, Touch};
+use crate::sim::outcome::{part_initial, ArmCollision, ObjectRecord, Touch, TraceFrame};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 fn bodies(task: &str) -> Vec<SynthBody> {
@@ -72,7 +72,12 @@ fn direction(bodies: &[SynthBody], object: &str, part: &str) -> Vector3<f64> {
 }
 
 /// The motion that turns `dir` to `to` and then puts `p` at `target`.
-fn motion(dir: Vector3<f64>, to: Vector3<f64>, p: Point3<f64>, target: Point3<f64>) -> Isometry3<f64> {
+fn motion(
+    dir: Vector3<f64>,
+    to: Vector3<f64>,
+    p: Point3<f64>,
+    target: Point3<f64>,
+) -> Isometry3<f64> {
     let r = UnitQuaternion::rotation_between(&dir, &to).unwrap_or_else(|| {
         UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
     });
@@ -91,7 +96,12 @@ fn hammer_face_down_on_the_nail_passes_and_a_rising_or_sideways_one_fails() {
     let mut out = still(&b);
     let hammer = out.object("hammer").unwrap().initial;
     let face_n = direction(&b, "hammer", "face");
-    let m = motion(face_n, -Vector3::z(), point(&b, "hammer", "face"), point(&b, "nail", "head"));
+    let m = motion(
+        face_n,
+        -Vector3::z(),
+        point(&b, "hammer", "face"),
+        point(&b, "nail", "head"),
+    );
     out.touches.push(Touch {
         time: 2.0,
         held: "hammer".into(),
@@ -175,9 +185,21 @@ fn eraser_must_rest_in_the_tray() {
     assert!(!passes("eraser_drawer", &b, &out));
     let floor = point(&b, "drawer", "interior");
     let e = out.object("eraser").unwrap().initial;
-    move_by(&mut out, "eraser", Isometry3::translation(floor.x - e.translation.x, floor.y - e.translation.y, floor.z));
+    move_by(
+        &mut out,
+        "eraser",
+        Isometry3::translation(
+            floor.x - e.translation.x,
+            floor.y - e.translation.y,
+            floor.z,
+        ),
+    );
     assert!(passes("eraser_drawer", &b, &out));
-    out.objects.iter_mut().find(|o| o.name == "eraser").unwrap().speed = 0.2;
+    out.objects
+        .iter_mut()
+        .find(|o| o.name == "eraser")
+        .unwrap()
+        .speed = 0.2;
     assert!(!passes("eraser_drawer", &b, &out));
 }
 
@@ -194,7 +216,11 @@ fn flower_must_stand_in_the_vase() {
     );
     move_by(&mut out, "flower", m);
     assert!(passes("flower_vase", &b, &out));
-    move_by(&mut out, "vase", Isometry3::rotation(Vector3::new(1.2, 0.0, 0.0)));
+    move_by(
+        &mut out,
+        "vase",
+        Isometry3::rotation(Vector3::new(1.2, 0.0, 0.0)),
+    );
     assert!(!passes("flower_vase", &b, &out));
 }
 
@@ -203,15 +229,24 @@ fn glasses_must_rest_on_the_shelf() {
     let b = bodies("glasses_shelf");
     let mut out = still(&b);
     assert!(!passes("glasses_shelf", &b, &out));
-    let lift = point(&b, "shelf", "top") + Vector3::new(0.0, 0.0, 0.03) - point(&b, "glasses", "lenses");
-    move_by(&mut out, "glasses", Isometry3::from_parts(Translation3::from(lift), UnitQuaternion::identity()));
+    let lift =
+        point(&b, "shelf", "top") + Vector3::new(0.0, 0.0, 0.03) - point(&b, "glasses", "lenses");
+    move_by(
+        &mut out,
+        "glasses",
+        Isometry3::from_parts(Translation3::from(lift), UnitQuaternion::identity()),
+    );
     assert!(passes("glasses_shelf", &b, &out));
     out.held_at_end = Some("glasses".into());
     assert!(!passes("glasses_shelf", &b, &out));
 }
 
 fn spoon_in_cup(b: &[SynthBody], out: &mut SimOutcome, bowl_down: bool) {
-    let to = if bowl_down { -Vector3::z() } else { Vector3::z() };
+    let to = if bowl_down {
+        -Vector3::z()
+    } else {
+        Vector3::z()
+    };
     let m = motion(
         direction(b, "spoon", "handle"),
         to,
@@ -253,7 +288,11 @@ fn coffee_needs_the_dripper_on_the_cup_and_the_pour() {
     let on_cup = Isometry3::translation(rim.x - foot.x, rim.y - foot.y, rim.z - 0.08 - foot.z);
     move_by(&mut out, "funnel", on_cup);
     let mut shifted = b.clone();
-    for p in shifted.iter_mut().filter(|p| p.name == "funnel").flat_map(|f| f.parts.iter_mut()) {
+    for p in shifted
+        .iter_mut()
+        .filter(|p| p.name == "funnel")
+        .flat_map(|f| f.parts.iter_mut())
+    {
         p.geometry = p.geometry.transformed(&on_cup);
     }
     // The pour happens over the moved funnel: trace poses say where it is.

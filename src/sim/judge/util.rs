@@ -66,7 +66,12 @@ pub fn released(outcome: &SimOutcome, name: &str) -> Result<(), String> {
 
 /// Whether `p` is inside an open tube whose rim is `rim` (center, +z up),
 /// `inner` wide and `depth` deep: returns a description of the miss.
-pub fn inside_tube(p: &Point3<f64>, rim: &Point3<f64>, inner: f64, depth: f64) -> Result<(), String> {
+pub fn inside_tube(
+    p: &Point3<f64>,
+    rim: &Point3<f64>,
+    inner: f64,
+    depth: f64,
+) -> Result<(), String> {
     let off = horizontal(p, rim);
     if off > inner {
         return Err(format!(
@@ -79,13 +84,20 @@ pub fn inside_tube(p: &Point3<f64>, rim: &Point3<f64>, inner: f64, depth: f64) -
         return Err(format!("{:.1} cm above the rim", (p.z - rim.z) * 100.0));
     }
     if p.z < rim.z - depth - 0.01 {
-        return Err(format!("{:.1} cm below the rim, under the bottom", (rim.z - p.z) * 100.0));
+        return Err(format!(
+            "{:.1} cm below the rim, under the bottom",
+            (rim.z - p.z) * 100.0
+        ));
     }
     Ok(())
 }
 
 /// A part's point ([`point_of`]) at the start.
-pub fn part_initial_point(bodies: &[SynthBody], object: &str, part: &str) -> Result<Point3<f64>, String> {
+pub fn part_initial_point(
+    bodies: &[SynthBody],
+    object: &str,
+    part: &str,
+) -> Result<Point3<f64>, String> {
     crate::sim::outcome::part_initial(bodies, object, part)
         .map(|g| point_of(&g))
         .ok_or_else(|| format!("`{object}` has no part `{part}`"))
