@@ -21,15 +21,8 @@ use std::time::Instant;
 
 #[derive(clap::Args, Debug)]
 pub struct BenchRecordingsArgs {
-    /// Tasks to run (default: all ten).
-    #[arg(long = "task")]
-    pub tasks: Vec<String>,
-    /// First seed.
-    #[arg(long, default_value_t = 1)]
-    pub first_seed: u64,
-    /// Seeds per task.
-    #[arg(long, default_value_t = 10)]
-    pub seeds: u64,
+    #[command(flatten)]
+    pub cases: super::task_seeds::TaskSeeds,
     /// Folder of the example programs.
     #[arg(long, default_value = "examples")]
     pub examples: PathBuf,
@@ -142,11 +135,7 @@ fn median(values: impl Iterator<Item = f64>) -> f64 {
 }
 
 pub fn run(args: BenchRecordingsArgs) -> CliResult {
-    let tasks: Vec<String> = if args.tasks.is_empty() {
-        synth::TASKS.iter().map(|t| t.to_string()).collect()
-    } else {
-        args.tasks.clone()
-    };
+    let tasks: Vec<String> = args.cases.tasks();
     let robot = Robot::panda();
     let mut runs = Vec::new();
     println!("task            planned  median      max");
@@ -155,7 +144,7 @@ pub fn run(args: BenchRecordingsArgs) -> CliResult {
         let text = std::fs::read_to_string(&path)
             .map_err(|e| CliError::input(format!("error: {}: {e}", path.display())))?;
         let mut mine = Vec::new();
-        for seed in args.first_seed..args.first_seed + args.seeds {
+        for seed in args.cases.seed_range() {
             eprintln!("copac bench: {task} seed {seed}");
             // A recording the job cannot use is a failed run, not the end of the bench.
             let run =

@@ -25,15 +25,8 @@ const PART_IOU: f64 = 0.6;
 
 #[derive(clap::Args, Debug)]
 pub struct BenchSegmentationArgs {
-    /// Tasks to run (default: all ten).
-    #[arg(long = "task")]
-    pub tasks: Vec<String>,
-    /// First seed.
-    #[arg(long, default_value_t = 1)]
-    pub first_seed: u64,
-    /// Seeds per task.
-    #[arg(long, default_value_t = 10)]
-    pub seeds: u64,
+    #[command(flatten)]
+    pub cases: super::task_seeds::TaskSeeds,
     /// A segmenter threshold NAME=VALUE (see `copac scene inspect --help`); repeatable.
     #[arg(long = "segment-option", value_name = "NAME=VALUE")]
     pub options: Vec<String>,
@@ -132,15 +125,11 @@ pub fn run(args: BenchSegmentationArgs) -> CliResult {
         opts.set(o)
             .map_err(|e| CliError::new(Failure::Usage, format!("error: --segment-option {e}")))?;
     }
-    let tasks: Vec<String> = if args.tasks.is_empty() {
-        synth::TASKS.iter().map(|t| t.to_string()).collect()
-    } else {
-        args.tasks.clone()
-    };
+    let tasks: Vec<String> = args.cases.tasks();
     let mut trials = Vec::new();
     let mut failed = Vec::new();
     for task in &tasks {
-        for seed in args.first_seed..args.first_seed + args.seeds {
+        for seed in args.cases.seed_range() {
             match run_one(task, seed, &opts) {
                 Ok(t) => trials.push(t),
                 Err(why) => failed.push(format!("{task} seed {seed}: {why}")),

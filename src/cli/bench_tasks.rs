@@ -25,21 +25,14 @@ pub struct BenchTasksArgs {
     /// several, side by side; default: reference).
     #[arg(long = "source", num_args = 1..=2, action = clap::ArgAction::Append, value_names = ["SOURCE", "DIR"])]
     pub sources: Vec<String>,
-    /// Tasks to run (default: the ten of examples/TASKS.md).
-    #[arg(long = "task")]
-    pub tasks: Vec<String>,
+    #[command(flatten)]
+    pub cases: super::task_seeds::TaskSeeds,
     /// Add the long-horizon demos (pour_over_coffee, romantic_table).
     #[arg(long)]
     pub long_horizon: bool,
     /// Run this one seed only; with one `--task`, print one JSON line per source.
     #[arg(long)]
     pub seed: Option<u64>,
-    /// First seed.
-    #[arg(long, default_value_t = 1)]
-    pub first_seed: u64,
-    /// Seeds per task.
-    #[arg(long, default_value_t = 10)]
-    pub seeds: u64,
     /// Folder of the reference programs.
     #[arg(long, default_value = "examples")]
     pub examples: PathBuf,
@@ -123,11 +116,7 @@ fn parse_sources(values: &[String], examples: &PathBuf) -> Result<Vec<Source>, C
 }
 
 fn task_list(args: &BenchTasksArgs) -> Result<Vec<String>, CliError> {
-    let mut tasks: Vec<String> = if args.tasks.is_empty() {
-        synth::TASKS.iter().map(|t| t.to_string()).collect()
-    } else {
-        args.tasks.clone()
-    };
+    let mut tasks: Vec<String> = args.cases.tasks();
     if args.long_horizon {
         tasks.extend(LONG_HORIZON.iter().map(|t| t.to_string()));
     }
@@ -170,7 +159,7 @@ pub fn run_tasks(args: BenchTasksArgs) -> CliResult {
     let tasks = task_list(&args)?;
     let seeds: Vec<u64> = match args.seed {
         Some(s) => vec![s],
-        None => (args.first_seed..args.first_seed + args.seeds).collect(),
+        None => args.cases.seed_range().collect(),
     };
     let robot = Robot::panda();
     let cases: Vec<(Source, String, u64)> = sources

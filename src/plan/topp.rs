@@ -152,22 +152,20 @@ pub fn solve(
     if !(end > 0.0) {
         return Err("the path has no length".into());
     }
-    let stages = stage_rows(path, velocity, acceleration, n);
+    let mut stages = stage_rows(path, velocity, acceleration, n);
     let ds = 1.0 / n as f64;
     // Backward: k[i] is the largest b_i from which rest at σ = 1 is reachable.
-    // Solved in σ, b stays near the squared inverse duration, so 1e12 (1 µs
-    // paths) caps only a path that no joint limit binds.
+    // Stage i gains the row b_{i+1} = b_i + 2Δσ·a_i ≤ k[i+1], which the
+    // forward pass keeps. Solved in σ, b stays near the squared inverse
+    // duration, so 1e12 (1 µs paths) caps only a path no joint limit binds.
     let mut k = vec![0.0; n + 1];
-    let mut rows = Vec::new();
     for i in (0..n).rev() {
-        rows.clear();
-        rows.extend_from_slice(&stages[i]);
-        rows.push(Row {
+        stages[i].push(Row {
             cb: 1.0,
             ca: 2.0 * ds,
             rhs: k[i + 1],
         });
-        k[i] = largest_feasible(&rows, 1e12);
+        k[i] = largest_feasible(&stages[i], 1e12);
     }
     if k[1..n].iter().any(|&x| !(x > 0.0)) {
         return Err("the TOPP solution stops inside the path".into());
@@ -175,14 +173,7 @@ pub fn solve(
     // Forward: from rest, the largest acceleration that stays controllable.
     let mut b = vec![0.0; n + 1];
     for i in 0..n {
-        rows.clear();
-        rows.extend_from_slice(&stages[i]);
-        rows.push(Row {
-            cb: 1.0,
-            ca: 2.0 * ds,
-            rhs: k[i + 1],
-        });
-        let (lo, hi, _, _) = accelerations(&rows, b[i]);
+        let (lo, hi, _, _) = accelerations(&stages[i], b[i]);
         // Rounding can leave b_i a hair outside K_i; the mid-point then
         // errs by as little.
         let a = if hi >= lo { hi } else { 0.5 * (lo + hi) };
@@ -224,7 +215,7 @@ fn stage_rows(path: &BSpline, velocity: &[f64], acceleration: &[f64], n: usize) 
     };
     (0..n)
         .map(|i| {
-            let mut rows = Vec::with_capacity(4 * velocity.len() + 2);
+            let mut rows = Vec::with_capacity(4 * velocity.len() + 3);
             // max_k (q′_k / v_k)² · b_i ≤ 1; b_{i+1} is bounded at stage i + 1.
             let w = speed_weight(i);
             if w > 1e-12 {
