@@ -1,0 +1,33 @@
+//! The task and seed selection shared by the benches that run the ten
+//! tasks over seeds (`bench recordings`, `bench segmentation`, `bench tasks`).
+
+use crate::scene::synth;
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct TaskSeeds {
+    /// Tasks to run (default: the ten of examples/TASKS.md).
+    #[arg(long = "task")]
+    pub tasks: Vec<String>,
+    /// First seed.
+    #[arg(long, default_value_t = 1)]
+    pub first_seed: u64,
+    /// Seeds per task.
+    #[arg(long, default_value_t = 10)]
+    pub seeds: u64,
+}
+
+impl TaskSeeds {
+    /// The tasks asked for, or all ten.
+    pub fn tasks(&self) -> Vec<String> {
+        if self.tasks.is_empty() {
+            synth::TASKS.iter().map(|t| t.to_string()).collect()
+        } else {
+            self.tasks.clone()
+        }
+    }
+
+    /// The seeds of every task.
+    pub fn seed_range(&self) -> std::ops::Range<u64> {
+        self.first_seed..self.first_seed.saturating_add(self.seeds)
+    }
+}
