@@ -20,7 +20,7 @@ objects:
         mark: 3
         vector: {tail: [0.43, 0.03, 0.20], head: [0.43, -0.03, 0.25]}
     collision:
-      - cylinder: {pose: {position: [0.45, 0.10, 0.21]}, radius: 0.07, height: 0.16}
+      - cylinder: {pose: {position: [0.43, 0.10, 0.21]}, radius: 0.07, height: 0.16}
   - name: funnel
     mark: 2
     parts:

@@ -348,7 +348,7 @@ pub fn start_configuration(robot: &Robot, scene: &Scene) -> Result<Vec<f64>, Job
         .ik_tcp(&scene.robot.tcp, &ready)
         .map_err(|e| JobError::Start(format!("the scene's TCP pose is not reachable: {e}")))?;
     let world = World::from_scene(scene, 0.0);
-    let mut checker = Checker::new(robot, &world);
+    let mut checker = Checker::new(robot, &world).with_exact_fallback();
     if checker.is_free(&first) {
         return Ok(first);
     }
@@ -386,7 +386,7 @@ fn arm_can_reach(
     waypoints: &[Waypoint],
 ) -> Result<(), String> {
     let mut q = seed.to_vec();
-    let mut checker = Checker::new(robot, world);
+    let mut checker = Checker::new(robot, world).with_exact_fallback();
     // Straight lines are contact motions; the planner applies the contact
     // rules there. Here they are checked for reach, joint limits and
     // continuity against the robot alone.

@@ -4,6 +4,10 @@
 //!   then grasped (on the intended part; the next-ranked distinct grasps are
 //!   tried when the best cannot carry the task out), solved and planned.
 //!
+//! `first_written::*` plans examples as they were first written, before the
+//! sphere model's bulge made them move the hand away from the shelf and the
+//! table (tests/pipeline/first_written/README.md).
+//!
 //! The checks do not trust the solver or the planner: the grasp is judged
 //! against the generator's ground truth, every pose must be reported solved,
 //! and the trajectory is re-checked here against the joint limits.
@@ -97,13 +101,17 @@ fn assert_solved_and_planned(task: &str, robot: &Robot, result: &copac::pipeline
 }
 
 fn run_yaml(task: &str) {
+    run_yaml_program(task, &format!("examples/{task}.copa"));
+}
+
+/// `path` on the scene `examples/<task>.yaml`.
+fn run_yaml_program(task: &str, path: &str) {
     let scene_path = format!("examples/{task}.yaml");
     let scene_text = std::fs::read_to_string(&scene_path).expect("scene");
     let scene =
         copac::scene::file::load_scene_yaml(&scene_path, &scene_text).expect("scene parses");
-    let path = format!("examples/{task}.copa");
-    let text = std::fs::read_to_string(&path).expect("example");
-    let loaded = copac::check::load(&path, &text, Some(&scene));
+    let text = std::fs::read_to_string(path).expect("example");
+    let loaded = copac::check::load(path, &text, Some(&scene));
     let program = loaded
         .program
         .unwrap_or_else(|| panic!("{task}: program does not check: {:?}", loaded.diagnostics));
@@ -194,3 +202,19 @@ task_tests!(
     spoon_cup,
     sweep_nuts
 );
+
+/// The first-written programs of `tests/pipeline/first_written/`.
+mod first_written {
+    #[test]
+    fn glasses_shelf() {
+        super::run_yaml_program(
+            "glasses_shelf",
+            "tests/pipeline/first_written/glasses_shelf.copa",
+        );
+    }
+
+    #[test]
+    fn sweep_nuts() {
+        super::run_yaml_program("sweep_nuts", "tests/pipeline/first_written/sweep_nuts.copa");
+    }
+}

@@ -7,7 +7,8 @@
 //! still going after [`RETREAT_AFTER`] iterations seeds each tree with its
 //! root's retreat ([`retreat`]): the hand backed out along its approach
 //! axis, which is how a hand inside a cage, a shelf or a drawer gets out,
-//! and which uniform samples almost never find. Every edge is checked with [`super::edge::edge_free`]. The straight start→goal motion is
+//! and which uniform samples almost never find. Every edge is checked
+//! with [`super::edge::edge_free`]. The straight start→goal motion is
 //! tried first. Sampling uses [`crate::robot::rng::Rng`] from the seed, so a
 //! run that ends by success or by the iteration cap is deterministic; the
 //! search also stops at [`RrtOptions::time_budget`], whichever comes first.
@@ -199,7 +200,7 @@ const RETREAT_IK: IkOptions = IkOptions {
 
 /// The configurations that back the TCP of `root` straight out along its
 /// approach axis (−z of the TCP frame), in [`RETREAT_STEP`]s up to
-/// [`RETREAT_LENGTH`], each solved by IK near the one before; the chain
+/// [`RETREAT_LENGTH`], each solved by IK from the one before; the chain
 /// stops at the first step that IK misses, that jumps in joint space or
 /// whose edge is not free.
 fn retreat(
@@ -217,7 +218,13 @@ fn retreat(
         let previous = chain.last().map_or(root, |q| q.as_slice()).to_vec();
         let mut target = tcp;
         target.translation.vector += back * (k as f64 * RETREAT_STEP);
-        let Ok(q) = robot.ik_tcp_with(&target, &previous, &RETREAT_IK) else {
+        // Local IK first: continuous with the step before even where the
+        // analytic solver's branches meet (q2 ≈ 0 makes q1 and q3 one axis,
+        // and the nearest analytic branch can be radians away).
+        let Ok(q) = robot
+            .ik_tcp_local(&target, &previous)
+            .or_else(|_| robot.ik_tcp_with(&target, &previous, &RETREAT_IK))
+        else {
             break;
         };
         // A step of 2 cm moves no joint far; more means IK flipped branch.

@@ -8,6 +8,12 @@
 //! obstacles, and a held object is not checked against the environment (an
 //! insertion or a placement ends in contact). `Free` motions check
 //! everything.
+//!
+//! Exact shapes where it matters: goals and straight lines accept what the
+//! exact shapes find free even when the bulging sphere model does not, and
+//! so does a free motion's search when its start or goal needs that (a
+//! hand beside a rim). Every path is then re-checked densely with the exact
+//! shapes.
 
 use super::cartesian::{line_path, CartesianOptions, LineFailure};
 use super::motion::{plan_motion_certified, MotionFailure};
@@ -169,7 +175,10 @@ pub fn plan_targets(
         .check_configuration(start, 1e-9)
         .map_err(PlanError::InvalidStart)?;
     let mut world = world.clone();
-    if !Checker::new(robot, &world).is_free(start) {
+    if !Checker::new(robot, &world)
+        .with_exact_fallback()
+        .is_free(start)
+    {
         return Err(PlanError::StartInCollision(contacts_text(
             robot, &world, start,
         )));
@@ -219,7 +228,9 @@ pub fn plan_targets(
         if wp.motion == Motion::Free {
             released = None;
         }
-        let mut checker = Checker::new(robot, &seg_world);
+        // Goals and straight lines are judged by the exact shapes where the
+        // spheres reject them: a hand 5 mm from a rim is free.
+        let mut checker = Checker::new(robot, &seg_world).with_exact_fallback();
         // Free paths are re-checked inside the planning loop, which plans
         // again if the check fails; the time is the re-check's all the same.
         let mut recheck_time = 0.0;
@@ -227,6 +238,10 @@ pub fn plan_targets(
             Motion::InPlace => vec![q.clone()],
             Motion::Free => {
                 let goal = free_goal(robot, &mut checker, &seg_world, wp, &q, options, i, &origin)?;
+                // The search runs on the spheres alone unless an end of it
+                // lies where only the exact shapes find room.
+                let close = !checker.spheres_free(&q) || !checker.spheres_free(&goal);
+                checker.set_exact_fallback(close);
                 let exact = ExactChecker::new(robot, &seg_world);
                 let certify = |path: &[Vec<f64>]| {
                     let t = std::time::Instant::now();

@@ -5,7 +5,16 @@
 //! configuration this accepts is free for the exact shapes too. Per link a
 //! bounding sphere is tested first; a link's spheres are moved into the
 //! world only when its bound touches something. No allocation per call.
+//!
+//! Spheres bulge beyond boxes and thin fingers by up to a centimetre, which
+//! rejects a hand placed 5 mm from a cup's rim. Where that matters (goals,
+//! straight contact motions, paths that start or end close to something),
+//! [`Checker::set_exact_fallback`] lets [`ExactChecker`] decide every
+//! configuration the spheres reject: still never free where the exact
+//! shapes touch, and the exact cost is paid only near obstacles.
 
+use super::exact::ExactChecker;
+use super::reach::reach;
 use super::solid::Solid;
 use super::world::{plane_invariant, Attached, World};
 use crate::robot::geometry::Sphere;
@@ -31,8 +40,12 @@ pub struct Checker<'a> {
     /// Per joint: a bound on the distance from its axis to any sphere point
     /// it moves (revolute), or 1 (prismatic).
     reach: Vec<f64>,
+    /// Judges what the spheres reject, when set.
+    exact: Option<Box<ExactChecker<'a>>>,
     /// Configurations checked so far.
     pub checks: u64,
+    /// Of those, how many the exact shapes had to decide.
+    pub exact_checks: u64,
 }
 
 impl<'a> Checker<'a> {
@@ -94,8 +107,33 @@ impl<'a> Checker<'a> {
                 .map(|a| a.groups.iter().map(|g| g.0).collect())
                 .unwrap_or_default(),
             group_placed: vec![false; world.attached.as_ref().map_or(0, |a| a.groups.len())],
+            exact: None,
             checks: 0,
+            exact_checks: 0,
         }
+    }
+
+    /// This checker with [`Checker::set_exact_fallback`] on.
+    pub fn with_exact_fallback(mut self) -> Checker<'a> {
+        self.set_exact_fallback(true);
+        self
+    }
+
+    /// Whether configurations the spheres reject go to the exact shapes
+    /// (built once, on first use). Off by default: in open space the
+    /// spheres answer alone, and a planner searching clutter would pay the
+    /// exact price on every rejected sample.
+    pub fn set_exact_fallback(&mut self, on: bool) {
+        match (on, self.exact.is_some()) {
+            (true, false) => self.exact = Some(Box::new(ExactChecker::new(self.robot, self.world))),
+            (false, true) => self.exact = None,
+            _ => {}
+        }
+    }
+
+    /// Whether the exact fallback is on.
+    pub fn exact_fallback(&self) -> bool {
+        self.exact.is_some()
     }
 
     /// A bound on how far any point of the robot (or the attached object)
@@ -136,8 +174,24 @@ impl<'a> Checker<'a> {
     }
 
     /// Whether `q` is free of collisions (environment with margin, self,
-    /// attached object). `q` must have [`Robot::dof`] entries.
+    /// attached object). `q` must have [`Robot::dof`] entries. With the
+    /// exact fallback on, a configuration the spheres reject is free when
+    /// the exact shapes are.
     pub fn is_free(&mut self, q: &[f64]) -> bool {
+        if self.spheres_free(q) {
+            return true;
+        }
+        match &self.exact {
+            Some(exact) => {
+                self.exact_checks += 1;
+                exact.is_free(q)
+            }
+            None => false,
+        }
+    }
+
+    /// [`Checker::is_free`] by the sphere model alone.
+    pub fn spheres_free(&mut self, q: &[f64]) -> bool {
         self.checks += 1;
         self.robot.fk_rt_into(q, &mut self.rot);
         let sets = &self.robot.spheres.links;
@@ -279,54 +333,4 @@ impl Checker<'_> {
 #[inline(always)]
 fn overlap(a: &Sphere, b: &Sphere) -> bool {
     (a.center - b.center).norm_squared() < (a.radius + b.radius).powi(2)
-}
-
-/// Rⱼ of [`Checker::displacement_bound`]: the largest of
-/// [`reach_by_frame`]'s row j.
-fn reach(robot: &Robot, world: &World) -> Vec<f64> {
-    reach_by_frame(robot, world)
-        .iter()
-        .map(|row| row.iter().copied().fold(0.0, f64::max))
-        .collect()
-}
-
-/// `R[j][f]`: a bound on how far a unit of joint j's motion moves any
-/// sphere point on chain frame f (0 for frames it does not move): the chain
-/// offsets from joint j's frame to frame f plus the farthest sphere point in
-/// frame f (the attached object's on the last frame); 1 for a prismatic
-/// joint.
-pub(crate) fn reach_by_frame(robot: &Robot, world: &World) -> Vec<Vec<f64>> {
-    let n = robot.dof();
-    let offsets: Vec<f64> = robot
-        .joints
-        .iter()
-        .map(|j| j.origin.translation.vector.norm())
-        .collect();
-    let mut far_in_frame = vec![0.0f64; n + 1];
-    for set in &robot.spheres.links {
-        for s in &set.spheres {
-            far_in_frame[set.frame] =
-                far_in_frame[set.frame].max(s.center.coords.norm() + s.radius);
-        }
-    }
-    if let Some(att) = &world.attached {
-        let tip = &robot.tip_offset;
-        for s in &att.spheres {
-            let c = tip * s.center;
-            far_in_frame[n] = far_in_frame[n].max(c.coords.norm() + s.radius);
-        }
-    }
-    (0..n)
-        .map(|j| {
-            (0..=n)
-                .map(|f| match robot.joints[j].kind {
-                    _ if f <= j => 0.0,
-                    crate::robot::JointKind::Prismatic => 1.0,
-                    crate::robot::JointKind::Revolute => {
-                        offsets[j + 1..f].iter().sum::<f64>() + far_in_frame[f]
-                    }
-                })
-                .collect()
-        })
-        .collect()
 }

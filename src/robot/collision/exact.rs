@@ -218,7 +218,7 @@ impl<'a> ExactChecker<'a> {
             }
         }
         ExactChecker {
-            reach: super::checker::reach_by_frame(robot, world),
+            reach: super::reach::reach_by_frame(robot, world),
             robot,
             world,
             parts,

@@ -5,7 +5,8 @@
 //! - [`World`]: obstacles (boxes, cylinders, spheres, point clouds, the
 //!   table half-space), an attached object, a safety margin.
 //! - [`Checker`]: the planner's check. Conservative spheres (containing the
-//!   link shapes, bulging ≤ 3 mm for capsules), bounds first, no allocation.
+//!   link shapes, bulging ≤ 3 mm for capsules), bounds first, no allocation;
+//!   optionally handing what the spheres reject to the exact shapes.
 //! - [`ExactChecker`]: parry distance queries on the exact shapes, listing
 //!   every contact by name.
 //!
@@ -16,6 +17,7 @@ pub mod bridge;
 mod checker;
 mod exact;
 mod points;
+mod reach;
 mod robot_spheres;
 mod solid;
 mod surface;
