@@ -48,6 +48,10 @@ pub(super) fn motion(kind: JointKind, axis: &Unit<Vector3<f64>>, value: f64) -> 
 #[derive(Clone, Debug)]
 pub(crate) struct JointRt {
     pub(super) r: Matrix3<f64>,
+    /// `r` as a signed permutation when it is one (URDF origins turn by
+    /// multiples of 90° as a rule): column k of `r` is `sign · e_index`, so
+    /// a product with it only reorders columns.
+    pub(super) permutation: Option<[(usize, f64); 3]>,
     pub(super) t: Vector3<f64>,
     pub(super) motion: RtMotion,
 }
@@ -70,10 +74,31 @@ impl JointRt {
             JointKind::Revolute => RtMotion::Revolute(j.axis),
             JointKind::Prismatic => RtMotion::Prismatic(a),
         };
+        let r = *j.origin.rotation.to_rotation_matrix().matrix();
         JointRt {
-            r: *j.origin.rotation.to_rotation_matrix().matrix(),
+            r,
+            permutation: signed_permutation(&r),
             t: j.origin.translation.vector,
             motion,
         }
     }
+}
+
+/// Each column of `r` as (index, sign) of the unit vector it is within
+/// 1e-12, or `None` if some column is not one.
+fn signed_permutation(r: &Matrix3<f64>) -> Option<[(usize, f64); 3]> {
+    let mut out = [(0, 1.0); 3];
+    for (k, slot) in out.iter_mut().enumerate() {
+        let column = r.column(k);
+        let index = column.iamax();
+        let unit = (0..3).all(|i| match i == index {
+            true => (column[i].abs() - 1.0).abs() < 1e-12,
+            false => column[i].abs() < 1e-12,
+        });
+        if !unit {
+            return None;
+        }
+        *slot = (index, column[index].signum());
+    }
+    Some(out)
 }

@@ -113,7 +113,14 @@ impl Robot {
         for (k, j) in self.joint_rt.iter().enumerate() {
             let v = q.get(k).copied().unwrap_or(0.0);
             t += r * j.t;
-            let ro = r * j.r;
+            let ro = match &j.permutation {
+                Some([(i0, s0), (i1, s1), (i2, s2)]) => Matrix3::from_columns(&[
+                    r.column(*i0) * *s0,
+                    r.column(*i1) * *s1,
+                    r.column(*i2) * *s2,
+                ]),
+                None => r * j.r,
+            };
             r = match &j.motion {
                 RtMotion::AboutZ(sign) => {
                     let (s, c) = (sign * v).sin_cos();

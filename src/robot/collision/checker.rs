@@ -26,13 +26,17 @@ pub struct Checker<'a> {
     robot: &'a Robot,
     world: &'a World,
     rot: Vec<(Matrix3<f64>, Vector3<f64>)>,
-    /// World spheres per link set, valid when `moved[i]`.
+    /// World group bounds per link set, valid when `moved[i]`; a group's
+    /// world spheres, valid when also `group_moved[i][g]`.
     world_spheres: Vec<Vec<Sphere>>,
+    world_groups: Vec<Vec<Sphere>>,
+    group_moved: Vec<Vec<bool>>,
     moved: Vec<bool>,
     bounds: Vec<Sphere>,
-    /// `skip[link set * obstacles + obstacle]`: a half-space this link cannot
-    /// approach or leave (its base).
-    skip: Vec<bool>,
+    /// Per link set, the obstacles it can reach (enabled, within its
+    /// reach, not a half-space it can neither approach nor leave), with
+    /// their bounds side by side.
+    candidates: Vec<Candidates>,
     attached_world: Vec<Sphere>,
     /// The attached object's group bounds at the current configuration.
     group_bounds: Vec<Sphere>,
@@ -51,8 +55,7 @@ pub struct Checker<'a> {
 impl<'a> Checker<'a> {
     pub fn new(robot: &'a Robot, world: &'a World) -> Checker<'a> {
         let sets = &robot.spheres.links;
-        let n_obs = world.obstacles.len();
-        let mut skip = vec![false; sets.len() * n_obs];
+        let mut candidates = Vec::with_capacity(sets.len());
         // Frame 1's origin lies on the first joint's axis, so it never moves
         // when that joint is revolute: a link beyond it stays within a ball
         // around it, and obstacles outside that ball are never checked.
@@ -66,7 +69,7 @@ impl<'a> Checker<'a> {
             .iter()
             .map(|j| j.origin.translation.vector.norm())
             .collect();
-        for (i, set) in sets.iter().enumerate() {
+        for set in sets {
             let ball = pivot.filter(|_| set.frame >= 1).map(|p| {
                 let inside = set
                     .spheres
@@ -75,16 +78,22 @@ impl<'a> Checker<'a> {
                     .fold(0.0, f64::max);
                 (p, offsets[1..set.frame].iter().sum::<f64>() + inside)
             });
+            let mut list = Candidates::default();
             for (j, o) in world.obstacles.iter().enumerate() {
                 let out_of_reach = ball.is_some_and(|(p, r)| !o.solid.hits(&p, r + world.margin));
-                skip[i * n_obs + j] = out_of_reach
+                let skip = !o.enabled
+                    || out_of_reach
                     || match &o.solid {
                         Solid::HalfSpace { normal, .. } => {
                             plane_invariant(robot, set.frame, normal)
                         }
                         _ => false,
                     };
+                if !skip {
+                    list.push(j, o.aabb);
+                }
             }
+            candidates.push(list);
         }
         let reach = reach(robot, world);
         Checker {
@@ -93,9 +102,14 @@ impl<'a> Checker<'a> {
             world,
             rot: vec![(Matrix3::identity(), Vector3::zeros()); robot.dof() + 1],
             world_spheres: sets.iter().map(|s| s.spheres.clone()).collect(),
+            world_groups: sets
+                .iter()
+                .map(|s| s.groups.iter().map(|g| g.0).collect())
+                .collect(),
+            group_moved: sets.iter().map(|s| vec![false; s.groups.len()]).collect(),
             moved: vec![false; sets.len()],
             bounds: sets.iter().map(|s| s.bound).collect(),
-            skip,
+            candidates,
             attached_world: world
                 .attached
                 .as_ref()
@@ -161,16 +175,43 @@ impl<'a> Checker<'a> {
         Point3::from(r * p.coords + t)
     }
 
+    /// Places link set `i`'s group bounds, once per configuration.
     fn move_set(&mut self, i: usize) {
         if self.moved[i] {
             return;
         }
         let set = &self.robot.spheres.links[i];
         let (r, t) = self.rot[set.frame];
-        for (dst, src) in self.world_spheres[i].iter_mut().zip(&set.spheres) {
-            dst.center = Point3::from(r * src.center.coords + t);
+        for (dst, src) in self.world_groups[i].iter_mut().zip(&set.groups) {
+            dst.center = Point3::from(r * src.0.center.coords + t);
         }
+        self.group_moved[i].iter_mut().for_each(|m| *m = false);
         self.moved[i] = true;
+    }
+
+    /// Places the spheres of group `g` of link set `i` (after
+    /// [`Checker::move_set`]), once per configuration; their range.
+    #[inline]
+    fn move_group(&mut self, i: usize, g: usize) -> std::ops::Range<usize> {
+        let set = &self.robot.spheres.links[i];
+        let range = set.groups[g].1.clone();
+        if !self.group_moved[i][g] {
+            let (r, t) = self.rot[set.frame];
+            for k in range.clone() {
+                self.world_spheres[i][k].center =
+                    Point3::from(r * set.spheres[k].center.coords + t);
+            }
+            self.group_moved[i][g] = true;
+        }
+        range
+    }
+
+    /// Places every sphere of link set `i`.
+    fn move_all(&mut self, i: usize) {
+        self.move_set(i);
+        for g in 0..self.group_moved[i].len() {
+            self.move_group(i, g);
+        }
     }
 
     /// Whether `q` is free of collisions (environment with margin, self,
@@ -200,24 +241,41 @@ impl<'a> Checker<'a> {
             self.bounds[i].center = self.place(sets[i].frame, &sets[i].bound.center);
         }
         let margin = self.world.margin;
-        let n_obs = self.world.obstacles.len();
+        let world: &'a World = self.world;
         // Environment, distal links first: they collide most often.
         for i in (0..sets.len()).rev() {
-            for (j, o) in self.world.obstacles.iter().enumerate() {
-                if !o.enabled || self.skip[i * n_obs + j] {
+            let b = self.bounds[i];
+            let reach = b.radius + margin;
+            let (x, y, z) = (b.center.x, b.center.y, b.center.z);
+            for k in 0..self.candidates[i].index.len() {
+                let list = &self.candidates[i];
+                let gap = |lo: &[f64], hi: &[f64], v: f64| (lo[k] - v).max(v - hi[k]).max(0.0);
+                let dx = gap(&list.lo[0], &list.hi[0], x);
+                let dy = gap(&list.lo[1], &list.hi[1], y);
+                let dz = gap(&list.lo[2], &list.hi[2], z);
+                if dx * dx + dy * dy + dz * dz >= reach * reach {
                     continue;
                 }
-                let b = self.bounds[i];
-                let near = o.near(&b.center, b.radius + margin);
-                if !near {
+                let o = &world.obstacles[list.index[k]];
+                if !o.solid.hits(&b.center, reach) {
                     continue;
                 }
                 self.move_set(i);
-                if self.world_spheres[i]
-                    .iter()
-                    .any(|s| o.solid.hits(&s.center, s.radius + margin))
-                {
-                    return false;
+                // A point grid answers a big ball slowly: clouds skip the
+                // group level.
+                let grouped = !matches!(o.solid, Solid::Points(_));
+                for g in 0..sets[i].groups.len() {
+                    let bound = self.world_groups[i][g];
+                    if grouped && !o.solid.hits(&bound.center, bound.radius + margin) {
+                        continue;
+                    }
+                    let range = self.move_group(i, g);
+                    if self.world_spheres[i][range]
+                        .iter()
+                        .any(|s| o.solid.hits(&s.center, s.radius + margin))
+                    {
+                        return false;
+                    }
                 }
             }
         }
@@ -229,10 +287,25 @@ impl<'a> Checker<'a> {
             }
             self.move_set(a);
             self.move_set(b);
-            for sa in &self.world_spheres[a] {
-                for sb in &self.world_spheres[b] {
-                    if (sa.center - sb.center).norm_squared() < (sa.radius + sb.radius).powi(2) {
-                        return false;
+            // Group bound against the other link's bound, then group
+            // against group, then sphere against sphere.
+            for x in 0..sets[a].groups.len() {
+                let ga = self.world_groups[a][x];
+                if !overlap(&ga, &bb) {
+                    continue;
+                }
+                for y in 0..sets[b].groups.len() {
+                    if !overlap(&ga, &self.world_groups[b][y]) {
+                        continue;
+                    }
+                    let (ra, rb) = (self.move_group(a, x), self.move_group(b, y));
+                    for sa in &self.world_spheres[a][ra] {
+                        if self.world_spheres[b][rb.clone()]
+                            .iter()
+                            .any(|sb| overlap(sa, sb))
+                        {
+                            return false;
+                        }
                     }
                 }
             }
@@ -299,7 +372,7 @@ impl<'a> Checker<'a> {
                     continue;
                 }
                 self.place_group(att, gi, &r, &t);
-                self.move_set(i);
+                self.move_all(i);
                 for sa in &self.attached_world[range.clone()] {
                     if self.world_spheres[i].iter().any(|sb| overlap(sa, sb)) {
                         return false;
@@ -333,4 +406,27 @@ impl Checker<'_> {
 #[inline(always)]
 fn overlap(a: &Sphere, b: &Sphere) -> bool {
     (a.center - b.center).norm_squared() < (a.radius + b.radius).powi(2)
+}
+
+/// Obstacles a link set is checked against, their boxes as columns
+/// (unbounded ones as ±∞) for a tight first test.
+#[derive(Default)]
+struct Candidates {
+    index: Vec<usize>,
+    lo: [Vec<f64>; 3],
+    hi: [Vec<f64>; 3],
+}
+
+impl Candidates {
+    fn push(&mut self, index: usize, aabb: Option<(Vector3<f64>, Vector3<f64>)>) {
+        let (lo, hi) = aabb.unwrap_or((
+            Vector3::repeat(f64::NEG_INFINITY),
+            Vector3::repeat(f64::INFINITY),
+        ));
+        self.index.push(index);
+        for a in 0..3 {
+            self.lo[a].push(lo[a]);
+            self.hi[a].push(hi[a]);
+        }
+    }
 }

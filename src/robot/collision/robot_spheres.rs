@@ -1,10 +1,21 @@
 //! The sphere model of a robot: every link's shapes covered by spheres
 //! ([`crate::robot::geometry::sphere_cover`]), expressed in the link's chain
-//! frame, with one bounding sphere per link for early rejection, and the
-//! list of link pairs the self-collision check visits.
+//! frame, in three levels for early rejection: one bounding sphere per link,
+//! groups of at most [`GROUP_SIZE`] neighbouring spheres with their own
+//! bounds, then the spheres. Also the list of link pairs the self-collision
+//! check visits.
+//!
+//! The groups matter most for self-collision: the forearm (17 spheres) is
+//! always within the hand's and the flange's bounds, and testing every
+//! sphere pair there cost most of a check.
 
 use crate::robot::geometry::{bounding_sphere, sphere_cover, Sphere};
 use crate::robot::model::Link;
+use nalgebra::Vector3;
+use std::ops::Range;
+
+/// Most spheres in one group of a link.
+pub const GROUP_SIZE: usize = 4;
 
 /// The spheres of one link, in its chain frame.
 #[derive(Clone, Debug)]
@@ -12,7 +23,10 @@ pub struct LinkSpheres {
     /// Index into [`crate::robot::Robot`]'s links.
     pub link: usize,
     pub frame: usize,
+    /// Ordered so that each group's spheres are contiguous.
     pub spheres: Vec<Sphere>,
+    /// Each group's bound and its range in `spheres`.
+    pub groups: Vec<(Sphere, Range<usize>)>,
     pub bound: Sphere,
 }
 
@@ -39,10 +53,12 @@ impl RobotSpheres {
                 continue;
             }
             let bound = bounding_sphere(&spheres);
+            let (spheres, groups) = chunked(spheres);
             out.push(LinkSpheres {
                 link: i,
                 frame: link.frame,
                 spheres,
+                groups,
                 bound,
             });
         }
@@ -70,4 +86,35 @@ impl RobotSpheres {
     pub fn count(&self) -> usize {
         self.links.iter().map(|l| l.spheres.len()).sum()
     }
+}
+
+/// `spheres` sorted along the line through their two farthest-apart
+/// centres (links are long and thin) and cut into runs of [`GROUP_SIZE`],
+/// each with its bounding sphere.
+fn chunked(mut spheres: Vec<Sphere>) -> (Vec<Sphere>, Vec<(Sphere, Range<usize>)>) {
+    let mut axis = Vector3::x();
+    let mut widest = -1.0;
+    for a in &spheres {
+        for b in &spheres {
+            let d = b.center - a.center;
+            if d.norm_squared() > widest {
+                widest = d.norm_squared();
+                axis = d;
+            }
+        }
+    }
+    spheres.sort_by(|a, b| {
+        a.center
+            .coords
+            .dot(&axis)
+            .total_cmp(&b.center.coords.dot(&axis))
+    });
+    let groups = (0..spheres.len())
+        .step_by(GROUP_SIZE)
+        .map(|start| {
+            let range = start..(start + GROUP_SIZE).min(spheres.len());
+            (bounding_sphere(&spheres[range.clone()]), range)
+        })
+        .collect();
+    (spheres, groups)
 }
