@@ -116,7 +116,8 @@ pub enum JobError {
 pub type Candidates = Option<Vec<GraspCandidate>>;
 
 /// How many of the grasp stage's ranked candidates a step tries before it
-/// gives up on carrying out its poses (the best first).
+/// gives up on carrying out its poses (the best first), each also as its
+/// twin ([`GraspCandidate::twin`]): up to twice this many attempts.
 pub const GRASP_TRIES: usize = 6;
 
 /// One way to carry out a step: a grasp (if the step grasps) and the poses
@@ -186,13 +187,17 @@ pub fn run_job(
                 span: step.grasp_span.clone(),
                 error,
             })?;
+            // Each grasp is followed by its twin (the hand turned 180°
+            // about the approach): the same hold, another arm branch.
+            let twin = best.with_grasp(&current, &best.grasp.twin(), &options.grasp);
             let others: Vec<GraspOutcome> = best
                 .alternatives
                 .iter()
                 .take(GRASP_TRIES - 1)
-                .map(|c| best.with_grasp(&current, c, &options.grasp))
+                .flat_map(|c| [c.clone(), c.twin()])
+                .map(|c| best.with_grasp(&current, &c, &options.grasp))
                 .collect();
-            std::iter::once(best).chain(others).map(Some).collect()
+            [best, twin].into_iter().chain(others).map(Some).collect()
         } else {
             vec![None]
         };
@@ -300,13 +305,23 @@ fn attempt_step(
     let seed = robot
         .ik_tcp(&holding.robot.tcp, start)
         .unwrap_or_else(|_| start.to_vec());
+    // An anchored object in the hand (a drawer) moves along straight lines only.
+    let anchored = holding
+        .held
+        .as_ref()
+        .filter(|h| holding.is_anchored(&h.object))
+        .map(|h| h.object.clone());
     let t_solve = std::time::Instant::now();
-    let accept = |wps: &[Waypoint]| arm_can_reach(robot, &world, &seed, wps);
-    let outcome = solve::solve_program_with(&single, &holding, &options.solve, &accept).map_err(
-        |e| match e {
+    let accept = |wps: &[Waypoint]| {
+        let mut wps = wps.to_vec();
+        straighten(&mut wps, anchored.as_deref());
+        arm_can_reach(robot, &world, &seed, &wps)
+    };
+    let mut outcome = solve::solve_program_with(&single, &holding, &options.solve, &accept)
+        .map_err(|e| match e {
             solve::SolveError::Program(d) => JobError::Program(d),
-        },
-    )?;
+        })?;
+    straighten(&mut outcome.targets.waypoints, anchored.as_deref());
     times.solve += t_solve.elapsed().as_secs_f64();
     targets
         .waypoints
@@ -330,6 +345,18 @@ fn attempt_step(
         after,
         motion,
     })
+}
+
+/// Makes every free motion that carries the anchored object `anchored` a
+/// straight TCP line: the hand holding a drawer can only pull it along its
+/// rail, and a free path would wander off it. Nothing changes without one.
+pub fn straighten(waypoints: &mut [Waypoint], anchored: Option<&str>) {
+    let Some(object) = anchored else { return };
+    for wp in waypoints {
+        if wp.motion == Motion::Free && wp.holding.as_deref() == Some(object) {
+            wp.motion = Motion::Linear;
+        }
+    }
 }
 
 /// The planner's start: the recorded joints, else IK of the recorded TCP
@@ -389,13 +416,14 @@ fn arm_can_reach(
     let mut checker = Checker::new(robot, world);
     // Straight lines are contact motions; the planner applies the contact
     // rules there. Here they are checked for reach, joint limits and
-    // continuity against the robot alone.
+    // continuity against the robot alone (the first from the seed: a pull
+    // on an anchored object starts where the grasp left the hand).
     let alone = World::new(0.0);
     let mut line_checker = Checker::new(robot, &alone);
     let lines = plan::PlanOptions::default();
     for (i, wp) in waypoints.iter().enumerate() {
         let what = plan::describe(&wp.origin);
-        if i > 0 && wp.motion == Motion::Linear {
+        if wp.motion == Motion::Linear {
             let path = plan::cartesian::line_path(
                 &mut line_checker,
                 &q,

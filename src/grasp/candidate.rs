@@ -62,6 +62,22 @@ impl GraspCandidate {
     pub fn closing(&self) -> Vector3<f64> {
         self.tcp.rotation * Vector3::y()
     }
+
+    /// The same grasp with the hand turned 180° about the approach: the
+    /// Panda's fingers are symmetric, so it holds the object the same way,
+    /// but the arm reaches it in another configuration (joint 7 half a turn
+    /// round, the wrist on the other side), which may clear an obstacle or
+    /// a joint limit the first one meets. The contacts swap fingers.
+    pub fn twin(&self) -> GraspCandidate {
+        let turn =
+            nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI);
+        GraspCandidate {
+            tcp: Isometry3::from_parts(self.tcp.translation, self.tcp.rotation * turn),
+            contacts: self.contacts.map(|[a, b]| [b, a]),
+            contact_labels: self.contact_labels.map(|[a, b]| [b, a]),
+            ..self.clone()
+        }
+    }
 }
 
 /// One grasp exactly as GraspNet writes it (graspnetAPI `GraspGroup` row).

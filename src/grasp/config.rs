@@ -71,3 +71,23 @@ pub fn stage_poses(grasp: &Isometry3<f64>, config: &GraspConfig) -> StagePoses {
         lift: Translation3::new(0.0, 0.0, config.lift_height) * grasp,
     }
 }
+
+/// [`stage_poses`] for a grasp on an anchored object (furniture, see
+/// [`crate::scene::support::anchored`]): the same pre-grasp and grasp, and
+/// no lift (the lift pose is the grasp pose), since the object cannot be
+/// lifted off its rail or the floor.
+pub fn anchored_stage_poses(grasp: &Isometry3<f64>, config: &GraspConfig) -> StagePoses {
+    StagePoses {
+        lift: *grasp,
+        ..stage_poses(grasp, config)
+    }
+}
+
+/// [`stage_poses`] or, when `anchored`, [`anchored_stage_poses`].
+pub fn stage_poses_for(grasp: &Isometry3<f64>, config: &GraspConfig, anchored: bool) -> StagePoses {
+    if anchored {
+        anchored_stage_poses(grasp, config)
+    } else {
+        stage_poses(grasp, config)
+    }
+}

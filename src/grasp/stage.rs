@@ -6,7 +6,11 @@
 //!    paper's 11.5 cm) back along the approach; free motion, gripper open.
 //! 2. **Grasp**: the grasp TCP; straight-line approach, gripper closed once there.
 //! 3. **Lift**: the grasp TCP moved `lift_height` (0.10 m) up the table
-//!    normal; straight line, holding the object.
+//!    normal; straight line, holding the object. An anchored object
+//!    (furniture too big to carry, [`crate::scene::support::anchored`]: a
+//!    drawer's cabinet) is not lifted: its Lift waypoint stays at the grasp
+//!    TCP as an in-place hold, and [`GraspOutcome::anchored`] tells the
+//!    pipeline to move it along straight lines only.
 //!
 //! The post-lift scene has `held` = (object, part, lift TCP), the robot TCP
 //! at the lift pose with the gripper closed, and the grasped object's parts
@@ -15,7 +19,7 @@
 
 use super::candidate::GraspCandidate;
 use super::cloud::{fuse_around, view_origins, VoxelCloud};
-use super::config::{stage_poses, GraspConfig, StagePoses};
+use super::config::{stage_poses_for, GraspConfig, StagePoses};
 use super::fallback::part_model_grasps;
 use super::filter::{filter_candidates, FilterReport, Obstacles, PartRegion};
 use super::mask::part_masks;
@@ -45,6 +49,8 @@ pub struct GraspOutcome {
     /// transform of any post-lift part geometry X is `lift_tcp⁻¹ · X`; a
     /// solved TCP pose T·lift_tcp carries X to T·X.
     pub lift_tcp: Isometry3<f64>,
+    /// The grasped object is anchored: no lift, and straight moves only.
+    pub anchored: bool,
 }
 
 /// Alternatives are at least this far apart (and from the chosen grasp),
@@ -86,14 +92,15 @@ impl GraspOutcome {
             .map_or((String::new(), String::new()), |h| {
                 (h.object.clone(), h.part.clone())
             });
-        let poses = stage_poses(&grasp.tcp, config);
+        let poses = stage_poses_for(&grasp.tcp, config, self.anchored);
         GraspOutcome {
             grasp: grasp.clone(),
             report: self.report.clone(),
-            targets: waypoints(&poses, &object),
-            scene: lifted_scene(scene, &object, &part, &poses, config),
+            targets: waypoints(&poses, &object, self.anchored),
+            scene: lifted_scene(scene, &object, &part, &poses),
             alternatives: self.alternatives.clone(),
             lift_tcp: poses.lift,
+            anchored: self.anchored,
         }
     }
 }
@@ -228,9 +235,10 @@ pub fn grasp_stage(
     };
     let grasp = candidates[chosen].clone();
     let alternatives = distinct_alternatives(&candidates, &report.ranked, ALTERNATIVE_SPACING);
-    let poses = stage_poses(&grasp.tcp, config);
-    let targets = waypoints(&poses, object);
-    let post_lift = lifted_scene(scene, object, part, &poses, config);
+    let anchored = crate::scene::support::anchored(&target_object.collision);
+    let poses = stage_poses_for(&grasp.tcp, config, anchored);
+    let targets = waypoints(&poses, object, anchored);
+    let post_lift = lifted_scene(scene, object, part, &poses);
     Ok(GraspOutcome {
         grasp,
         report,
@@ -238,11 +246,13 @@ pub fn grasp_stage(
         scene: post_lift,
         alternatives,
         lift_tcp: poses.lift,
+        anchored,
     })
 }
 
-/// PreGrasp (free, open), Grasp (linear, closed once there), Lift (linear, holding).
-pub fn waypoints(poses: &StagePoses, object: &str) -> TargetSequence {
+/// PreGrasp (free, open), Grasp (linear, closed once there), Lift (linear,
+/// holding; in place for an `anchored` object, which is not lifted).
+pub fn waypoints(poses: &StagePoses, object: &str, anchored: bool) -> TargetSequence {
     TargetSequence {
         waypoints: vec![
             Waypoint {
@@ -262,7 +272,11 @@ pub fn waypoints(poses: &StagePoses, object: &str) -> TargetSequence {
             Waypoint {
                 origin: Origin::Lift,
                 tcp: poses.lift,
-                motion: Motion::Linear,
+                motion: if anchored {
+                    Motion::InPlace
+                } else {
+                    Motion::Linear
+                },
                 gripper: GripperState::Closed,
                 holding: Some(object.to_string()),
             },
@@ -270,16 +284,11 @@ pub fn waypoints(poses: &StagePoses, object: &str) -> TargetSequence {
     }
 }
 
-/// The scene after the lift: the object moved with the hand, and held.
-pub fn lifted_scene(
-    scene: &Scene,
-    object: &str,
-    part: &str,
-    poses: &StagePoses,
-    config: &GraspConfig,
-) -> Scene {
+/// The scene after the lift: the object moved with the hand (by the lift,
+/// grasp to lift pose), and held.
+pub fn lifted_scene(scene: &Scene, object: &str, part: &str, poses: &StagePoses) -> Scene {
     let motion = Isometry3::from_parts(
-        Translation3::new(0.0, 0.0, config.lift_height),
+        Translation3::from(poses.lift.translation.vector - poses.grasp.translation.vector),
         nalgebra::UnitQuaternion::identity(),
     );
     let mut out = scene.clone();

@@ -8,12 +8,35 @@
 //! and measured point clouds alike: the load's lowest point is within the
 //! support's height range (up to [`SUPPORT_GAP`] above its top) and the
 //! load's middle lies over the support's footprint.
+//!
+//! The other way round, an object can be too big to be carried at all: it is
+//! *anchored* ([`anchored`]), furniture such as a cabinet with its drawer or a
+//! shelf. A grasp on an anchored object does not lift it, and the hand that
+//! holds it moves only along straight lines (a drawer out along its rail).
 
 use super::model::{CollisionGeometry, Scene};
 use nalgebra::{Isometry3, Point3, Vector3};
 
 /// How far above a support's top its load's lowest point may be, metres.
 pub const SUPPORT_GAP: f64 = 0.02;
+
+/// An object whose axis-aligned bounds hold more than this is anchored,
+/// m³ (12 L: the Panda's payload is 3 kg, so a carried object of that size
+/// would have to be lighter than 250 kg/m³ on average). The ten tasks'
+/// perceived objects are at most 9 L (the kettle with its spout and handle);
+/// their drawer cabinet and shelf are 19–21 L.
+pub const MAX_CARRIED_VOLUME: f64 = 0.012;
+
+/// Volume of the axis-aligned bounds of some geometry, m³ (0 when empty).
+pub fn bounds_volume(geometry: &[CollisionGeometry]) -> f64 {
+    bounds(geometry).map_or(0.0, |(lo, hi)| (hi - lo).product())
+}
+
+/// Whether an object with this geometry is anchored (see the module docs):
+/// its bounds exceed [`MAX_CARRIED_VOLUME`].
+pub fn anchored(geometry: &[CollisionGeometry]) -> bool {
+    bounds_volume(geometry) > MAX_CARRIED_VOLUME
+}
 
 /// Axis-aligned bounds of some geometry (None when empty).
 pub fn bounds(geometry: &[CollisionGeometry]) -> Option<(Point3<f64>, Point3<f64>)> {
@@ -90,6 +113,12 @@ pub fn load_of<'a>(
 }
 
 impl Scene {
+    /// Whether the object named `object` is anchored ([`anchored`]); false
+    /// for an unknown name.
+    pub fn is_anchored(&self, object: &str) -> bool {
+        self.object(object).is_some_and(|o| anchored(&o.collision))
+    }
+
     /// The objects resting on `object`, transitively.
     pub fn load_of(&self, object: &str) -> Vec<String> {
         let geometry_of = |n: &str| {
