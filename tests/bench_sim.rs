@@ -50,3 +50,10 @@ fn an_unknown_task_is_a_failed_case_not_a_panic() {
     assert!(!r.success);
     assert!(r.reason.contains("unknown task"), "{}", r.reason);
 }
+
+#[test]
+fn the_drawer_is_pulled_open_along_its_rail_without_a_lift() {
+    let r = run_case("open_drawer", 1, &examples(), &Robot::panda());
+    assert!(r.success, "{r:?}");
+    assert!(r.reason.contains("cm open"), "{}", r.reason);
+}
