@@ -12,6 +12,10 @@
 //!    TCP as an in-place hold, and [`GraspOutcome::anchored`] tells the
 //!    pipeline to move it along straight lines only.
 //!
+//! Sampled candidates are filtered by the part's masks, reach and collision;
+//! when none survives, the sampler runs once more with every seed on the
+//! grasped part itself, and its survivors are used if there are any.
+//!
 //! The post-lift scene has `held` = (object, part, lift TCP), the robot TCP
 //! at the lift pose with the gripper closed, and the grasped object's parts
 //! and collision geometry moved by the lift, so they move rigidly with the
@@ -24,7 +28,7 @@ use super::fallback::part_model_grasps;
 use super::filter::{filter_candidates, FilterReport, Obstacles, PartRegion};
 use super::mask::part_masks;
 use super::reach::Reachability;
-use super::sampler::sample_grasps;
+use super::sampler::{sample_grasps, SamplerConfig};
 use super::GraspError;
 use crate::scene::model::{GripperState, Held, PartGeometry, Scene};
 use crate::scene::observation::Observation;
@@ -52,6 +56,10 @@ pub struct GraspOutcome {
     /// The grasped object is anchored: no lift, and straight moves only.
     pub anchored: bool,
 }
+
+/// The part-focused second sampling pass draws from the sampler's seed
+/// plus this (another random sequence than the first pass).
+pub const FOCUSED_SEED_OFFSET: u64 = 0x9e37;
 
 /// Alternatives are at least this far apart (and from the chosen grasp),
 /// metres: the next-best grasps of a sampler cluster around the best one,
@@ -230,6 +238,28 @@ pub fn grasp_stage(
     };
     let mut report = filter_candidates(&candidates, &region, reach, &obstacles, config, part_axis);
     report.sampler = sampler_stats;
+    let mut candidates = candidates;
+    // Nothing survived: sample again with every seed on the grasped part
+    // itself (a slender frame next to big lenses gets few seeds of its own).
+    if let (None, Some(cloud), Some(id), Some(_)) = (report.chosen, &cloud, label, sampler_stats) {
+        let focused = SamplerConfig {
+            seed: config.sampler.seed.wrapping_add(FOCUSED_SEED_OFFSET),
+            ..config.sampler.clone()
+        };
+        let (again, stats) = sample_grasps(
+            cloud,
+            &|v| v.label == id,
+            Some(&scene.table),
+            &config.hand,
+            &focused,
+        );
+        let mut second = filter_candidates(&again, &region, reach, &obstacles, config, part_axis);
+        if second.chosen.is_some() {
+            second.sampler = Some(stats);
+            candidates = again;
+            report = second;
+        }
+    }
     let Some(chosen) = report.chosen else {
         return Err(GraspError::from_report(object, part, report));
     };
