@@ -137,6 +137,28 @@ fn from_a_recorded_bag() {
     );
 }
 
+/// The glasses frame (a 1 cm rod 1 mm from the lenses) of glasses_shelf
+/// seed 4: the first sampling pass puts none of its grasps on the frame;
+/// the part-focused second pass, every seed on the frame, finds one.
+#[test]
+fn a_part_focused_second_pass_grasps_the_glasses_frame() {
+    let out = synth::generate("glasses_shelf", 4).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("glasses.mcap");
+    std::fs::write(&path, out.to_ros2_bag().unwrap()).unwrap();
+    let loaded =
+        copac::scene::sensors::load_mcap(&path, &copac::robot::panda_sensor_options()).unwrap();
+    let outcome = grasp(&loaded.scene, &loaded.observation, "glasses", "frame");
+    assert_on_part(
+        &loaded.scene,
+        &loaded.observation,
+        &outcome,
+        "glasses",
+        "frame",
+    );
+    assert!(outcome.report.in_mask >= 1, "{:?}", outcome.report);
+}
+
 /// `copac grasp --scene bag.mcap --part …` end to end.
 #[test]
 fn cli_on_a_recorded_bag() {
