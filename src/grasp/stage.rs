@@ -6,7 +6,15 @@
 //!    paper's 11.5 cm) back along the approach; free motion, gripper open.
 //! 2. **Grasp**: the grasp TCP; straight-line approach, gripper closed once there.
 //! 3. **Lift**: the grasp TCP moved `lift_height` (0.10 m) up the table
-//!    normal; straight line, holding the object.
+//!    normal; straight line, holding the object. An anchored object
+//!    (furniture too big to carry, [`crate::scene::support::anchored`]: a
+//!    drawer's cabinet) is not lifted: its Lift waypoint stays at the grasp
+//!    TCP as an in-place hold, and [`GraspOutcome::anchored`] tells the
+//!    pipeline to move it along straight lines only.
+//!
+//! Sampled candidates are filtered by the part's masks, reach and collision;
+//! when none survives, the sampler runs once more with every seed on the
+//! grasped part itself, and its survivors are used if there are any.
 //!
 //! The post-lift scene has `held` = (object, part, lift TCP), the robot TCP
 //! at the lift pose with the gripper closed, and the grasped object's parts
@@ -15,12 +23,12 @@
 
 use super::candidate::GraspCandidate;
 use super::cloud::{fuse_around, view_origins, VoxelCloud};
-use super::config::{stage_poses, GraspConfig, StagePoses};
+use super::config::{stage_poses_for, GraspConfig, StagePoses};
 use super::fallback::part_model_grasps;
 use super::filter::{filter_candidates, FilterReport, Obstacles, PartRegion};
 use super::mask::part_masks;
 use super::reach::Reachability;
-use super::sampler::sample_grasps;
+use super::sampler::{sample_grasps, SamplerConfig};
 use super::GraspError;
 use crate::scene::model::{GripperState, Held, PartGeometry, Scene};
 use crate::scene::observation::Observation;
@@ -45,7 +53,13 @@ pub struct GraspOutcome {
     /// transform of any post-lift part geometry X is `lift_tcp⁻¹ · X`; a
     /// solved TCP pose T·lift_tcp carries X to T·X.
     pub lift_tcp: Isometry3<f64>,
+    /// The grasped object is anchored: no lift, and straight moves only.
+    pub anchored: bool,
 }
+
+/// The part-focused second sampling pass draws from the sampler's seed
+/// plus this (another random sequence than the first pass).
+pub const FOCUSED_SEED_OFFSET: u64 = 0x9e37;
 
 /// Alternatives are at least this far apart (and from the chosen grasp),
 /// metres: the next-best grasps of a sampler cluster around the best one,
@@ -86,14 +100,15 @@ impl GraspOutcome {
             .map_or((String::new(), String::new()), |h| {
                 (h.object.clone(), h.part.clone())
             });
-        let poses = stage_poses(&grasp.tcp, config);
+        let poses = stage_poses_for(&grasp.tcp, config, self.anchored);
         GraspOutcome {
             grasp: grasp.clone(),
             report: self.report.clone(),
-            targets: waypoints(&poses, &object),
-            scene: lifted_scene(scene, &object, &part, &poses, config),
+            targets: waypoints(&poses, &object, self.anchored),
+            scene: lifted_scene(scene, &object, &part, &poses),
             alternatives: self.alternatives.clone(),
             lift_tcp: poses.lift,
+            anchored: self.anchored,
         }
     }
 }
@@ -223,14 +238,37 @@ pub fn grasp_stage(
     };
     let mut report = filter_candidates(&candidates, &region, reach, &obstacles, config, part_axis);
     report.sampler = sampler_stats;
+    let mut candidates = candidates;
+    // Nothing survived: sample again with every seed on the grasped part
+    // itself (a slender frame next to big lenses gets few seeds of its own).
+    if let (None, Some(cloud), Some(id), Some(_)) = (report.chosen, &cloud, label, sampler_stats) {
+        let focused = SamplerConfig {
+            seed: config.sampler.seed.wrapping_add(FOCUSED_SEED_OFFSET),
+            ..config.sampler.clone()
+        };
+        let (again, stats) = sample_grasps(
+            cloud,
+            &|v| v.label == id,
+            Some(&scene.table),
+            &config.hand,
+            &focused,
+        );
+        let mut second = filter_candidates(&again, &region, reach, &obstacles, config, part_axis);
+        if second.chosen.is_some() {
+            second.sampler = Some(stats);
+            candidates = again;
+            report = second;
+        }
+    }
     let Some(chosen) = report.chosen else {
         return Err(GraspError::from_report(object, part, report));
     };
     let grasp = candidates[chosen].clone();
     let alternatives = distinct_alternatives(&candidates, &report.ranked, ALTERNATIVE_SPACING);
-    let poses = stage_poses(&grasp.tcp, config);
-    let targets = waypoints(&poses, object);
-    let post_lift = lifted_scene(scene, object, part, &poses, config);
+    let anchored = crate::scene::support::anchored(&target_object.collision);
+    let poses = stage_poses_for(&grasp.tcp, config, anchored);
+    let targets = waypoints(&poses, object, anchored);
+    let post_lift = lifted_scene(scene, object, part, &poses);
     Ok(GraspOutcome {
         grasp,
         report,
@@ -238,11 +276,13 @@ pub fn grasp_stage(
         scene: post_lift,
         alternatives,
         lift_tcp: poses.lift,
+        anchored,
     })
 }
 
-/// PreGrasp (free, open), Grasp (linear, closed once there), Lift (linear, holding).
-pub fn waypoints(poses: &StagePoses, object: &str) -> TargetSequence {
+/// PreGrasp (free, open), Grasp (linear, closed once there), Lift (linear,
+/// holding; in place for an `anchored` object, which is not lifted).
+pub fn waypoints(poses: &StagePoses, object: &str, anchored: bool) -> TargetSequence {
     TargetSequence {
         waypoints: vec![
             Waypoint {
@@ -262,7 +302,11 @@ pub fn waypoints(poses: &StagePoses, object: &str) -> TargetSequence {
             Waypoint {
                 origin: Origin::Lift,
                 tcp: poses.lift,
-                motion: Motion::Linear,
+                motion: if anchored {
+                    Motion::InPlace
+                } else {
+                    Motion::Linear
+                },
                 gripper: GripperState::Closed,
                 holding: Some(object.to_string()),
             },
@@ -270,16 +314,11 @@ pub fn waypoints(poses: &StagePoses, object: &str) -> TargetSequence {
     }
 }
 
-/// The scene after the lift: the object moved with the hand, and held.
-pub fn lifted_scene(
-    scene: &Scene,
-    object: &str,
-    part: &str,
-    poses: &StagePoses,
-    config: &GraspConfig,
-) -> Scene {
+/// The scene after the lift: the object moved with the hand (by the lift,
+/// grasp to lift pose), and held.
+pub fn lifted_scene(scene: &Scene, object: &str, part: &str, poses: &StagePoses) -> Scene {
     let motion = Isometry3::from_parts(
-        Translation3::new(0.0, 0.0, config.lift_height),
+        Translation3::from(poses.lift.translation.vector - poses.grasp.translation.vector),
         nalgebra::UnitQuaternion::identity(),
     );
     let mut out = scene.clone();
