@@ -263,3 +263,34 @@ fn a_preference_that_gives_way_leaves_the_pose_solved_with_a_warning() {
         "{stdout}"
     );
 }
+
+#[test]
+fn a_reader_that_stops_early_gets_no_panic() {
+    use std::io::Read;
+    use std::process::Stdio;
+    // 147 kB of JSON: more than a pipe holds, so copac is still printing
+    // when the reader goes away, as with `copac … --json | head`.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_copac"))
+        .args([
+            "examples/spoon_cup.copa",
+            "--scene",
+            "examples/spoon_cup.yaml",
+            "--json",
+        ])
+        .current_dir(root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("runs");
+    let mut first = [0u8; 16];
+    child
+        .stdout
+        .take()
+        .expect("stdout")
+        .read_exact(&mut first)
+        .expect("some output");
+    let out = child.wait_with_output().expect("exits");
+    let stderr = text(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(out.status.code(), Some(141), "{stderr}");
+}

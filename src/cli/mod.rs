@@ -135,8 +135,33 @@ fn with_default_subcommand(mut args: Vec<String>) -> Vec<String> {
     args
 }
 
+/// Exit status of a process whose standard output was closed early
+/// (128 + SIGPIPE, what a C tool killed by the signal reports).
+const CLOSED_PIPE_EXIT: i32 = 141;
+
+/// `copac … | head` closes the pipe while copac still prints, and Rust's
+/// `println!` panics on that. The reader has what it asked for: end quietly
+/// with the shell's status for a closed pipe instead of a panic message.
+/// Output files are unaffected, being written atomically.
+fn end_quietly_on_closed_stdout() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let text = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if text.contains("failed printing to stdout") && text.contains("Broken pipe") {
+            std::process::exit(CLOSED_PIPE_EXIT);
+        }
+        default(info);
+    }));
+}
+
 /// Parses the process arguments, runs the command, prints any error.
 pub fn main() -> ExitCode {
+    end_quietly_on_closed_stdout();
     let args = with_default_subcommand(std::env::args().collect());
     let cli = match Cli::try_parse_from(args) {
         Ok(cli) => cli,

@@ -3,8 +3,9 @@
 //!
 //! Spheres are conservative (they contain the exact link shapes), so a
 //! configuration this accepts is free for the exact shapes too. Per link a
-//! bounding sphere is tested first; a link's spheres are moved into the
-//! world only when its bound touches something. No allocation per call.
+//! bounding sphere is tested first, then the bounds of its groups of up to
+//! four spheres; a group's spheres are moved into the world only when its
+//! bound touches something. No allocation per call.
 //!
 //! Spheres bulge beyond boxes and thin fingers by up to a centimetre, which
 //! rejects a hand placed 5 mm from a cup's rim. Where that matters (goals,
@@ -48,8 +49,6 @@ pub struct Checker<'a> {
     exact: Option<Box<ExactChecker<'a>>>,
     /// Configurations checked so far.
     pub checks: u64,
-    /// Of those, how many the exact shapes had to decide.
-    pub exact_checks: u64,
 }
 
 impl<'a> Checker<'a> {
@@ -123,7 +122,6 @@ impl<'a> Checker<'a> {
             group_placed: vec![false; world.attached.as_ref().map_or(0, |a| a.groups.len())],
             exact: None,
             checks: 0,
-            exact_checks: 0,
         }
     }
 
@@ -134,7 +132,7 @@ impl<'a> Checker<'a> {
     }
 
     /// Whether configurations the spheres reject go to the exact shapes
-    /// (built once, on first use). Off by default: in open space the
+    /// (built when turned on). Off by default: in open space the
     /// spheres answer alone, and a planner searching clutter would pay the
     /// exact price on every rejected sample.
     pub fn set_exact_fallback(&mut self, on: bool) {
@@ -143,11 +141,6 @@ impl<'a> Checker<'a> {
             (false, true) => self.exact = None,
             _ => {}
         }
-    }
-
-    /// Whether the exact fallback is on.
-    pub fn exact_fallback(&self) -> bool {
-        self.exact.is_some()
     }
 
     /// A bound on how far any point of the robot (or the attached object)
@@ -222,13 +215,7 @@ impl<'a> Checker<'a> {
         if self.spheres_free(q) {
             return true;
         }
-        match &self.exact {
-            Some(exact) => {
-                self.exact_checks += 1;
-                exact.is_free(q)
-            }
-            None => false,
-        }
+        self.exact.as_ref().is_some_and(|exact| exact.is_free(q))
     }
 
     /// [`Checker::is_free`] by the sphere model alone.
