@@ -25,9 +25,11 @@ impl Builder<'_> {
     }
 
     pub fn ident(&self, pair: Pair<'_, Rule>) -> Ident {
+        // One look-up of the pair's ends for both the text and the span.
+        let s = pair.as_span();
         Ident {
-            name: pair.as_str().to_string(),
-            span: self.span(&pair),
+            name: s.as_str().to_string(),
+            span: self.offset + s.start()..self.offset + s.end(),
         }
     }
 

@@ -5,9 +5,10 @@
 //! [`Piece`]s, so that one malformed line is one error and never hides the
 //! lines after it. A line continues onto the next only while a `(` or `[` is
 //! open *and* the next line does not start a new statement: a truncated call
-//! therefore cannot swallow the rest of the program.
+//! therefore cannot swallow the rest of the program. [`too_complex`] holds
+//! each piece to the size limits that keep every recursive pass shallow.
 
-use crate::diag::Span;
+use crate::diag::{Diagnostic, Span};
 
 /// One piece of the source, in order.
 #[derive(Clone, Debug, PartialEq)]
@@ -154,10 +155,13 @@ pub fn pieces(source: &str) -> Vec<Piece> {
             _ => {
                 seg.get_or_insert(i);
                 line_has_content = true;
-                // Step over a whole UTF-8 character.
-                let width = utf8_width(b);
-                i += width;
-                seg_end = i.min(bytes.len());
+                // Step over the whole run of ordinary bytes (whole characters:
+                // a run ends only at an ASCII byte).
+                i += 1;
+                while i < bytes.len() && ORDINARY[bytes[i] as usize] {
+                    i += 1;
+                }
+                seg_end = i;
                 continue;
             }
         }
@@ -213,14 +217,18 @@ fn continues(rest: &str) -> bool {
     !STATEMENT_WORDS.contains(&word.as_str())
 }
 
-fn utf8_width(first: u8) -> usize {
-    match first {
-        0xF0..=0xFF => 4,
-        0xE0..=0xEF => 3,
-        0xC0..=0xDF => 2,
-        _ => 1,
+/// Bytes the layout pass has no rule for: names, numbers, operators, and
+/// every byte of a non-ASCII character.
+const ORDINARY: [bool; 256] = {
+    let mut t = [true; 256];
+    let special = b"\"/()[]{};\n \t\r";
+    let mut k = 0;
+    while k < special.len() {
+        t[special[k] as usize] = false;
+        k += 1;
     }
-}
+    t
+};
 
 /// True if the text between two offsets holds an empty line.
 pub fn blank_between(source: &str, from: usize, to: usize) -> bool {
@@ -245,6 +253,61 @@ pub fn blank_between(source: &str, from: usize, to: usize) -> bool {
         }
     }
     false
+}
+
+/// Limits on one statement, so that no recursive pass can exhaust the stack.
+pub const MAX_STATEMENT_BYTES: usize = 8192;
+pub const MAX_NESTING: usize = 32;
+pub const MAX_OPERATORS: usize = 256;
+
+pub(super) fn too_complex(text: &str, offset: usize) -> Option<Diagnostic> {
+    let span = offset..offset + text.len();
+    let fail = |message: String, help: &str| {
+        Some(
+            Diagnostic::error("copa::too-complex", message, span.clone(), "this statement")
+                .with_help(help.to_string()),
+        )
+    };
+    if text.len() > MAX_STATEMENT_BYTES {
+        return fail(
+            format!("a statement longer than {MAX_STATEMENT_BYTES} bytes"),
+            "split it into several statements",
+        );
+    }
+    // Most statements are too short to break a limit: skip the scan.
+    let opens = text.bytes().filter(|&b| b == b'(' || b == b'[').count();
+    if opens <= MAX_NESTING && text.len() <= MAX_OPERATORS {
+        return None;
+    }
+    let (mut depth, mut deepest, mut operators) = (0usize, 0usize, 0usize);
+    // Bytes, not chars: `−` is E2 88 92, `×` C3 97, `÷` C3 B7.
+    let bytes = text.as_bytes();
+    for (i, &c) in bytes.iter().enumerate() {
+        match c {
+            b'(' | b'[' => {
+                depth += 1;
+                deepest = deepest.max(depth);
+            }
+            b')' | b']' => depth = depth.saturating_sub(1),
+            b'+' | b'-' | b'*' | b'/' => operators += 1,
+            0xC3 if matches!(bytes.get(i + 1), Some(0x97 | 0xB7)) => operators += 1,
+            0xE2 if bytes.get(i + 1..i + 3) == Some(&[0x88, 0x92]) => operators += 1,
+            _ => {}
+        }
+    }
+    if deepest > MAX_NESTING {
+        return fail(
+            format!("brackets nested more than {MAX_NESTING} deep"),
+            "write it with fewer nested brackets, or define a `fn` for a part of it",
+        );
+    }
+    if operators > MAX_OPERATORS {
+        return fail(
+            format!("more than {MAX_OPERATORS} operators in one statement"),
+            "split it into several statements, or define a `fn` for a part of it",
+        );
+    }
+    None
 }
 
 #[cfg(test)]

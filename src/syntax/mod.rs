@@ -4,10 +4,11 @@
 //! - [`parse`]: one parser, the pest grammar (grammar/copa.pest), in two
 //!   passes. The layout pass ([`layout`]) cuts the text into statements at
 //!   line ends, `;` and braces, which pest cannot do while recovering; the
-//!   statement pass (`parse.rs`) parses each statement with the rule its
-//!   first word selects and assembles blocks, recovering from a bad line, a
-//!   stray `}` or a missing one. The result is an [`ast::File`] and every
-//!   syntax error in one pass.
+//!   statement pass (`parse.rs`) parses the statements, all in one pest call
+//!   (`program.rs`) and each that fails there again alone, with the rule its
+//!   first word selects, for its diagnostic; it assembles blocks, recovering
+//!   from a bad line, a stray `}` or a missing one. The result is an
+//!   [`ast::File`] and every syntax error in one pass.
 //! - [`fmt`]: the canonical form (`copac fmt`).
 //! - [`extract`]: finds the program inside a chatty answer (a ```copa fence,
 //!   prose before or after) without moving spans.
@@ -24,6 +25,7 @@ pub mod fmt;
 pub mod import;
 pub mod layout;
 mod parse;
+mod program;
 
 use crate::diag::Diagnostic;
 

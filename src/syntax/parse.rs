@@ -1,6 +1,7 @@
 //! The structure pass: pieces from the layout pass to a [`File`].
 //!
-//! Each segment is parsed on its own with the grammar rule its first word
+//! Every segment the one-call pass (`program.rs`) parsed is built from its
+//! pair; any other is parsed on its own with the grammar rule its first word
 //! selects, so every malformed statement yields its own diagnostic and the
 //! rest of the program still parses. Blocks are tracked here: a `}` that
 //! closes nothing, a block left open at the end (truncated output) or a new
@@ -10,9 +11,11 @@
 use super::ast::*;
 use super::build::Builder;
 use super::errors::{pest_error, unknown_statement};
+use super::layout::too_complex;
 use super::layout::{blank_between, pieces, Piece};
-use super::{CopaParser, Rule};
+use super::{program, CopaParser, Rule};
 use crate::diag::{Diagnostic, Span};
+use pest::iterators::Pair;
 use pest::Parser;
 
 /// What kind of block is open.
@@ -78,11 +81,16 @@ pub fn parse_file(source: &str) -> (File, Vec<Diagnostic>) {
         docs: Vec::new(),
         last_end: 0,
     };
-    for piece in pieces(source) {
+    let pieces = pieces(source);
+    let masked = program::masked(source, &pieces);
+    let mut parsed = program::parse(masked.as_deref(), &pieces);
+    for (i, piece) in pieces.into_iter().enumerate() {
         let span = piece.span();
         let blank = blank_between(source, st.last_end, span.start);
         match piece {
-            Piece::Segment(span) => st.segment(span, blank),
+            Piece::Segment(span) => {
+                st.segment(span, blank, parsed.get_mut(i).and_then(Option::take))
+            }
             Piece::Open(span) => st.open_brace(span),
             Piece::Close(span) => st.close_brace(span),
             Piece::Comment {
@@ -110,9 +118,12 @@ impl State<'_> {
         });
     }
 
-    fn segment(&mut self, span: Span, blank: bool) {
+    /// `parsed`: the piece's pair from the one-call pass, if it parsed there.
+    fn segment(&mut self, span: Span, blank: bool, parsed: Option<Pair<'_, Rule>>) {
         let text = &self.source[span.clone()];
-        if let Some(d) = too_complex(text, span.start) {
+        if parsed.is_some() {
+            // Already known to be within the limits.
+        } else if let Some(d) = too_complex(text, span.start) {
             // Bounded size keeps every recursive pass (parse, check, fmt) shallow.
             self.diagnostics.push(d);
             return;
@@ -131,7 +142,7 @@ impl State<'_> {
         }
         const TOP: &[&str] = &["copa", "task", "grasp", "pose", "then", "constraint", "fn"];
         match word {
-            "require" | "prefer" => self.constraint(span, blank),
+            "require" | "prefer" => self.constraint(span, blank, parsed),
             // An unknown line inside a block is reported but does not end the block.
             w if self.open.is_some() && !TOP.contains(&w) => {
                 self.diagnostics.push(unknown_statement(text, span));
@@ -142,12 +153,12 @@ impl State<'_> {
                     self.unclosed(&open, "the next statement starts here", span.start);
                     self.close_block(open, span.start);
                 }
-                self.top_level(word, span, blank);
+                self.top_level(word, span, blank, parsed);
             }
         }
     }
 
-    fn top_level(&mut self, word: &str, span: Span, blank: bool) {
+    fn top_level(&mut self, word: &str, span: Span, blank: bool, parsed: Option<Pair<'_, Rule>>) {
         let text = &self.source[span.clone()];
         let offset = span.start;
         let docs = std::mem::take(&mut self.docs);
@@ -164,6 +175,10 @@ impl State<'_> {
                 return;
             }
         };
+        if let Some(stmt) = parsed {
+            // Spans of the one-call pass are already the file's.
+            return self.top_level_pair(rule, stmt, 0, span, blank, docs);
+        }
         let clean = super::layout::without_comments(text);
         let text = clean.as_ref();
         let pairs = match CopaParser::parse(rule, text) {
@@ -184,6 +199,20 @@ impl State<'_> {
         let Some(stmt) = pairs.into_iter().next() else {
             return;
         };
+        self.top_level_pair(rule, stmt, offset, span, blank, docs);
+    }
+
+    /// Builds the item of a parsed top-level statement; `offset`: where the
+    /// pair's text starts in the file.
+    fn top_level_pair(
+        &mut self,
+        rule: Rule,
+        stmt: Pair<'_, Rule>,
+        offset: usize,
+        span: Span,
+        blank: bool,
+        docs: Vec<String>,
+    ) {
         let before = self.diagnostics.len();
         let mut b = Builder {
             offset,
@@ -265,7 +294,10 @@ impl State<'_> {
         }
     }
 
-    fn constraint(&mut self, span: Span, blank: bool) {
+    fn constraint(&mut self, span: Span, blank: bool, parsed: Option<Pair<'_, Rule>>) {
+        if let Some(stmt) = parsed {
+            return self.constraint_pair(Some(stmt), 0, span, blank);
+        }
         let text = &self.source[span.clone()];
         let clean = super::layout::without_comments(text);
         let text = clean.as_ref();
@@ -277,11 +309,22 @@ impl State<'_> {
                 None
             }
         };
+        self.constraint_pair(stmt, span.start, span, blank);
+    }
+
+    /// Builds a parsed constraint (None: it failed to parse, already reported).
+    fn constraint_pair(
+        &mut self,
+        stmt: Option<Pair<'_, Rule>>,
+        offset: usize,
+        span: Span,
+        blank: bool,
+    ) {
         let before = self.diagnostics.len();
         let was_parsed = stmt.is_some();
         let parsed = stmt.and_then(|stmt| {
             let mut b = Builder {
-                offset: span.start,
+                offset,
                 diagnostics: &mut self.diagnostics,
             };
             let mut inner = stmt.into_inner();
@@ -558,50 +601,4 @@ impl State<'_> {
             self.close_block(open, end);
         }
     }
-}
-
-/// Limits on one statement, so that no recursive pass can exhaust the stack.
-pub const MAX_STATEMENT_BYTES: usize = 8192;
-pub const MAX_NESTING: usize = 32;
-pub const MAX_OPERATORS: usize = 256;
-
-fn too_complex(text: &str, offset: usize) -> Option<Diagnostic> {
-    let span = offset..offset + text.len();
-    let fail = |message: String, help: &str| {
-        Some(
-            Diagnostic::error("copa::too-complex", message, span.clone(), "this statement")
-                .with_help(help.to_string()),
-        )
-    };
-    if text.len() > MAX_STATEMENT_BYTES {
-        return fail(
-            format!("a statement longer than {MAX_STATEMENT_BYTES} bytes"),
-            "split it into several statements",
-        );
-    }
-    let (mut depth, mut deepest, mut operators) = (0usize, 0usize, 0usize);
-    for c in text.chars() {
-        match c {
-            '(' | '[' => {
-                depth += 1;
-                deepest = deepest.max(depth);
-            }
-            ')' | ']' => depth = depth.saturating_sub(1),
-            '+' | '-' | '*' | '/' | '−' | '×' | '÷' => operators += 1,
-            _ => {}
-        }
-    }
-    if deepest > MAX_NESTING {
-        return fail(
-            format!("brackets nested more than {MAX_NESTING} deep"),
-            "write it with fewer nested brackets, or define a `fn` for a part of it",
-        );
-    }
-    if operators > MAX_OPERATORS {
-        return fail(
-            format!("more than {MAX_OPERATORS} operators in one statement"),
-            "split it into several statements, or define a `fn` for a part of it",
-        );
-    }
-    None
 }
