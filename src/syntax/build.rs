@@ -9,7 +9,10 @@
 use super::ast::*;
 use super::Rule;
 use crate::diag::{Diagnostic, Span};
-use pest::iterators::Pair;
+use pest::iterators::{Pair, Pairs};
+
+/// The children of a pair, in order, with one to look ahead.
+type Stream<'i> = std::iter::Peekable<Pairs<'i, Rule>>;
 
 /// Shared state while building one statement: the offset of the statement
 /// in the file, and diagnostics found while building (e.g. `=` for `==`).
@@ -81,7 +84,8 @@ impl Builder<'_> {
     }
 
     pub fn part_ref(&mut self, pair: Pair<'_, Rule>) -> Option<PartRef> {
-        let inner = pair.into_inner().next()?;
+        let mut parts = pair.into_inner();
+        let inner = parts.next()?;
         match inner.as_rule() {
             Rule::mark => {
                 let span = self.span(&inner);
@@ -100,8 +104,12 @@ impl Builder<'_> {
                 }
                 Some(PartRef::Mark { number, span })
             }
+            // A path is its names (the rule is silent).
             _ => Some(PartRef::Path(
-                inner.into_inner().map(|p| self.ident(p)).collect(),
+                std::iter::once(inner)
+                    .chain(parts)
+                    .map(|p| self.ident(p))
+                    .collect(),
             )),
         }
     }
@@ -110,32 +118,34 @@ impl Builder<'_> {
         // expr = term (infix term)*: precedence climbing over a flat list
         // of operands and operators. Most expressions are one operand: no
         // lists are allocated for them.
-        let mut inner = pair.into_inner();
-        let first = self.operand(inner.next()?)?;
-        if inner.len() == 0 {
+        let mut inner = pair.into_inner().peekable();
+        let first = self.operand(&mut inner)?;
+        if inner.peek().is_none() {
             return Some(first);
         }
         let mut operands: Vec<Expr> = vec![first];
         let mut ops: Vec<BinOp> = Vec::new();
-        for p in inner {
-            match p.as_rule() {
-                Rule::infix => ops.push(match p.as_str() {
-                    "+" => BinOp::Add,
-                    "-" | "−" => BinOp::Sub,
-                    "*" | "×" => BinOp::Mul,
-                    _ => BinOp::Div,
-                }),
-                _ => operands.push(self.operand(p)?),
+        while let Some(p) = inner.next() {
+            if p.as_rule() != Rule::infix {
+                return None;
             }
+            ops.push(match p.as_str() {
+                "+" => BinOp::Add,
+                "-" | "−" => BinOp::Sub,
+                "*" | "×" => BinOp::Mul,
+                _ => BinOp::Div,
+            });
+            operands.push(self.operand(&mut inner)?);
         }
         climb(operands, ops)
     }
 
-    /// One operand of an `expr`: a `negated` or a primary.
-    fn operand(&mut self, p: Pair<'_, Rule>) -> Option<Expr> {
+    /// The next operand of an `expr`: a `negated` or a primary.
+    fn operand(&mut self, pairs: &mut Stream<'_>) -> Option<Expr> {
+        let p = pairs.next()?;
         match p.as_rule() {
             Rule::negated => self.negated(p),
-            _ => self.primary(p),
+            _ => self.primary(p, pairs),
         }
     }
 
@@ -144,14 +154,15 @@ impl Builder<'_> {
     fn negated(&mut self, pair: Pair<'_, Rule>) -> Option<Expr> {
         let start = pair.as_span().start();
         let text = pair.as_str();
-        let operand = pair.into_inner().next()?;
+        let mut inner = pair.into_inner().peekable();
+        let operand = inner.next()?;
         let signs_end = operand.as_span().start() - start;
         let signs: Vec<usize> = text[..signs_end]
             .char_indices()
             .filter(|(_, c)| matches!(c, '-' | '−'))
             .map(|(i, _)| self.offset + start + i)
             .collect();
-        let mut e = self.primary(operand)?;
+        let mut e = self.primary(operand, &mut inner)?;
         for sign in signs.into_iter().rev() {
             let span = sign..e.span.end;
             e = Expr {
@@ -162,7 +173,9 @@ impl Builder<'_> {
         Some(e)
     }
 
-    fn primary(&mut self, pair: Pair<'_, Rule>) -> Option<Expr> {
+    /// A primary starting with `pair`; a name (path and call rules are
+    /// silent) takes the names and the `args` after it from `rest`.
+    fn primary(&mut self, pair: Pair<'_, Rule>, rest: &mut Stream<'_>) -> Option<Expr> {
         let span = self.span(&pair);
         let kind = match pair.as_rule() {
             Rule::quantity => {
@@ -195,13 +208,14 @@ impl Builder<'_> {
                     span,
                 });
             }
-            Rule::reference => {
-                let mut inner = pair.into_inner();
-                let path = inner.next()?;
-                let path_span = self.span(&path);
-                let ids: Vec<Ident> = path.into_inner().map(|p| self.ident(p)).collect();
-                // The rule's own span may end in skipped whitespace.
-                let Some(args) = inner.next() else {
+            Rule::ident => {
+                let mut ids: Vec<Ident> = Vec::with_capacity(4);
+                ids.push(self.ident(pair));
+                while let Some(p) = rest.next_if(|p| p.as_rule() == Rule::ident) {
+                    ids.push(self.ident(p));
+                }
+                let path_span = ids[0].span.start..ids[ids.len() - 1].span.end;
+                let Some(args) = rest.next_if(|p| p.as_rule() == Rule::args) else {
                     return Some(Expr {
                         kind: ExprKind::Path(ids),
                         span: path_span,

@@ -39,7 +39,7 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         Rule::expr | Rule::paren | Rule::negated => "an expression",
         Rule::quantity | Rule::number | Rule::signed => "a number",
         Rule::unit => "a unit",
-        Rule::ident | Rule::path | Rule::reference => "a name",
+        Rule::ident => "a name",
         Rule::mark | Rule::mark_number => "a mark like `#3`",
         Rule::part_ref => "a part like `spoon.handle` or `#3`",
         Rule::args | Rule::arg => "an argument",
