@@ -47,7 +47,7 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         Rule::string => "a quoted string",
         Rule::cmp_op => "`==`, `<=` or `>=`",
         Rule::infix => "an operator",
-        Rule::kw_weight | Rule::weight_clause => "`weight`",
+        Rule::kw_weight => "`weight`",
         Rule::kw_along => "`along`",
         Rule::kw_gripper => "`gripper`",
         Rule::action

@@ -11,8 +11,7 @@
 use super::ast::*;
 use super::build::Builder;
 use super::errors::{pest_error, unknown_statement};
-use super::layout::too_complex;
-use super::layout::{blank_between, pieces, Piece};
+use super::layout::{blank_between, pieces, too_complex, Piece};
 use super::{program, CopaParser, Rule};
 use crate::diag::{Diagnostic, Span};
 use pest::iterators::Pair;
@@ -334,9 +333,8 @@ impl State<'_> {
             };
             let (first, rest) = b.relation(inner.next()?)?;
             let weight = match inner.next() {
-                Some(w) if w.as_rule() == Rule::weight_clause => {
-                    Some(b.expr(w.into_inner().nth(1)?)?)
-                }
+                // `weight_clause` is silent: its keyword, then its value.
+                Some(w) if w.as_rule() == Rule::kw_weight => Some(b.expr(inner.next()?)?),
                 _ => None,
             };
             Some(ConstraintStmt {

@@ -69,7 +69,9 @@ pub fn parse<'m>(masked: Option<&'m str>, pieces: &[Piece]) -> Vec<Option<Pair<'
         return out;
     };
     out.resize(pieces.len(), None);
-    let mut lines = program.into_inner().filter(|p| p.as_rule() != Rule::EOI);
+    // One line per unmasked piece, in order: no rule of `program` matches the
+    // mask, so no line runs past its piece (the span check only guards that).
+    let mut lines = program.into_inner();
     for (i, piece) in pieces.iter().enumerate() {
         let Piece::Segment(span) = piece else {
             continue;
