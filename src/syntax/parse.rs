@@ -81,8 +81,8 @@ pub fn parse_file(source: &str) -> (File, Vec<Diagnostic>) {
         last_end: 0,
     };
     let pieces = pieces(source);
-    let masked = program::masked(source, &pieces);
-    let mut parsed = program::parse(masked.as_deref(), &pieces);
+    let joined = program::join(source, &pieces);
+    let mut parsed = program::parse(joined.as_ref(), &pieces);
     for (i, piece) in pieces.into_iter().enumerate() {
         let span = piece.span();
         let blank = blank_between(source, st.last_end, span.start);
@@ -117,8 +117,9 @@ impl State<'_> {
         });
     }
 
-    /// `parsed`: the piece's pair from the one-call pass, if it parsed there.
-    fn segment(&mut self, span: Span, blank: bool, parsed: Option<Pair<'_, Rule>>) {
+    /// `parsed`: the piece's pair from the one-call pass, if it parsed there,
+    /// and the offset of its positions in the file.
+    fn segment(&mut self, span: Span, blank: bool, parsed: Option<(Pair<'_, Rule>, usize)>) {
         let text = &self.source[span.clone()];
         if parsed.is_some() {
             // Already known to be within the limits.
@@ -157,7 +158,13 @@ impl State<'_> {
         }
     }
 
-    fn top_level(&mut self, word: &str, span: Span, blank: bool, parsed: Option<Pair<'_, Rule>>) {
+    fn top_level(
+        &mut self,
+        word: &str,
+        span: Span,
+        blank: bool,
+        parsed: Option<(Pair<'_, Rule>, usize)>,
+    ) {
         let text = &self.source[span.clone()];
         let offset = span.start;
         let docs = std::mem::take(&mut self.docs);
@@ -174,9 +181,8 @@ impl State<'_> {
                 return;
             }
         };
-        if let Some(stmt) = parsed {
-            // Spans of the one-call pass are already the file's.
-            return self.top_level_pair(rule, stmt, 0, span, blank, docs);
+        if let Some((stmt, offset)) = parsed {
+            return self.top_level_pair(rule, stmt, offset, span, blank, docs);
         }
         let clean = super::layout::without_comments(text);
         let text = clean.as_ref();
@@ -293,9 +299,9 @@ impl State<'_> {
         }
     }
 
-    fn constraint(&mut self, span: Span, blank: bool, parsed: Option<Pair<'_, Rule>>) {
-        if let Some(stmt) = parsed {
-            return self.constraint_pair(Some(stmt), 0, span, blank);
+    fn constraint(&mut self, span: Span, blank: bool, parsed: Option<(Pair<'_, Rule>, usize)>) {
+        if let Some((stmt, offset)) = parsed {
+            return self.constraint_pair(Some(stmt), offset, span, blank);
         }
         let text = &self.source[span.clone()];
         let clean = super::layout::without_comments(text);
