@@ -39,7 +39,7 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         Rule::expr | Rule::paren | Rule::negated => "an expression",
         Rule::quantity | Rule::number | Rule::signed => "a number",
         Rule::unit => "a unit",
-        Rule::ident | Rule::path | Rule::reference => "a name",
+        Rule::ident => "a name",
         Rule::mark | Rule::mark_number => "a mark like `#3`",
         Rule::part_ref => "a part like `spoon.handle` or `#3`",
         Rule::args | Rule::arg => "an argument",
@@ -47,7 +47,7 @@ fn rule_name(rule: Rule) -> Option<&'static str> {
         Rule::string => "a quoted string",
         Rule::cmp_op => "`==`, `<=` or `>=`",
         Rule::infix => "an operator",
-        Rule::kw_weight | Rule::weight_clause => "`weight`",
+        Rule::kw_weight => "`weight`",
         Rule::kw_along => "`along`",
         Rule::kw_gripper => "`gripper`",
         Rule::action
