@@ -98,6 +98,8 @@ pub fn foreground(
     let mut samples = Vec::new();
     for (vi, v) in obs.views.iter().enumerate() {
         let Some(depth) = &v.depth else { continue };
+        let table_from_camera = table_from_base * v.camera.base_from_camera;
+        let keep = kept_pixels(&v.camera, &table_from_camera, &depth.data, &valid[vi], opts);
         // Without colour every pixel is mid grey: only geometry splits.
         let colour = |i: usize| match &v.rgb {
             Some(rgb) => {
@@ -107,16 +109,16 @@ pub fn foreground(
             None => [0.5; 3],
         };
         let w = v.camera.width as usize;
-        let eye = table_from_base * Point3::from(v.camera.base_from_camera.translation.vector);
-        for (i, _) in valid[vi].iter().enumerate().filter(|(_, k)| **k) {
+        let eye = Point3::from(table_from_camera.translation.vector);
+        for (i, _) in keep.iter().enumerate().filter(|(_, k)| **k) {
             let z = depth.data[i] as f64;
-            let p = table_from_base
-                * v.camera
-                    .back_project((i % w) as f64 + 0.5, (i / w) as f64 + 0.5, z);
-            let floor = opts.min_height.max(opts.noise_sigmas * depth_sigma(z));
-            if p.z <= floor || p.z > opts.max_height {
-                continue;
-            }
+            let (x, y) = ((i % w) as f64 + 0.5, (i / w) as f64 + 0.5);
+            let p = table_from_camera
+                * Point3::new(
+                    (x - v.camera.cx) / v.camera.fx * z,
+                    (y - v.camera.cy) / v.camera.fy * z,
+                    z,
+                );
             samples.push(Sample {
                 view: vi as u16,
                 pixel: i as u32,
@@ -134,4 +136,73 @@ pub fn foreground(
         samples,
         holes,
     })
+}
+
+/// Height classes of a pixel for [`kept_pixels`].
+const BELOW: u8 = 0;
+const VOTE: u8 = 1;
+const ABOVE: u8 = 2;
+
+/// Which valid pixels of one view stand on the table. A pixel is kept when
+/// it is higher than `max(min_height, noise_sigmas·σ)`, or when most valid
+/// pixels of its 3×3 neighbourhood are higher than `max(vote_height,
+/// vote_sigmas·σ)`: a majority vote is a median, whose noise is far lower
+/// than one pixel's, so thin objects lying flat (blades, piles) are not
+/// lost in the depth noise. Nothing above `max_height` is kept.
+fn kept_pixels(
+    camera: &crate::scene::camera::PinholeCamera,
+    table_from_camera: &Isometry3<f64>,
+    depth: &[f32],
+    valid: &[bool],
+    opts: &SegmentOptions,
+) -> Vec<bool> {
+    let (w, h) = (camera.width as usize, camera.height as usize);
+    // Height is linear in the camera-frame point: z·(a·u + b·v + c) + d.
+    let rotation = table_from_camera.rotation.to_rotation_matrix();
+    let row = rotation.matrix().row(2).transpose();
+    let d = table_from_camera.translation.vector.z;
+    let across: Vec<f64> = (0..w)
+        .map(|x| row.x * (x as f64 + 0.5 - camera.cx) / camera.fx)
+        .collect();
+    let mut class = vec![BELOW; w * h];
+    for y in 0..h {
+        let down = row.y * (y as f64 + 0.5 - camera.cy) / camera.fy + row.z;
+        for x in 0..w {
+            let i = y * w + x;
+            if !valid[i] {
+                continue;
+            }
+            let z = depth[i] as f64;
+            let height = z * (across[x] + down) + d;
+            let sigma = depth_sigma(z);
+            class[i] = if height > opts.max_height {
+                BELOW
+            } else if height > opts.min_height.max(opts.noise_sigmas * sigma) {
+                ABOVE
+            } else if height > opts.vote_height.max(opts.vote_sigmas * sigma) {
+                VOTE
+            } else {
+                BELOW
+            };
+        }
+    }
+    let mut keep: Vec<bool> = class.iter().map(|&c| c == ABOVE).collect();
+    if opts.vote_sigmas <= 0.0 && opts.vote_height <= 0.0 {
+        return keep;
+    }
+    for y in 1..h.saturating_sub(1) {
+        for x in 1..w - 1 {
+            let i = y * w + x;
+            if !valid[i] || keep[i] {
+                continue;
+            }
+            let (mut high, mut measured) = (0, 0);
+            for j in [i - w - 1, i - w, i - w + 1, i - 1, i, i + 1, i + w - 1, i + w, i + w + 1] {
+                measured += valid[j] as u32;
+                high += (class[j] != BELOW) as u32;
+            }
+            keep[i] = 2 * high > measured;
+        }
+    }
+    keep
 }

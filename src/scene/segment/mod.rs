@@ -46,6 +46,11 @@ pub struct SegmentOptions {
     pub min_height: f64,
     /// … or above this many σ of depth noise at its depth, if higher.
     pub noise_sigmas: f64,
+    /// A pixel also stands on the table when most of its 3×3 neighbours
+    /// are higher than this, m …
+    pub vote_height: f64,
+    /// … or than this many σ of depth noise, if higher.
+    pub vote_sigmas: f64,
     /// Points higher than this above the table are ignored, m.
     pub max_height: f64,
     /// Split touching objects at colour + normal + concave boundaries.
@@ -103,6 +108,8 @@ impl Default for SegmentOptions {
             min_voxel_points: 3,
             min_height: 0.0035,
             noise_sigmas: 2.5,
+            vote_height: 0.002,
+            vote_sigmas: 1.5,
             max_height: 0.6,
             split_touching: true,
             object_chroma: 0.08,
@@ -165,6 +172,8 @@ impl SegmentOptions {
             "min_height_mm" => self.min_height = v / 1000.0,
             "noise_sigmas" => self.noise_sigmas = v,
             "max_height_mm" => self.max_height = v / 1000.0,
+            "vote_height_mm" => self.vote_height = v / 1000.0,
+            "vote_sigmas" => self.vote_sigmas = v,
             "object_chroma" => self.object_chroma = v,
             "object_brightness" => self.object_brightness = v,
             "object_split_angle_deg" => self.object_split_angle = v.to_radians(),
@@ -186,7 +195,7 @@ impl SegmentOptions {
             "min_part_pixels" => self.min_part_pixels = count,
             "fill_passes" => self.fill_passes = count,
             _ => return Err(format!(
-                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, max_height_mm, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, concave_tolerance, object_gap_mm, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, curved_angle_deg, concave_angle_deg, grow_waves, min_part_voxels, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, min_part_pixels, fill_passes)"
+                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, concave_tolerance, object_gap_mm, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, curved_angle_deg, concave_angle_deg, grow_waves, min_part_voxels, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, min_part_pixels, fill_passes)"
             )),
         }
         Ok(())
