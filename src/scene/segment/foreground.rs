@@ -197,7 +197,17 @@ fn kept_pixels(
                 continue;
             }
             let (mut high, mut measured) = (0, 0);
-            for j in [i - w - 1, i - w, i - w + 1, i - 1, i, i + 1, i + w - 1, i + w, i + w + 1] {
+            for j in [
+                i - w - 1,
+                i - w,
+                i - w + 1,
+                i - 1,
+                i,
+                i + 1,
+                i + w - 1,
+                i + w,
+                i + w + 1,
+            ] {
                 measured += valid[j] as u32;
                 high += (class[j] != BELOW) as u32;
             }

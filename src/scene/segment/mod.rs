@@ -11,7 +11,8 @@
 //! 3. [`objects`]: Euclidean clustering, split where colour and normal say
 //!    two objects touch.
 //! 4. [`parts`]: region growing on normals and colour inside each object,
-//!    split at concavities.
+//!    split at concavities and steps; [`thin`] splits off long thin limbs
+//!    (the aspect rule).
 //! 5. [`masks`]: label images per camera and the label table, numbered
 //!    Set-of-Mark style (largest first): `object1`, `object1.part2`, ….
 //!
@@ -26,6 +27,7 @@ pub mod masks;
 pub mod objects;
 pub mod parts;
 pub mod score;
+pub mod thin;
 pub mod voxels;
 
 use crate::scene::camera::LabelImage;
@@ -80,6 +82,9 @@ pub struct SegmentOptions {
     pub flat_curvature: f64,
     /// Largest normal turn between neighbours of a smooth part, rad.
     pub smooth_angle: f64,
+    /// Largest offset of a neighbour from a voxel's tangent plane inside a
+    /// smooth part, m.
+    pub step_offset: f64,
     /// Largest normal turn between neighbours of a curved part (rods), rad.
     pub curved_angle: f64,
     /// Concave folds sharper than this split curved parts, rad.
@@ -94,6 +99,12 @@ pub struct SegmentOptions {
     pub coplanar_angle: f64,
     /// Largest offset between, and thickness of, coplanar regions, m.
     pub coplanar_distance: f64,
+    /// Limbs narrower than a disc of this radius split off a part, m …
+    pub thin_radius: f64,
+    /// … when their footprint is longer than this many times its width …
+    pub thin_aspect: f64,
+    /// … and under this share of their cells touch the rest of the part.
+    pub thin_contact: f64,
     /// Regions under this many pixels in their best camera are no part
     /// of their own (perception's minimum mask).
     pub min_part_pixels: usize,
@@ -124,6 +135,7 @@ impl Default for SegmentOptions {
             part_brightness: 0.25,
             flat_curvature: 0.0075,
             smooth_angle: 15f64.to_radians(),
+            step_offset: 0.0025,
             curved_angle: 45f64.to_radians(),
             concave_angle: 25f64.to_radians(),
             grow_waves: 1000,
@@ -131,6 +143,9 @@ impl Default for SegmentOptions {
             merge_coplanar: true,
             coplanar_angle: 10f64.to_radians(),
             coplanar_distance: 0.004,
+            thin_radius: 0.015,
+            thin_aspect: 3.0,
+            thin_contact: 0.3,
             min_part_pixels: PerceptionOptions::default().min_mask_pixels,
             fill_passes: 2,
         }
@@ -186,16 +201,20 @@ impl SegmentOptions {
             "part_brightness" => self.part_brightness = v,
             "flat_curvature" => self.flat_curvature = v,
             "smooth_angle_deg" => self.smooth_angle = v.to_radians(),
+            "step_offset_mm" => self.step_offset = v / 1000.0,
             "curved_angle_deg" => self.curved_angle = v.to_radians(),
             "concave_angle_deg" => self.concave_angle = v.to_radians(),
             "grow_waves" => self.grow_waves = count,
             "min_part_voxels" => self.min_part_voxels = count,
             "coplanar_angle_deg" => self.coplanar_angle = v.to_radians(),
             "coplanar_distance_mm" => self.coplanar_distance = v / 1000.0,
+            "thin_radius_mm" => self.thin_radius = v / 1000.0,
+            "thin_aspect" => self.thin_aspect = v,
+            "thin_contact" => self.thin_contact = v,
             "min_part_pixels" => self.min_part_pixels = count,
             "fill_passes" => self.fill_passes = count,
             _ => return Err(format!(
-                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, concave_tolerance, object_gap_mm, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, curved_angle_deg, concave_angle_deg, grow_waves, min_part_voxels, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, min_part_pixels, fill_passes)"
+                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, concave_tolerance, object_gap_mm, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_voxels, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, min_part_pixels, fill_passes)"
             )),
         }
         Ok(())

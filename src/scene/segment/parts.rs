@@ -11,10 +11,15 @@
 //! 3. What is left (thin rods, handles: curved everywhere) links up among
 //!    itself by colour with up to `curved_angle` of turn, never across a
 //!    concave fold sharper than `concave_angle`.
+//!
+//! Steps 1–3 join neighbours only when each lies within `step_offset` of
+//! the other's tangent plane, so a step between parallel faces stays a
+//! boundary.
 //! 4. Regions under `min_part_voxels` merge into the neighbour region they
 //!    share most voxel contacts with, within the same object.
 //! 5. Planar regions of one object, colour and plane merge into one
 //!    surface even when apart (two lenses, the loops of scissors).
+//! 6. Thin limbs split off as parts of their own ([`super::thin`]).
 
 use super::disjoint::DisjointSets;
 use super::objects::NO_OBJECT;
@@ -33,6 +38,14 @@ pub const NO_PART: u32 = u32::MAX;
 pub struct Regions {
     pub of_voxel: Vec<u32>,
     pub object_of_region: Vec<u32>,
+}
+
+/// True when each voxel's centroid lies within `step_offset` of the
+/// other's tangent plane: a step between two parallel faces (a handle
+/// lying on a flat bowl) is no smooth continuation.
+fn in_plane(a: &Voxel, b: &Voxel, opts: &SegmentOptions) -> bool {
+    let d = b.centroid - a.centroid;
+    a.normal.dot(&d).abs() < opts.step_offset && b.normal.dot(&d).abs() < opts.step_offset
 }
 
 fn same_colour(a: &Voxel, b: &Voxel, opts: &SegmentOptions) -> bool {
@@ -62,6 +75,7 @@ pub fn grow_parts(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) ->
                 && same_object(a, b)
                 && same_colour(&v[a], &v[b], opts)
                 && normal_angle(&v[a], &v[b]) < smooth
+                && in_plane(&v[a], &v[b], opts)
             {
                 sets.union(a as u32, b as u32);
             }
@@ -78,7 +92,12 @@ pub fn grow_parts(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) ->
                 .neighbours(a)
                 .iter()
                 .map(|&b| b as usize)
-                .filter(|&b| assigned[b] && same_object(a, b) && same_colour(&v[a], &v[b], opts))
+                .filter(|&b| {
+                    assigned[b]
+                        && same_object(a, b)
+                        && same_colour(&v[a], &v[b], opts)
+                        && in_plane(&v[a], &v[b], opts)
+                })
                 .map(|b| (normal_angle(&v[a], &v[b]), b))
                 .filter(|(angle, _)| *angle < smooth)
                 .min_by(|x, y| x.0.total_cmp(&y.0));
@@ -105,7 +124,7 @@ pub fn grow_parts(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) ->
             }
             let angle = normal_angle(&v[a], &v[b]);
             let folds = angle > concave && is_concave(&v[a], &v[b], opts.concave_tolerance);
-            if angle < curved && !folds {
+            if angle < curved && !folds && in_plane(&v[a], &v[b], opts) {
                 sets.union(a as u32, b as u32);
             }
         }
@@ -115,6 +134,7 @@ pub fn grow_parts(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) ->
     if opts.merge_coplanar {
         merge_coplanar(grid, object_of, &mut region, count, opts);
     }
+    super::thin::split_thin(grid, object_of, &mut region, count, opts);
     compact(object_of, region)
 }
 
