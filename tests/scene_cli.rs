@@ -288,3 +288,40 @@ fn inspect_unlabelled_recording_lists_marks() {
     let parts = |t: &str| t.lines().filter(|l| l.contains(".part")).count();
     assert_eq!(parts(&again), parts(&text), "{again}");
 }
+
+/// `bench segmentation` scores the geometric segmenter against the
+/// synthetic ground truth: per task, the share of objects with IoU ≥ 0.8
+/// and of ground-truth parts matched by a proposal with IoU ≥ 0.6 must
+/// stay above a floor (issue 14; measured 100% on these seeds: thin flat
+/// blades and a spoon's handle on its bowl were the weak spots).
+#[test]
+fn geometric_segmentation_meets_per_task_iou_floors() {
+    let text = ok(&copac(&[
+        "bench",
+        "segmentation",
+        "--task",
+        "find_scissors",
+        "--task",
+        "spoon_cup",
+        "--seeds",
+        "3",
+    ]));
+    for task in ["find_scissors", "spoon_cup"] {
+        let row = text
+            .lines()
+            .find(|l| l.starts_with(task))
+            .unwrap_or_else(|| panic!("no row for {task}: {text}"));
+        let shares: Vec<f64> = row
+            .split_whitespace()
+            .filter_map(|w| w.strip_suffix('%'))
+            .map(|w| w.parse().unwrap())
+            .collect();
+        assert_eq!(shares.len(), 2, "{row}");
+        assert!(shares[0] >= 90.0, "objects with IoU ≥ 0.8: {row}");
+        assert!(shares[1] >= 90.0, "parts matched with IoU ≥ 0.6: {row}");
+    }
+    assert!(
+        text.contains("time (2 cameras of 640×480 px): median"),
+        "{text}"
+    );
+}
