@@ -165,15 +165,14 @@ pub fn run(args: BenchRecordingsArgs) -> CliResult {
             .filter(|r| r.wall > 0.0)
             .map(|r| r.wall)
             .collect();
-        if let Some([_, med, _, max]) = distribution(&walls) {
-            let planned = mine.iter().filter(|r| r.planned).count();
-            println!(
-                "{task:<15} {planned:>3}/{:<3}  {:>9}  {:>9}",
-                mine.len(),
-                ms(med),
-                ms(max)
-            );
-        }
+        // A task whose every run stopped before the job still gets its row.
+        let (med, max) =
+            distribution(&walls).map_or(("—".into(), "—".into()), |d| (ms(d[1]), ms(d[3])));
+        let planned = mine.iter().filter(|r| r.planned).count();
+        println!(
+            "{task:<15} {planned:>3}/{:<3}  {med:>9}  {max:>9}",
+            mine.len()
+        );
         runs.extend(mine);
     }
     // Wall times of every run that got as far as the job (planned or not).
@@ -192,14 +191,17 @@ pub fn run(args: BenchRecordingsArgs) -> CliResult {
             ms(p95),
             ms(max)
         );
+        // Runs that stopped before the job have no stage times to count.
+        let timed: Vec<&Run> = runs.iter().filter(|r| r.wall > 0.0).collect();
         println!(
-            "stage medians: decode {}, perception {}, grasp {}, solve {}, plan {}, recheck {}",
-            ms(median(runs.iter().map(|r| r.decode))),
-            ms(median(runs.iter().map(|r| r.perception))),
-            ms(median(runs.iter().map(|r| r.job.grasp))),
-            ms(median(runs.iter().map(|r| r.job.solve))),
-            ms(median(runs.iter().map(|r| r.job.plan))),
-            ms(median(runs.iter().map(|r| r.job.recheck))),
+            "stage medians: decode {}, perception {}, grasp {}, solve {}, plan {}, recheck {} (over the {} runs that reached the job)",
+            ms(median(timed.iter().map(|r| r.decode))),
+            ms(median(timed.iter().map(|r| r.perception))),
+            ms(median(timed.iter().map(|r| r.job.grasp))),
+            ms(median(timed.iter().map(|r| r.job.solve))),
+            ms(median(timed.iter().map(|r| r.job.plan))),
+            ms(median(timed.iter().map(|r| r.job.recheck))),
+            timed.len(),
         );
     }
     for r in runs.iter().filter(|r| !r.planned) {
