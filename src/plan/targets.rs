@@ -231,6 +231,8 @@ pub fn plan_targets(
         // Goals and straight lines are judged by the exact shapes where the
         // spheres reject them: a hand 5 mm from a rim is free.
         let mut checker = Checker::new(robot, &seg_world).with_exact_fallback();
+        // One exact checker per segment, for the re-check and the timing.
+        let exact = ExactChecker::new(robot, &seg_world);
         // Free paths are re-checked inside the planning loop, which plans
         // again if the check fails; the time is the re-check's all the same.
         let mut recheck_time = 0.0;
@@ -242,7 +244,6 @@ pub fn plan_targets(
                 // lies where only the exact shapes find room.
                 let close = !checker.spheres_free(&q) || !checker.spheres_free(&goal);
                 checker.set_exact_fallback(close);
-                let exact = ExactChecker::new(robot, &seg_world);
                 let certify = |path: &[Vec<f64>]| {
                     let t = std::time::Instant::now();
                     let verdict = match options.validate {
@@ -298,7 +299,6 @@ pub fn plan_targets(
         let planning_time = t_plan.elapsed().as_secs_f64() - recheck_time;
         let t_check = std::time::Instant::now();
         if options.validate && wp.motion != Motion::Free {
-            let exact = ExactChecker::new(robot, &seg_world);
             check_path(robot, &exact, &path, VALIDATION_RESOLUTION).map_err(|detail| {
                 PlanError::Invalid {
                     waypoint: i,
@@ -309,7 +309,6 @@ pub fn plan_targets(
         }
         let recheck_time = recheck_time + t_check.elapsed().as_secs_f64();
         let start_time = time;
-        let exact = ExactChecker::new(robot, &seg_world);
         let timed = time_motion(
             robot,
             &exact,

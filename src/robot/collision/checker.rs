@@ -45,7 +45,11 @@ pub struct Checker<'a> {
     /// Per joint: a bound on the distance from its axis to any sphere point
     /// it moves (revolute), or 1 (prismatic).
     reach: Vec<f64>,
-    /// Judges what the spheres reject, when set.
+    /// Whether the exact shapes judge what the spheres reject.
+    fallback: bool,
+    /// The exact checker, built the first time the fallback is needed (its
+    /// parry shapes, and a carried cloud's groups, cost more than most
+    /// segments' checks).
     exact: Option<Box<ExactChecker<'a>>>,
     /// Configurations checked so far.
     pub checks: u64,
@@ -120,6 +124,7 @@ impl<'a> Checker<'a> {
                 .map(|a| a.groups.iter().map(|g| g.0).collect())
                 .unwrap_or_default(),
             group_placed: vec![false; world.attached.as_ref().map_or(0, |a| a.groups.len())],
+            fallback: false,
             exact: None,
             checks: 0,
         }
@@ -132,15 +137,11 @@ impl<'a> Checker<'a> {
     }
 
     /// Whether configurations the spheres reject go to the exact shapes
-    /// (built when turned on). Off by default: in open space the
-    /// spheres answer alone, and a planner searching clutter would pay the
-    /// exact price on every rejected sample.
+    /// (built on first use). Off by default: in open space the spheres
+    /// answer alone, and a planner searching clutter would pay the exact
+    /// price on every rejected sample.
     pub fn set_exact_fallback(&mut self, on: bool) {
-        match (on, self.exact.is_some()) {
-            (true, false) => self.exact = Some(Box::new(ExactChecker::new(self.robot, self.world))),
-            (false, true) => self.exact = None,
-            _ => {}
-        }
+        self.fallback = on;
     }
 
     /// A bound on how far any point of the robot (or the attached object)
@@ -215,7 +216,13 @@ impl<'a> Checker<'a> {
         if self.spheres_free(q) {
             return true;
         }
-        self.exact.as_ref().is_some_and(|exact| exact.is_free(q))
+        if !self.fallback {
+            return false;
+        }
+        let (robot, world) = (self.robot, self.world);
+        self.exact
+            .get_or_insert_with(|| Box::new(ExactChecker::new(robot, world)))
+            .is_free(q)
     }
 
     /// [`Checker::is_free`] by the sphere model alone.

@@ -233,61 +233,34 @@ mod tests {
             count(min[1], max[1]),
             count(min[2], max[2]),
         );
+        // A face spanned by `u` and `v` (n_u × n_v samples 1 mm apart) from
+        // `origin`, all seen along `to_camera`.
+        let mut face = |origin: Point3<f64>,
+                        (u, n_u): (Vector3<f64>, usize),
+                        (v, n_v): (Vector3<f64>, usize),
+                        to_camera: Vector3<f64>| {
+            for i in 0..n_u {
+                for k in 0..n_v {
+                    out.push(VoxelInput {
+                        position: origin + u * (i as f64 * step) + v * (k as f64 * step),
+                        rgb,
+                        to_camera,
+                    });
+                }
+            }
+        };
+        let (x, y, z) = (Vector3::x(), Vector3::y(), Vector3::z());
         let up = Vector3::new(-0.3, -0.3, 1.0).normalize();
-        for i in 0..nx {
-            for j in 0..ny {
-                let p = Point3::new(min[0] + i as f64 * step, min[1] + j as f64 * step, max[2]);
-                out.push(VoxelInput {
-                    position: p,
-                    rgb,
-                    to_camera: up,
-                });
-            }
-        }
-        for i in 0..nx {
-            for k in 0..nz {
-                let p = Point3::new(min[0] + i as f64 * step, min[1], min[2] + k as f64 * step);
-                out.push(VoxelInput {
-                    position: p,
-                    rgb,
-                    to_camera: up,
-                });
-            }
-        }
-        for j in 0..ny {
-            for k in 0..nz {
-                let p = Point3::new(min[0], min[1] + j as f64 * step, min[2] + k as f64 * step);
-                out.push(VoxelInput {
-                    position: p,
-                    rgb,
-                    to_camera: up,
-                });
-            }
-        }
+        let corner = Point3::from(min);
+        face(Point3::new(min[0], min[1], max[2]), (x, nx), (y, ny), up);
+        face(corner, (x, nx), (z, nz), up);
+        face(corner, (y, ny), (z, nz), up);
         if !all_sides {
             return;
         }
         let back = Vector3::new(0.3, 0.3, 1.0).normalize();
-        for i in 0..nx {
-            for k in 0..nz {
-                let p = Point3::new(min[0] + i as f64 * step, max[1], min[2] + k as f64 * step);
-                out.push(VoxelInput {
-                    position: p,
-                    rgb,
-                    to_camera: back,
-                });
-            }
-        }
-        for j in 0..ny {
-            for k in 0..nz {
-                let p = Point3::new(max[0], min[1] + j as f64 * step, min[2] + k as f64 * step);
-                out.push(VoxelInput {
-                    position: p,
-                    rgb,
-                    to_camera: back,
-                });
-            }
-        }
+        face(Point3::new(min[0], max[1], min[2]), (x, nx), (z, nz), back);
+        face(Point3::new(max[0], min[1], min[2]), (y, ny), (z, nz), back);
     }
 
     #[test]
