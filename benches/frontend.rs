@@ -3,6 +3,11 @@
 //! every example, of a 30-line program, and of a CoPa-format response
 //! (import + check).
 //!
+//! `parse/pest_floor_every_stdlib_constraint` runs pest alone with the
+//! cheapest grammar there is over the same 42-line text (benches/floor/
+//! tokens.pest: a flat token stream, no structure): the floor under which
+//! no pest grammar of copa can parse it.
+//!
 //! Run: `cargo bench --bench frontend`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -53,6 +58,17 @@ fn thirty_lines() -> String {
 /// The 42-line program that calls every stdlib constraint once.
 const EVERY_STDLIB: &str = include_str!("../tests/ir/every_stdlib_constraint/program.copa");
 
+/// Flat tokens over copa text: pest's floor (see the module doc).
+#[derive(pest_derive::Parser)]
+#[grammar = "../benches/floor/tokens.pest"]
+struct FlatTokens;
+
+/// The number of flat tokens pest finds in `src`.
+fn flat_tokens(src: &str) -> usize {
+    use pest::Parser;
+    FlatTokens::parse(Rule::tokens, src).map_or(0, |pairs| pairs.flatten().count())
+}
+
 const RESPONSE: &str = include_str!("../tests/import/sloppy_numbering_units.txt");
 
 fn frontend(c: &mut Criterion) {
@@ -62,6 +78,13 @@ fn frontend(c: &mut Criterion) {
     }
     group.bench_function("every_stdlib_constraint", |b| {
         b.iter(|| copac::syntax::parse(black_box(EVERY_STDLIB)))
+    });
+    assert!(
+        flat_tokens(EVERY_STDLIB) > 600,
+        "the floor grammar must read the whole program"
+    );
+    group.bench_function("pest_floor_every_stdlib_constraint", |b| {
+        b.iter(|| flat_tokens(black_box(EVERY_STDLIB)))
     });
     group.finish();
 
