@@ -120,6 +120,8 @@ fn task_list(args: &BenchTasksArgs) -> Result<Vec<String>, CliError> {
     if args.long_horizon {
         tasks.extend(LONG_HORIZON.iter().map(|t| t.to_string()));
     }
+    // A task named and also added by --long-horizon runs once.
+    super::task_seeds::keep_first(&mut tasks);
     for t in &tasks {
         if !crate::sim::judge::judged(t) {
             return Err(usage(format!(
@@ -246,6 +248,28 @@ mod tests {
         );
         let e = parse_sources(&["replay".to_string()], &PathBuf::from("examples")).unwrap_err();
         assert!(e.message.contains("replay DIR"), "{}", e.message);
+    }
+
+    #[test]
+    fn a_task_named_twice_runs_once() {
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            args: BenchTasksArgs,
+        }
+        let cli = <Cli as clap::Parser>::try_parse_from([
+            "bench",
+            "--task",
+            "romantic_table",
+            "--task",
+            "spoon_cup",
+            "--task",
+            "spoon_cup",
+            "--long-horizon",
+        ])
+        .unwrap();
+        let tasks = task_list(&cli.args).unwrap();
+        assert_eq!(tasks, ["romantic_table", "spoon_cup", "pour_over_coffee"]);
     }
 }
 

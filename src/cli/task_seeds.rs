@@ -17,12 +17,14 @@ pub struct TaskSeeds {
 }
 
 impl TaskSeeds {
-    /// The tasks asked for, or all ten.
+    /// The tasks asked for (each once, in the order first named), or all ten.
     pub fn tasks(&self) -> Vec<String> {
         if self.tasks.is_empty() {
             synth::TASKS.iter().map(|t| t.to_string()).collect()
         } else {
-            self.tasks.clone()
+            let mut tasks = self.tasks.clone();
+            keep_first(&mut tasks);
+            tasks
         }
     }
 
@@ -30,4 +32,10 @@ impl TaskSeeds {
     pub fn seed_range(&self) -> std::ops::Range<u64> {
         self.first_seed..self.first_seed.saturating_add(self.seeds)
     }
+}
+
+/// Drops every repeat of a task, keeping the first.
+pub fn keep_first(tasks: &mut Vec<String>) {
+    let mut seen = std::collections::HashSet::new();
+    tasks.retain(|t| seen.insert(t.clone()));
 }
