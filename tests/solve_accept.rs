@@ -129,7 +129,8 @@ fn always_rejecting_gives_unreachable_with_reasons() {
                 .collect();
             assert_eq!(starts.first(), Some(&0), "{stem}: {:?}", p.rejections);
             assert!(starts.windows(2).all(|w| w[0] < w[1]), "{stem}: {starts:?}");
-            assert!(starts.iter().all(|&i| i < 24), "{stem}: {starts:?}");
+            // Six base starts, each again after seven turns about z.
+            assert!(starts.iter().all(|&i| i < 48), "{stem}: {starts:?}");
             assert!(starts.len() > 6, "{stem}: the extra starts were tried too");
             // The best constraint-satisfying pose is still shown.
             assert!(

@@ -36,17 +36,18 @@ pub fn starts(loss: &LossGraph) -> Vec<PivotMotion> {
 }
 
 /// The extra starts tried only when every solution of the [`starts`] that
-/// meets the hard constraints was rejected: a turn of 90°, 180° and 270°
-/// about the world z axis through the pivot (the held object's centroid),
-/// each followed by the [`starts`] in order, as `(start, anchor)` with the
-/// anchor the turn alone. Turning about the vertical keeps "points down" /
+/// meets the hard constraints was rejected: a turn of 90°, 180° and 270°,
+/// then of 45°, 135°, 225° and 315°, about the world z axis through the
+/// pivot (the held object's centroid), each followed by the [`starts`] in
+/// order, as `(start, anchor)` with the anchor the turn alone. Turning about the vertical keeps "points down" /
 /// "upright" constraints but swings the gripper away from facing the robot,
 /// the usual reason a pose is unreachable; the regulariser is anchored at
 /// the turn ([`Solver::solve_anchored`]) so it does not turn back.
 pub fn extra_starts(loss: &LossGraph, base: &[PivotMotion]) -> Vec<(PivotMotion, PivotMotion)> {
     let pivot = Vector3::from(loss.pivot);
-    let mut out = Vec::with_capacity(3 * base.len());
-    for angle in [FRAC_PI_2, PI, 3.0 * FRAC_PI_2] {
+    let mut out = Vec::with_capacity(7 * base.len());
+    // Quarter turns first: the eighths only refine an azimuth they missed.
+    for angle in [1.0, 2.0, 3.0, 0.5, 1.5, 2.5, 3.5].map(|k| k * FRAC_PI_2) {
         let turn = Translation3::from(pivot)
             * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), angle)
             * Translation3::from(-pivot);
