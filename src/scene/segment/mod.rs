@@ -12,7 +12,7 @@
 //!    two objects touch.
 //! 4. [`parts`]: region growing on normals and colour inside each object,
 //!    split at concavities and steps; [`thin`] splits off long thin limbs
-//!    (the aspect rule).
+//!    (the aspect rule), [`bars`] joins a bar's lengthwise strips again.
 //! 5. [`masks`]: label images per camera and the label table, numbered
 //!    Set-of-Mark style (largest first): `object1`, `object1.part2`, ….
 //!
@@ -21,6 +21,7 @@
 //! paper's aspect rule and everything after it sees no difference.
 //! [`score`] compares proposals with ground truth for the benchmark only.
 
+pub mod bars;
 pub mod disjoint;
 pub mod foreground;
 pub mod masks;
@@ -105,6 +106,12 @@ pub struct SegmentOptions {
     pub thin_aspect: f64,
     /// … and under this share of their cells touch the rest of the part.
     pub thin_contact: f64,
+    /// Join two side-by-side strips of one bar ([`bars`]).
+    pub merge_bars: bool,
+    /// Largest angle between the axes of two strips of one bar, rad.
+    pub bar_angle: f64,
+    /// Share of the shorter strip's length the two must lie side by side.
+    pub bar_overlap: f64,
     /// Regions under this many pixels in their best camera are no part
     /// of their own (perception's minimum mask).
     pub min_part_pixels: usize,
@@ -136,7 +143,7 @@ impl Default for SegmentOptions {
             flat_curvature: 0.0075,
             smooth_angle: 15f64.to_radians(),
             step_offset: 0.0025,
-            curved_angle: 45f64.to_radians(),
+            curved_angle: 30f64.to_radians(),
             concave_angle: 25f64.to_radians(),
             grow_waves: 1000,
             min_part_voxels: 8,
@@ -146,6 +153,9 @@ impl Default for SegmentOptions {
             thin_radius: 0.015,
             thin_aspect: 3.0,
             thin_contact: 0.3,
+            merge_bars: true,
+            bar_angle: 15f64.to_radians(),
+            bar_overlap: 0.5,
             min_part_pixels: PerceptionOptions::default().min_mask_pixels,
             fill_passes: 2,
         }
@@ -173,6 +183,7 @@ impl SegmentOptions {
         match name {
             "split_touching" => return Ok(self.split_touching = flag(value)?),
             "merge_coplanar" => return Ok(self.merge_coplanar = flag(value)?),
+            "merge_bars" => return Ok(self.merge_bars = flag(value)?),
             _ => {}
         }
         let v: f64 = value
@@ -211,10 +222,12 @@ impl SegmentOptions {
             "thin_radius_mm" => self.thin_radius = v / 1000.0,
             "thin_aspect" => self.thin_aspect = v,
             "thin_contact" => self.thin_contact = v,
+            "bar_angle_deg" => self.bar_angle = v.to_radians(),
+            "bar_overlap" => self.bar_overlap = v,
             "min_part_pixels" => self.min_part_pixels = count,
             "fill_passes" => self.fill_passes = count,
             _ => return Err(format!(
-                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, concave_tolerance, object_gap_mm, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_voxels, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, min_part_pixels, fill_passes)"
+                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, concave_tolerance, object_gap_mm, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_voxels, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
             )),
         }
         Ok(())

@@ -20,6 +20,10 @@
 //! 5. Planar regions of one object, colour and plane merge into one
 //!    surface even when apart (two lenses, the loops of scissors).
 //! 6. Thin limbs split off as parts of their own ([`super::thin`]).
+//! 7. Two strips of one bar, side by side, join again ([`super::bars`]):
+//!    `curved_angle` is low enough to stop at a convex crease (a box's
+//!    edge, a hammer head's end face: 90° blurred over two voxels), so a
+//!    rod thinner than a voxel's reach can break along its length.
 
 use super::disjoint::DisjointSets;
 use super::objects::NO_OBJECT;
@@ -134,7 +138,10 @@ pub fn grow_parts(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) ->
     if opts.merge_coplanar {
         merge_coplanar(grid, object_of, &mut region, count, opts);
     }
-    super::thin::split_thin(grid, object_of, &mut region, count, opts);
+    let count = super::thin::split_thin(grid, object_of, &mut region, count, opts);
+    if opts.merge_bars {
+        super::bars::merge_bars(grid, object_of, &mut region, count, opts);
+    }
     compact(object_of, region)
 }
 

@@ -63,17 +63,17 @@ impl Footprint {
 }
 
 /// Splits the thin limbs off every region of `region` (ids below `count`);
-/// new regions take ids from `count` up.
+/// new regions take ids from `count` up. Returns the new region count.
 pub fn split_thin(
     grid: &VoxelGrid,
     object_of: &[u32],
     region: &mut [u32],
     count: usize,
     opts: &SegmentOptions,
-) {
+) -> usize {
     let radius = (opts.thin_radius / grid.size).round() as i64;
     if radius < 1 {
-        return;
+        return count;
     }
     let mut members: Vec<Vec<usize>> = vec![Vec::new(); count];
     for (a, &r) in region.iter().enumerate() {
@@ -93,6 +93,7 @@ pub fn split_thin(
             next += 1;
         }
     }
+    next as usize
 }
 
 /// The thin limbs of one region, as lists of its voxels.
