@@ -292,21 +292,29 @@ fn inspect_unlabelled_recording_lists_marks() {
 /// `bench segmentation` scores the geometric segmenter against the
 /// synthetic ground truth: per task, the share of objects with IoU ≥ 0.8
 /// and of ground-truth parts matched by a proposal with IoU ≥ 0.6 must
-/// stay above a floor (issue 14; measured 100% on these seeds: thin flat
-/// blades and a spoon's handle on its bowl were the weak spots).
+/// stay above a floor (issue 14). Measured on these seeds: 100% for
+/// scissors, spoon and cup (thin flat blades and a spoon's handle on its
+/// bowl were the weak spots), 100% of the parts of open_drawer and
+/// pour_water (67% and 89% before a bar's lengthwise strips were joined),
+/// 89% of hammer_nail's (67% before curved growth stopped at the head's
+/// end face) and of glasses_shelf's (78%).
 #[test]
 fn geometric_segmentation_meets_per_task_iou_floors() {
-    let text = ok(&copac(&[
-        "bench",
-        "segmentation",
-        "--task",
-        "find_scissors",
-        "--task",
-        "spoon_cup",
-        "--seeds",
-        "3",
-    ]));
-    for task in ["find_scissors", "spoon_cup"] {
+    // Task, floor for objects, floor for parts (%).
+    let floors = [
+        ("find_scissors", 90.0, 90.0),
+        ("spoon_cup", 90.0, 90.0),
+        ("open_drawer", 90.0, 90.0),
+        ("pour_water", 90.0, 90.0),
+        ("hammer_nail", 90.0, 85.0),
+        ("glasses_shelf", 85.0, 85.0),
+    ];
+    let mut args = vec!["bench", "segmentation", "--seeds", "3"];
+    for (task, _, _) in &floors {
+        args.extend(["--task", task]);
+    }
+    let text = ok(&copac(&args));
+    for (task, objects, parts) in floors {
         let row = text
             .lines()
             .find(|l| l.starts_with(task))
@@ -317,8 +325,8 @@ fn geometric_segmentation_meets_per_task_iou_floors() {
             .map(|w| w.parse().unwrap())
             .collect();
         assert_eq!(shares.len(), 2, "{row}");
-        assert!(shares[0] >= 90.0, "objects with IoU ≥ 0.8: {row}");
-        assert!(shares[1] >= 90.0, "parts matched with IoU ≥ 0.6: {row}");
+        assert!(shares[0] >= objects, "objects with IoU ≥ 0.8: {row}");
+        assert!(shares[1] >= parts, "parts matched with IoU ≥ 0.6: {row}");
     }
     assert!(
         text.contains("time (2 cameras of 640×480 px): median"),
