@@ -69,6 +69,8 @@ pub struct SegmentOptions {
     pub object_split_share: f64,
     /// A piece whose lowest voxel is lower than this stands on the table, m.
     pub support_height: f64,
+    /// A face within this angle of vertical can carry another object, rad.
+    pub support_angle: f64,
     /// Tolerance of the concavity test (unit-length form).
     pub concave_tolerance: f64,
     /// Pieces closer than this through empty space are one object, m.
@@ -135,6 +137,7 @@ impl Default for SegmentOptions {
             object_split_angle: 50f64.to_radians(),
             object_split_share: 0.5,
             support_height: 0.015,
+            support_angle: 45f64.to_radians(),
             concave_tolerance: 0.1,
             object_gap: 0.025,
             min_object_voxels: 20,
@@ -205,6 +208,7 @@ impl SegmentOptions {
             "object_split_angle_deg" => self.object_split_angle = v.to_radians(),
             "object_split_share" => self.object_split_share = v,
             "support_height_mm" => self.support_height = v / 1000.0,
+            "support_angle_deg" => self.support_angle = v.to_radians(),
             "concave_tolerance" => self.concave_tolerance = v,
             "object_gap_mm" => self.object_gap = v / 1000.0,
             "min_object_voxels" => self.min_object_voxels = count,
@@ -227,7 +231,7 @@ impl SegmentOptions {
             "min_part_pixels" => self.min_part_pixels = count,
             "fill_passes" => self.fill_passes = count,
             _ => return Err(format!(
-                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, concave_tolerance, object_gap_mm, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_voxels, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
+                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, concave_tolerance, object_gap_mm, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_voxels, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
             )),
         }
         Ok(())

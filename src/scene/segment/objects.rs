@@ -5,7 +5,8 @@
 //! neighbouring piece closest in colour. Touching pieces of different
 //! colour are one object, unless their boundary looks like one object set
 //! on another: most contacts fold inwards with the normals turning by more
-//! than `object_split_angle` (a nail standing on a block). Pieces closer than `object_gap` across empty
+//! than `object_split_angle`, onto a face of the lower piece turned up (a
+//! nail standing on a block). Pieces closer than `object_gap` across empty
 //! space then join (a handle the sensor sees apart from its blade; objects
 //! on a table stand farther apart than that), unless they touch somewhere:
 //! then the split above was deliberate. Clusters with fewer than
@@ -63,13 +64,15 @@ fn colour_pieces(grid: &VoxelGrid, opts: &SegmentOptions) -> (Vec<u32>, usize) {
 /// Object of every voxel (or [`NO_OBJECT`]) and the number of objects,
 /// numbered by first voxel (deterministic; marks are assigned later).
 ///
-/// Touching pieces of different colour stay apart when at least
-/// `object_split_share` of the voxel contacts between them fold in
-/// ([`folds_in`]); a vote over the whole boundary, so that one blurred
-/// normal at a corner does not decide it. Two pieces that both reach down
-/// to the table (lower than `support_height`) are never set apart that
-/// way: they lie side by side, like the head and handle of a hammer, while
-/// one object set on another does not touch the table itself.
+/// Touching pieces of different colour stay apart when one rests on the
+/// other: at least `object_split_share` of the voxel contacts between them
+/// fold in ([`folds_in`]) where the lower piece's face is turned up (within
+/// `support_angle` of vertical) under the upper one; a vote over the whole
+/// boundary, so that one blurred normal at a corner does not decide it.
+/// The upper piece must not reach down to the table (lower than
+/// `support_height`): two pieces on the table lie side by side, like the
+/// head and handle of a hammer, and a piece fixed to a vertical face (a
+/// drawer's handle on its front) rests on nothing, so it stays with it.
 pub fn cluster_objects(grid: &VoxelGrid, opts: &SegmentOptions) -> (Vec<u32>, usize) {
     let n = grid.voxels.len();
     let (piece, pieces) = colour_pieces(grid, opts);
@@ -78,15 +81,24 @@ pub fn cluster_objects(grid: &VoxelGrid, opts: &SegmentOptions) -> (Vec<u32>, us
         lowest[p as usize] = lowest[p as usize].min(v.centroid.z);
     }
     let on_table = |p: u32| lowest[p as usize] < opts.support_height;
-    // Per pair of touching pieces: (contacts, contacts that fold in).
-    let mut contacts: HashMap<(u32, u32), (usize, usize)> = HashMap::new();
+    let up = opts.support_angle.cos();
+    // `a` rests on `b` at this contact: the fold is `b`'s face turned up
+    // meeting `a` above it.
+    let rests_on = |a: &Voxel, b: &Voxel| {
+        b.normal.z >= up && a.centroid.z > b.centroid.z && folds_in(a, b, opts)
+    };
+    // Per pair of touching pieces (p < q): contacts, and contacts where p
+    // rests on q and where q rests on p.
+    let mut contacts: HashMap<(u32, u32), (usize, usize, usize)> = HashMap::new();
     for a in 0..n {
         for &b in grid.neighbours(a) {
             let (pa, pb) = (piece[a], piece[b as usize]);
             if pa < pb {
+                let (va, vb) = (&grid.voxels[a], &grid.voxels[b as usize]);
                 let tally = contacts.entry((pa, pb)).or_default();
                 tally.0 += 1;
-                tally.1 += folds_in(&grid.voxels[a], &grid.voxels[b as usize], opts) as usize;
+                tally.1 += rests_on(va, vb) as usize;
+                tally.2 += rests_on(vb, va) as usize;
             }
         }
     }
@@ -94,10 +106,10 @@ pub fn cluster_objects(grid: &VoxelGrid, opts: &SegmentOptions) -> (Vec<u32>, us
     let mut touching = HashSet::new();
     let mut pairs: Vec<_> = contacts.into_iter().collect();
     pairs.sort_unstable();
-    for ((p, q), (all, folding)) in pairs {
+    for ((p, q), (all, p_on_q, q_on_p)) in pairs {
+        let share = |k: usize| k as f64 >= opts.object_split_share * all as f64;
         let apart = opts.split_touching
-            && !(on_table(p) && on_table(q))
-            && folding as f64 >= opts.object_split_share * all as f64;
+            && ((!on_table(p) && share(p_on_q)) || (!on_table(q) && share(q_on_p)));
         if apart {
             touching.extend([(p, q), (q, p)]);
         } else {
@@ -333,5 +345,39 @@ mod tests {
             ..SegmentOptions::default()
         };
         assert_eq!(cluster_objects(&grid, &same).1, 1);
+    }
+
+    /// A drawer's steel handle on two posts fixed to its wooden front: the
+    /// posts meet the front in concave folds, but rest on nothing.
+    #[test]
+    fn a_handle_fixed_to_a_vertical_front_is_part_of_its_object() {
+        let mut pts = Vec::new();
+        box_points(
+            [0.0, 0.0, 0.0],
+            [0.1, 0.2, 0.2],
+            [0.78, 0.7, 0.55],
+            &mut pts,
+        );
+        let steel = [0.5, 0.52, 0.56];
+        for y in [0.05, 0.14] {
+            box_faces(
+                [-0.018, y, 0.1],
+                [0.0, y + 0.01, 0.11],
+                steel,
+                true,
+                &mut pts,
+            );
+        }
+        box_faces(
+            [-0.03, 0.04, 0.1],
+            [-0.018, 0.16, 0.112],
+            steel,
+            true,
+            &mut pts,
+        );
+        let opts = SegmentOptions::default();
+        let (grid, _) =
+            VoxelGrid::build(&pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
+        assert_eq!(cluster_objects(&grid, &opts).1, 1);
     }
 }
