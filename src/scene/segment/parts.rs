@@ -355,4 +355,77 @@ mod tests {
         let right = regions.of_voxel[of_input[pts.len() - 1] as usize];
         assert_ne!(left, right);
     }
+
+    /// The surface of a rod of radius `r` along y (`y0..y1`, axis at
+    /// height `z`) from its front (−x) over the top to `back` rad round,
+    /// 1 mm apart, coloured by `shade(normal, y)`.
+    fn rod(
+        r: f64,
+        z: f64,
+        (y0, y1): (f64, f64),
+        back: f64,
+        shade: impl Fn(&Vector3<f64>, f64) -> [f32; 3],
+        out: &mut Vec<VoxelInput>,
+    ) {
+        let steps = (back * r / 0.001).round() as usize;
+        let along = ((y1 - y0) / 0.001).round() as usize;
+        for k in 0..=steps {
+            let phi = back * k as f64 / steps as f64;
+            let n = Vector3::new(-phi.cos(), 0.0, phi.sin());
+            for j in 0..=along {
+                let y = y0 + j as f64 * 0.001;
+                out.push(VoxelInput {
+                    position: Point3::new(0.0, y, z) + n * r,
+                    rgb: shade(&n, y),
+                    to_camera: Vector3::new(-0.6, 0.0, 0.8),
+                });
+            }
+        }
+    }
+
+    fn regions(pts: &[VoxelInput], opts: &SegmentOptions) -> (usize, Regions, Vec<u32>) {
+        let (grid, of_input) =
+            VoxelGrid::build(pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
+        let (objects, n) = cluster_objects(&grid, opts);
+        (n, grow_parts(&grid, &objects, opts), of_input)
+    }
+
+    const LIT: [f32; 3] = [0.5, 0.5, 0.56];
+    const SHADED: [f32; 3] = [0.22, 0.22, 0.246];
+
+    /// A drawer handle (8 mm radius) lit from above: its top and its
+    /// shaded front differ in brightness, not chromaticity.
+    #[test]
+    fn a_shaded_bar_split_lengthwise_is_one_part() {
+        let mut pts = Vec::new();
+        let shade = |n: &Vector3<f64>, _: f64| if n.z > 0.7 { LIT } else { SHADED };
+        rod(0.008, 0.1, (-0.06, 0.06), 2.4, shade, &mut pts);
+        let opts = SegmentOptions::default();
+        let (objects, merged, _) = regions(&pts, &opts);
+        assert_eq!((objects, merged.object_of_region.len()), (1, 1));
+        let apart = SegmentOptions {
+            merge_bars: false,
+            ..SegmentOptions::default()
+        };
+        let (_, split, _) = regions(&pts, &apart);
+        assert!(split.object_of_region.len() >= 2, "{split:?}");
+    }
+
+    /// Two halves of a rod end to end, one lit and one shaded, are no
+    /// strips of one bar.
+    #[test]
+    fn a_bar_split_across_stays_two_parts() {
+        let mut pts = Vec::new();
+        let shade = |_: &Vector3<f64>, y: f64| if y < 0.0 { LIT } else { SHADED };
+        rod(0.008, 0.1, (-0.06, 0.06), 2.4, shade, &mut pts);
+        let (_, r, of_input) = regions(&pts, &SegmentOptions::default());
+        let at = |y: f64| {
+            let i = pts
+                .iter()
+                .position(|p| (p.position.y - y).abs() < 5e-4 && p.position.z > 0.107)
+                .unwrap();
+            r.of_voxel[of_input[i] as usize]
+        };
+        assert_ne!(at(-0.05), at(0.05));
+    }
 }
