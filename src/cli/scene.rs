@@ -28,8 +28,9 @@ pub struct SensorArgs {
     #[arg(long, default_value = crate::scene::segmentation::LABELS_TOPIC)]
     pub labels_topic: String,
     /// Masks from: auto (the label topic, else geometric segmentation),
-    /// geometric (ignore recorded labels), recorded (label topic only).
-    #[arg(long, default_value = "auto", value_parser = ["auto", "geometric", "recorded"])]
+    /// geometric (ignore recorded labels), recorded (label topic only),
+    /// onnx:MODEL.onnx (a model's masks; builds with the `onnx` feature).
+    #[arg(long, default_value = "auto", value_name = "auto|geometric|recorded|onnx:MODEL")]
     pub segmenter: String,
     /// A geometric segmenter threshold NAME=VALUE, unit in the name
     /// (voxel_mm, smooth_angle_deg, split_touching, ...); repeatable.
@@ -43,11 +44,9 @@ impl SensorArgs {
         let mut o = SensorOptions {
             base_frame: self.base_frame.clone(),
             labels_topic: self.labels_topic.clone(),
-            segmenter: match self.segmenter.as_str() {
-                "geometric" => Segmenter::Geometric,
-                "recorded" => Segmenter::Recorded,
-                _ => Segmenter::Auto,
-            },
+            segmenter: Segmenter::parse(&self.segmenter).map_err(|e| {
+                CliError::new(Failure::Usage, format!("error: --segmenter {e}"))
+            })?,
             ..crate::robot::panda_sensor_options()
         };
         for assignment in &self.segment_options {
@@ -117,7 +116,8 @@ pub struct LabelArgs {
         required_unless_present = "auto"
     )]
     pub masks: Vec<String>,
-    /// Segment geometrically and write those masks (no --table, --mask).
+    /// Segment geometrically (or with --segmenter onnx:MODEL, by the
+    /// model) and write those masks (no --table, --mask).
     #[arg(long, conflicts_with_all = ["table", "masks"])]
     pub auto: bool,
     #[arg(short, long)]
@@ -209,7 +209,9 @@ fn auto_masks(
     CliError,
 > {
     let mut sensors = a.sensors.clone();
-    sensors.segmenter = "geometric".into();
+    if !sensors.segmenter.starts_with("onnx:") {
+        sensors.segmenter = "geometric".into();
+    }
     let s = load(&a.mcap, &sensors)?;
     let mut masks = Vec::new();
     for v in &s.observation.views {

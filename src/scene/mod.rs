@@ -6,6 +6,8 @@
 //! - [`mcap`]: ROS 2 / Foxglove MCAP codecs, reader, writer, transforms.
 //! - [`segmentation`]: the label-image + label-table format for masks.
 //! - [`segment`]: built-in geometric segmentation when a recording has none.
+//! - [`learned`]: masks from a user's ONNX model (`--segmenter onnx:…`,
+//!   cargo feature `onnx`), turned into the same label images and table.
 //! - [`sensors`]: `load_mcap`, a recording to an [`observation::Observation`]
 //!   and a perceived [`model::Scene`].
 //! - [`perception`]: back-projection, table RANSAC, part modeling, arm filter.
@@ -17,11 +19,13 @@ pub mod camera;
 pub mod error;
 pub mod file;
 pub mod label_writer;
+pub mod learned;
 pub mod mcap;
 pub mod model;
 pub mod observation;
 pub mod perception;
 pub mod segment;
+pub mod segmenter;
 pub mod segmentation;
 pub mod sensors;
 pub mod support;

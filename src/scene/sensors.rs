@@ -11,7 +11,9 @@
 //! [`CameraTopics`]. Every camera's pose comes from /tf and /tf_static
 //! (`base_frame` ← image `frame_id`), so clouds fuse in the base frame.
 //! A recording without a label topic is segmented geometrically
-//! ([`crate::scene::segment`]) unless [`Segmenter::Recorded`] is asked for.
+//! ([`crate::scene::segment`]) unless [`Segmenter::Recorded`] is asked for;
+//! [`Segmenter::Onnx`] takes the masks from a user's model instead
+//! ([`crate::scene::learned`]).
 
 use crate::scene::camera::{LabelImage, PinholeCamera};
 use crate::scene::error::SceneError;
@@ -22,6 +24,8 @@ use crate::scene::model::Scene;
 use crate::scene::observation::{CameraView, DepthImage, LabelMap, Observation, RgbImage};
 use crate::scene::perception::arm::{self, ArmModel};
 use crate::scene::perception::{self, Perceived, PerceptionOptions};
+use crate::scene::learned::LearnedOptions;
+pub use crate::scene::segmenter::Segmenter;
 use crate::scene::segment::{self as auto, SegmentOptions};
 use crate::scene::segmentation::{self, SegmentationTable};
 use nalgebra::{Isometry3, Translation3};
@@ -50,17 +54,6 @@ impl CameraTopics {
     }
 }
 
-/// Where object and part masks come from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Segmenter {
-    /// The recorded label topic; geometric segmentation without one.
-    Auto,
-    /// Geometric segmentation; recorded labels are ignored.
-    Geometric,
-    /// Only the recorded label topic; without one the scene has no objects.
-    Recorded,
-}
-
 /// How to read a recording.
 #[derive(Clone, Debug)]
 pub struct SensorOptions {
@@ -81,6 +74,7 @@ pub struct SensorOptions {
     pub perception: PerceptionOptions,
     pub segmenter: Segmenter,
     pub segment: SegmentOptions,
+    pub learned: LearnedOptions,
 }
 
 impl SensorOptions {
@@ -103,6 +97,7 @@ impl Default for SensorOptions {
             perception: PerceptionOptions::default(),
             segmenter: Segmenter::Auto,
             segment: SegmentOptions::default(),
+            learned: LearnedOptions::default(),
         }
     }
 }
@@ -123,7 +118,7 @@ pub struct SensorScene {
     /// Seconds spent on perception (segmentation when geometric, table,
     /// parts, collision clouds).
     pub perception_time: f64,
-    /// True when the masks come from geometric segmentation.
+    /// True when the masks come from geometric segmentation or a model.
     pub auto_segmented: bool,
 }
 
@@ -149,11 +144,17 @@ pub fn from_recording(rec: &Recording, options: &SensorOptions) -> Result<Sensor
     let auto_segmented =
         options.segmenter != Segmenter::Recorded && observation.labels.entries.is_empty();
     if auto_segmented {
-        let seg = auto::segment(&observation, &popts.arm_capsules, &options.segment, &popts)?;
+        let (seg, how) = options.segmenter.segment(
+            &observation,
+            &popts.arm_capsules,
+            &options.segment,
+            &options.learned,
+            &popts,
+        )?;
         auto::apply(&mut observation, &seg);
         let parts: usize = seg.table.objects.iter().map(|o| o.parts.len()).sum();
         warnings.push(format!(
-            "no label topic {}: segmented geometrically ({} objects, {parts} part proposals, {:.1} ms)",
+            "no label topic {}: {how} ({} objects, {parts} part proposals, {:.1} ms)",
             options.labels_topic,
             seg.table.objects.len(),
             seg.seconds() * 1000.0
@@ -226,14 +227,14 @@ pub fn read_observation(
     let (tf, mut warnings) = TfTree::new(&rec.transforms);
     let base = options.base_frame.as_str();
     let mut views = Vec::new();
-    let geometric = options.segmenter == Segmenter::Geometric;
+    let ignored = options.segmenter.ignores_recorded();
     for mut topics in camera_topics(rec, options)? {
-        if geometric {
+        if ignored {
             topics.labels = None;
         }
         views.push(read_view(rec, &topics, &tf, base, &mut warnings)?);
     }
-    let table = if geometric {
+    let table = if ignored {
         None
     } else {
         rec.text(&options.labels_topic)?
