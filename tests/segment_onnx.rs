@@ -22,7 +22,15 @@ use copac::scene::synth::{self, SynthOutput};
 use std::path::Path;
 
 /// A synthetic recording read back with its labels ignored.
-fn unlabelled(task: &str, seed: u64) -> (SynthOutput, Observation, SensorOptions, Vec<copac::scene::perception::arm::Capsule>) {
+fn unlabelled(
+    task: &str,
+    seed: u64,
+) -> (
+    SynthOutput,
+    Observation,
+    SensorOptions,
+    Vec<copac::scene::perception::arm::Capsule>,
+) {
     let synth = synth::generate(task, seed).expect("synth");
     let bytes = synth.to_ros2_bag().expect("bag");
     let rec = Recording::from_bytes(&bytes, Path::new("synth.mcap")).expect("read");
@@ -124,7 +132,9 @@ fn ground_truth_masks_become_the_same_objects_and_parts_in_every_camera() {
                 .map(|v| dominant(&synth, &seg, &m.name, v))
                 .collect();
             assert!(
-                names.windows(2).all(|w| w[0] == w[1] || w[0].is_none() || w[1].is_none()),
+                names
+                    .windows(2)
+                    .all(|w| w[0] == w[1] || w[0].is_none() || w[1].is_none()),
                 "{task}: {} is {names:?} in the cameras",
                 m.name
             );
@@ -144,7 +154,10 @@ fn ground_truth_masks_become_the_same_objects_and_parts_in_every_camera() {
         assert!(table.is_ok(), "{task}: {table:?}");
     }
     eprintln!("objects {good_objects}/{objects} at IoU 0.8, parts {good_parts}/{parts} at 0.6");
-    assert!(good_objects * 100 >= objects * 90, "{good_objects}/{objects}");
+    assert!(
+        good_objects * 100 >= objects * 90,
+        "{good_objects}/{objects}"
+    );
     assert!(good_parts * 100 >= parts * 80, "{good_parts}/{parts}");
 }
 
@@ -197,7 +210,10 @@ fn masks_of_the_table_and_of_low_score_are_dropped() {
 #[test]
 fn without_the_feature_onnx_is_refused_with_a_clear_error() {
     let e = Segmenter::parse("onnx:model.onnx").unwrap_err();
-    assert!(e.contains("`onnx` feature") && e.contains("model.onnx"), "{e}");
+    assert!(
+        e.contains("`onnx` feature") && e.contains("model.onnx"),
+        "{e}"
+    );
     let (_, obs, sensors, capsules) = unlabelled("press_button", 1);
     let e = learned::segment(
         &obs,

@@ -30,7 +30,11 @@ pub struct SensorArgs {
     /// Masks from: auto (the label topic, else geometric segmentation),
     /// geometric (ignore recorded labels), recorded (label topic only),
     /// onnx:MODEL.onnx (a model's masks; builds with the `onnx` feature).
-    #[arg(long, default_value = "auto", value_name = "auto|geometric|recorded|onnx:MODEL")]
+    #[arg(
+        long,
+        default_value = "auto",
+        value_name = "auto|geometric|recorded|onnx:MODEL"
+    )]
     pub segmenter: String,
     /// A geometric segmenter threshold NAME=VALUE, unit in the name
     /// (voxel_mm, smooth_angle_deg, split_touching, ...); repeatable.
@@ -44,9 +48,8 @@ impl SensorArgs {
         let mut o = SensorOptions {
             base_frame: self.base_frame.clone(),
             labels_topic: self.labels_topic.clone(),
-            segmenter: Segmenter::parse(&self.segmenter).map_err(|e| {
-                CliError::new(Failure::Usage, format!("error: --segmenter {e}"))
-            })?,
+            segmenter: Segmenter::parse(&self.segmenter)
+                .map_err(|e| CliError::new(Failure::Usage, format!("error: --segmenter {e}")))?,
             ..crate::robot::panda_sensor_options()
         };
         for assignment in &self.segment_options {

@@ -83,15 +83,22 @@ mod tests {
         assert_eq!(Segmenter::parse("auto"), Ok(Segmenter::Auto));
         assert_eq!(Segmenter::parse("geometric"), Ok(Segmenter::Geometric));
         assert_eq!(Segmenter::parse("recorded"), Ok(Segmenter::Recorded));
-        assert!(Segmenter::parse("sam").unwrap_err().contains("onnx:MODEL.onnx"));
-        assert!(Segmenter::parse("onnx:").unwrap_err().contains("model path"));
+        assert!(Segmenter::parse("sam")
+            .unwrap_err()
+            .contains("onnx:MODEL.onnx"));
+        assert!(Segmenter::parse("onnx:")
+            .unwrap_err()
+            .contains("model path"));
         let onnx = Segmenter::parse("onnx:dir/m.onnx");
         if learned::AVAILABLE {
             assert_eq!(onnx, Ok(Segmenter::Onnx(PathBuf::from("dir/m.onnx"))));
             assert!(onnx.is_ok_and(|s| s.ignores_recorded()));
         } else {
             let e = onnx.unwrap_err();
-            assert!(e.contains("`onnx` feature") && e.contains("dir/m.onnx"), "{e}");
+            assert!(
+                e.contains("`onnx` feature") && e.contains("dir/m.onnx"),
+                "{e}"
+            );
         }
         assert!(!Segmenter::Auto.ignores_recorded() && Segmenter::Geometric.ignores_recorded());
     }

@@ -17,6 +17,7 @@
 
 use crate::scene::camera::{LabelImage, PinholeCamera};
 use crate::scene::error::SceneError;
+use crate::scene::learned::LearnedOptions;
 use crate::scene::mcap::messages::{Calibration, RawImage};
 use crate::scene::mcap::reader::Recording;
 use crate::scene::mcap::tf::TfTree;
@@ -24,10 +25,9 @@ use crate::scene::model::Scene;
 use crate::scene::observation::{CameraView, DepthImage, LabelMap, Observation, RgbImage};
 use crate::scene::perception::arm::{self, ArmModel};
 use crate::scene::perception::{self, Perceived, PerceptionOptions};
-use crate::scene::learned::LearnedOptions;
-pub use crate::scene::segmenter::Segmenter;
 use crate::scene::segment::{self as auto, SegmentOptions};
 use crate::scene::segmentation::{self, SegmentationTable};
+pub use crate::scene::segmenter::Segmenter;
 use nalgebra::{Isometry3, Translation3};
 use std::path::Path;
 use std::sync::Arc;

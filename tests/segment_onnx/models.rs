@@ -61,7 +61,12 @@ struct Variant {
 }
 
 const DYNAMIC: Variant = Variant {
-    input: [Dim::Value(1), Dim::Value(3), Dim::Param("H"), Dim::Param("W")],
+    input: [
+        Dim::Value(1),
+        Dim::Value(3),
+        Dim::Param("H"),
+        Dim::Param("W"),
+    ],
     pool: false,
     scores: Some(MASKS.len()),
     flat_masks: false,
@@ -129,7 +134,10 @@ fn write_model(dir: &Path, name: &str, v: Variant) -> PathBuf {
             "Constant",
             &[],
             &["scores"],
-            vec![Attr::Tensor("value", tensor("scores_value", &[1, n as i64], &s))],
+            vec![Attr::Tensor(
+                "value",
+                tensor("scores_value", &[1, n as i64], &s),
+            )],
         ));
         outputs.push(value("scores", None));
     }
@@ -169,7 +177,10 @@ fn check(model: &Path, seed: u64, object_floor: f64, part_floor: f64) {
     let (synth, sensed) = run(model, seed);
     assert!(sensed.auto_segmented);
     assert!(
-        sensed.warnings.iter().any(|w| w.contains("segmented by the model")),
+        sensed
+            .warnings
+            .iter()
+            .any(|w| w.contains("segmented by the model")),
         "{:?}",
         sensed.warnings
     );
@@ -183,11 +194,23 @@ fn check(model: &Path, seed: u64, object_floor: f64, part_floor: f64) {
     eprintln!("seed {seed}: {:?}", s.objects);
     for name in ["stick", "button"] {
         let m = s.objects.iter().find(|m| m.name == name).expect(name);
-        assert!(m.iou >= object_floor, "seed {seed}: {name} IoU {:.3}", m.iou);
+        assert!(
+            m.iou >= object_floor,
+            "seed {seed}: {name} IoU {:.3}",
+            m.iou
+        );
     }
-    let top = s.parts.iter().find(|m| m.name == "button.top").expect("top");
+    let top = s
+        .parts
+        .iter()
+        .find(|m| m.name == "button.top")
+        .expect("top");
     eprintln!("seed {seed}: button.top {:.3}", top.iou);
-    assert!(top.iou >= part_floor, "seed {seed}: button.top IoU {:.3}", top.iou);
+    assert!(
+        top.iou >= part_floor,
+        "seed {seed}: button.top IoU {:.3}",
+        top.iou
+    );
     // Each object keeps one name across both cameras, and the perceived
     // scene is named the Set-of-Mark way.
     let seg = copac::scene::segment::Segmented {
@@ -199,9 +222,16 @@ fn check(model: &Path, seed: u64, object_floor: f64, part_floor: f64) {
     };
     for name in ["stick", "button"] {
         let a = dominant(&synth, &seg, name, 0);
-        assert!(a.is_some() && a == dominant(&synth, &seg, name, 1), "{name}");
+        assert!(
+            a.is_some() && a == dominant(&synth, &seg, name, 1),
+            "{name}"
+        );
     }
-    assert!(sensed.scene.objects.iter().all(|o| o.name.starts_with("object")));
+    assert!(sensed
+        .scene
+        .objects
+        .iter()
+        .all(|o| o.name.starts_with("object")));
     assert!(!sensed.parts.is_empty());
 }
 
@@ -218,7 +248,12 @@ fn a_colour_model_finds_the_objects_and_the_button_top() {
 fn a_fixed_size_model_with_low_resolution_masks_is_resampled() {
     let dir = tempfile::tempdir().expect("tempdir");
     let fixed = Variant {
-        input: [Dim::Value(1), Dim::Value(3), Dim::Value(240), Dim::Value(320)],
+        input: [
+            Dim::Value(1),
+            Dim::Value(3),
+            Dim::Value(240),
+            Dim::Value(320),
+        ],
         pool: true,
         ..DYNAMIC
     };
@@ -268,17 +303,28 @@ fn error_of(model: &Path) -> String {
 fn models_that_do_not_fit_the_contract_are_refused_with_what_and_where() {
     let dir = tempfile::tempdir().expect("tempdir");
     let grey = Variant {
-        input: [Dim::Value(1), Dim::Value(1), Dim::Param("H"), Dim::Param("W")],
+        input: [
+            Dim::Value(1),
+            Dim::Value(1),
+            Dim::Param("H"),
+            Dim::Param("W"),
+        ],
         ..DYNAMIC
     };
     let e = error_of(&write_model(dir.path(), "grey.onnx", grey));
-    assert!(e.contains("grey.onnx") && e.contains("`image`") && e.contains("3 channels"), "{e}");
+    assert!(
+        e.contains("grey.onnx") && e.contains("`image`") && e.contains("3 channels"),
+        "{e}"
+    );
     let flat = Variant {
         flat_masks: true,
         ..DYNAMIC
     };
     let e = error_of(&write_model(dir.path(), "flat.onnx", flat));
-    assert!(e.contains("flat.onnx") && e.contains("`masks` has rank 2"), "{e}");
+    assert!(
+        e.contains("flat.onnx") && e.contains("`masks` has rank 2"),
+        "{e}"
+    );
     let scores = Variant {
         scores: Some(5),
         ..DYNAMIC
@@ -294,7 +340,10 @@ fn models_that_do_not_fit_the_contract_are_refused_with_what_and_where() {
     let junk = dir.path().join("junk.onnx");
     std::fs::write(&junk, b"this is not a protobuf").expect("write");
     let e = error_of(&junk);
-    assert!(e.contains("junk.onnx") && e.contains("not a model tract can read"), "{e}");
+    assert!(
+        e.contains("junk.onnx") && e.contains("not a model tract can read"),
+        "{e}"
+    );
     let e = error_of(&dir.path().join("missing.onnx"));
     assert!(e.contains("missing.onnx"), "{e}");
     // The CLI's parser accepts the segmenter in this build.

@@ -116,12 +116,7 @@ pub fn node(op: &str, inputs: &[&str], outputs: &[&str], attrs: Vec<Attr>) -> Pb
 }
 
 /// ModelProto bytes (IR 7, default-domain opset 13) of one graph.
-pub fn model(
-    nodes: Vec<Pb>,
-    initializers: Vec<Pb>,
-    inputs: Vec<Pb>,
-    outputs: Vec<Pb>,
-) -> Vec<u8> {
+pub fn model(nodes: Vec<Pb>, initializers: Vec<Pb>, inputs: Vec<Pb>, outputs: Vec<Pb>) -> Vec<u8> {
     let mut g = Pb::default();
     for n in nodes {
         g = g.msg(1, n);

@@ -142,7 +142,11 @@ fn link(
     let mut views: Vec<Vec<u16>> = view_of.iter().map(|&v| vec![v]).collect();
     for ((a, b), _) in links {
         let (ra, rb) = (sets.find(a), sets.find(b));
-        if ra == rb || views[ra as usize].iter().any(|v| views[rb as usize].contains(v)) {
+        if ra == rb
+            || views[ra as usize]
+                .iter()
+                .any(|v| views[rb as usize].contains(v))
+        {
             continue;
         }
         sets.union(a, b);
@@ -172,7 +176,10 @@ pub fn fuse(
     let object_of_global: Vec<u32> = trees
         .iter()
         .enumerate()
-        .flat_map(|(v, t)| t.object_of_region.iter().map(move |&o| obj_off[v] + o))
+        .flat_map(|(v, t)| {
+            let first = obj_off[v];
+            t.object_of_region.iter().map(move |&o| first + o)
+        })
         .collect();
     let (object_votes, region_votes) = vote(obs, fg, trees, &obj_off, &reg_off, opts);
     let fused_object = link(objects, &object_view, &object_votes, opts, |_, _| true);
@@ -181,7 +188,11 @@ pub fn fuse(
             == fused_object[object_of_global[b as usize] as usize]
     };
     let fused_region = link(regions, &region_view, &region_votes, opts, same_object);
-    let fused_regions = fused_region.iter().map(|&r| r as usize + 1).max().unwrap_or(0);
+    let fused_regions = fused_region
+        .iter()
+        .map(|&r| r as usize + 1)
+        .max()
+        .unwrap_or(0);
     let mut object_of_region = vec![0u32; fused_regions];
     for (g, &fr) in fused_region.iter().enumerate() {
         object_of_region[fr as usize] = fused_object[object_of_global[g] as usize];

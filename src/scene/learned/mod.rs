@@ -154,11 +154,7 @@ pub fn segment_masks(
 ) -> Result<Segmented, SceneError> {
     if masks.len() != obs.views.len() {
         return Err(SceneError::Segmentation {
-            detail: format!(
-                "{} mask sets for {} cameras",
-                masks.len(),
-                obs.views.len()
-            ),
+            detail: format!("{} mask sets for {} cameras", masks.len(), obs.views.len()),
         });
     }
     for (v, m) in obs.views.iter().zip(masks) {

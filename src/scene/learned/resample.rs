@@ -63,7 +63,10 @@ mod tests {
         // A sign change stays where it was: logit > 0 on the right half.
         let up = bilinear(&[-1.0, 1.0], 2, 1, 8, 1);
         let positive: Vec<bool> = up.iter().map(|v| *v > 0.0).collect();
-        assert_eq!(positive, [false, false, false, false, true, true, true, true]);
+        assert_eq!(
+            positive,
+            [false, false, false, false, true, true, true, true]
+        );
     }
 
     #[test]
@@ -76,7 +79,10 @@ mod tests {
         let close = |a: Vec<f32>, b: &[f32]| {
             a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-6)
         };
-        assert!(close(rgb_planes(&rgb, 2, 1), &[1.0, 0.0, 0.0, 1.0, 0.2, 0.4]));
+        assert!(close(
+            rgb_planes(&rgb, 2, 1),
+            &[1.0, 0.0, 0.0, 1.0, 0.2, 0.4]
+        ));
         // Downsampled to one pixel: the mean of the two.
         assert!(close(rgb_planes(&rgb, 1, 1), &[0.5, 0.5, 0.3]));
         assert!(bilinear(&[], 0, 0, 3, 3).is_empty());

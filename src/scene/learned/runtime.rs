@@ -118,13 +118,18 @@ impl Model {
     fn plan(&mut self, w: usize, h: usize) -> Result<&Plan, SceneError> {
         if !self.plans.contains_key(&(w, h)) {
             let fact: InferenceFact = f32::fact([1, 3, h, w]).into();
-            let typed = guarded(|| self.graph.clone().with_input_fact(0, fact)?.into_optimized())
-                .map_err(|e| {
-                    self.error(format!(
-                        "cannot be run on input `{}` of [1, 3, {h}, {w}]: {e}",
-                        self.input
-                    ))
-                })?;
+            let typed = guarded(|| {
+                self.graph
+                    .clone()
+                    .with_input_fact(0, fact)?
+                    .into_optimized()
+            })
+            .map_err(|e| {
+                self.error(format!(
+                    "cannot be run on input `{}` of [1, 3, {h}, {w}]: {e}",
+                    self.input
+                ))
+            })?;
             let rank = |i: usize| typed.output_fact(i).map(|f| f.rank()).unwrap_or(0);
             let (mr, sr) = (rank(self.masks), self.scores.map(rank));
             if !(mr == 3 || mr == 4) || sr.is_some_and(|r| !(r == 1 || r == 2)) {
@@ -152,7 +157,10 @@ impl Model {
         let cam = &view.camera;
         let (cw, ch) = (cam.width as usize, cam.height as usize);
         let rgb = view.rgb.as_ref().ok_or_else(|| {
-            self.error(format!("camera `{}` has no colour image to run on", cam.name))
+            self.error(format!(
+                "camera `{}` has no colour image to run on",
+                cam.name
+            ))
         })?;
         let (w, h) = self.fixed.unwrap_or((cw, ch));
         let planes = resample::rgb_planes(rgb, w, h);
