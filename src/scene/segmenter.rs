@@ -36,7 +36,7 @@ impl Segmenter {
             _ => match text.strip_prefix("onnx:") {
                 Some("") => Err("`onnx:` needs a model path: onnx:MODEL.onnx".into()),
                 Some(path) if !learned::AVAILABLE => {
-                    Err(learned::unavailable(Path::new(path)).to_string())
+                    Err(learned::unavailable_text(Path::new(path)))
                 }
                 Some(path) => Ok(Segmenter::Onnx(PathBuf::from(path))),
                 None => Err(format!(

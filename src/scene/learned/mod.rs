@@ -101,13 +101,18 @@ pub struct ViewMasks {
 /// True when this build can run ONNX models.
 pub const AVAILABLE: bool = cfg!(feature = "onnx");
 
+/// What a build without the `onnx` feature says to `onnx:MODEL`.
+pub fn unavailable_text(model: &Path) -> String {
+    format!(
+        "onnx:{}: this copac was built without the `onnx` feature; rebuild with `cargo build --release --features onnx`",
+        model.display()
+    )
+}
+
 /// The error of a build without the `onnx` feature.
 pub fn unavailable(model: &Path) -> SceneError {
     SceneError::Segmentation {
-        detail: format!(
-            "--segmenter onnx:{}: this copac was built without the `onnx` feature; rebuild with `cargo build --release --features onnx`",
-            model.display()
-        ),
+        detail: unavailable_text(model),
     }
 }
 
