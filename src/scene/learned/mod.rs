@@ -203,11 +203,10 @@ pub fn segment_masks(
     })
 }
 
-#[cfg(test)]
+#[cfg(all(test, not(feature = "onnx")))]
 mod tests {
     use super::*;
 
-    #[cfg(not(feature = "onnx"))]
     #[test]
     fn without_the_feature_the_error_names_it() {
         let e = unavailable(Path::new("m.onnx")).to_string();
