@@ -47,7 +47,6 @@ fn bench(c: &mut Criterion) {
             cloud: Some(&cloud),
             table: &f.scene.table,
             hand: &config.hand,
-            others: &[],
         };
         filter_candidates(
             &candidates,

@@ -17,7 +17,7 @@ use crate::check::hir::{self, PartRef};
 use crate::diag::{Diagnostic, Span};
 use crate::grasp::reach::RobotReach;
 use crate::grasp::{self, GraspCandidate, GraspConfig, GraspOutcome};
-use crate::plan::{self, PlanError, PlanOptions, PlanOutput};
+use crate::plan::{self, DryRun, PlanError, PlanOptions, PlanOutput};
 use crate::robot::collision::Checker;
 use crate::robot::collision::World;
 use crate::robot::Robot;
@@ -120,6 +120,10 @@ pub type Candidates = Option<Vec<GraspCandidate>>;
 /// twin ([`GraspCandidate::twin`]): up to twice this many attempts.
 pub const GRASP_TRIES: usize = 6;
 
+/// How many ranked grasps (twins counted) a step screens with a
+/// [`DryRun`] before it gives up looking for ones the planner can carry out.
+pub const GRASP_SCREENED: usize = 48;
+
 /// One way to carry out a step: a grasp (if the step grasps) and the poses
 /// solved from it, with the motion of everything up to the step's end.
 struct Attempt {
@@ -187,17 +191,10 @@ pub fn run_job(
                 span: step.grasp_span.clone(),
                 error,
             })?;
-            // Each grasp is followed by its twin (the hand turned 180°
-            // about the approach): the same hold, another arm branch.
-            let twin = best.with_grasp(&current, &best.grasp.twin(), &options.grasp);
-            let others: Vec<GraspOutcome> = best
-                .alternatives
-                .iter()
-                .take(GRASP_TRIES - 1)
-                .flat_map(|c| [c.clone(), c.twin()])
-                .map(|c| best.with_grasp(&current, &c, &options.grasp))
-                .collect();
-            [best, twin].into_iter().chain(others).map(Some).collect()
+            screened_grasps(best, &current, robot, &world0, &start, &targets, options)
+                .into_iter()
+                .map(Some)
+                .collect()
         } else {
             vec![None]
         };
@@ -275,6 +272,48 @@ pub fn run_job(
     })
 }
 
+/// Grasps a step tries, best first, each followed by its twin (the hand
+/// turned 180° about the approach: the same hold, another arm branch):
+/// of the stage's grasp and its alternatives, those whose pre-grasp, grasp
+/// and lift the planner would carry out after `before` ([`DryRun`]), up to
+/// 2 × [`GRASP_TRIES`] of the first [`GRASP_SCREENED`]. When none would,
+/// the best [`GRASP_TRIES`] and their twins as ranked, so that the failure
+/// reported is the planner's own.
+fn screened_grasps(
+    best: GraspOutcome,
+    scene: &Scene,
+    robot: &Robot,
+    world0: &World,
+    start: &[f64],
+    before: &TargetSequence,
+    options: &JobOptions,
+) -> Vec<GraspOutcome> {
+    let ranked: Vec<GraspCandidate> = std::iter::once(&best.grasp)
+        .chain(&best.alternatives)
+        .flat_map(|c| [c.clone(), c.twin()])
+        .collect();
+    let outcome = |c: &GraspCandidate| best.with_grasp(scene, c, &options.grasp);
+    let mut prefix = DryRun::new(robot, world0, start, &options.plan);
+    let mut passed = Vec::new();
+    if prefix.run(&before.waypoints).is_ok() {
+        for c in ranked.iter().take(GRASP_SCREENED) {
+            let g = outcome(c);
+            if prefix.clone().run(&g.targets.waypoints).is_ok() {
+                passed.push(g);
+                if passed.len() == 2 * GRASP_TRIES {
+                    break;
+                }
+            }
+        }
+    }
+    if !passed.is_empty() {
+        return passed;
+    }
+    let mut tries = vec![best.clone()];
+    tries.extend(ranked.iter().skip(1).take(2 * GRASP_TRIES - 1).map(outcome));
+    tries
+}
+
 /// Solves step `si` from `current` (after `grasp`, when the step grasps)
 /// and plans everything up to its end, unless motion is skipped.
 #[allow(clippy::too_many_arguments)]
@@ -305,6 +344,11 @@ fn attempt_step(
     let seed = robot
         .ik_tcp(&holding.robot.tcp, start)
         .unwrap_or_else(|_| start.to_vec());
+    // The planner's view of everything before the poses, when it gets
+    // through: then a solver start is accepted only if the planner's goals
+    // and lines would take it too.
+    let mut prefix = DryRun::new(robot, world0, start, &options.plan);
+    let prefix = prefix.run(&targets.waypoints).is_ok().then_some(prefix);
     // An anchored object in the hand (a drawer) moves along straight lines only.
     let anchored = holding
         .held
@@ -315,7 +359,13 @@ fn attempt_step(
     let accept = |wps: &[Waypoint]| {
         let mut wps = wps.to_vec();
         straighten(&mut wps, anchored.as_deref());
-        arm_can_reach(robot, &world, &seed, &wps)
+        match &prefix {
+            Some(prefix) => {
+                let mut run = prefix.clone();
+                run.run(&wps).map_err(|e| e.to_string())
+            }
+            None => arm_can_reach(robot, &world, &seed, &wps),
+        }
     };
     let mut outcome = solve::solve_program_with(&single, &holding, &options.solve, &accept)
         .map_err(|e| match e {

@@ -94,7 +94,7 @@ fn run_one(
             let failure = match &r.motion {
                 Some(Ok(_)) if r.all_solved() => None,
                 Some(Err(e)) => Some(format!("no motion: {e}")),
-                _ => Some("a pose is not solved".to_string()),
+                _ => Some(unsolved(&r)),
             };
             (failure.is_none(), r.times, failure)
         }
@@ -110,6 +110,28 @@ fn run_one(
         job,
         failure,
     })
+}
+
+/// One line for a job whose poses were not all solved: the first such
+/// pose, its status, and the first reason the arm rejected a solution.
+fn unsolved(r: &crate::pipeline::JobResult) -> String {
+    let pose = r
+        .steps
+        .iter()
+        .flat_map(|s| s.solve.poses.iter())
+        .find(|p| p.status != crate::solve::PoseStatus::Solved);
+    let Some(p) = pose else {
+        return "a step was not carried out".to_string();
+    };
+    let status = format!("{:?}", p.status).to_lowercase();
+    match p.rejections.first() {
+        Some(first) => format!(
+            "pose {} {status}: the arm rejected all {} solutions, e.g. {first}",
+            p.name,
+            p.rejections.len()
+        ),
+        None => format!("pose {} {status}", p.name),
+    }
 }
 
 /// One line for a job that stopped early.

@@ -12,17 +12,10 @@
 //!    segment for a vector, its center for a surface).
 //! 2. **Reach.** Pre-grasp, grasp and lift poses must all pass the
 //!    [`Reachability`] check.
-//! 3. **Collision.** The hand at the pre-grasp and grasp poses must not
-//!    penetrate the cloud (when there is one) or the table, and the opening
-//!    must fit the hand. (A sampled grasp pose was checked against the same
-//!    cloud by the sampler, at the grasp's opening, and is not checked
-//!    twice.) The hand arrives fully open (80 mm, as the motion planner
-//!    models it), so the table and the pre-grasp are checked at that
-//!    opening, and so is the straight approach between them against the
-//!    other objects' collision geometry, the planner's obstacles there (the
-//!    grasped object may be touched: the planner's contact rule); a tilted
-//!    hand opened wide dips a finger lower, and a wide-open finger reaches
-//!    a neighbour the grasp's own opening clears.
+//! 3. **Collision.** The open hand at the pre-grasp and grasp poses must
+//!    not penetrate the cloud (when there is one) or the table, and the
+//!    opening must fit the hand. (A sampled grasp pose was checked against
+//!    the same cloud by the sampler and is not checked twice.)
 //! 4. The highest score wins (ties: the earlier candidate). On a vector
 //!    part (a handle, a stem: a thin rod), candidates whose fingers close
 //!    across its axis (within 45° of perpendicular) rank before those that
@@ -46,8 +39,6 @@ use serde::Serialize;
 #[serde(rename_all = "snake_case")]
 pub enum StagePose {
     PreGrasp,
-    /// The straight approach from the pre-grasp to the grasp.
-    Approach,
     Grasp,
     Lift,
 }
@@ -56,7 +47,6 @@ impl std::fmt::Display for StagePose {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
             StagePose::PreGrasp => "pre-grasp",
-            StagePose::Approach => "approach",
             StagePose::Grasp => "grasp",
             StagePose::Lift => "lift",
         })
@@ -91,11 +81,6 @@ pub enum DropReason {
         pose: StagePose,
         depth: f64,
     },
-    /// The fully open hand reaches another object's collision geometry.
-    HitsObject {
-        pose: StagePose,
-        hand: HandPart,
-    },
     /// The opening exceeds the hand's maximum.
     TooWide {
         width: f64,
@@ -117,9 +102,6 @@ impl std::fmt::Display for DropReason {
             DropReason::Unreachable { pose, why } => write!(f, "{pose} unreachable: {why}"),
             DropReason::HitsCloud { pose, hand } => {
                 write!(f, "{pose}: {hand:?} collides with the point cloud")
-            }
-            DropReason::HitsObject { pose, hand } => {
-                write!(f, "{pose}: the open {hand:?} hits another object")
             }
             DropReason::HitsTable { pose, depth } => {
                 write!(f, "{pose}: hand {:.1} mm below the table", depth * 1000.0)
@@ -196,9 +178,6 @@ pub struct Obstacles<'a> {
     pub cloud: Option<&'a VoxelCloud>,
     pub table: &'a Plane,
     pub hand: &'a PandaHand,
-    /// The other objects' collision balls (center, radius), as the motion
-    /// planner sees them; the grasped object is no obstacle on the approach.
-    pub others: &'a [(Point3<f64>, f64)],
 }
 
 /// Runs the filter on `candidates`; `part_axis` is the grasped part's
@@ -373,60 +352,31 @@ fn collision(
         });
     }
     let poses = stage_poses(&candidate.tcp, config);
-    let tolerance = config.sampler.collision_tolerance;
     for (pose, tcp) in [
         (StagePose::PreGrasp, poses.pre_grasp),
         (StagePose::Grasp, poses.grasp),
     ] {
-        // The lowest point of the approach line is at one of its ends.
-        let height = hand.height_above(obstacles.table, &tcp, hand.max_opening);
-        if height < -tolerance {
+        let height = hand.height_above(obstacles.table, &tcp, candidate.width);
+        if height < -config.sampler.collision_tolerance {
             return Some(DropReason::HitsTable {
                 pose,
                 depth: -height,
             });
         }
-    }
-    let Some(cloud) = obstacles.cloud else {
-        return None;
-    };
-    let floor = Some((obstacles.table, config.sampler.table_band));
-    let check = hand.check_cloud(
-        cloud,
-        &poses.pre_grasp,
-        hand.max_opening,
-        tolerance,
-        0.0,
-        floor,
-    );
-    if let Some((part, _)) = check.collision {
-        return Some(DropReason::HitsCloud {
-            pose: StagePose::PreGrasp,
-            hand: part,
-        });
-    }
-    let travel = config.pre_grasp_distance;
-    if let Some(part) = hand.check_approach(&poses.grasp, travel, obstacles.others) {
-        return Some(DropReason::HitsObject {
-            pose: StagePose::Approach,
-            hand: part,
-        });
-    }
-    // The sampler checked its grasp poses against this cloud already.
-    if candidate.source != GraspSource::Sampler {
-        let check = hand.check_cloud(
-            cloud,
-            &poses.grasp,
-            candidate.width,
-            tolerance,
-            0.0,
-            floor,
-        );
-        if let Some((part, _)) = check.collision {
-            return Some(DropReason::HitsCloud {
-                pose: StagePose::Grasp,
-                hand: part,
-            });
+        // The sampler checked its grasp poses against this cloud already.
+        let sampled_here = pose == StagePose::Grasp && candidate.source == GraspSource::Sampler;
+        if let (Some(cloud), false) = (obstacles.cloud, sampled_here) {
+            let check = hand.check_cloud(
+                cloud,
+                &tcp,
+                candidate.width,
+                config.sampler.collision_tolerance,
+                0.0,
+                Some((obstacles.table, config.sampler.table_band)),
+            );
+            if let Some((part, _)) = check.collision {
+                return Some(DropReason::HitsCloud { pose, hand: part });
+            }
         }
     }
     None

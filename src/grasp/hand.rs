@@ -189,39 +189,6 @@ impl PandaHand {
         result
     }
 
-    /// The fully open hand's boxes swept back along the approach (TCP z) by
-    /// `travel`: the volume the hand passes through on a straight approach
-    /// that ends at the TCP (a box moved along its own z stays a box).
-    pub fn approach_boxes(&self, travel: f64) -> [(HandPart, LocalBox); 3] {
-        self.boxes(self.max_opening).map(|(part, mut b)| {
-            b.min.z -= travel.max(0.0);
-            (part, b)
-        })
-    }
-
-    /// The first box of the fully open hand that a ball of `spheres`
-    /// (center, radius; base frame) reaches on the straight approach of
-    /// `travel` metres that ends at `tcp`, if any.
-    pub fn check_approach(
-        &self,
-        tcp: &Isometry3<f64>,
-        travel: f64,
-        spheres: &[(Point3<f64>, f64)],
-    ) -> Option<HandPart> {
-        let inverse = tcp.inverse();
-        for (part, b) in self.approach_boxes(travel) {
-            let (min, max) = world_aabb(tcp, std::iter::once(&b), 0.0);
-            let hit = spheres.iter().any(|(c, r)| {
-                let near = (0..3).all(|k| c[k] >= min[k] - r && c[k] <= max[k] + r);
-                near && b.signed_distance(&(inverse * c).coords) < *r
-            });
-            if hit {
-                return Some(part);
-            }
-        }
-        None
-    }
-
     /// The lowest point of the open hand above `table`, metres (negative = below).
     pub fn height_above(&self, table: &Plane, tcp: &Isometry3<f64>, opening: f64) -> f64 {
         self.boxes(opening)
@@ -291,26 +258,5 @@ mod tests {
         let in_finger = VoxelCloud::build(&[point(0.026)], &[], 0.004);
         let hit = hand.check_cloud(&in_finger, &tcp, 0.04, 0.001, 0.01, None);
         assert_eq!(hit.collision.map(|c| c.0), Some(HandPart::RightFinger));
-    }
-
-    #[test]
-    fn the_approach_sweeps_the_fully_open_fingers_back_to_the_pre_grasp() {
-        let hand = PandaHand::default();
-        let tcp = Isometry3::identity();
-        // 45 mm off the TCP across the pads: inside a fully open finger only.
-        let beside = [(Point3::new(0.0, 0.045, -0.05), 0.002)];
-        assert_eq!(hand.check_approach(&tcp, 0.0, &beside), None);
-        assert_eq!(
-            hand.check_approach(&tcp, 0.1, &beside),
-            Some(HandPart::RightFinger)
-        );
-        // 3 mm short of a finger's outer face, a 5 mm ball reaches it.
-        let outside = [(Point3::new(0.0, -0.055, 0.0), 0.005)];
-        assert_eq!(
-            hand.check_approach(&tcp, 0.0, &outside),
-            Some(HandPart::LeftFinger)
-        );
-        let far = [(Point3::new(0.0, -0.06, 0.0), 0.005)];
-        assert_eq!(hand.check_approach(&tcp, 0.1, &far), None);
     }
 }

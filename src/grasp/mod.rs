@@ -102,10 +102,7 @@ impl GraspError {
             let example = example(&|r| {
                 matches!(
                     r,
-                    Reason::HitsCloud { .. }
-                        | Reason::HitsObject { .. }
-                        | Reason::HitsTable { .. }
-                        | Reason::TooWide { .. }
+                    Reason::HitsCloud { .. } | Reason::HitsTable { .. } | Reason::TooWide { .. }
                 )
             });
             GraspError::Colliding {

@@ -21,7 +21,7 @@
 //!    the closing axis the pads push along (details, and contacts hidden
 //!    from every camera, in [`contact_pair`]);
 //! 5. the finger and palm boxes must be free of cloud points and above the
-//!    table plane (the fully open hand, as it comes down). With a known table, unlabelled cloud points within
+//!    table plane. With a known table, unlabelled cloud points within
 //!    `table_band` of it are taken as the table's noisy samples and left to
 //!    the plane test, so that thin parts lying flat can be pinched.
 //!

@@ -202,8 +202,7 @@ impl Context<'_> {
                     let y_center = 0.5 * (y_min + y_max);
                     let origin = seed + approach * depth + closing * y_center;
                     let tcp = Isometry3::from_parts(Translation3::from(origin.coords), rotation);
-                    // The hand comes down fully open: a tilted one dips a wide finger.
-                    if table.is_some_and(|t| hand.height_above(t, &tcp, hand.max_opening) < 0.0) {
+                    if table.is_some_and(|t| hand.height_above(t, &tcp, opening) < 0.0) {
                         stats.colliding += 1;
                         continue;
                     }

@@ -14,11 +14,15 @@
 //!   jerk-limited ([`profile`]); lines follow the TCP line with a ruckig
 //!   law ([`line`], [`jerk`]). The result is one [`JointTrajectory`] sampled
 //!   at 1 kHz ([`sample`]) and checked against every limit.
+//! - [`DryRun`]: the goals and lines of a sequence judged as
+//!   [`plan_targets`] judges them, without the search: cheap enough to
+//!   choose a grasp or a solver start the planner can carry out.
 //! - [`moveit`]: MoveIt planning-scene and motion-plan-request YAML;
 //!   [`narrow`] writes narrow-passage problems in that format.
 
 pub mod bench;
 pub mod cartesian;
+pub mod dry_run;
 pub mod edge;
 pub mod jerk;
 pub mod line;
@@ -37,6 +41,7 @@ pub mod topp;
 pub mod trajectory;
 pub mod validate;
 
+pub use dry_run::DryRun;
 pub use motion::{plan_motion, plan_motion_certified, MotionFailure, MotionPlan, CERTIFY_ATTEMPTS};
 pub(crate) use targets::{contacts_text, line_error};
 pub use targets::{

@@ -26,7 +26,7 @@ use crate::robot::collision::{Checker, ExactChecker, World};
 use crate::robot::rng::Rng;
 use crate::robot::{IkError, Robot};
 use crate::scene::model::GripperState;
-use crate::solve::targets::{Motion, Origin, TargetSequence};
+use crate::solve::targets::{Motion, Origin, TargetSequence, Waypoint};
 use serde::Serialize;
 
 /// Everything [`plan_targets`] can be told.
@@ -138,6 +138,72 @@ pub enum PlanError {
     },
 }
 
+/// The contact rules' state along a sequence (see the module docs): what
+/// the hand holds and what it last put down.
+#[derive(Clone, Debug)]
+pub(crate) struct ContactRules {
+    held: Option<String>,
+    /// The object last put down: not an obstacle until the next free motion.
+    released: Option<String>,
+}
+
+impl ContactRules {
+    pub(crate) fn new(world: &World) -> ContactRules {
+        ContactRules {
+            held: world.attached().map(|a| a.name.clone()),
+            released: None,
+        }
+    }
+
+    /// The world waypoint `i` moves in, starting at `q`: objects picked up
+    /// or put down in `world` where the holding changes, and for a line or
+    /// a gripper action, what it may touch disabled.
+    pub(crate) fn segment_world(
+        &mut self,
+        robot: &Robot,
+        world: &mut World,
+        q: &[f64],
+        waypoints: &[Waypoint],
+        i: usize,
+    ) -> World {
+        let wp = &waypoints[i];
+        if wp.holding != self.held {
+            let tcp = robot.fk_tcp(q);
+            if self.held.is_some() {
+                world.put_down(&tcp);
+                self.released = self.held.clone();
+            }
+            if let Some(name) = &wp.holding {
+                world.pick_up(name, &tcp);
+            }
+            self.held = wp.holding.clone();
+        }
+        let mut seg_world = world.clone();
+        if wp.motion != Motion::Free {
+            let next_holding = if wp.gripper == GripperState::Closed {
+                waypoints.get(i + 1).and_then(|n| n.holding.clone())
+            } else {
+                None
+            };
+            for name in wp
+                .holding
+                .iter()
+                .chain(next_holding.iter())
+                .chain(self.released.iter())
+            {
+                seg_world.set_enabled(name, false);
+            }
+            if let Some(att) = seg_world.attached_mut() {
+                att.check_environment = false;
+            }
+        }
+        if wp.motion == Motion::Free {
+            self.released = None;
+        }
+        seg_world
+    }
+}
+
 /// A short description of where a waypoint came from.
 pub fn describe(origin: &Origin) -> String {
     match origin {
@@ -188,46 +254,12 @@ pub fn plan_targets(
     let mut segments = Vec::new();
     let mut q = start.to_vec();
     let mut time = 0.0;
-    let mut held: Option<String> = world.attached().map(|a| a.name.clone());
-    // The object last put down: not an obstacle until the next free motion.
-    let mut released: Option<String> = None;
+    let mut contacts = ContactRules::new(&world);
     let waypoints = &targets.waypoints;
     for (i, wp) in waypoints.iter().enumerate() {
         let origin = describe(&wp.origin);
         let t_plan = std::time::Instant::now();
-        if wp.holding != held {
-            let tcp = robot.fk_tcp(&q);
-            if held.is_some() {
-                world.put_down(&tcp);
-                released = held.clone();
-            }
-            if let Some(name) = &wp.holding {
-                world.pick_up(name, &tcp);
-            }
-            held = wp.holding.clone();
-        }
-        let mut seg_world = world.clone();
-        if wp.motion != Motion::Free {
-            let next_holding = if wp.gripper == GripperState::Closed {
-                waypoints.get(i + 1).and_then(|n| n.holding.clone())
-            } else {
-                None
-            };
-            for name in wp
-                .holding
-                .iter()
-                .chain(next_holding.iter())
-                .chain(released.iter())
-            {
-                seg_world.set_enabled(name, false);
-            }
-            if let Some(att) = seg_world.attached_mut() {
-                att.check_environment = false;
-            }
-        }
-        if wp.motion == Motion::Free {
-            released = None;
-        }
+        let seg_world = contacts.segment_world(robot, &mut world, &q, waypoints, i);
         // Goals and straight lines are judged by the exact shapes where the
         // spheres reject them: a hand 5 mm from a rim is free.
         let mut checker = Checker::new(robot, &seg_world).with_exact_fallback();
@@ -418,11 +450,11 @@ pub(crate) fn line_error(
 /// A collision-free IK solution for a `Free` waypoint: the one nearest the
 /// current configuration if free, else from seeded random restarts.
 #[allow(clippy::too_many_arguments)]
-fn free_goal(
+pub(crate) fn free_goal(
     robot: &Robot,
     checker: &mut Checker,
     world: &World,
-    wp: &crate::solve::targets::Waypoint,
+    wp: &Waypoint,
     q: &[f64],
     options: &PlanOptions,
     i: usize,

@@ -33,6 +33,9 @@ pub struct PerceptionOptions {
     pub min_depth_points: usize,
     /// Min-area-rectangle aspect ratio above which a part is a vector (paper: 3).
     pub vector_aspect: f64,
+    /// A part under the aspect rule with this share of its points along one
+    /// line (within `surface_threshold`), which pass the rule, is a vector.
+    pub vector_line_share: f64,
     /// Fraction of the length each vector end point is pulled in (paper: 5%).
     pub endpoint_pull: f64,
     /// RANSAC inlier distance for surfaces, m (paper: 5 mm).
@@ -59,6 +62,7 @@ impl Default for PerceptionOptions {
             min_mask_pixels: 200,
             min_depth_points: 30,
             vector_aspect: 3.0,
+            vector_line_share: 0.6,
             endpoint_pull: 0.05,
             surface_threshold: 0.005,
             surface_min_inlier_ratio: 0.5,

@@ -12,6 +12,11 @@
 //!   facing the part, 2%/98% quantile extents against stray depth), which
 //!   gives the same answer for a camera facing the part and does not
 //!   depend on where the cameras stand;
+//! - a part that fails the aspect rule is a vector all the same when
+//!   `vector_line_share` (60%) of its points lie within
+//!   `surface_threshold` of one line and pass the rule by themselves (a
+//!   proposal of a slender rod that took in a piece of its neighbour); it
+//!   is modeled on those points, with a warning;
 //! - vector: a principal-axis line through the part's base-frame points
 //!   (fused over cameras), refitted after dropping points more than
 //!   max(3 × median residual, 5 mm) off the line; the end points are the
@@ -89,10 +94,97 @@ pub fn model_part(input: &PartInput, opts: &PerceptionOptions) -> PartModel {
         );
     }
     if aspect > opts.vector_aspect {
-        model_vector(input, aspect, opts)
-    } else {
-        model_surface(input, aspect, opts)
+        return model_vector(input, aspect, opts);
     }
+    if let Some(line) = dominant_line(input.points, opts) {
+        let (share, line_aspect) = (line.share, line.aspect);
+        let points: Vec<Point3<f64>> = line.inliers.iter().map(|&i| input.points[i]).collect();
+        let views: Vec<u16> = line
+            .inliers
+            .iter()
+            .filter_map(|&i| input.point_views.get(i).copied())
+            .collect();
+        let on_line = PartInput {
+            points: &points,
+            point_views: &views,
+            ..*input
+        };
+        let mut model = model_vector(&on_line, line_aspect, opts);
+        if model.geometry.is_some() {
+            model.inlier_ratio *= share;
+            model.warnings.push(format!(
+                "part {name}: aspect {aspect:.1} as a whole, but {:.0}% of its points lie along one line (aspect {line_aspect:.1}); modeled as a vector on them",
+                share * 100.0
+            ));
+            return model;
+        }
+    }
+    model_surface(input, aspect, opts)
+}
+
+/// Points of a part that lie along one line, and how they pass the aspect rule.
+struct Line {
+    inliers: Vec<usize>,
+    /// Their share of all the part's points.
+    share: f64,
+    aspect: f64,
+}
+
+/// The line most of a part's points lie along (within `surface_threshold`),
+/// when at least `vector_line_share` of them do and they pass the aspect
+/// rule by themselves: a slender rod with a stray piece of a neighbour in
+/// its mask (a glasses bridge with the root of a temple) whose rectangle
+/// as a whole is wide. RANSAC over point pairs, deterministic per seed.
+fn dominant_line(points: &[Point3<f64>], opts: &PerceptionOptions) -> Option<Line> {
+    if points.len() < 2 {
+        return None;
+    }
+    // A thousand points pin the line down, as they pin the shape.
+    let step = (points.len() / 1000).max(1);
+    let sample: Vec<usize> = (0..points.len()).step_by(step).collect();
+    let band = opts.surface_threshold;
+    let off_line = |p: &Point3<f64>, c: &Point3<f64>, d: &Unit<Vector3<f64>>| {
+        let v = p - c;
+        (v - d.as_ref() * v.dot(d)).norm()
+    };
+    let mut rng = super::rng::Rng::new(opts.seed);
+    let mut best: Option<(usize, Point3<f64>, Unit<Vector3<f64>>)> = None;
+    for _ in 0..opts.ransac_iterations {
+        let (a, b) = (
+            points[sample[rng.below(sample.len())]],
+            points[sample[rng.below(sample.len())]],
+        );
+        // Pairs closer than a rod's width say nothing about its direction.
+        let Some(d) = Unit::try_new(b - a, 4.0 * band) else {
+            continue;
+        };
+        let count = sample
+            .iter()
+            .filter(|&&i| off_line(&points[i], &a, &d) <= band)
+            .count();
+        if best.as_ref().is_none_or(|(n, _, _)| count > *n) {
+            best = Some((count, a, d));
+        }
+    }
+    let (count, a, d) = best?;
+    if (count as f64) < opts.vector_line_share * sample.len() as f64 {
+        return None;
+    }
+    let near: Vec<usize> = (0..points.len())
+        .filter(|&i| off_line(&points[i], &a, &d) <= band)
+        .collect();
+    let (c, d) = fit_line(points, &near)?;
+    let inliers: Vec<usize> = (0..points.len())
+        .filter(|&i| off_line(&points[i], &c, &d) <= band)
+        .collect();
+    let share = inliers.len() as f64 / points.len() as f64;
+    let on_line: Vec<Point3<f64>> = inliers.iter().map(|&i| points[i]).collect();
+    let aspect = shape_aspect(&on_line);
+    (share >= opts.vector_line_share && aspect > opts.vector_aspect).then_some(Line {
+        inliers,
+        share,
+        aspect,
+    })
 }
 
 /// Aspect ratio of the points' minimum-area rectangle in the plane of
