@@ -47,6 +47,7 @@ fn bench(c: &mut Criterion) {
             cloud: Some(&cloud),
             table: &f.scene.table,
             hand: &config.hand,
+            others: &[],
         };
         filter_candidates(
             &candidates,

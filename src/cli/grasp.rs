@@ -165,6 +165,7 @@ fn drop_groups(report: &crate::grasp::FilterReport) -> Vec<(String, usize, Strin
             DropReason::AwayFromPart { .. } => "away from the part model".to_string(),
             DropReason::Unreachable { pose, .. } => format!("{pose} unreachable"),
             DropReason::HitsCloud { pose, .. } => format!("{pose} hits the point cloud"),
+            DropReason::HitsObject { pose, .. } => format!("{pose} reaches another object"),
             DropReason::HitsTable { pose, .. } => format!("{pose} hits the table"),
             DropReason::TooWide { .. } => "wider than the hand opens".to_string(),
         };

@@ -39,6 +39,8 @@ use serde::Serialize;
 #[serde(rename_all = "snake_case")]
 pub enum StagePose {
     PreGrasp,
+    /// The straight approach from the pre-grasp to the grasp.
+    Approach,
     Grasp,
     Lift,
 }
@@ -47,6 +49,7 @@ impl std::fmt::Display for StagePose {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
             StagePose::PreGrasp => "pre-grasp",
+            StagePose::Approach => "approach",
             StagePose::Grasp => "grasp",
             StagePose::Lift => "lift",
         })
@@ -81,6 +84,11 @@ pub enum DropReason {
         pose: StagePose,
         depth: f64,
     },
+    /// The fully open hand reaches another object's collision geometry.
+    HitsObject {
+        pose: StagePose,
+        hand: HandPart,
+    },
     /// The opening exceeds the hand's maximum.
     TooWide {
         width: f64,
@@ -102,6 +110,9 @@ impl std::fmt::Display for DropReason {
             DropReason::Unreachable { pose, why } => write!(f, "{pose} unreachable: {why}"),
             DropReason::HitsCloud { pose, hand } => {
                 write!(f, "{pose}: {hand:?} collides with the point cloud")
+            }
+            DropReason::HitsObject { pose, hand } => {
+                write!(f, "{pose}: the open {hand:?} reaches another object")
             }
             DropReason::HitsTable { pose, depth } => {
                 write!(f, "{pose}: hand {:.1} mm below the table", depth * 1000.0)
@@ -178,6 +189,9 @@ pub struct Obstacles<'a> {
     pub cloud: Option<&'a VoxelCloud>,
     pub table: &'a Plane,
     pub hand: &'a PandaHand,
+    /// The other objects' collision balls (center, radius), the planner's
+    /// obstacles on the approach (the grasped object is none there).
+    pub others: &'a [(Point3<f64>, f64)],
 }
 
 /// Runs the filter on `candidates`; `part_axis` is the grasped part's
@@ -357,10 +371,12 @@ fn collision(
         (StagePose::Grasp, poses.grasp),
     ] {
         let height = hand.height_above(obstacles.table, &tcp, candidate.width);
-        if height < -config.sampler.collision_tolerance {
+        // The planner's table is exact, so its open hand gets no tolerance.
+        let open = hand.open_height_above(obstacles.table, &tcp);
+        if height < -config.sampler.collision_tolerance || open < 0.0 {
             return Some(DropReason::HitsTable {
                 pose,
-                depth: -height,
+                depth: -height.min(open),
             });
         }
         // The sampler checked its grasp poses against this cloud already.
@@ -378,6 +394,13 @@ fn collision(
                 return Some(DropReason::HitsCloud { pose, hand: part });
             }
         }
+    }
+    let travel = config.pre_grasp_distance;
+    if let Some(part) = hand.check_approach(&poses.grasp, travel, obstacles.others) {
+        return Some(DropReason::HitsObject {
+            pose: StagePose::Approach,
+            hand: part,
+        });
     }
     None
 }

@@ -189,6 +189,64 @@ impl PandaHand {
         result
     }
 
+    /// The motion planner's model of the fully open hand (the collision
+    /// capsules of robots/panda.urdf), TCP frame: each piece the points
+    /// within the radius of a flat box (a capsule's segment). Fingers:
+    /// radius 11 mm, along the approach from z = −33 mm to −3 mm, their
+    /// axes 11 mm outside the pads at the 80 mm opening; palm: radius
+    /// 40 mm, across the closing axis (y ±50 mm) at z = −63.4 mm.
+    pub fn planner_pieces(&self) -> [(HandPart, LocalBox, f64); 3] {
+        let (r, y) = (0.011, self.max_opening * 0.5 + 0.011);
+        let finger = |y: f64| LocalBox {
+            min: Vector3::new(0.0, y, -0.033),
+            max: Vector3::new(0.0, y, -0.003),
+        };
+        let palm = LocalBox {
+            min: Vector3::new(0.0, -0.05, -0.0634),
+            max: Vector3::new(0.0, 0.05, -0.0634),
+        };
+        [
+            (HandPart::Palm, palm, 0.04),
+            (HandPart::LeftFinger, finger(-y), r),
+            (HandPart::RightFinger, finger(y), r),
+        ]
+    }
+
+    /// The lowest point of the planner's fully open hand ([`Self::planner_pieces`])
+    /// at `tcp` above `table`, metres (negative = below).
+    pub fn open_height_above(&self, table: &Plane, tcp: &Isometry3<f64>) -> f64 {
+        self.planner_pieces()
+            .iter()
+            .flat_map(|(_, b, r)| b.corners().map(|c| (c, *r)))
+            .map(|(c, r)| (tcp * Point3::from(c) - table.point).dot(&table.normal) - r)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The first piece of the planner's fully open hand that a ball of
+    /// `balls` (center, radius; base frame) reaches on the straight
+    /// approach of `travel` metres along TCP z that ends at `tcp`, if any.
+    /// (A piece swept along z stays a flat box with its radius.)
+    pub fn check_approach(
+        &self,
+        tcp: &Isometry3<f64>,
+        travel: f64,
+        balls: &[(Point3<f64>, f64)],
+    ) -> Option<HandPart> {
+        let inverse = tcp.inverse();
+        for (part, mut b, r) in self.planner_pieces() {
+            b.min.z -= travel.max(0.0);
+            let (min, max) = world_aabb(tcp, std::iter::once(&b), r);
+            let hit = balls.iter().any(|(c, rb)| {
+                let near = (0..3).all(|k| c[k] >= min[k] - rb && c[k] <= max[k] + rb);
+                near && b.signed_distance(&(inverse * c).coords) < r + rb
+            });
+            if hit {
+                return Some(part);
+            }
+        }
+        None
+    }
+
     /// The lowest point of the open hand above `table`, metres (negative = below).
     pub fn height_above(&self, table: &Plane, tcp: &Isometry3<f64>, opening: f64) -> f64 {
         self.boxes(opening)
@@ -258,5 +316,45 @@ mod tests {
         let in_finger = VoxelCloud::build(&[point(0.026)], &[], 0.004);
         let hit = hand.check_cloud(&in_finger, &tcp, 0.04, 0.001, 0.01, None);
         assert_eq!(hit.collision.map(|c| c.0), Some(HandPart::RightFinger));
+    }
+
+    #[test]
+    fn the_approach_sweeps_the_open_fingers_back_towards_the_pre_grasp() {
+        let hand = PandaHand::default();
+        let tcp = Isometry3::identity();
+        // On a finger's axis (51 mm across), 50 mm behind the TCP: only
+        // reached when the approach starts farther back.
+        let behind = [(Point3::new(0.0, 0.051, -0.05), 0.001)];
+        assert_eq!(hand.check_approach(&tcp, 0.0, &behind), None);
+        assert_eq!(
+            hand.check_approach(&tcp, 0.1, &behind),
+            Some(HandPart::RightFinger)
+        );
+        // 15 mm off the other finger's axis: a 5 mm ball reaches its 11 mm radius.
+        let beside = [(Point3::new(0.0, -0.066, -0.02), 0.005)];
+        assert_eq!(
+            hand.check_approach(&tcp, 0.0, &beside),
+            Some(HandPart::LeftFinger)
+        );
+        let clear = [(Point3::new(0.0, -0.068, -0.02), 0.005)];
+        assert_eq!(hand.check_approach(&tcp, 0.1, &clear), None);
+    }
+
+    #[test]
+    fn a_tilted_open_hand_dips_a_finger_below_its_fingertips() {
+        let hand = PandaHand::default();
+        let table = Plane {
+            point: Point3::origin(),
+            normal: Vector3::z_axis(),
+        };
+        // Straight down: the fingertips (8 mm beyond the TCP) are lowest.
+        let down = nalgebra::UnitQuaternion::from_euler_angles(std::f64::consts::PI, 0.0, 0.0);
+        let level = Isometry3::from_parts(nalgebra::Translation3::new(0.0, 0.0, 0.02), down);
+        assert!((hand.open_height_above(&table, &level) - 0.012).abs() < 1e-9);
+        // Tilted 10° about the pads' normal: a finger 51 mm out drops 8.9 mm.
+        let tilt = nalgebra::UnitQuaternion::from_euler_angles(10f64.to_radians(), 0.0, 0.0);
+        let tilted = Isometry3::from_parts(level.translation, down * tilt);
+        let h = hand.open_height_above(&table, &tilted);
+        assert!(h < 0.012 - 0.008 && h > 0.0, "{h}");
     }
 }

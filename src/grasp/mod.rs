@@ -102,7 +102,10 @@ impl GraspError {
             let example = example(&|r| {
                 matches!(
                     r,
-                    Reason::HitsCloud { .. } | Reason::HitsTable { .. } | Reason::TooWide { .. }
+                    Reason::HitsCloud { .. }
+                        | Reason::HitsObject { .. }
+                        | Reason::HitsTable { .. }
+                        | Reason::TooWide { .. }
                 )
             });
             GraspError::Colliding {

@@ -30,10 +30,10 @@ use super::mask::part_masks;
 use super::reach::Reachability;
 use super::sampler::{sample_grasps, SamplerConfig};
 use super::GraspError;
-use crate::scene::model::{GripperState, Held, PartGeometry, Scene};
+use crate::scene::model::{CollisionGeometry, GripperState, Held, PartGeometry, Scene};
 use crate::scene::observation::Observation;
 use crate::solve::targets::{Motion, Origin, TargetSequence, Waypoint};
-use nalgebra::{Isometry3, Translation3};
+use nalgebra::{Isometry3, Point3, Translation3};
 use serde::Serialize;
 
 /// The grasp stage's result.
@@ -227,10 +227,12 @@ pub fn grasp_stage(
         }
         None => PartRegion::Model(&target_part.geometry),
     };
+    let others = collision_balls(scene, object);
     let obstacles = Obstacles {
         cloud: cloud.as_ref(),
         table: &scene.table,
         hand: &config.hand,
+        others: &others,
     };
     let part_axis = match target_part.geometry {
         PartGeometry::Vector { .. } => Some(target_part.geometry.direction().into_inner()),
@@ -278,6 +280,26 @@ pub fn grasp_stage(
         lift_tcp: poses.lift,
         anchored,
     })
+}
+
+/// The balls (center, radius) of every object's collision geometry but
+/// `object`'s: the planner's obstacles on the approach to `object`. Points
+/// and spheres (what perception builds); the boxes and cylinders of a
+/// scene file are left to the planner.
+fn collision_balls(scene: &Scene, object: &str) -> Vec<(Point3<f64>, f64)> {
+    let mut balls = Vec::new();
+    for o in scene.objects.iter().filter(|o| o.name != object) {
+        for g in &o.collision {
+            match g {
+                CollisionGeometry::Points { points, radius } => {
+                    balls.extend(points.iter().map(|p| (*p, *radius)));
+                }
+                CollisionGeometry::Sphere { center, radius } => balls.push((*center, *radius)),
+                CollisionGeometry::Box { .. } | CollisionGeometry::Cylinder { .. } => {}
+            }
+        }
+    }
+    balls
 }
 
 /// PreGrasp (free, open), Grasp (linear, closed once there), Lift (linear,
