@@ -322,13 +322,13 @@ mod tests {
     fn the_approach_sweeps_the_open_fingers_back_towards_the_pre_grasp() {
         let hand = PandaHand::default();
         let tcp = Isometry3::identity();
-        // On a finger's axis (51 mm across), 50 mm behind the TCP: only
-        // reached when the approach starts farther back.
-        let behind = [(Point3::new(0.0, 0.051, -0.05), 0.001)];
+        // In line with a finger (51 mm across), 120 mm behind the TCP: where
+        // the hand was 10 cm back on its approach (the palm sweeps it first).
+        let behind = [(Point3::new(0.0, 0.051, -0.12), 0.001)];
         assert_eq!(hand.check_approach(&tcp, 0.0, &behind), None);
         assert_eq!(
             hand.check_approach(&tcp, 0.1, &behind),
-            Some(HandPart::RightFinger)
+            Some(HandPart::Palm)
         );
         // 15 mm off the other finger's axis: a 5 mm ball reaches its 11 mm radius.
         let beside = [(Point3::new(0.0, -0.066, -0.02), 0.005)];
