@@ -139,8 +139,8 @@ fn dominant_line(points: &[Point3<f64>], opts: &PerceptionOptions) -> Option<Lin
     if points.len() < 2 {
         return None;
     }
-    // A thousand points pin the line down, as they pin the shape.
-    let step = (points.len() / 1000).max(1);
+    // 300 points tell a 60% share within a few percent; the full set refits.
+    let step = (points.len() / 300).max(1);
     let sample: Vec<usize> = (0..points.len()).step_by(step).collect();
     let band = opts.surface_threshold;
     let off_line = |p: &Point3<f64>, c: &Point3<f64>, d: &Unit<Vector3<f64>>| {
@@ -149,7 +149,9 @@ fn dominant_line(points: &[Point3<f64>], opts: &PerceptionOptions) -> Option<Lin
     };
     let mut rng = super::rng::Rng::new(opts.seed);
     let mut best: Option<(usize, Point3<f64>, Unit<Vector3<f64>>)> = None;
-    for _ in 0..opts.ransac_iterations {
+    // A pair on a line holding 60% is drawn with odds 0.36: 64 draws miss
+    // it with odds 3e-13.
+    for _ in 0..opts.ransac_iterations.min(64) {
         let (a, b) = (
             points[sample[rng.below(sample.len())]],
             points[sample[rng.below(sample.len())]],
