@@ -212,26 +212,12 @@ pub fn fuse(
             }
         })
         .collect();
-    let (label_of_region, table) = masks::number(
-        &fg.samples,
+    masks::label_images(
+        fg,
         &voxel_of,
         &regions_table,
-        obs.views.len(),
+        &obs.views,
         min_part_pixels,
-    );
-    let sizes: Vec<(u32, u32)> = obs
-        .views
-        .iter()
-        .map(|v| (v.camera.width, v.camera.height))
-        .collect();
-    let images = masks::paint(
-        &fg.samples,
-        &voxel_of,
-        &regions_table,
-        &label_of_region,
-        &sizes,
-        &fg.holes,
         fill_passes,
-    );
-    (images, table)
+    )
 }

@@ -13,7 +13,7 @@
 //! apart.
 
 use super::disjoint::DisjointSets;
-use super::objects::NO_OBJECT;
+use super::objects::{region_members, NO_OBJECT};
 use super::voxels::{rgb_difference, VoxelGrid};
 use super::SegmentOptions;
 use crate::scene::perception::plane::principal_axes;
@@ -110,12 +110,7 @@ pub fn merge_bars(
     count: usize,
     opts: &SegmentOptions,
 ) {
-    let mut members: Vec<Vec<usize>> = vec![Vec::new(); count];
-    for (a, &r) in region.iter().enumerate() {
-        if object_of[a] != NO_OBJECT {
-            members[r as usize].push(a);
-        }
-    }
+    let mut members = region_members(object_of, region, count);
     let big = |r: u32, members: &[Vec<usize>]| members[r as usize].len() >= opts.min_part_voxels;
     let mut contacts: BTreeMap<(u32, u32), usize> = BTreeMap::new();
     for a in (0..region.len()).filter(|&a| object_of[a] != NO_OBJECT) {

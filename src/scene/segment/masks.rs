@@ -10,7 +10,7 @@
 //! depth (edge dropout) take the label of the majority of their
 //! neighbours, so masks are not frayed where the sensor lost the border.
 
-use super::foreground::Sample;
+use super::foreground::{Foreground, Sample};
 use super::parts::{Regions, NO_PART};
 use super::voxels::NO_VOXEL;
 use crate::scene::camera::LabelImage;
@@ -184,6 +184,34 @@ fn fill_holes(img: &mut LabelImage, hole: &[bool]) {
             }
         }
     }
+}
+
+/// [`number`] then [`paint`]: the label image of every view (sized from
+/// `views`) and the label table, from each kept pixel's voxel.
+pub fn label_images(
+    fg: &Foreground,
+    voxel_of: &[u32],
+    regions: &Regions,
+    views: &[crate::scene::observation::CameraView],
+    min_part_pixels: usize,
+    fill_passes: usize,
+) -> (Vec<LabelImage>, SegmentationTable) {
+    let (label_of_region, table) =
+        number(&fg.samples, voxel_of, regions, views.len(), min_part_pixels);
+    let sizes: Vec<(u32, u32)> = views
+        .iter()
+        .map(|v| (v.camera.width, v.camera.height))
+        .collect();
+    let images = paint(
+        &fg.samples,
+        voxel_of,
+        regions,
+        &label_of_region,
+        &sizes,
+        &fg.holes,
+        fill_passes,
+    );
+    (images, table)
 }
 
 #[cfg(test)]

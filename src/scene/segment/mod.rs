@@ -283,25 +283,12 @@ pub fn segment(
     lap("objects", &mut stages);
     let regions = parts::grow_parts(&grid, &object_of, opts);
     lap("parts", &mut stages);
-    let (label_of_region, table) = masks::number(
-        &fg.samples,
+    let (images, table) = masks::label_images(
+        &fg,
         &voxel_of,
         &regions,
-        obs.views.len(),
+        &obs.views,
         opts.min_part_pixels,
-    );
-    let sizes: Vec<(u32, u32)> = obs
-        .views
-        .iter()
-        .map(|v| (v.camera.width, v.camera.height))
-        .collect();
-    let images = masks::paint(
-        &fg.samples,
-        &voxel_of,
-        &regions,
-        &label_of_region,
-        &sizes,
-        &fg.holes,
         opts.fill_passes,
     );
     lap("masks", &mut stages);

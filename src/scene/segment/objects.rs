@@ -20,6 +20,18 @@ use std::collections::{HashMap, HashSet};
 /// Marks a voxel that belongs to no object.
 pub const NO_OBJECT: u32 = u32::MAX;
 
+/// The voxels of each region id below `count` (`region` per voxel), leaving
+/// out voxels of no object.
+pub fn region_members(object_of: &[u32], region: &[u32], count: usize) -> Vec<Vec<usize>> {
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); count];
+    for (a, &r) in region.iter().enumerate() {
+        if object_of[a] != NO_OBJECT {
+            members[r as usize].push(a);
+        }
+    }
+    members
+}
+
 /// True when the fold between `a` and `b` looks like one object set on
 /// another: the normals turn sharply and the surface folds inwards.
 fn folds_in(a: &Voxel, b: &Voxel, opts: &SegmentOptions) -> bool {

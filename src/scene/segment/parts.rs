@@ -26,7 +26,7 @@
 //!    rod thinner than a voxel's reach can break along its length.
 
 use super::disjoint::DisjointSets;
-use super::objects::NO_OBJECT;
+use super::objects::{region_members, NO_OBJECT};
 use super::voxels::{
     colour_difference, is_concave, normal_angle, rgb_difference, Voxel, VoxelGrid,
 };
@@ -160,12 +160,7 @@ fn absorb_small(
             size[r as usize] += 1;
         }
     }
-    let mut members: Vec<Vec<usize>> = vec![Vec::new(); count];
-    for (a, &r) in region.iter().enumerate() {
-        if object_of[a] != NO_OBJECT {
-            members[r as usize].push(a);
-        }
-    }
+    let mut members = region_members(object_of, region, count);
     let mut small: Vec<usize> = (0..count)
         .filter(|&r| size[r] > 0 && size[r] < min_voxels)
         .collect();
@@ -218,12 +213,7 @@ fn merge_coplanar(
     count: usize,
     opts: &SegmentOptions,
 ) {
-    let mut members: Vec<Vec<usize>> = vec![Vec::new(); count];
-    for (a, &r) in region.iter().enumerate() {
-        if object_of[a] != NO_OBJECT {
-            members[r as usize].push(a);
-        }
-    }
+    let members = region_members(object_of, region, count);
     let planes: Vec<Option<RegionPlane>> = members
         .iter()
         .map(|m| {

@@ -11,7 +11,7 @@
 //! only, so the fringe an opening shaves off a round face stays put.
 
 use super::disjoint::DisjointSets;
-use super::objects::NO_OBJECT;
+use super::objects::region_members;
 use super::voxels::VoxelGrid;
 use super::SegmentOptions;
 use crate::scene::perception::plane::principal_axes;
@@ -75,12 +75,7 @@ pub fn split_thin(
     if radius < 1 {
         return count;
     }
-    let mut members: Vec<Vec<usize>> = vec![Vec::new(); count];
-    for (a, &r) in region.iter().enumerate() {
-        if object_of[a] != NO_OBJECT {
-            members[r as usize].push(a);
-        }
-    }
+    let members = region_members(object_of, region, count);
     let mut next = count as u32;
     for m in members
         .iter()
