@@ -142,7 +142,7 @@ fn bench(c: &mut Criterion) {
             )
         })
     });
-    let synth = copac::scene::synth::generate("hammer_nail", 1).expect("synth scene");
+    let synth = copac::synth::generate("hammer_nail", 1).expect("synth scene");
     eprintln!(
         "synth hammer_nail: {} fused points",
         fuse_views(&synth.observation, 1).len()

@@ -15,8 +15,8 @@ mod onnx_proto;
 #[path = "../tests/support/tiny_models.rs"]
 mod tiny_models;
 
-use copac::scene::learned::{LearnedOptions, ModelHandle, ModelSpec};
-use copac::scene::observation::Observation;
+use copac::perception::learned::{LearnedOptions, ModelHandle, ModelSpec};
+use copac::sensor::observation::Observation;
 use criterion::{criterion_group, criterion_main, Criterion};
 use onnx_proto::{model, node, tensor, value, Attr, Dim};
 use std::path::{Path, PathBuf};
@@ -24,7 +24,7 @@ use std::time::Duration;
 
 /// Camera 0 of `press_button` seed 1, alone.
 fn one_camera() -> Observation {
-    let mut obs = copac::scene::synth::generate("press_button", 1)
+    let mut obs = copac::synth::generate("press_button", 1)
         .expect("synth")
         .observation;
     obs.views.truncate(1);

@@ -3,11 +3,11 @@
 //!
 //! `cargo bench --bench scene`
 
-use copac::scene::mcap::reader::Recording;
-use copac::scene::observation::Observation;
-use copac::scene::perception::{model_scene, PerceptionOptions};
-use copac::scene::sensors::{load_mcap, read_observation};
-use copac::scene::synth::{generate, render, DepthNoise};
+use copac::perception::recording::{load_mcap, read_observation};
+use copac::perception::{model_scene, PerceptionOptions};
+use copac::sensor::mcap::reader::Recording;
+use copac::sensor::observation::Observation;
+use copac::synth::{generate, render, DepthNoise};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 

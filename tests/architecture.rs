@@ -11,12 +11,28 @@ use std::path::{Path, PathBuf};
 
 /// The floors, bottom first, as ARCHITECTURE.md states them.
 const FLOORS: &[&str] = &[
-    "diag", "scene", "robot", "syntax", "check", "ir", "solve", "grasp", "plan", "output", "sim",
-    "pipeline", "vlm", "bench", "cli",
+    "diag",
+    "scene",
+    "sensor",
+    "perception",
+    "synth",
+    "robot",
+    "syntax",
+    "check",
+    "ir",
+    "solve",
+    "grasp",
+    "plan",
+    "output",
+    "sim",
+    "pipeline",
+    "vlm",
+    "bench",
+    "cli",
 ];
 
 /// Every `.rs` file under `src/` but the crate roots, by module path
-/// (`scene::mcap::ros2`; a `mod.rs` is its folder's module).
+/// (`sensor::mcap::ros2`; a `mod.rs` is its folder's module).
 fn modules() -> BTreeMap<String, PathBuf> {
     fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
         for entry in std::fs::read_dir(dir).expect("read src") {
@@ -195,13 +211,13 @@ fn no_two_files_import_each_other() {
 #[test]
 fn the_scanner_sees_imports() {
     let named = named_paths(
-        "scene::mcap::ros2",
+        "sensor::mcap::ros2",
         "use super::cdr::CdrWriter;\n// use crate::plan::x;\nlet v = crate::plan::trajectory::CONTROL_PERIOD;",
     );
     assert_eq!(
         named,
         [
-            vec!["scene", "mcap", "cdr", "CdrWriter"],
+            vec!["sensor", "mcap", "cdr", "CdrWriter"],
             vec!["plan", "trajectory", "CONTROL_PERIOD"]
         ]
     );

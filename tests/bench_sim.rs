@@ -5,7 +5,7 @@
 
 use copac::bench::{run_case, Source, Stage};
 use copac::robot::Robot;
-use copac::scene::synth::DepthNoise;
+use copac::synth::DepthNoise;
 use std::path::PathBuf;
 
 fn examples() -> Source {

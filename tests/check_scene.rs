@@ -156,7 +156,7 @@ fn task_scene(stem: &str) -> Scene {
 }
 
 /// The ten TASKS.md stems.
-const STEMS: &[&str] = copac::scene::synth::TASKS;
+const STEMS: &[&str] = copac::synth::TASKS;
 
 #[test]
 fn examples_check_clean_against_their_scenes() {

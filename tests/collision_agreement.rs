@@ -7,13 +7,13 @@
 //! around the objects, so that many of them graze the clouds. Both kinds of
 //! answer must occur, or the comparison would prove nothing.
 
+use copac::perception::recording::from_recording;
 use copac::robot::collision::{Checker, ExactChecker, World};
 use copac::robot::rng::Rng;
 use copac::robot::Robot;
-use copac::scene::mcap::reader::Recording;
 use copac::scene::model::{CollisionGeometry, Scene};
-use copac::scene::sensors::from_recording;
-use copac::scene::synth;
+use copac::sensor::mcap::reader::Recording;
+use copac::synth;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use std::path::Path;
 

@@ -5,11 +5,11 @@
 //! after it (the fix named at the case).
 
 use copac::cli::bench_marks::with_marks;
+use copac::perception::recording::{from_recording, Segmenter, SensorOptions};
 use copac::pipeline::{run_job, JobOptions};
 use copac::robot::Robot;
-use copac::scene::mcap::reader::Recording;
-use copac::scene::sensors::{from_recording, Segmenter, SensorOptions};
-use copac::scene::synth;
+use copac::sensor::mcap::reader::Recording;
+use copac::synth;
 use std::path::Path;
 
 /// Runs the job of `task` on its geometric recording `seed`; the error says

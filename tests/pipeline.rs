@@ -12,12 +12,12 @@
 //! against the generator's ground truth, every pose must be reported solved,
 //! and the trajectory is re-checked here against the joint limits.
 
+use copac::perception::recording::from_recording;
 use copac::pipeline::{run_job, JobOptions};
 use copac::robot::Robot;
-use copac::scene::mcap::reader::Recording;
 use copac::scene::model::Scene;
-use copac::scene::sensors::from_recording;
-use copac::scene::synth;
+use copac::sensor::mcap::reader::Recording;
+use copac::synth;
 use std::path::Path;
 
 /// Distance from a point to a part's ground-truth geometry (segment or center).

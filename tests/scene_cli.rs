@@ -92,7 +92,7 @@ fn synth_annotate_export() {
         &p("results.mcap"),
     ]));
     assert!(exported.contains("cloud points"), "{exported}");
-    let rec = copac::scene::mcap::reader::Recording::read(Path::new(&p("results.mcap"))).unwrap();
+    let rec = copac::sensor::mcap::reader::Recording::read(Path::new(&p("results.mcap"))).unwrap();
     assert!(rec.topics.contains_key("/copac/cloud") && rec.topics.contains_key("/copac/parts"));
 }
 
@@ -126,7 +126,7 @@ fn inspect_independent_bag() {
 /// label table, are added to a recording and read back.
 #[test]
 fn label_command_adds_segmentation() {
-    use copac::scene::sensors::load_mcap;
+    use copac::perception::recording::load_mcap;
     let dir = tempfile::tempdir().unwrap();
     let p = |n: &str| dir.path().join(n).to_string_lossy().to_string();
     let original = load_mcap(

@@ -3,10 +3,10 @@
 //! Foxglove JSON recording, and every bad-input case: a clear error
 //! naming what and where, no panic, no output file.
 
-use copac::scene::mcap::ros2;
+use copac::perception::recording::load_mcap;
 use copac::scene::model::PartGeometry;
-use copac::scene::sensors::load_mcap;
-use copac::scene::synth::{bag::Flavor, generate};
+use copac::sensor::mcap::ros2;
+use copac::synth::{bag::Flavor, generate};
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -101,7 +101,7 @@ fn foxglove_json_recording_reads_like_the_ros2_bag() {
             va.rgb == vb.rgb && va.labels == vb.labels,
             "colour and labels agree"
         );
-        let bits = |v: &copac::scene::observation::CameraView| {
+        let bits = |v: &copac::sensor::observation::CameraView| {
             v.depth
                 .as_ref()
                 .map(|d| d.data.iter().map(|z| z.to_bits()).collect::<Vec<_>>())

@@ -1,9 +1,9 @@
 //! Synthetic scenes of all ten tasks, with noise: perception recovers the
 //! ground-truth parts within tolerance, through a real ROS 2 bag.
 
+use copac::perception::recording::load_mcap;
 use copac::scene::model::{PartGeometry, Scene};
-use copac::scene::sensors::load_mcap;
-use copac::scene::synth::{generate, generate_with, DepthNoise, TASKS};
+use copac::synth::{generate, generate_with, DepthNoise, TASKS};
 
 /// Tolerances (issue 4): surface normal ≤ 5°, center ≤ 1 cm, vector
 /// direction ≤ 5°, vector midpoint within 1 cm of the true axis midpoint.
@@ -101,7 +101,7 @@ fn all_tasks_model_within_tolerance_through_a_ros2_bag() {
 /// removed by rendering the arm's capsules from the recorded link frames.
 #[test]
 fn arm_pixels_are_filtered_from_masks() {
-    use copac::scene::perception::{model_scene, PerceptionOptions};
+    use copac::perception::{model_scene, PerceptionOptions};
     // Ideal depth until perception is reworked for realistic depth (issue 20).
     let synth = generate_with("press_button", 5, DepthNoise::Ideal).unwrap();
     let dir = tempfile::tempdir().unwrap();
@@ -155,7 +155,7 @@ fn arm_pixels_are_filtered_from_masks() {
 /// and no geometry, never garbage.
 #[test]
 fn bad_parts_are_dropped_with_a_warning() {
-    use copac::scene::perception::{model_scene, PerceptionOptions};
+    use copac::perception::{model_scene, PerceptionOptions};
     let synth = generate("press_button", 2).unwrap();
     let opts = PerceptionOptions::default();
     let obs = &synth.observation;
@@ -219,7 +219,7 @@ fn bad_parts_are_dropped_with_a_warning() {
 
     // Not planar: the button top's depth scrambled by ±5 cm.
     let mut rough = obs.clone();
-    let mut rng = copac::scene::perception::rng::Rng::new(4);
+    let mut rng = copac::perception::rng::Rng::new(4);
     for v in &mut rough.views {
         let labels = v.labels.clone().unwrap();
         for (d, l) in v.depth.as_mut().unwrap().data.iter_mut().zip(&labels.data) {
@@ -248,7 +248,7 @@ fn bad_parts_are_dropped_with_a_warning() {
 /// tasks within tolerance.
 #[test]
 fn extra_depth_noise_is_tolerated() {
-    use copac::scene::perception::{model_scene, rng::Rng, PerceptionOptions};
+    use copac::perception::{model_scene, rng::Rng, PerceptionOptions};
     for (task, seed) in [("spoon_cup", 8), ("glasses_shelf", 9)] {
         // Ideal depth until perception is reworked for realistic depth (issue 20).
         let synth = generate_with(task, seed, DepthNoise::Ideal).unwrap();

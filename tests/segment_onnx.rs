@@ -16,13 +16,13 @@ mod onnx_proto;
 #[path = "support/tiny_models.rs"]
 mod tiny_models;
 
-use copac::scene::camera::LabelImage;
-use copac::scene::learned::{self, LearnedOptions, ViewMasks};
-use copac::scene::mcap::reader::Recording;
-use copac::scene::observation::{LabelMap, Observation};
-use copac::scene::segment::{score, SegmentOptions, Segmented};
-use copac::scene::sensors::{read_observation, Segmenter, SensorOptions};
-use copac::scene::synth::{self, SynthOutput};
+use copac::perception::learned::{self, LearnedOptions, ViewMasks};
+use copac::perception::recording::{read_observation, Segmenter, SensorOptions};
+use copac::perception::segment::{score, SegmentOptions, Segmented};
+use copac::sensor::camera::LabelImage;
+use copac::sensor::mcap::reader::Recording;
+use copac::sensor::observation::{LabelMap, Observation};
+use copac::synth::{self, SynthOutput};
 use std::path::Path;
 
 /// A synthetic recording read back with its labels ignored.
@@ -33,7 +33,7 @@ fn unlabelled(
     SynthOutput,
     Observation,
     SensorOptions,
-    Vec<copac::scene::perception::arm::Capsule>,
+    Vec<copac::perception::arm::Capsule>,
 ) {
     let synth = synth::generate(task, seed).expect("synth");
     let bytes = synth.to_ros2_bag().expect("bag");
@@ -154,7 +154,7 @@ fn ground_truth_masks_become_the_same_objects_and_parts_in_every_camera() {
                 assert_eq!(p.name, format!("part{}", j + 1));
             }
         }
-        let table = copac::scene::segmentation::SegmentationTable::from_json(&seg.table.to_json());
+        let table = copac::sensor::segmentation::SegmentationTable::from_json(&seg.table.to_json());
         assert!(table.is_ok(), "{task}: {table:?}");
     }
     eprintln!("objects {good_objects}/{objects} at IoU 0.8, parts {good_parts}/{parts} at 0.6");

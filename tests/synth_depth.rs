@@ -3,9 +3,9 @@
 //! (docs/recordings.md), with the table anywhere from 0.55 to 0.85 m, and
 //! `ideal` is the model from before issue 20, bit for bit.
 
-use copac::scene::depth_stats::{table_stats, TableStats};
-use copac::scene::observation::DepthImage;
-use copac::scene::synth::{generate, generate_with, look_at, render, DepthNoise};
+use copac::sensor::observation::DepthImage;
+use copac::synth::depth_stats::{table_stats, TableStats};
+use copac::synth::{generate, generate_with, look_at, render, DepthNoise};
 use nalgebra::Point3;
 use sha2::{Digest, Sha256};
 

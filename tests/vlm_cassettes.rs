@@ -181,7 +181,7 @@ mod no_coarse_to_fine {
 }
 
 /// The ten tasks, from the synthetic generator (examples/TASKS.md).
-const TASKS: &[&str] = copac::scene::synth::TASKS;
+const TASKS: &[&str] = copac::synth::TASKS;
 
 fn copy_dir(from: &Path, to: &Path) {
     std::fs::create_dir_all(to).unwrap();

@@ -4,7 +4,7 @@
 
 use crate::errors::scene_error;
 use copac::bench::case::{run_case as core_run_case, Source};
-use copac::scene::synth::DepthNoise;
+use copac::synth::DepthNoise;
 use pyo3::prelude::*;
 use std::path::PathBuf;
 

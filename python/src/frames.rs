@@ -9,8 +9,8 @@
 //! `object.part` (or `object` for pixels of no named part). An error names
 //! the argument, the camera index and what was expected.
 
-use copac::scene::camera::{LabelImage, PinholeCamera};
-use copac::scene::observation::{
+use copac::sensor::camera::{LabelImage, PinholeCamera};
+use copac::sensor::observation::{
     CameraView, DepthImage, LabelEntry, LabelMap, Observation, RgbImage,
 };
 use nalgebra::{Isometry3, Matrix3};
@@ -141,7 +141,7 @@ fn intrinsics(what: &str, value: &Bound<'_, PyAny>) -> Result<(f64, f64, f64, f6
 /// `0 0 0 1`), checked as `copac scene from-rgbd` checks a pose file.
 pub fn rigid(what: &str, value: &Bound<'_, PyAny>) -> Result<Isometry3<f64>, Refused> {
     let t = matrix(what, value, 4, 4)?;
-    copac::scene::rgbd::pose_from_numbers(&t).map_err(|e| format!("{what}: {e}"))
+    copac::sensor::rgbd::pose_from_numbers(&t).map_err(|e| format!("{what}: {e}"))
 }
 
 fn color_image(what: &str, value: &Bound<'_, PyAny>) -> Result<RgbImage, Refused> {

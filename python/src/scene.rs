@@ -1,17 +1,17 @@
 //! `copac.Scene`: a scene and, when it came from cameras, the observation
 //! (colour, depth, masks) the grasp stage and `copac.run` need.
 //!
-//! Three ways in: a file of any format ([`copac::scene::load`]), numpy
+//! Three ways in: a file of any format ([`copac::perception::load`]), numpy
 //! RGB-D frames ([`crate::frames`], perceived as a recording is), or one of
 //! the ten paper tasks rendered synthetically (the recording of
 //! `copac scene synth TASK --seed N`, perceived). No file is written.
 
 use crate::errors::scene_error;
 use crate::frames::{self, Frame};
-use copac::scene::mcap::reader::Recording;
+use copac::perception::recording::{from_observation, from_recording, SensorScene};
 use copac::scene::model::Scene as CoreScene;
-use copac::scene::observation::Observation;
-use copac::scene::sensors::{from_observation, from_recording, SensorScene};
+use copac::sensor::mcap::reader::Recording;
+use copac::sensor::observation::Observation;
 use numpy::ndarray::{Array2, Array3};
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
@@ -45,7 +45,7 @@ impl Scene {
         crate::guard(|| {
             let loaded = py
                 .detach(|| {
-                    copac::scene::load::load_scene_file(
+                    copac::perception::load::load_scene_file(
                         &path,
                         &copac::robot::panda_sensor_options(),
                     )
@@ -136,14 +136,14 @@ impl Scene {
     #[pyo3(signature = (task, seed=1, depth_noise="realistic"))]
     fn synthetic(py: Python<'_>, task: String, seed: u64, depth_noise: &str) -> PyResult<Scene> {
         crate::guard(|| {
-            let Some(noise) = copac::scene::synth::DepthNoise::from_name(depth_noise) else {
+            let Some(noise) = copac::synth::DepthNoise::from_name(depth_noise) else {
                 return Err(scene_error(&format!(
                     "depth_noise: `{depth_noise}` (expected realistic or ideal)"
                 )));
             };
             let sensed = py
                 .detach(|| -> Result<SensorScene, String> {
-                    let synth = copac::scene::synth::generate_with(&task, seed, noise)
+                    let synth = copac::synth::generate_with(&task, seed, noise)
                         .map_err(|e| e.to_string())?;
                     let bag = synth.to_ros2_bag().map_err(|e| e.to_string())?;
                     let recording = Recording::from_bytes(&bag, Path::new(&format!("{task}.mcap")))

@@ -11,9 +11,9 @@
 
 use super::stage::{Failed, Stage};
 use super::tasks::instruction;
+use crate::perception::recording::SensorScene;
 use crate::pipeline::{JobOptions, JobResult};
 use crate::robot::Robot;
-use crate::scene::sensors::SensorScene;
 use crate::vlm::cassette::{Recorder, Replayer};
 use crate::vlm::http::{HttpClient, HttpConfig};
 use crate::vlm::session::{self, Ctx, Mode, RunOptions, SessionError, Sink};

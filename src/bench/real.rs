@@ -16,11 +16,11 @@
 //! (bare table, floor, wall, a mount). The folder's frames are never
 //! copied anywhere; only the annotated images the CLI writes are derived.
 
+use crate::perception::segment::{self, SegmentOptions, Segmented};
+use crate::perception::{self, table, PerceptionOptions};
 use crate::scene::error::SceneError;
-use crate::scene::observation::{LabelMap, Observation};
-use crate::scene::perception::{self, table, PerceptionOptions};
-use crate::scene::rgbd;
-use crate::scene::segment::{self, SegmentOptions, Segmented};
+use crate::sensor::observation::{LabelMap, Observation};
+use crate::sensor::rgbd;
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

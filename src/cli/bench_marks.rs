@@ -9,9 +9,9 @@
 //! bench's matching threshold). Only this stand-in looks at ground truth;
 //! the scene the job plans in is the geometric one.
 
+use crate::perception::segment::score;
 use crate::scene::model::Scene;
-use crate::scene::observation::Observation;
-use crate::scene::segment::score;
+use crate::sensor::observation::Observation;
 
 /// IoU a proposal needs to stand for a ground-truth part.
 const PART_IOU: f64 = 0.6;

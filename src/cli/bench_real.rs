@@ -5,10 +5,10 @@
 
 use super::{write_atomic, CliError, CliResult, Failure};
 use crate::bench::real::{self, FrameResult};
-use crate::scene::annotate;
-use crate::scene::observation::RgbImage;
-use crate::scene::perception::PerceptionOptions;
-use crate::scene::segment::{self, SegmentOptions};
+use crate::perception::annotate;
+use crate::perception::segment::{self, SegmentOptions};
+use crate::perception::PerceptionOptions;
+use crate::sensor::observation::RgbImage;
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]

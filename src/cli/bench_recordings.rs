@@ -10,12 +10,12 @@
 //! run it on an idle one, and compare ratios.
 
 use super::{CliError, CliResult};
+use crate::perception::recording::{from_recording, Segmenter, SensorOptions};
 use crate::pipeline::{run_job, JobOptions, JobTimes};
 use crate::plan::bench::distribution;
 use crate::robot::Robot;
-use crate::scene::mcap::reader::Recording;
-use crate::scene::sensors::{from_recording, Segmenter, SensorOptions};
-use crate::scene::synth;
+use crate::sensor::mcap::reader::Recording;
+use crate::synth;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 

@@ -5,17 +5,17 @@
 //! bag and read back with its label topic ignored, as a plain RGB-D
 //! recording would be; the segmenter runs on it (timed alone), and its
 //! masks are scored against the renderer's exact label images
-//! ([`crate::scene::segment::score`]). Per task it prints how many objects
+//! ([`crate::perception::segment::score`]). Per task it prints how many objects
 //! reach IoU 0.8 and how many parts are matched by a proposal with IoU
 //! 0.6, with the medians, then the totals, the time medians per stage, and
 //! every object and part that missed.
 
 use super::{CliError, CliResult, Failure};
+use crate::perception::recording::{read_observation, Segmenter, SensorOptions};
+use crate::perception::segment::{self, score, SegmentOptions};
 use crate::plan::bench::distribution;
-use crate::scene::mcap::reader::Recording;
-use crate::scene::segment::{self, score, SegmentOptions};
-use crate::scene::sensors::{read_observation, Segmenter, SensorOptions};
-use crate::scene::synth;
+use crate::sensor::mcap::reader::Recording;
+use crate::synth;
 use std::path::Path;
 
 /// IoU an object mask must reach (issue 14).

@@ -44,10 +44,10 @@ pub struct BenchStandInArgs {
 pub fn run(args: BenchStandInArgs) -> CliResult {
     let bad = |m: String| CliError::new(Failure::Usage, m);
     for t in args.cases.tasks().iter().chain(&args.fail_tasks) {
-        if !crate::scene::synth::TASKS.contains(&t.as_str()) {
+        if !crate::synth::TASKS.contains(&t.as_str()) {
             return Err(bad(format!(
                 "error: unknown task `{t}`; tasks: {}",
-                crate::scene::synth::TASKS.join(", ")
+                crate::synth::TASKS.join(", ")
             )));
         }
     }

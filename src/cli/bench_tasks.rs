@@ -18,7 +18,7 @@ use crate::bench::results::{self, ResultsFile};
 use crate::bench::tasks::LONG_HORIZON;
 use crate::bench::{run_case_detailed, CaseOptions, CaseResult, Live, Prices, Source, Variant};
 use crate::robot::Robot;
-use crate::scene::synth;
+use crate::synth;
 use crate::vlm::throttle::Throttle;
 use rayon::prelude::*;
 use std::path::PathBuf;

@@ -1,11 +1,11 @@
 //! `copac scene depth-stats`: the table statistics of every camera of
-//! recordings ([`crate::scene::depth_stats`] defines them), to compare a
+//! recordings ([`crate::synth::depth_stats`] defines them), to compare a
 //! real camera with the synthetic depth model.
 
 use super::{CliError, CliResult};
-use crate::scene::depth_stats::{table_stats, LAGS, OFF_PLANE};
-use crate::scene::mcap::reader::Recording;
-use crate::scene::sensors::{read_observation, Segmenter, SensorOptions};
+use crate::perception::recording::{read_observation, Segmenter, SensorOptions};
+use crate::sensor::mcap::reader::Recording;
+use crate::synth::depth_stats::{table_stats, LAGS, OFF_PLANE};
 use std::path::PathBuf;
 
 /// Prints the statistics of every camera of `mcaps`, read with `options`

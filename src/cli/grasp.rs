@@ -16,7 +16,7 @@ use crate::grasp::{
 };
 use crate::robot::Robot;
 use crate::scene::model::Scene;
-use crate::scene::observation::Observation;
+use crate::sensor::observation::Observation;
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]

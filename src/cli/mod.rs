@@ -234,7 +234,7 @@ pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> CliResult {
 
 /// Reads a text file with a clear error.
 pub fn read_text(path: &std::path::Path) -> Result<String, CliError> {
-    crate::scene::load::read_text(path).map_err(|e| CliError::input(format!("error: {e}")))
+    crate::perception::load::read_text(path).map_err(|e| CliError::input(format!("error: {e}")))
 }
 
 #[cfg(test)]

@@ -2,13 +2,15 @@
 
 use super::{write_atomic, CliError, CliResult, Failure};
 use crate::output::results_mcap as export;
-use crate::scene::annotate::{self, GRASP_MARGIN, TASK_MARGIN};
-use crate::scene::learned::{self, LearnedOptions};
+use crate::perception::annotate::{self, GRASP_MARGIN, TASK_MARGIN};
+use crate::perception::learned::{self, LearnedOptions};
+use crate::perception::recording::{
+    load_mcap, CameraTopics, Segmenter, SensorOptions, SensorScene,
+};
 use crate::scene::model::PartGeometry;
-use crate::scene::segmentation::SegmentationTable;
-use crate::scene::sensors::{load_mcap, CameraTopics, Segmenter, SensorOptions, SensorScene};
-use crate::scene::synth::{self, bag::Flavor};
 use crate::scene::SceneError;
+use crate::sensor::segmentation::SegmentationTable;
+use crate::synth::{self, bag::Flavor};
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -27,7 +29,7 @@ pub struct SensorArgs {
     #[arg(long = "camera-topics", value_name = "COLOR,INFO,DEPTH[,LABELS]")]
     pub camera_topics: Vec<String>,
     /// Topic of the segmentation label table.
-    #[arg(long, default_value = crate::scene::segmentation::LABELS_TOPIC)]
+    #[arg(long, default_value = crate::sensor::segmentation::LABELS_TOPIC)]
     pub labels_topic: String,
     /// Masks from: auto (the label topic, else geometric segmentation),
     /// geometric (ignore recorded labels), recorded (label topic only),
@@ -269,7 +271,7 @@ fn auto_masks(
 ) -> Result<
     (
         SegmentationTable,
-        Vec<(String, crate::scene::camera::LabelImage)>,
+        Vec<(String, crate::sensor::camera::LabelImage)>,
     ),
     CliError,
 > {
@@ -296,7 +298,7 @@ fn auto_masks(
 }
 
 fn run_label(a: LabelArgs) -> CliResult {
-    use crate::scene::label_writer::label_image_from_png;
+    use crate::sensor::label_writer::label_image_from_png;
     if a.auto {
         let (table, masks) = auto_masks(&a)?;
         return write_labelled(&a, &table, &masks);
@@ -332,11 +334,11 @@ fn run_label(a: LabelArgs) -> CliResult {
 fn write_labelled(
     a: &LabelArgs,
     table: &SegmentationTable,
-    masks: &[(String, crate::scene::camera::LabelImage)],
+    masks: &[(String, crate::sensor::camera::LabelImage)],
 ) -> CliResult {
     let bytes = std::fs::read(&a.mcap)
         .map_err(|e| CliError::input(format!("error: cannot read {}: {e}", a.mcap.display())))?;
-    let out = crate::scene::label_writer::add_segmentation(&bytes, &a.mcap, table, masks)
+    let out = crate::sensor::label_writer::add_segmentation(&bytes, &a.mcap, table, masks)
         .map_err(input)?;
     write_atomic(&a.output, &out)?;
     println!(

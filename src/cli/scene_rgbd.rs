@@ -3,10 +3,10 @@
 //! reads.
 
 use super::{write_atomic, CliError, CliResult, Failure};
-use crate::scene::observation::{LabelMap, Observation};
-use crate::scene::perception::table;
-use crate::scene::rgbd::{self, Intrinsics};
-use crate::scene::synth::bag::{self, Extras, Flavor};
+use crate::perception::table;
+use crate::sensor::observation::{LabelMap, Observation};
+use crate::sensor::rgbd::{self, Intrinsics};
+use crate::synth::bag::{self, Extras, Flavor};
 use nalgebra::Isometry3;
 use std::path::{Path, PathBuf};
 

@@ -2,7 +2,7 @@
 //! tasks over seeds (`bench recordings`, `bench segmentation`, `bench tasks`),
 //! and the depth model their recordings are rendered with.
 
-use crate::scene::synth;
+use crate::synth;
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct TaskSeeds {

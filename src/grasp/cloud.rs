@@ -11,7 +11,7 @@
 //! the pooled covariance), flipped towards the camera that saw the voxel. A coarser bucket grid answers box queries.
 
 use crate::scene::model::Plane;
-use crate::scene::observation::{CloudPoint, Observation};
+use crate::sensor::observation::{CloudPoint, Observation};
 use nalgebra::{Matrix3, Point3, SymmetricEigen, Unit, Vector3};
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
@@ -56,7 +56,7 @@ pub fn fuse_views_within(observation: &Observation, stride: usize, crop: Crop) -
 }
 
 fn fuse_view(
-    view: &crate::scene::observation::CameraView,
+    view: &crate::sensor::observation::CameraView,
     view_index: u16,
     stride: usize,
     crop: Crop,
@@ -118,7 +118,7 @@ fn fuse_view(
 /// its corners' images), one pixel wider. None if a corner is behind the
 /// camera, where that bound fails.
 fn pixels_seeing(
-    cam: &crate::scene::camera::PinholeCamera,
+    cam: &crate::sensor::camera::PinholeCamera,
     (width, height): (u32, u32),
     lo: &Point3<f64>,
     hi: &Point3<f64>,
@@ -210,8 +210,8 @@ pub fn fuse_around(
 /// missing or more than 5 mm + 2 % of the depth away): there the surface
 /// is not seen well enough to tell.
 pub fn pixel_normal(
-    cam: &crate::scene::camera::PinholeCamera,
-    depth: &crate::scene::observation::DepthImage,
+    cam: &crate::sensor::camera::PinholeCamera,
+    depth: &crate::sensor::observation::DepthImage,
     x: i64,
     y: i64,
     d: f32,
@@ -221,7 +221,7 @@ pub fn pixel_normal(
 
 /// A depth pixel back-projected in the camera frame.
 #[inline(always)]
-fn camera_point(cam: &crate::scene::camera::PinholeCamera, x: i64, y: i64, d: f32) -> Point3<f64> {
+fn camera_point(cam: &crate::sensor::camera::PinholeCamera, x: i64, y: i64, d: f32) -> Point3<f64> {
     let d = d as f64;
     Point3::new(
         (x as f64 - cam.cx) / cam.fx * d,
@@ -232,8 +232,8 @@ fn camera_point(cam: &crate::scene::camera::PinholeCamera, x: i64, y: i64, d: f3
 
 /// [`pixel_normal`] in the camera frame.
 fn camera_normal(
-    cam: &crate::scene::camera::PinholeCamera,
-    depth: &crate::scene::observation::DepthImage,
+    cam: &crate::sensor::camera::PinholeCamera,
+    depth: &crate::sensor::observation::DepthImage,
     x: i64,
     y: i64,
     d: f32,

@@ -287,7 +287,7 @@ pub fn world_aabb<'a>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::observation::CloudPoint;
+    use crate::sensor::observation::CloudPoint;
 
     #[test]
     fn signed_distance_inside_and_outside() {

@@ -23,8 +23,8 @@
 //! Frame conventions are converted as described in [`super::candidate`].
 
 use super::candidate::{GraspCandidate, GraspNetGrasp};
-use crate::scene::npy::read_npy;
-use crate::scene::observation::Observation;
+use crate::sensor::npy::read_npy;
+use crate::sensor::observation::Observation;
 use nalgebra::Isometry3;
 use serde::Deserialize;
 use std::path::Path;

@@ -4,8 +4,8 @@
 //! image and keeps it when it lands inside the grasping part's mask; a
 //! point counts if it does so in at least one view.
 
-use crate::scene::camera::{LabelImage, PinholeCamera};
-use crate::scene::observation::Observation;
+use crate::sensor::camera::{LabelImage, PinholeCamera};
+use crate::sensor::observation::Observation;
 use nalgebra::Point3;
 
 /// One view's binary mask of a part, with the camera that took it.

@@ -19,7 +19,7 @@ pub mod hand;
 pub mod import;
 pub mod mask;
 /// The `.npy` reader lives with the other file formats in `scene`.
-pub use crate::scene::npy;
+pub use crate::sensor::npy;
 pub mod reach;
 pub mod sampler;
 pub mod stage;

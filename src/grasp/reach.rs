@@ -75,7 +75,7 @@ impl Reachability for WorkspaceReach {
 
 /// The Panda's "ready" configuration (radians), the default IK seed: the
 /// pose the synthetic scenes put the arm in.
-pub use crate::scene::synth::panda::READY as PANDA_READY;
+pub use crate::synth::panda::READY as PANDA_READY;
 
 /// Reachability by inverse kinematics within the joint limits.
 pub struct RobotReach<'a> {

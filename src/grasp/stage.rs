@@ -31,7 +31,7 @@ use super::reach::Reachability;
 use super::sampler::{sample_grasps, SamplerConfig};
 use super::GraspError;
 use crate::scene::model::{CollisionGeometry, GripperState, Held, PartGeometry, Scene};
-use crate::scene::observation::Observation;
+use crate::sensor::observation::Observation;
 use crate::solve::targets::{Motion, Origin, TargetSequence, Waypoint};
 use nalgebra::{Isometry3, Point3, Translation3};
 use serde::Serialize;

@@ -19,11 +19,11 @@
 use super::ros2::write_trajectory;
 use crate::plan::trajectory::JointTrajectory;
 use crate::scene::error::SceneError;
-use crate::scene::mcap::foxglove::{encode_frame_transforms, frame_transform_value};
-use crate::scene::mcap::messages::FrameTransform;
-use crate::scene::mcap::writer::McapOut;
 use crate::scene::model::{PartGeometry, Scene};
-use crate::scene::observation::{CloudPoint, Observation};
+use crate::sensor::mcap::foxglove::{encode_frame_transforms, frame_transform_value};
+use crate::sensor::mcap::messages::FrameTransform;
+use crate::sensor::mcap::writer::McapOut;
+use crate::sensor::observation::{CloudPoint, Observation};
 use base64::Engine;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use serde_json::{json, Value};
@@ -221,8 +221,8 @@ pub fn write_results(frame: &str, r: &Results) -> Result<Vec<u8>, SceneError> {
 mod tests {
     use super::*;
     use crate::plan::trajectory::TrajectoryPoint;
-    use crate::scene::mcap::reader::Recording;
     use crate::scene::model::{GripperState, Object, Part, Plane, RobotState};
+    use crate::sensor::mcap::reader::Recording;
 
     #[test]
     fn results_file_has_every_channel() {

@@ -9,10 +9,10 @@
 //! into whole seconds and nanoseconds.
 
 use crate::plan::trajectory::JointTrajectory;
-use crate::scene::mcap::cdr::CdrWriter;
-use crate::scene::mcap::ros2::write_header;
-use crate::scene::mcap::writer::McapOut;
 use crate::scene::SceneError;
+use crate::sensor::mcap::cdr::CdrWriter;
+use crate::sensor::mcap::ros2::write_header;
+use crate::sensor::mcap::writer::McapOut;
 
 /// Topic of the trajectory message in a [`trajectory_mcap`] file.
 pub const TOPIC: &str = "/copac/joint_trajectory";

@@ -24,7 +24,7 @@ use crate::robot::collision::Checker;
 use crate::robot::collision::World;
 use crate::robot::Robot;
 use crate::scene::model::{GripperState, Scene};
-use crate::scene::observation::Observation;
+use crate::sensor::observation::Observation;
 use crate::solve::targets::{Motion, TargetSequence, Waypoint};
 use crate::solve::{self, SolveOptions, SolveOutcome};
 use nalgebra::Isometry3;

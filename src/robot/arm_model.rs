@@ -3,8 +3,8 @@
 //! the robot implements here, so `scene` never imports `robot`.
 
 use super::Robot;
-use crate::scene::perception::arm::{ArmModel, Capsule};
-use crate::scene::sensors::SensorOptions;
+use crate::perception::arm::{ArmModel, Capsule};
+use crate::perception::recording::SensorOptions;
 use nalgebra::Isometry3;
 use std::sync::Arc;
 

@@ -13,8 +13,8 @@
 use super::bridge::{cylinder_pose, point3, pose, vec3};
 use crate::robot::geometry::Shape;
 use crate::robot::Robot;
-use crate::scene::synth::shapes::{Primitive, Solid};
-use crate::scene::synth::SynthBody;
+use crate::synth::shapes::{Primitive, Solid};
+use crate::synth::SynthBody;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rapier3d_f64::prelude::*;
 

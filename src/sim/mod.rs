@@ -1,7 +1,7 @@
 //! Physics simulation of planned motion (rapier3d-f64), and the success
 //! predicates of the paper's tasks.
 //!
-//! [`build`] turns a synthetic scene's objects ([`crate::scene::synth`])
+//! [`build`] turns a synthetic scene's objects ([`crate::synth`])
 //! into rapier bodies; [`schedule`] reads what the robot does over time
 //! from a planned trajectory; [`run::simulate`] steps the physics along the
 //! trajectory's 1 kHz samples with the arm kinematic and the held object

@@ -3,7 +3,7 @@
 //! Plain data; the task predicates ([`super::judge`]) read it.
 
 use crate::scene::model::PartGeometry;
-use crate::scene::synth::SynthBody;
+use crate::synth::SynthBody;
 use nalgebra::{Isometry3, Vector3};
 
 /// One object (or one piece of a pile) at the start and at the end.

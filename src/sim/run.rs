@@ -17,7 +17,7 @@ use super::outcome::*;
 use super::schedule::Schedule;
 use crate::robot::kinematics::Frames;
 use crate::robot::Robot;
-use crate::scene::synth::SynthBody;
+use crate::synth::SynthBody;
 use nalgebra::{Isometry3, Translation3};
 use rapier3d_f64::prelude::*;
 

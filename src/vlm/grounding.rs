@@ -19,9 +19,9 @@ use super::answer::{read_pick, Pick};
 use super::chat::{Message, Role};
 use super::context::{Ctx, SessionError};
 use super::prompts;
-use crate::scene::annotate::{self, GRASP_MARGIN, TASK_MARGIN};
+use crate::perception::annotate::{self, GRASP_MARGIN, TASK_MARGIN};
 use crate::scene::model::{PartGeometry, Scene};
-use crate::scene::observation::Observation;
+use crate::sensor::observation::Observation;
 
 /// `object.part`, as names.
 #[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
@@ -180,7 +180,7 @@ fn ask_pick(
     )))
 }
 
-fn png(img: &crate::scene::observation::RgbImage) -> Result<Vec<u8>, SessionError> {
+fn png(img: &crate::sensor::observation::RgbImage) -> Result<Vec<u8>, SessionError> {
     annotate::encode_png(img).map_err(|e| SessionError::Scene(e.to_string()))
 }
 

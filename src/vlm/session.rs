@@ -23,7 +23,7 @@ use crate::diag::render_text;
 use crate::pipeline::{self, JobError, JobOptions, JobResult};
 use crate::robot::Robot;
 use crate::scene::model::Scene;
-use crate::scene::observation::Observation;
+use crate::sensor::observation::Observation;
 use serde_json::json;
 
 /// Which loop to run.
@@ -109,10 +109,16 @@ pub fn run(
         names.join(", ")
     ));
     let restricted = grounded.restrict(scene);
-    let annotated =
-        crate::scene::annotate::parts_image(&obs.views, &obs.labels, &restricted, 0, None, 0.0)
-            .and_then(|img| crate::scene::annotate::encode_png(&img))
-            .map_err(|e| SessionError::Scene(e.to_string()))?;
+    let annotated = crate::perception::annotate::parts_image(
+        &obs.views,
+        &obs.labels,
+        &restricted,
+        0,
+        None,
+        0.0,
+    )
+    .and_then(|img| crate::perception::annotate::encode_png(&img))
+    .map_err(|e| SessionError::Scene(e.to_string()))?;
     cx.file("images/annotated.png", &annotated)?;
     cx.file(
         "grounding.json",

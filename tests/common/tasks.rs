@@ -235,4 +235,4 @@ pub fn program(stem: &str) -> Program {
 }
 
 /// Every TASKS.md stem.
-pub const STEMS: &[&str] = copac::scene::synth::TASKS;
+pub const STEMS: &[&str] = copac::synth::TASKS;

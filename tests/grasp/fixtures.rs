@@ -5,11 +5,11 @@
 //! primitives, so ground truth is exact.
 #![allow(dead_code)]
 
-use copac::scene::camera::{LabelImage, PinholeCamera};
 use copac::scene::model::{
     CollisionGeometry, GripperState, Object, Part, PartGeometry, Plane, RobotState, Scene,
 };
-use copac::scene::observation::{CameraView, DepthImage, LabelEntry, LabelMap, Observation};
+use copac::sensor::camera::{LabelImage, PinholeCamera};
+use copac::sensor::observation::{CameraView, DepthImage, LabelEntry, LabelMap, Observation};
 use nalgebra::{
     Isometry3, Matrix3, Point3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3,
 };

@@ -1,11 +1,11 @@
 //! The grasp stage on the scene phase's synthetic task scenes
-//! (`copac::scene::synth`: two noisy 640×480 D435-like views, exact labels).
+//! (`copac::synth`: two noisy 640×480 D435-like views, exact labels).
 
 use copac::grasp::filter::distance_to_part;
 use copac::grasp::{grasp_stage, GraspConfig, GraspOutcome, RobotReach};
 use copac::scene::model::{PartGeometry, Scene};
-use copac::scene::observation::Observation;
-use copac::scene::synth;
+use copac::sensor::observation::Observation;
+use copac::synth;
 
 /// The grasping part of each task (examples/TASKS.md).
 pub const GRASPS: [(&str, &str, &str); 10] = [
@@ -121,7 +121,8 @@ fn from_a_recorded_bag() {
     let path = dir.path().join("hammer.mcap");
     std::fs::write(&path, out.to_ros2_bag().unwrap()).unwrap();
     let loaded =
-        copac::scene::sensors::load_mcap(&path, &copac::robot::panda_sensor_options()).unwrap();
+        copac::perception::recording::load_mcap(&path, &copac::robot::panda_sensor_options())
+            .unwrap();
     let outcome = grasp(&loaded.scene, &loaded.observation, "hammer", "handle");
     assert_on_part(
         &loaded.scene,
@@ -148,7 +149,8 @@ fn a_part_focused_second_pass_grasps_the_glasses_frame() {
     let path = dir.path().join("glasses.mcap");
     std::fs::write(&path, out.to_ros2_bag().unwrap()).unwrap();
     let loaded =
-        copac::scene::sensors::load_mcap(&path, &copac::robot::panda_sensor_options()).unwrap();
+        copac::perception::recording::load_mcap(&path, &copac::robot::panda_sensor_options())
+            .unwrap();
     let outcome = grasp(&loaded.scene, &loaded.observation, "glasses", "frame");
     assert_on_part(
         &loaded.scene,
@@ -213,7 +215,7 @@ fn cropped_fusion_is_the_full_fusion_filtered() {
     let (margin, band) = (0.1, 0.008);
     for stride in [1, 3] {
         let (lo, hi) = labelled_box(obs, stride, &ids, margin).expect("spoon pixels");
-        let kept = |p: &&copac::scene::observation::CloudPoint| {
+        let kept = |p: &&copac::sensor::observation::CloudPoint| {
             let inside = (0..3).all(|k| p.position[k] >= lo[k] && p.position[k] <= hi[k]);
             let on_table = p.label == 0 && (p.position - table.point).dot(&table.normal) < band;
             inside && !on_table

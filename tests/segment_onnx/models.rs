@@ -7,15 +7,21 @@
 use super::onnx_proto::Dim;
 use super::tiny_models::{write_mask_model, MaskVariant, MASK_DYNAMIC};
 use super::{dominant, score_of};
-use copac::scene::learned::{self, LearnedOptions};
-use copac::scene::mcap::reader::Recording;
-use copac::scene::segment::SegmentOptions;
-use copac::scene::sensors::{from_recording, Segmenter, SensorOptions};
-use copac::scene::synth;
+use copac::perception::learned::{self, LearnedOptions};
+use copac::perception::recording::{from_recording, Segmenter, SensorOptions};
+use copac::perception::segment::SegmentOptions;
+use copac::sensor::mcap::reader::Recording;
+use copac::synth;
 use std::path::Path;
 
 /// The scene of `press_button` `seed` segmented by `model`, end to end.
-pub fn run(model: &Path, seed: u64) -> (synth::SynthOutput, copac::scene::sensors::SensorScene) {
+pub fn run(
+    model: &Path,
+    seed: u64,
+) -> (
+    synth::SynthOutput,
+    copac::perception::recording::SensorScene,
+) {
     run_with(Segmenter::onnx(model), seed)
 }
 
@@ -23,7 +29,10 @@ pub fn run(model: &Path, seed: u64) -> (synth::SynthOutput, copac::scene::sensor
 pub fn run_with(
     segmenter: Segmenter,
     seed: u64,
-) -> (synth::SynthOutput, copac::scene::sensors::SensorScene) {
+) -> (
+    synth::SynthOutput,
+    copac::perception::recording::SensorScene,
+) {
     run_with_options(segmenter, LearnedOptions::default(), seed)
 }
 
@@ -32,7 +41,10 @@ pub fn run_with_options(
     segmenter: Segmenter,
     learned: LearnedOptions,
     seed: u64,
-) -> (synth::SynthOutput, copac::scene::sensors::SensorScene) {
+) -> (
+    synth::SynthOutput,
+    copac::perception::recording::SensorScene,
+) {
     let synth = synth::generate("press_button", seed).expect("synth");
     let bytes = synth.to_ros2_bag().expect("bag");
     let rec = Recording::from_bytes(&bytes, Path::new("synth.mcap")).expect("read");
@@ -56,7 +68,7 @@ pub fn check_with(
     seed: u64,
     object_floor: f64,
     part_floor: f64,
-) -> copac::scene::sensors::SensorScene {
+) -> copac::perception::recording::SensorScene {
     check_with_options(
         segmenter,
         LearnedOptions::default(),
@@ -73,7 +85,7 @@ pub fn check_with_options(
     seed: u64,
     object_floor: f64,
     part_floor: f64,
-) -> copac::scene::sensors::SensorScene {
+) -> copac::perception::recording::SensorScene {
     let (synth, sensed) = run_with_options(segmenter, learned, seed);
     assert!(sensed.auto_segmented);
     assert!(
@@ -113,9 +125,9 @@ pub fn check_with_options(
     );
     // Each object keeps one name across both cameras, and the perceived
     // scene is named the Set-of-Mark way.
-    let seg = copac::scene::segment::Segmented {
+    let seg = copac::perception::segment::Segmented {
         images,
-        table: copac::scene::segmentation::SegmentationTable::from_label_map(
+        table: copac::sensor::segmentation::SegmentationTable::from_label_map(
             &sensed.observation.labels,
         ),
         stages: Vec::new(),

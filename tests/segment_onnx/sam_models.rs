@@ -5,8 +5,8 @@
 use super::models::{error_with, run_with_options};
 use super::score_of;
 use super::tiny_models::{write_sam_decoder, write_sam_encoder};
-use copac::scene::learned::{self, LearnedOptions, ModelSpec};
-use copac::scene::sensors::Segmenter;
+use copac::perception::learned::{self, LearnedOptions, ModelSpec};
+use copac::perception::recording::Segmenter;
 use std::path::{Path, PathBuf};
 
 fn sam(dir: &Path) -> (PathBuf, PathBuf) {
@@ -69,7 +69,7 @@ fn fewer_prompts_give_fewer_masks() {
     // A 2×2 grid: 4 prompts per camera, fewer masks than 8×8 finds.
     let dir = tempfile::tempdir().expect("tempdir");
     let (e, d) = sam(dir.path());
-    let synth = copac::scene::synth::generate("press_button", 1).expect("synth");
+    let synth = copac::synth::generate("press_button", 1).expect("synth");
     let obs = &synth.observation;
     let count = |opts: &LearnedOptions| {
         let h = learned::ModelHandle::new(ModelSpec::Sam {

@@ -6,8 +6,8 @@ use super::models::{check, error_with, run};
 use super::onnx_proto::{model, node, value, Attr, Dim};
 use super::score_of;
 use super::tiny_models::{write_yolo, YoloExport, YOLO_STANDARD};
-use copac::scene::learned::ModelSpec;
-use copac::scene::sensors::{from_recording, Segmenter, SensorOptions};
+use copac::perception::learned::ModelSpec;
+use copac::perception::recording::{from_recording, Segmenter, SensorOptions};
 use std::path::Path;
 
 #[test]
@@ -54,8 +54,8 @@ fn nms_is_per_class() {
         ..copac::robot::panda_sensor_options()
     };
     sensors.learned.set("conf_thresh=0.86").expect("option");
-    let synth = copac::scene::synth::generate("press_button", 1).expect("synth");
-    let rec = copac::scene::mcap::reader::Recording::from_bytes(
+    let synth = copac::synth::generate("press_button", 1).expect("synth");
+    let rec = copac::sensor::mcap::reader::Recording::from_bytes(
         &synth.to_ros2_bag().expect("bag"),
         Path::new("synth.mcap"),
     )
@@ -83,8 +83,8 @@ fn the_model_is_loaded_once_for_every_camera_and_every_perception() {
     let Segmenter::Learned(handle) = &sensors.segmenter else {
         panic!("learned")
     };
-    let synth = copac::scene::synth::generate("press_button", 3).expect("synth");
-    let rec = copac::scene::mcap::reader::Recording::from_bytes(
+    let synth = copac::synth::generate("press_button", 3).expect("synth");
+    let rec = copac::sensor::mcap::reader::Recording::from_bytes(
         &synth.to_ros2_bag().expect("bag"),
         Path::new("synth.mcap"),
     )

@@ -38,7 +38,7 @@
 #![allow(dead_code)]
 
 use crate::onnx_proto::{model, node, tensor, tensor_i64, value, Attr, Dim, Pb};
-use copac::scene::learned::sam::{PIXEL_MEAN, PIXEL_STD};
+use copac::perception::learned::sam::{PIXEL_MEAN, PIXEL_STD};
 use std::path::{Path, PathBuf};
 
 /// Half-planes (r, g, b weights, bias) on RGB in 0–1.

@@ -28,11 +28,11 @@
 use super::case::{checked_program, perceive};
 use super::tasks::program_path;
 use crate::check::hir::Action;
+use crate::perception::annotate::{self, GRASP_MARGIN, TASK_MARGIN};
 use crate::pipeline::{run_job, JobOptions};
 use crate::robot::Robot;
-use crate::scene::annotate::{self, GRASP_MARGIN, TASK_MARGIN};
 use crate::scene::model::Scene;
-use crate::scene::synth::{self, DepthNoise};
+use crate::synth::{self, DepthNoise};
 use crate::vlm::chat::sha256_hex;
 use crate::vlm::grounding::{Grounded, PartName};
 use crate::vlm::prompts;
@@ -134,7 +134,7 @@ fn index_case(
             objects.push(p.object.clone());
         }
     }
-    let png = |img: Result<crate::scene::observation::RgbImage, _>| -> Result<String, String> {
+    let png = |img: Result<crate::sensor::observation::RgbImage, _>| -> Result<String, String> {
         let img = img.map_err(|e: crate::scene::SceneError| e.to_string())?;
         annotate::encode_png(&img)
             .map(|b| sha256_hex(&b))

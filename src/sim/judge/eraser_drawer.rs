@@ -7,8 +7,8 @@
 
 use super::util::{at_rest, part_last, point_of, record, released};
 use super::Verdict;
-use crate::scene::synth::SynthBody;
 use crate::sim::outcome::SimOutcome;
+use crate::synth::SynthBody;
 use nalgebra::Point3;
 
 /// Half the tray's inside depth (along the drawer's x), metres.

@@ -6,8 +6,8 @@
 
 use super::util::record;
 use super::Verdict;
-use crate::scene::synth::SynthBody;
 use crate::sim::outcome::SimOutcome;
+use crate::synth::SynthBody;
 
 /// Metres the scissors must end above their start.
 pub const MIN_LIFT: f64 = 0.10;

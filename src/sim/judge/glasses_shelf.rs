@@ -7,8 +7,8 @@
 
 use super::util::{at_rest, part_last, point_of, record, released};
 use super::Verdict;
-use crate::scene::synth::SynthBody;
 use crate::sim::outcome::SimOutcome;
+use crate::synth::SynthBody;
 
 /// Half the shelf top's side, metres.
 pub const HALF_TOP: f64 = 0.11;

@@ -9,8 +9,8 @@
 use super::util::{angle_deg, part_last, record};
 use super::Verdict;
 use crate::scene::model::PartGeometry;
-use crate::scene::synth::SynthBody;
 use crate::sim::outcome::{part_moved, ObjectRecord, SimOutcome};
+use crate::synth::SynthBody;
 use nalgebra::Vector3;
 
 /// Degrees between the face normal and the nail axis (reversed).

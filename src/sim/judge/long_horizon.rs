@@ -9,8 +9,8 @@
 
 use super::util::{angle_deg, at_rest, inside_tube, part_last, point_of, record, released};
 use super::{flower_vase, pour_water, spoon_cup, Verdict};
-use crate::scene::synth::SynthBody;
 use crate::sim::outcome::SimOutcome;
+use crate::synth::SynthBody;
 use nalgebra::{Point3, Vector3};
 
 /// Degrees from upright the funnel may lean on the cup.

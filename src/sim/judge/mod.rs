@@ -22,7 +22,7 @@ mod sweep_nuts;
 mod util;
 
 use super::outcome::SimOutcome;
-use crate::scene::synth::SynthBody;
+use crate::synth::SynthBody;
 use serde::Serialize;
 
 /// What a predicate found.
@@ -50,12 +50,12 @@ impl Verdict {
 }
 
 /// The paper's long-horizon demos, judged here beside the ten tasks of
-/// [`crate::scene::synth::TASKS`].
+/// [`crate::synth::TASKS`].
 pub const LONG_HORIZON: &[&str] = &["pour_over_coffee", "romantic_table"];
 
 /// Whether a task has a predicate.
 pub fn judged(task: &str) -> bool {
-    crate::scene::synth::TASKS.contains(&task) || LONG_HORIZON.contains(&task)
+    crate::synth::TASKS.contains(&task) || LONG_HORIZON.contains(&task)
 }
 
 /// The task's predicate on a simulated outcome, after the common checks.

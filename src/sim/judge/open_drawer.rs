@@ -5,8 +5,8 @@
 
 use super::util::record;
 use super::Verdict;
-use crate::scene::synth::SynthBody;
 use crate::sim::outcome::SimOutcome;
+use crate::synth::SynthBody;
 
 /// Metres the tray must end out of the cabinet.
 pub const MIN_OPENING: f64 = 0.08;

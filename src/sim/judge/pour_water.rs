@@ -7,8 +7,8 @@
 
 use super::util::{angle_deg, horizontal, part_initial_point, record};
 use super::Verdict;
-use crate::scene::synth::SynthBody;
 use crate::sim::outcome::SimOutcome;
+use crate::synth::SynthBody;
 use nalgebra::Vector3;
 
 /// Degrees the kettle must tilt from upright.

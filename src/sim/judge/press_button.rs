@@ -6,9 +6,9 @@
 
 use super::util::record;
 use super::Verdict;
-use crate::scene::synth::SynthBody;
 use crate::sim::build::BUTTON_STROKE;
 use crate::sim::outcome::SimOutcome;
+use crate::synth::SynthBody;
 
 /// Fraction of the stroke the cap must travel.
 pub const MIN_TRAVEL_FRACTION: f64 = 0.5;

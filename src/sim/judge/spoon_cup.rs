@@ -8,8 +8,8 @@
 use super::util::{angle_deg, at_rest, inside_tube, part_last, point_of, record, released};
 use super::Verdict;
 use crate::scene::model::PartGeometry;
-use crate::scene::synth::SynthBody;
 use crate::sim::outcome::SimOutcome;
+use crate::synth::SynthBody;
 use nalgebra::Vector3;
 
 /// The cup's inner radius, metres (the generator's cup).

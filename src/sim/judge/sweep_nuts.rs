@@ -7,8 +7,8 @@
 
 use super::util::horizontal;
 use super::Verdict;
-use crate::scene::synth::SynthBody;
 use crate::sim::outcome::SimOutcome;
+use crate::synth::SynthBody;
 use nalgebra::Point3;
 
 /// Nuts that must cross the line.

@@ -3,8 +3,8 @@
 
 use super::*;
 use crate::scene::model::PartGeometry;
-use crate::scene::synth::{self, SynthBody};
 use crate::sim::outcome::{part_initial, ArmCollision, ObjectRecord, Touch, TraceFrame};
+use crate::synth::{self, SynthBody};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 fn bodies(task: &str) -> Vec<SynthBody> {

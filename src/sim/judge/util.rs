@@ -1,8 +1,8 @@
 //! Geometry shared by the predicates: where a part ended, angles, tubes.
 
 use crate::scene::model::PartGeometry;
-use crate::scene::synth::SynthBody;
 use crate::sim::outcome::{part_moved, ObjectRecord, SimOutcome};
+use crate::synth::SynthBody;
 use nalgebra::{Point3, Vector3};
 
 /// A body at rest moves slower than this at the end, m/s.

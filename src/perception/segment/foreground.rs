@@ -1,0 +1,352 @@
+//! What stands on the table: every depth pixel of every camera, minus the
+//! robot arm and the table plane.
+//!
+//! The table is the RANSAC plane of perception, fitted on a sparse grid of
+//! all pixels (objects cover a small share of the view). A pixel is kept
+//! when its point lies higher above that plane than depth noise explains:
+//! `max(min_height, k·σ(z))` with the D435 noise model σ(z) = 0.5 mm +
+//! 1.5 mm·z² (z = depth in m), and lower than `max_height`. Heights are
+//! measured in the table frame (origin on the plane, z along its normal),
+//! which is also the frame of the voxel grid.
+
+use super::table_map::{chromaticity, TableMap, TablePixel};
+use super::voxels::VoxelInput;
+use super::SegmentOptions;
+use crate::perception::{self, arm::Capsule, PerceptionOptions};
+use crate::scene::error::SceneError;
+use crate::scene::model::Plane;
+use crate::sensor::observation::Observation;
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+
+/// A kept pixel: where it is in which image, and what it contributes.
+#[derive(Clone, Copy, Debug)]
+pub struct Sample {
+    pub view: u16,
+    /// Row-major pixel index in its view.
+    pub pixel: u32,
+    pub input: VoxelInput,
+}
+
+/// The table and the pixels above it.
+#[derive(Clone, Debug)]
+pub struct Foreground {
+    pub table: Plane,
+    /// Base frame ← table frame.
+    pub base_from_table: Isometry3<f64>,
+    pub samples: Vec<Sample>,
+    /// Per view: pixels with no depth that are not the arm (edge dropout).
+    pub holes: Vec<Vec<bool>>,
+}
+
+/// Smallest chromaticity distance that counts as a colour unlike the
+/// table's, however uniform the table.
+pub const COLOUR_FLOOR: f64 = 0.03;
+
+/// Depth noise of a D435 at `z` m, m (σ of a single pixel).
+pub fn depth_sigma(z: f64) -> f64 {
+    0.0005 + 0.0015 * z * z
+}
+
+/// Fits the table and keeps the pixels above it.
+pub fn foreground(
+    obs: &Observation,
+    capsules: &[Capsule],
+    opts: &SegmentOptions,
+    perception: &PerceptionOptions,
+) -> Result<Foreground, SceneError> {
+    foreground_and_map(obs, capsules, opts, perception).map(|(fg, _)| fg)
+}
+
+/// [`foreground`], and the table map it was judged by (None when too few
+/// pixels lie on the table to learn one).
+pub fn foreground_and_map(
+    obs: &Observation,
+    capsules: &[Capsule],
+    opts: &SegmentOptions,
+    perception: &PerceptionOptions,
+) -> Result<(Foreground, Option<TableMap>), SceneError> {
+    let arm = perception::arm_masks(obs, capsules);
+    let mut valid: Vec<Vec<bool>> = Vec::with_capacity(obs.views.len());
+    let mut holes: Vec<Vec<bool>> = Vec::with_capacity(obs.views.len());
+    let mut sparse = Vec::new();
+    for (vi, v) in obs.views.iter().enumerate() {
+        let n = v.camera.width as usize * v.camera.height as usize;
+        let Some(depth) = &v.depth else {
+            valid.push(vec![false; n]);
+            holes.push(vec![false; n]);
+            continue;
+        };
+        let w = v.camera.width as usize;
+        let on_arm = |i: usize| arm[vi].as_ref().is_some_and(|m| m[i]);
+        let flying = flying_pixels(&depth.data, w, opts.flying_jump);
+        let measured = |i: usize| {
+            let d = depth.data[i];
+            d.is_finite() && d > 0.0 && !flying[i]
+        };
+        let ok: Vec<bool> = (0..n).map(|i| measured(i) && !on_arm(i)).collect();
+        holes.push((0..n).map(|i| !measured(i) && !on_arm(i)).collect());
+        for (i, _) in ok.iter().enumerate().filter(|(_, k)| **k) {
+            let (x, y) = (i % w, i / w);
+            if x % 4 == 0 && y % 4 == 0 {
+                sparse.push(v.camera.back_project(
+                    x as f64 + 0.5,
+                    y as f64 + 0.5,
+                    depth.data[i] as f64,
+                ));
+            }
+        }
+        valid.push(ok);
+    }
+    if sparse.is_empty() {
+        return Err(SceneError::invalid(
+            "no camera has a valid depth pixel off the robot arm: nothing to segment",
+        ));
+    }
+    let table = perception::fit_table(&sparse, perception)?;
+    let rotation =
+        UnitQuaternion::rotation_between(&Vector3::z(), &table.normal).unwrap_or_else(|| {
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+        });
+    let base_from_table = Isometry3::from_parts(Translation3::from(table.point.coords), rotation);
+    let table_from_base = base_from_table.inverse();
+    let frames: Vec<Option<ViewFrame>> = obs
+        .views
+        .iter()
+        .enumerate()
+        .map(|(vi, v)| {
+            let depth = v.depth.as_ref()?;
+            Some(ViewFrame::new(
+                v,
+                &depth.data,
+                &valid[vi],
+                &(table_from_base * v.camera.base_from_camera),
+            ))
+        })
+        .collect();
+    let band = perception.table_threshold;
+    let on_band: Vec<TablePixel> = frames
+        .iter()
+        .flatten()
+        .flat_map(|f| f.band_pixels(band))
+        .collect();
+    let map = TableMap::learn(&on_band, depth_sigma);
+    let mut samples = Vec::new();
+    for (vi, v) in obs.views.iter().enumerate() {
+        let Some(frame) = &frames[vi] else { continue };
+        let keep = kept_pixels(frame, map.as_ref(), opts);
+        let eye = Point3::from(
+            (table_from_base * v.camera.base_from_camera)
+                .translation
+                .vector,
+        );
+        for (i, _) in keep.iter().enumerate().filter(|(_, k)| **k) {
+            let p = frame.points[i];
+            samples.push(Sample {
+                view: vi as u16,
+                pixel: i as u32,
+                input: VoxelInput {
+                    position: p,
+                    rgb: frame.rgb[i],
+                    to_camera: (eye - p).normalize(),
+                },
+            });
+        }
+    }
+    Ok((
+        Foreground {
+            table,
+            base_from_table,
+            samples,
+            holes,
+        },
+        map,
+    ))
+}
+
+/// Pixel `i` of a row-major image `w` wide and its 8 neighbours (`i` not
+/// on the border).
+fn neighbourhood(i: usize, w: usize) -> [usize; 9] {
+    [
+        i - w - 1,
+        i - w,
+        i - w + 1,
+        i - 1,
+        i,
+        i + 1,
+        i + w - 1,
+        i + w,
+        i + w + 1,
+    ]
+}
+
+/// Pixels caught between the two sides of a depth edge ("flying pixels"):
+/// a stereo camera mixes the near and the far depth there, which puts
+/// points in the empty space between two objects and glues them. A pixel
+/// is flying when its 3×3 neighbourhood holds both a pixel nearer and a
+/// pixel farther than it by more than `jump`·z. It then counts as a hole,
+/// which masks fill from the colour image.
+pub fn flying_pixels(depth: &[f32], w: usize, jump: f64) -> Vec<bool> {
+    let n = depth.len();
+    let h = n / w.max(1);
+    let mut out = vec![false; n];
+    if jump <= 0.0 || w < 3 || h < 3 {
+        return out;
+    }
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let i = y * w + x;
+            let z = depth[i];
+            if !(z.is_finite() && z > 0.0) {
+                continue;
+            }
+            let t = jump as f32 * z;
+            let (mut nearer, mut farther) = (false, false);
+            for j in neighbourhood(i, w).into_iter().filter(|&j| j != i) {
+                let d = depth[j];
+                if d.is_finite() && d > 0.0 {
+                    nearer |= d < z - t;
+                    farther |= d > z + t;
+                }
+            }
+            out[i] = nearer && farther;
+        }
+    }
+    out
+}
+
+/// One view's pixels in the table frame (no depth: NaN), with colours.
+pub struct ViewFrame {
+    width: usize,
+    height: usize,
+    points: Vec<Point3<f64>>,
+    depth: Vec<f64>,
+    rgb: Vec<[f32; 3]>,
+    valid: Vec<bool>,
+}
+
+impl ViewFrame {
+    fn new(
+        v: &crate::sensor::observation::CameraView,
+        depth: &[f32],
+        valid: &[bool],
+        table_from_camera: &Isometry3<f64>,
+    ) -> ViewFrame {
+        let c = &v.camera;
+        let (w, h) = (c.width as usize, c.height as usize);
+        let points = (0..w * h)
+            .map(|i| {
+                if !valid[i] {
+                    return Point3::new(f64::NAN, f64::NAN, f64::NAN);
+                }
+                let z = depth[i] as f64;
+                let (x, y) = ((i % w) as f64 + 0.5, (i / w) as f64 + 0.5);
+                table_from_camera * Point3::new((x - c.cx) / c.fx * z, (y - c.cy) / c.fy * z, z)
+            })
+            .collect();
+        // Without colour every pixel is mid grey: only geometry splits.
+        let rgb = (0..w * h)
+            .map(|i| match &v.rgb {
+                Some(rgb) => {
+                    let p = &rgb.data[3 * i..3 * i + 3];
+                    [p[0], p[1], p[2]].map(|b| b as f32 / 255.0)
+                }
+                None => [0.5; 3],
+            })
+            .collect();
+        ViewFrame {
+            width: w,
+            height: h,
+            points,
+            depth: depth.iter().map(|&d| d as f64).collect(),
+            rgb,
+            valid: valid.to_vec(),
+        }
+    }
+
+    /// Every other row and column's valid pixels within `band` of the
+    /// plane, for the table map (a quarter is plenty for its statistics).
+    fn band_pixels(&self, band: f64) -> impl Iterator<Item = TablePixel> + '_ {
+        (0..self.points.len())
+            .filter(move |&i| (i % self.width) % 2 == 0 && (i / self.width) % 2 == 0)
+            .filter(move |&i| self.valid[i] && self.points[i].z.abs() < band)
+            .map(|i| TablePixel {
+                x: self.points[i].x,
+                y: self.points[i].y,
+                height: self.points[i].z,
+                chroma: chromaticity(self.rgb[i]),
+                depth: self.depth[i],
+            })
+    }
+}
+
+/// Height classes of a pixel for [`kept_pixels`].
+const BELOW: u8 = 0;
+const VOTE: u8 = 1;
+const ABOVE: u8 = 2;
+
+/// Off the table's extent by more than this, nothing stands on it, m.
+const EXTENT_MARGIN: f64 = 0.02;
+
+/// Which valid pixels of one view stand on the table. Heights are taken
+/// over the table's local height ([`TableMap`]) and σ is the D435 model
+/// scaled by the noise measured on the table. A pixel is kept when it is
+/// on the table's extent, lower than `max_height`, and
+/// - higher than `max(min_height, noise_sigmas·σ)`, or
+/// - higher than `max(vote_height, vote_sigmas·σ)` with a colour unlike
+///   the table's there (colour carries what depth noise hides), or
+/// - in a 3×3 neighbourhood that is mostly that high, itself of a colour
+///   not quite the table's: a majority vote is a median, whose noise is far
+///   lower than one pixel's, so thin objects lying flat (blades, piles)
+///   are not lost; a blob of table noise has the table's colour.
+fn kept_pixels(frame: &ViewFrame, map: Option<&TableMap>, opts: &SegmentOptions) -> Vec<bool> {
+    let (w, h) = (frame.width, frame.height);
+    let scale = map.map_or(1.0, |m| m.noise_scale);
+    let mut class = vec![BELOW; w * h];
+    // Colour is asked only of the pixels whose height leaves it open.
+    let distinct = |i: usize| {
+        let p = &frame.points[i];
+        map.map_or(1.0, |m| {
+            m.colour_distance(p.x, p.y, chromaticity(frame.rgb[i]), COLOUR_FLOOR)
+        })
+    };
+    let on_extent = |p: &Point3<f64>| map.is_none_or(|m| m.contains(p.x, p.y, EXTENT_MARGIN));
+    for i in 0..w * h {
+        if !frame.valid[i] {
+            continue;
+        }
+        let p = &frame.points[i];
+        if p.z > opts.max_height {
+            continue;
+        }
+        let height = p.z - map.map_or(0.0, |m| m.height_at(p.x, p.y));
+        let sigma = scale * depth_sigma(frame.depth[i]);
+        let low = opts.vote_height.max(opts.vote_sigmas * sigma);
+        if height <= low || !on_extent(p) {
+            continue;
+        }
+        class[i] = if height > opts.min_height.max(opts.noise_sigmas * sigma) || distinct(i) > 1.0 {
+            ABOVE
+        } else {
+            VOTE
+        };
+    }
+    let mut keep: Vec<bool> = class.iter().map(|&c| c == ABOVE).collect();
+    if opts.vote_sigmas <= 0.0 && opts.vote_height <= 0.0 {
+        return keep;
+    }
+    for y in 1..h.saturating_sub(1) {
+        for x in 1..w - 1 {
+            let i = y * w + x;
+            if !frame.valid[i] || keep[i] {
+                continue;
+            }
+            let (mut high, mut measured) = (0, 0);
+            for j in neighbourhood(i, w) {
+                measured += frame.valid[j] as u32;
+                high += (class[j] != BELOW) as u32;
+            }
+            keep[i] = 2 * high > measured && on_extent(&frame.points[i]) && distinct(i) >= 0.5;
+        }
+    }
+    keep
+}

@@ -1,0 +1,348 @@
+//! Built-in segmentation: objects and part proposals from a plain RGB-D
+//! recording, for when it carries no label topic.
+//!
+//! The stages work on the fused cloud of all cameras and project the
+//! result back into each image, so every camera's masks agree:
+//!
+//! 1. [`foreground`]: drop the robot arm's pixels, fit the table plane by
+//!    RANSAC, keep what stands on it.
+//! 2. [`voxels`]: a voxel grid over the kept points in the table frame, with
+//!    colour and a normal per voxel.
+//! 3. [`objects`]: Euclidean clustering, split where colour and normal say
+//!    two objects touch.
+//! 4. [`parts`]: region growing on normals and colour inside each object,
+//!    split at concavities and steps; [`thin`] splits off long thin limbs
+//!    (the aspect rule), [`bars`] joins a bar's lengthwise strips again.
+//! 5. [`masks`]: label images per camera and the label table, numbered
+//!    Set-of-Mark style (largest first): `object1`, `object1.part2`, ….
+//!
+//! The output is the same as a recorded segmentation (label images plus a
+//! [`SegmentationTable`]), so perception decides surface or vector with the
+//! paper's aspect rule and everything after it sees no difference.
+//! [`score`] compares proposals with ground truth for the benchmark only.
+
+pub mod bars;
+pub mod disjoint;
+pub mod foreground;
+pub mod masks;
+pub mod objects;
+pub mod parts;
+pub mod score;
+pub mod table_map;
+pub mod thin;
+pub mod voxels;
+
+use crate::perception::{arm::Capsule, PerceptionOptions};
+use crate::scene::error::SceneError;
+use crate::sensor::camera::LabelImage;
+use crate::sensor::observation::Observation;
+use crate::sensor::segmentation::SegmentationTable;
+use std::time::Instant;
+
+/// Thresholds of the geometric segmenter (SI: metres, radians).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SegmentOptions {
+    /// Voxel edge, m.
+    pub voxel: f64,
+    /// Voxels with fewer points are noise.
+    pub min_voxel_points: u32,
+    /// A point counts as standing on the table above this height, m …
+    pub min_height: f64,
+    /// … or above this many σ of depth noise at its depth, if higher.
+    pub noise_sigmas: f64,
+    /// A pixel also stands on the table when most of its 3×3 neighbours
+    /// are higher than this, m …
+    pub vote_height: f64,
+    /// … or than this many σ of depth noise, if higher.
+    pub vote_sigmas: f64,
+    /// Points higher than this above the table are ignored, m.
+    pub max_height: f64,
+    /// A pixel with neighbours both nearer and farther than this share of
+    /// its depth is a flying pixel at a depth edge and counts as a hole.
+    pub flying_jump: f64,
+    /// A piece of the table's colour whose median height over the table's
+    /// local height is lower than this is table (depth noise, a rim, a
+    /// stereo halo beside a tall object), m.
+    pub flat_height: f64,
+    /// Split touching objects at colour + normal + concave boundaries.
+    pub split_touching: bool,
+    /// Chromaticity distance that counts as a colour change between objects.
+    pub object_chroma: f64,
+    /// |ln brightness ratio| that counts as a colour change between objects.
+    pub object_brightness: f64,
+    /// Normal turn at a boundary between two objects, rad.
+    pub object_split_angle: f64,
+    /// Share of the contacts between two touching pieces that must fold in
+    /// for them to be two objects.
+    pub object_split_share: f64,
+    /// A piece whose lowest voxel is lower than this stands on the table, m.
+    pub support_height: f64,
+    /// Two touching pieces of different colour that both stand on the
+    /// table, this tall or taller, and meet in a concave crease are two
+    /// objects side by side (a can beside a bowl), m.
+    pub standing_height: f64,
+    /// A face within this angle of vertical can carry another object, rad.
+    pub support_angle: f64,
+    /// Tolerance of the concavity test (unit-length form).
+    pub concave_tolerance: f64,
+    /// Pieces closer than this through empty space are one object, m.
+    pub object_gap: f64,
+    /// Clusters with fewer voxels are noise.
+    pub min_object_voxels: usize,
+    /// Largest chromaticity distance inside one part.
+    pub part_chroma: f64,
+    /// Largest |ln brightness ratio| between neighbours inside one part.
+    pub part_brightness: f64,
+    /// Surface variation under which a voxel is flat.
+    pub flat_curvature: f64,
+    /// Largest normal turn between neighbours of a smooth part, rad.
+    pub smooth_angle: f64,
+    /// Largest offset of a neighbour from a voxel's tangent plane inside a
+    /// smooth part, m.
+    pub step_offset: f64,
+    /// Largest normal turn between neighbours of a curved part (rods), rad.
+    pub curved_angle: f64,
+    /// Concave folds sharper than this split curved parts, rad.
+    pub concave_angle: f64,
+    /// Waves of growth from flat seeds into curved voxels.
+    pub grow_waves: usize,
+    /// Regions with fewer voxels merge into a neighbour.
+    pub min_part_voxels: usize,
+    /// Merge planar regions of one object, colour and plane.
+    pub merge_coplanar: bool,
+    /// Largest angle between the normals of coplanar regions, rad.
+    pub coplanar_angle: f64,
+    /// Largest offset between, and thickness of, coplanar regions, m.
+    pub coplanar_distance: f64,
+    /// Limbs narrower than a disc of this radius split off a part, m …
+    pub thin_radius: f64,
+    /// … when their footprint is longer than this many times its width …
+    pub thin_aspect: f64,
+    /// … and under this share of their cells touch the rest of the part.
+    pub thin_contact: f64,
+    /// Join two side-by-side strips of one bar ([`bars`]).
+    pub merge_bars: bool,
+    /// Largest angle between the axes of two strips of one bar, rad.
+    pub bar_angle: f64,
+    /// Share of the shorter strip's length the two must lie side by side.
+    pub bar_overlap: f64,
+    /// Regions under this many pixels in their best camera are no part
+    /// of their own (perception's minimum mask).
+    pub min_part_pixels: usize,
+    /// Passes of depth-hole filling at mask borders.
+    pub fill_passes: usize,
+}
+
+impl Default for SegmentOptions {
+    fn default() -> Self {
+        SegmentOptions {
+            voxel: 0.005,
+            min_voxel_points: 3,
+            min_height: 0.0035,
+            noise_sigmas: 2.5,
+            vote_height: 0.002,
+            vote_sigmas: 1.5,
+            max_height: 0.6,
+            flying_jump: 0.012,
+            flat_height: 0.012,
+            split_touching: true,
+            object_chroma: 0.08,
+            object_brightness: 0.5,
+            object_split_angle: 50f64.to_radians(),
+            object_split_share: 0.5,
+            support_height: 0.015,
+            support_angle: 45f64.to_radians(),
+            standing_height: 0.04,
+            concave_tolerance: 0.1,
+            object_gap: 0.025,
+            min_object_voxels: 20,
+            part_chroma: 0.05,
+            part_brightness: 0.25,
+            flat_curvature: 0.0075,
+            smooth_angle: 15f64.to_radians(),
+            step_offset: 0.0025,
+            curved_angle: 30f64.to_radians(),
+            concave_angle: 25f64.to_radians(),
+            grow_waves: 1000,
+            min_part_voxels: 8,
+            merge_coplanar: true,
+            coplanar_angle: 10f64.to_radians(),
+            coplanar_distance: 0.004,
+            thin_radius: 0.015,
+            thin_aspect: 3.0,
+            thin_contact: 0.3,
+            merge_bars: true,
+            bar_angle: 15f64.to_radians(),
+            bar_overlap: 0.5,
+            min_part_pixels: PerceptionOptions::default().min_mask_pixels,
+            fill_passes: 2,
+        }
+    }
+}
+
+impl SegmentOptions {
+    /// Largest (chromaticity, |ln brightness ratio|) difference inside a part.
+    pub fn colour_limit(&self) -> (f64, f64) {
+        (self.part_chroma, self.part_brightness)
+    }
+
+    /// Sets one threshold from `NAME=VALUE` text, the unit in the name
+    /// (`voxel_mm=4`, `smooth_angle_deg=25`, `split_touching=false`).
+    pub fn set(&mut self, assignment: &str) -> Result<(), String> {
+        let (name, value) = assignment
+            .split_once('=')
+            .ok_or_else(|| format!("`{assignment}`: expected NAME=VALUE"))?;
+        let (name, value) = (name.trim(), value.trim());
+        let flag = |value: &str| {
+            value
+                .parse::<bool>()
+                .map_err(|_| format!("{name}: `{value}` is not true or false"))
+        };
+        match name {
+            "split_touching" => return Ok(self.split_touching = flag(value)?),
+            "merge_coplanar" => return Ok(self.merge_coplanar = flag(value)?),
+            "merge_bars" => return Ok(self.merge_bars = flag(value)?),
+            _ => {}
+        }
+        let v: f64 = value
+            .parse()
+            .ok()
+            .filter(|v: &f64| v.is_finite() && *v >= 0.0)
+            .ok_or_else(|| format!("{name}: `{value}` is not a non-negative number"))?;
+        let count = v.round() as usize;
+        match name {
+            "voxel_mm" if v > 0.0 => self.voxel = v / 1000.0,
+            "min_voxel_points" => self.min_voxel_points = count as u32,
+            "min_height_mm" => self.min_height = v / 1000.0,
+            "noise_sigmas" => self.noise_sigmas = v,
+            "max_height_mm" => self.max_height = v / 1000.0,
+            "flying_jump" => self.flying_jump = v,
+            "flat_height_mm" => self.flat_height = v / 1000.0,
+            "vote_height_mm" => self.vote_height = v / 1000.0,
+            "vote_sigmas" => self.vote_sigmas = v,
+            "object_chroma" => self.object_chroma = v,
+            "object_brightness" => self.object_brightness = v,
+            "object_split_angle_deg" => self.object_split_angle = v.to_radians(),
+            "object_split_share" => self.object_split_share = v,
+            "support_height_mm" => self.support_height = v / 1000.0,
+            "support_angle_deg" => self.support_angle = v.to_radians(),
+            "standing_height_mm" => self.standing_height = v / 1000.0,
+            "concave_tolerance" => self.concave_tolerance = v,
+            "object_gap_mm" => self.object_gap = v / 1000.0,
+            "min_object_voxels" => self.min_object_voxels = count,
+            "part_chroma" => self.part_chroma = v,
+            "part_brightness" => self.part_brightness = v,
+            "flat_curvature" => self.flat_curvature = v,
+            "smooth_angle_deg" => self.smooth_angle = v.to_radians(),
+            "step_offset_mm" => self.step_offset = v / 1000.0,
+            "curved_angle_deg" => self.curved_angle = v.to_radians(),
+            "concave_angle_deg" => self.concave_angle = v.to_radians(),
+            "grow_waves" => self.grow_waves = count,
+            "min_part_voxels" => self.min_part_voxels = count,
+            "coplanar_angle_deg" => self.coplanar_angle = v.to_radians(),
+            "coplanar_distance_mm" => self.coplanar_distance = v / 1000.0,
+            "thin_radius_mm" => self.thin_radius = v / 1000.0,
+            "thin_aspect" => self.thin_aspect = v,
+            "thin_contact" => self.thin_contact = v,
+            "bar_angle_deg" => self.bar_angle = v.to_radians(),
+            "bar_overlap" => self.bar_overlap = v,
+            "min_part_pixels" => self.min_part_pixels = count,
+            "fill_passes" => self.fill_passes = count,
+            _ => return Err(format!(
+                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, flying_jump, flat_height_mm, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, standing_height_mm, concave_tolerance, object_gap_mm, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_voxels, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
+            )),
+        }
+        Ok(())
+    }
+}
+
+/// The segmenter's output: what a recorded segmentation would hold.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Segmented {
+    /// One label image per view of the observation, in order.
+    pub images: Vec<LabelImage>,
+    pub table: SegmentationTable,
+    /// Wall time of each stage, s.
+    pub stages: Vec<(&'static str, f64)>,
+}
+
+impl Segmented {
+    /// Total wall time, s.
+    pub fn seconds(&self) -> f64 {
+        self.stages.iter().map(|(_, s)| s).sum()
+    }
+}
+
+/// Segments `obs` (its label images, if any, are ignored).
+pub fn segment(
+    obs: &Observation,
+    capsules: &[Capsule],
+    opts: &SegmentOptions,
+    perception: &PerceptionOptions,
+) -> Result<Segmented, SceneError> {
+    let mut stages = Vec::new();
+    let mut clock = Instant::now();
+    let mut lap = |name: &'static str, stages: &mut Vec<(&'static str, f64)>| {
+        stages.push((name, clock.elapsed().as_secs_f64()));
+        clock = Instant::now();
+    };
+    crate::perception::check_views(obs)?;
+    let (fg, map) = foreground::foreground_and_map(obs, capsules, opts, perception)?;
+    lap("foreground", &mut stages);
+    let inputs: Vec<voxels::VoxelInput> = fg.samples.iter().map(|s| s.input).collect();
+    let (grid, voxel_of) = voxels::VoxelGrid::build(
+        &inputs,
+        opts.voxel,
+        opts.min_voxel_points,
+        opts.colour_limit(),
+    );
+    lap("voxels", &mut stages);
+    let over = over_table(&grid, map.as_ref());
+    let (object_of, _) = objects::cluster_objects_on(&grid, opts, &over);
+    lap("objects", &mut stages);
+    let regions = parts::grow_parts(&grid, &object_of, opts);
+    lap("parts", &mut stages);
+    let (images, table) = masks::label_images(
+        &fg,
+        &voxel_of,
+        &regions,
+        &obs.views,
+        opts.min_part_pixels,
+        opts.fill_passes,
+    );
+    lap("masks", &mut stages);
+    Ok(Segmented {
+        images,
+        table,
+        stages,
+    })
+}
+
+/// Each voxel's colour and height against the table map.
+fn over_table(
+    grid: &voxels::VoxelGrid,
+    map: Option<&table_map::TableMap>,
+) -> Vec<objects::OverTable> {
+    let Some(map) = map else {
+        return Vec::new();
+    };
+    grid.voxels
+        .iter()
+        .map(|v| {
+            let c = v.centroid;
+            let chroma = table_map::chromaticity(v.rgb.map(|x| x as f32));
+            objects::OverTable {
+                table_colour: map.colour_distance(c.x, c.y, chroma, foreground::COLOUR_FLOOR) < 1.0,
+                height: c.z - map.height_at(c.x, c.y),
+            }
+        })
+        .collect()
+}
+
+/// Puts the segmentation into the observation, as if it had been recorded.
+pub fn apply(obs: &mut Observation, seg: &Segmented) {
+    for (view, img) in obs.views.iter_mut().zip(&seg.images) {
+        view.labels = Some(img.clone());
+    }
+    obs.labels = seg.table.label_map();
+}

@@ -1,0 +1,455 @@
+//! The table as a map, learned from the pixels on it: its extent, its local
+//! height, its local colour and its depth noise.
+//!
+//! A real depth camera's error on a flat table is not independent per
+//! pixel: it comes in blobs of 5–20 px, about twice as large as a D435's
+//! data sheet says, and the table itself bows by a few millimetres. One
+//! global height threshold lets whole blobs of table through. So the table
+//! is described locally, from the pixels within `band` of the fitted plane:
+//! - **extent**: the convex hull of the largest connected patch of table
+//!   cells (2 cm). Nothing outside it (floor, walls, a chair, a robot's
+//!   mount, a table behind) can stand on the table;
+//! - **height**: a low quantile of the band pixels' heights per 6 cm cell,
+//!   smoothed, so a bow or a tilt of the fit is not read as an object;
+//! - **colour**: per cell, the mean chromaticity of the table and its spread
+//!   (wood grain), so "a flat patch at table height with the table's
+//!   colour is table";
+//! - **noise**: the scale of the depth error relative to the D435 model,
+//!   measured on the table's own residuals (a robust MAD estimate).
+
+use crate::perception::parts::quantile;
+use crate::perception::rect::convex_hull;
+
+/// Edge of an extent cell, m.
+const EXTENT_CELL: f64 = 0.02;
+/// Edge of a height and colour cell, m.
+const MAP_CELL: f64 = 0.06;
+/// Fewest band pixels that make an extent cell table.
+const MIN_EXTENT_PIXELS: u32 = 2;
+/// Fewest band pixels behind a cell's height and colour.
+const MIN_MAP_PIXELS: usize = 6;
+/// Quantile of a cell's band heights taken as its table height: below the
+/// median, so a low object over part of a cell does not lift the table.
+const HEIGHT_QUANTILE: f64 = 0.4;
+/// Smallest chromaticity distance from the table's median colour that
+/// excludes an extent cell.
+const EXTENT_CHROMA: f64 = 0.04;
+/// Largest half-width of the map, m (a table is not larger).
+const MAX_HALF_WIDTH: f64 = 3.0;
+
+/// One table pixel for the map: table-frame position, colour, depth.
+#[derive(Clone, Copy, Debug)]
+pub struct TablePixel {
+    pub x: f64,
+    pub y: f64,
+    pub height: f64,
+    pub chroma: [f64; 2],
+    pub depth: f64,
+}
+
+/// Chromaticity (r, g share of r + g + b) of an RGB colour in 0–1.
+pub fn chromaticity(rgb: [f32; 3]) -> [f64; 2] {
+    let s = (rgb[0] + rgb[1] + rgb[2]) as f64 + 1e-3;
+    [rgb[0] as f64 / s, rgb[1] as f64 / s]
+}
+
+/// A regular grid over the map's bounds.
+#[derive(Clone, Debug)]
+struct Grid {
+    x0: f64,
+    y0: f64,
+    cell: f64,
+    nx: usize,
+    ny: usize,
+}
+
+impl Grid {
+    fn cell_of(&self, x: f64, y: f64) -> Option<usize> {
+        let i = ((x - self.x0) / self.cell).floor();
+        let j = ((y - self.y0) / self.cell).floor();
+        (i >= 0.0 && j >= 0.0 && (i as usize) < self.nx && (j as usize) < self.ny)
+            .then(|| j as usize * self.nx + i as usize)
+    }
+    /// The cell of (x, y), or the nearest edge cell when it is outside.
+    fn nearest_cell(&self, x: f64, y: f64) -> usize {
+        let i = (((x - self.x0) / self.cell).floor().max(0.0) as usize).min(self.nx - 1);
+        let j = (((y - self.y0) / self.cell).floor().max(0.0) as usize).min(self.ny - 1);
+        j * self.nx + i
+    }
+    fn centre(&self, c: usize) -> (f64, f64) {
+        (
+            self.x0 + ((c % self.nx) as f64 + 0.5) * self.cell,
+            self.y0 + ((c / self.nx) as f64 + 0.5) * self.cell,
+        )
+    }
+    /// 8-neighbours of cell `c`.
+    fn neighbours(&self, c: usize) -> impl Iterator<Item = usize> + '_ {
+        let (i, j) = ((c % self.nx) as i64, (c / self.nx) as i64);
+        (-1i64..=1)
+            .flat_map(move |dj| (-1i64..=1).map(move |di| (i + di, j + dj)))
+            .filter(move |&(a, b)| {
+                (a, b) != (i, j) && a >= 0 && b >= 0 && a < self.nx as i64 && b < self.ny as i64
+            })
+            .map(move |(a, b)| b as usize * self.nx + a as usize)
+    }
+}
+
+/// The learned table (see the module docs).
+#[derive(Clone, Debug)]
+pub struct TableMap {
+    /// Edges of the convex hull of the table's extent (counter-clockwise,
+    /// table frame): a point on it and the unit inward normal.
+    hull: Vec<((f64, f64), (f64, f64))>,
+    grid: Grid,
+    /// Table height per map cell, m.
+    height: Vec<f64>,
+    /// Mean chromaticity and its spread (RMS distance) per map cell.
+    chroma: Vec<([f64; 2], f64)>,
+    /// Depth error relative to the D435 model (≥ 1).
+    pub noise_scale: f64,
+}
+
+impl TableMap {
+    /// Learns the map from the pixels within the band of the plane. None
+    /// when there are too few to say anything (then the plane is all).
+    pub fn learn(pixels: &[TablePixel], sigma: impl Fn(f64) -> f64) -> Option<TableMap> {
+        if pixels.len() < 100 {
+            return None;
+        }
+        let median = |mut v: Vec<f64>| quantile(&mut v, 0.5);
+        let (mx, my) = (
+            median(pixels.iter().map(|p| p.x).collect()),
+            median(pixels.iter().map(|p| p.y).collect()),
+        );
+        let within = |p: &&TablePixel| {
+            (p.x - mx).abs() < MAX_HALF_WIDTH && (p.y - my).abs() < MAX_HALF_WIDTH
+        };
+        let (mut lo, mut hi) = ((f64::MAX, f64::MAX), (f64::MIN, f64::MIN));
+        for p in pixels.iter().filter(within) {
+            lo = (lo.0.min(p.x), lo.1.min(p.y));
+            hi = (hi.0.max(p.x), hi.1.max(p.y));
+        }
+        let grid_over = |cell: f64| Grid {
+            x0: lo.0 - cell,
+            y0: lo.1 - cell,
+            cell,
+            nx: ((hi.0 - lo.0) / cell).ceil() as usize + 2,
+            ny: ((hi.1 - lo.1) / cell).ceil() as usize + 2,
+        };
+        let corners = extent_hull(pixels, &grid_over(EXTENT_CELL))?;
+        let hull = (0..corners.len())
+            .map(|k| {
+                let (a, b) = (corners[k], corners[(k + 1) % corners.len()]);
+                let (ex, ey) = (b.0 - a.0, b.1 - a.1);
+                let len = (ex * ex + ey * ey).sqrt().max(1e-12);
+                // Counter-clockwise: inside is on the left of every edge.
+                (a, (-ey / len, ex / len))
+            })
+            .collect();
+        let grid = grid_over(MAP_CELL);
+        let n = grid.nx * grid.ny;
+        let mut heights: Vec<Vec<f64>> = vec![Vec::new(); n];
+        for p in pixels {
+            if let Some(c) = grid.cell_of(p.x, p.y) {
+                heights[c].push(p.height);
+            }
+        }
+        let mut height: Vec<Option<f64>> = heights
+            .iter_mut()
+            .map(|h| {
+                (h.len() >= MIN_MAP_PIXELS).then(|| {
+                    let k = ((h.len() - 1) as f64 * HEIGHT_QUANTILE) as usize;
+                    h.select_nth_unstable_by(k, f64::total_cmp);
+                    h[k]
+                })
+            })
+            .collect();
+        fill(&grid, &mut height, |a, b| a + b, |s, k| s / k as f64);
+        let height: Vec<f64> = smooth(
+            &grid,
+            &height
+                .into_iter()
+                .map(|h| h.unwrap_or(0.0))
+                .collect::<Vec<_>>(),
+        );
+        let mut map = TableMap {
+            hull,
+            grid,
+            height,
+            chroma: Vec::new(),
+            noise_scale: 1.0,
+        };
+        // Noise relative to the model, from residuals to the local height.
+        let ratios: Vec<f64> = pixels
+            .iter()
+            .map(|p| (p.height - map.height_at(p.x, p.y)).abs() / sigma(p.depth))
+            .collect();
+        map.noise_scale = (median(ratios) / 0.6745).clamp(1.0, 4.0);
+        // Colour from the pixels that are surely table (within 2σ).
+        let mut sums: Vec<([f64; 2], usize)> = vec![([0.0; 2], 0); n];
+        let sure: Vec<&TablePixel> = pixels
+            .iter()
+            .filter(|p| {
+                (p.height - map.height_at(p.x, p.y)).abs() < 2.0 * map.noise_scale * sigma(p.depth)
+            })
+            .collect();
+        for p in &sure {
+            if let Some(c) = map.grid.cell_of(p.x, p.y) {
+                sums[c].0[0] += p.chroma[0];
+                sums[c].0[1] += p.chroma[1];
+                sums[c].1 += 1;
+            }
+        }
+        let mut mean: Vec<Option<[f64; 2]>> = sums
+            .iter()
+            .map(|(s, k)| (*k >= MIN_MAP_PIXELS).then(|| [s[0] / *k as f64, s[1] / *k as f64]))
+            .collect();
+        let mut spread_sum = vec![(0.0, 0usize); n];
+        for p in &sure {
+            if let Some(c) = map.grid.cell_of(p.x, p.y) {
+                if let Some(m) = mean[c] {
+                    let (a, b) = (p.chroma[0] - m[0], p.chroma[1] - m[1]);
+                    spread_sum[c].0 += a * a + b * b;
+                    spread_sum[c].1 += 1;
+                }
+            }
+        }
+        let mut spread: Vec<Option<f64>> = spread_sum
+            .iter()
+            .map(|(s, k)| (*k >= MIN_MAP_PIXELS).then(|| (s / *k as f64).sqrt()))
+            .collect();
+        fill(
+            &map.grid,
+            &mut mean,
+            |a, b| [a[0] + b[0], a[1] + b[1]],
+            |s, k| [s[0] / k as f64, s[1] / k as f64],
+        );
+        fill(&map.grid, &mut spread, |a, b| a + b, |s, k| s / k as f64);
+        map.chroma = mean
+            .into_iter()
+            .zip(spread)
+            .map(|(m, s)| (m.unwrap_or([1.0 / 3.0; 2]), s.unwrap_or(0.0)))
+            .collect();
+        Some(map)
+    }
+
+    /// True when (x, y) lies on the table's extent, within `margin` m.
+    pub fn contains(&self, x: f64, y: f64, margin: f64) -> bool {
+        self.hull
+            .iter()
+            .all(|(a, n)| n.0 * (x - a.0) + n.1 * (y - a.1) >= -margin)
+    }
+
+    /// The table's local height at (x, y), m, bilinear between cell centres.
+    pub fn height_at(&self, x: f64, y: f64) -> f64 {
+        let g = &self.grid;
+        let fx = ((x - g.x0) / g.cell - 0.5).clamp(0.0, (g.nx - 1) as f64);
+        let fy = ((y - g.y0) / g.cell - 0.5).clamp(0.0, (g.ny - 1) as f64);
+        let (i, j) = (fx.floor() as usize, fy.floor() as usize);
+        let (i1, j1) = ((i + 1).min(g.nx - 1), (j + 1).min(g.ny - 1));
+        let (tx, ty) = (fx - i as f64, fy - j as f64);
+        let h = |a: usize, b: usize| self.height[b * g.nx + a];
+        (1.0 - ty) * ((1.0 - tx) * h(i, j) + tx * h(i1, j))
+            + ty * ((1.0 - tx) * h(i, j1) + tx * h(i1, j1))
+    }
+
+    /// How far the colour `chroma` at (x, y) is from the table's there, in
+    /// units of the table's own spread (at least `floor` wide).
+    pub fn colour_distance(&self, x: f64, y: f64, chroma: [f64; 2], floor: f64) -> f64 {
+        let (mean, spread) = self.chroma[self.grid.nearest_cell(x, y)];
+        let (a, b) = (chroma[0] - mean[0], chroma[1] - mean[1]);
+        (a * a + b * b).sqrt() / (3.0 * spread).max(floor)
+    }
+}
+
+/// Fills empty cells from their filled neighbours, wave by wave.
+fn fill<T: Copy>(
+    grid: &Grid,
+    cells: &mut [Option<T>],
+    add: impl Fn(T, T) -> T,
+    divide: impl Fn(T, usize) -> T,
+) {
+    loop {
+        let mut next = cells.to_vec();
+        let mut changed = false;
+        for c in 0..cells.len() {
+            if cells[c].is_some() {
+                continue;
+            }
+            let mut acc: Option<(T, usize)> = None;
+            for d in grid.neighbours(c) {
+                if let Some(v) = cells[d] {
+                    acc = Some(match acc {
+                        Some((s, k)) => (add(s, v), k + 1),
+                        None => (v, 1),
+                    });
+                }
+            }
+            if let Some((s, k)) = acc {
+                next[c] = Some(divide(s, k));
+                changed = true;
+            }
+        }
+        cells.copy_from_slice(&next);
+        if !changed {
+            return;
+        }
+    }
+}
+
+/// 3×3 mean of a full grid.
+fn smooth(grid: &Grid, v: &[f64]) -> Vec<f64> {
+    (0..v.len())
+        .map(|c| {
+            let (s, k) = grid
+                .neighbours(c)
+                .fold((v[c], 1usize), |(s, k), d| (s + v[d], k + 1));
+            s / k as f64
+        })
+        .collect()
+}
+
+/// Convex hull (counter-clockwise) of the largest 8-connected patch of
+/// extent cells; a one-cell closing first bridges thin gaps (a cable, a
+/// pen's shadow).
+fn extent_hull(pixels: &[TablePixel], grid: &Grid) -> Option<Vec<(f64, f64)>> {
+    let n = grid.nx * grid.ny;
+    let mut count = vec![0u32; n];
+    let mut chroma = vec![[0.0f64; 2]; n];
+    for p in pixels {
+        if let Some(c) = grid.cell_of(p.x, p.y) {
+            count[c] += 1;
+            chroma[c][0] += p.chroma[0];
+            chroma[c][1] += p.chroma[1];
+        }
+    }
+    // A cell of table colour: within the table's own spread of its median
+    // chromaticity (a chair's seat at table height is not table).
+    let median = |k: usize| {
+        let mut v: Vec<f64> = pixels.iter().map(|p| p.chroma[k]).collect();
+        quantile(&mut v, 0.5)
+    };
+    let centre = [median(0), median(1)];
+    let mut spread: Vec<f64> = pixels
+        .iter()
+        .map(|p| ((p.chroma[0] - centre[0]).powi(2) + (p.chroma[1] - centre[1]).powi(2)).sqrt())
+        .collect();
+    let m = spread.len() * 9 / 10;
+    spread.select_nth_unstable_by(m, f64::total_cmp);
+    let limit = (1.5 * spread[m]).max(EXTENT_CHROMA);
+    let table: Vec<bool> = (0..n)
+        .map(|c| {
+            let k = count[c] as f64;
+            let mean = [chroma[c][0] / k, chroma[c][1] / k];
+            count[c] >= MIN_EXTENT_PIXELS
+                && ((mean[0] - centre[0]).powi(2) + (mean[1] - centre[1]).powi(2)).sqrt() <= limit
+        })
+        .collect();
+    let dilated: Vec<bool> = (0..n)
+        .map(|c| table[c] || grid.neighbours(c).any(|d| table[d]))
+        .collect();
+    let closed: Vec<bool> = (0..n)
+        .map(|c| dilated[c] && grid.neighbours(c).all(|d| dilated[d]))
+        .collect();
+    let mut component = vec![u32::MAX; n];
+    let mut best = (0usize, u32::MAX);
+    let mut id = 0u32;
+    for start in 0..n {
+        if !closed[start] || component[start] != u32::MAX {
+            continue;
+        }
+        let mut stack = vec![start];
+        component[start] = id;
+        let mut size = 0;
+        while let Some(c) = stack.pop() {
+            size += table[c] as usize;
+            for d in grid.neighbours(c) {
+                if closed[d] && component[d] == u32::MAX {
+                    component[d] = id;
+                    stack.push(d);
+                }
+            }
+        }
+        if size > best.0 {
+            best = (size, id);
+        }
+        id += 1;
+    }
+    let cells: Vec<(f64, f64)> = (0..n)
+        .filter(|&c| component[c] == best.1 && table[c])
+        .flat_map(|c| {
+            // The cell's corners, so the hull covers whole cells.
+            let (x, y) = grid.centre(c);
+            let h = grid.cell / 2.0;
+            [
+                (x - h, y - h),
+                (x + h, y - h),
+                (x - h, y + h),
+                (x + h, y + h),
+            ]
+        })
+        .collect();
+    let hull = convex_hull(cells);
+    (hull.len() >= 3).then_some(hull)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::perception::rng::Rng;
+
+    fn flat(rng: &mut Rng, x: (f64, f64), y: (f64, f64), n: usize, bow: f64) -> Vec<TablePixel> {
+        (0..n)
+            .map(|_| {
+                let (px, py) = (rng.range(x.0, x.1), rng.range(y.0, y.1));
+                TablePixel {
+                    x: px,
+                    y: py,
+                    height: bow * px * px + 0.002 * rng.normal(),
+                    chroma: [0.4 + 0.01 * rng.normal(), 0.33],
+                    depth: 0.7,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_extent_is_the_largest_patch_and_a_far_patch_is_outside() {
+        let mut rng = Rng::new(1);
+        let mut px = flat(&mut rng, (0.2, 1.0), (-0.4, 0.4), 20000, 0.0);
+        // A strip of another table far behind, not connected.
+        px.extend(flat(&mut rng, (1.6, 1.9), (-0.4, 0.4), 3000, 0.0));
+        let map = TableMap::learn(&px, |_| 0.002).unwrap();
+        assert!(map.contains(0.6, 0.0, 0.0));
+        assert!(map.contains(0.21, 0.39, 0.0));
+        assert!(!map.contains(1.7, 0.0, 0.02));
+        assert!(!map.contains(0.6, 0.5, 0.02));
+    }
+
+    #[test]
+    fn a_bowed_table_is_followed_and_its_noise_measured() {
+        let mut rng = Rng::new(2);
+        // 8 mm of bow over 1 m: a plane would call the edges objects.
+        let px = flat(&mut rng, (0.0, 1.0), (-0.4, 0.4), 30000, 0.008);
+        let map = TableMap::learn(&px, |_| 0.001).unwrap();
+        for x in [0.1, 0.5, 0.9] {
+            let truth = 0.008 * x * x;
+            assert!(
+                (map.height_at(x, 0.0) - truth).abs() < 0.0015,
+                "at {x}: {} vs {truth}",
+                map.height_at(x, 0.0)
+            );
+        }
+        // σ = 2 mm against a model of 1 mm.
+        assert!((map.noise_scale - 2.0).abs() < 0.3, "{}", map.noise_scale);
+    }
+
+    #[test]
+    fn colour_distance_is_in_units_of_the_tables_own_spread() {
+        let mut rng = Rng::new(3);
+        let px = flat(&mut rng, (0.0, 1.0), (-0.4, 0.4), 30000, 0.0);
+        let map = TableMap::learn(&px, |_| 0.002).unwrap();
+        assert!(map.colour_distance(0.5, 0.0, [0.4, 0.33], 0.02) < 0.2);
+        assert!(map.colour_distance(0.5, 0.0, [0.3, 0.4], 0.02) > 2.0);
+    }
+}
