@@ -24,6 +24,7 @@
 pub mod bars;
 pub mod disjoint;
 pub mod foreground;
+mod joins;
 pub mod masks;
 pub mod objects;
 pub mod parts;
@@ -78,15 +79,22 @@ pub struct SegmentOptions {
     /// A piece whose lowest voxel is lower than this stands on the table, m.
     pub support_height: f64,
     /// Two touching pieces of different colour that both stand on the
-    /// table, this tall or taller, and meet in a concave crease are two
-    /// objects side by side (a can beside a bowl), m.
+    /// table, this tall or taller, are two objects side by side (a can
+    /// beside a bowl), m.
     pub standing_height: f64,
+    /// Share of their contacts that must be a concave crease as well (0:
+    /// none; real normals are too noisy to find the crease reliably).
+    pub standing_crease_share: f64,
     /// A face within this angle of vertical can carry another object, rad.
     pub support_angle: f64,
     /// Tolerance of the concavity test (unit-length form).
     pub concave_tolerance: f64,
-    /// Pieces closer than this through empty space are one object, m.
+    /// A fragment closer than this through empty space to another cluster
+    /// joins it, m.
     pub object_gap: f64,
+    /// Clusters with less surface than this are fragments, which bridge
+    /// gaps; larger ones never do, m² (`fragment_area_cm2`).
+    pub fragment_area: f64,
     /// Clusters with fewer voxels are noise.
     pub min_object_voxels: usize,
     /// Largest chromaticity distance inside one part.
@@ -150,11 +158,13 @@ impl Default for SegmentOptions {
             object_brightness: 0.5,
             object_split_angle: 50f64.to_radians(),
             object_split_share: 0.5,
-            support_height: 0.015,
+            support_height: 0.010,
             support_angle: 45f64.to_radians(),
             standing_height: 0.04,
+            standing_crease_share: 0.0,
             concave_tolerance: 0.1,
             object_gap: 0.025,
+            fragment_area: 0.002,
             min_object_voxels: 20,
             part_chroma: 0.05,
             part_brightness: 0.25,
@@ -227,8 +237,10 @@ impl SegmentOptions {
             "support_height_mm" => self.support_height = v / 1000.0,
             "support_angle_deg" => self.support_angle = v.to_radians(),
             "standing_height_mm" => self.standing_height = v / 1000.0,
+            "standing_crease_share" => self.standing_crease_share = v,
             "concave_tolerance" => self.concave_tolerance = v,
             "object_gap_mm" => self.object_gap = v / 1000.0,
+            "fragment_area_cm2" => self.fragment_area = v / 1e4,
             "min_object_voxels" => self.min_object_voxels = count,
             "part_chroma" => self.part_chroma = v,
             "part_brightness" => self.part_brightness = v,
@@ -249,7 +261,7 @@ impl SegmentOptions {
             "min_part_pixels" => self.min_part_pixels = count,
             "fill_passes" => self.fill_passes = count,
             _ => return Err(format!(
-                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, flying_jump, flat_height_mm, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, standing_height_mm, concave_tolerance, object_gap_mm, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_voxels, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
+                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, flying_jump, flat_height_mm, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, standing_height_mm, standing_crease_share, concave_tolerance, object_gap_mm, fragment_area_cm2, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_voxels, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
             )),
         }
         Ok(())

@@ -4,15 +4,21 @@
 //! holding two materials (its points' colours spread) joins the
 //! neighbouring piece closest in colour. Touching pieces of different
 //! colour are one object, unless their boundary looks like one object set
-//! on another: most contacts fold inwards with the normals turning by more
-//! than `object_split_angle`, onto a face of the lower piece turned up (a
-//! nail standing on a block). Pieces closer than `object_gap` across empty
-//! space then join (a handle the sensor sees apart from its blade; objects
-//! on a table stand farther apart than that), unless they touch somewhere:
-//! then the split above was deliberate. Clusters with fewer than
-//! `min_object_voxels` are depth noise and dropped.
+//! on another (most contacts fold inwards with the normals turning by more
+//! than `object_split_angle`, onto a face of the lower piece turned up: a
+//! nail standing on a block) or both stand on the table `standing_height`
+//! tall (a can beside a bowl). A fragment, a piece under `fragment_area` of
+//! surface, joins only the one large cluster it touches most, so a sliver
+//! of halo or label between two objects glues neither to the other.
+//! Clusters closer than `object_gap` across empty space then join (a
+//! handle the sensor sees apart from its blade, a rim cut off by a depth
+//! hole), unless they touch somewhere (then the split above was
+//! deliberate) or both stand alone on the table: on a real camera,
+//! neighbouring objects are often closer than that gap. Clusters with
+//! fewer than `min_object_voxels` are depth noise and dropped.
 
 use super::disjoint::DisjointSets;
+use super::joins::{attach_fragments, fragment_voxels, Bridge};
 use super::voxels::{colour_difference, is_concave, normal_angle, Voxel, VoxelGrid};
 use super::SegmentOptions;
 use std::collections::{HashMap, HashSet};
@@ -171,8 +177,15 @@ pub fn cluster_objects_on(
             }
         }
     }
+    let fragment_voxels = fragment_voxels(grid, opts);
+    let mut piece_voxels = vec![0usize; pieces];
+    for &p in &piece {
+        piece_voxels[p as usize] += 1;
+    }
+    let big = |p: u32| piece_voxels[p as usize] >= fragment_voxels;
     let mut joined = DisjointSets::new(pieces);
     let mut touching = HashSet::new();
+    let mut fragment_links = Vec::new();
     let mut pairs: Vec<_> = contacts.into_iter().collect();
     pairs.sort_unstable();
     for ((p, q), (all, p_on_q, q_on_p, crease)) in pairs {
@@ -180,21 +193,21 @@ pub fn cluster_objects_on(
         let apart = opts.split_touching
             && ((!on_table(p) && share(p_on_q))
                 || (!on_table(q) && share(q_on_p))
-                || (standing(p) && standing(q) && share(crease)));
+                || (standing(p)
+                    && standing(q)
+                    && crease as f64 >= opts.standing_crease_share * all as f64));
         if apart {
             touching.extend([(p, q), (q, p)]);
-        } else {
+        } else if big(p) == big(q) {
             joined.union(p, q);
+        } else if big(p) {
+            fragment_links.push((q, p, all));
+        } else {
+            fragment_links.push((p, q, all));
         }
     }
-    bridge_gaps(
-        grid,
-        &piece,
-        &touching,
-        &is_table,
-        &mut joined,
-        opts.object_gap,
-    );
+    attach_fragments(&mut joined, &piece_voxels, fragment_voxels, &fragment_links);
+    Bridge::new(grid, &piece, &touching, &is_table, &mut joined, opts).gaps(grid, opts.object_gap);
     let (component, count) = joined.components();
     let component: Vec<u32> = piece.iter().map(|&p| component[p as usize]).collect();
     let mut size = vec![0usize; count];
@@ -216,87 +229,6 @@ pub fn cluster_objects_on(
     }
     let of_voxel = component.iter().map(|&c| renumber[c as usize]).collect();
     (of_voxel, objects as usize)
-}
-
-/// Joins pieces with voxel centroids closer than `gap` through empty
-/// space. Voxels are bucketed in cells of edge `gap`; only pairs of pieces
-/// met in one cell or two adjacent cells are measured.
-fn bridge_gaps(
-    grid: &VoxelGrid,
-    piece: &[u32],
-    touching: &HashSet<(u32, u32)>,
-    is_table: &[bool],
-    joined: &mut DisjointSets,
-    gap: f64,
-) {
-    if gap <= 0.0 {
-        return;
-    }
-    let cell = |v: &Voxel| {
-        let c = v.centroid;
-        [
-            (c.x / gap).floor() as i32,
-            (c.y / gap).floor() as i32,
-            (c.z / gap).floor() as i32,
-        ]
-    };
-    let mut cells: HashMap<[i32; 3], Vec<u32>> = HashMap::new();
-    for (i, v) in grid.voxels.iter().enumerate() {
-        cells.entry(cell(v)).or_default().push(i as u32);
-    }
-    let mut keys: Vec<[i32; 3]> = cells.keys().copied().collect();
-    keys.sort_unstable();
-    for k in &keys {
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    let other = [k[0] + dx, k[1] + dy, k[2] + dz];
-                    // Each unordered pair of cells once.
-                    if other < *k {
-                        continue;
-                    }
-                    let (Some(a), Some(b)) = (cells.get(k), cells.get(&other)) else {
-                        continue;
-                    };
-                    join_close(grid, piece, touching, is_table, joined, (a, b), gap);
-                }
-            }
-        }
-    }
-}
-
-/// Joins the pieces of the voxels in cells `a` and `b` that come within
-/// `gap` of each other and were not kept apart on purpose.
-fn join_close(
-    grid: &VoxelGrid,
-    piece: &[u32],
-    touching: &HashSet<(u32, u32)>,
-    is_table: &[bool],
-    joined: &mut DisjointSets,
-    (a, b): (&Vec<u32>, &Vec<u32>),
-    gap: f64,
-) {
-    let first = joined.find(piece[a[0] as usize]);
-    if a.iter()
-        .chain(b)
-        .all(|&v| joined.find(piece[v as usize]) == first)
-    {
-        return;
-    }
-    for &u in a {
-        for &w in b {
-            let (pu, pw) = (piece[u as usize], piece[w as usize]);
-            if joined.find(pu) != joined.find(pw)
-                && !is_table[pu as usize]
-                && !is_table[pw as usize]
-                && !touching.contains(&(pu, pw))
-                && (grid.voxels[u as usize].centroid - grid.voxels[w as usize].centroid).norm()
-                    < gap
-            {
-                joined.union(pu, pw);
-            }
-        }
-    }
 }
 
 #[cfg(test)]
@@ -394,6 +326,80 @@ mod tests {
         let last_box = of_voxel[of_input[of_input.len() - 6] as usize];
         assert_ne!(first, last_box);
         assert_eq!(of_voxel[of_input[of_input.len() - 1] as usize], NO_OBJECT);
+    }
+
+    /// Objects of `pts` under the default options, and the object of the
+    /// input points `at` (indices into `pts`).
+    fn objects_of(pts: &[VoxelInput], at: &[usize]) -> (usize, Vec<u32>) {
+        let opts = SegmentOptions::default();
+        let (grid, of_input) =
+            VoxelGrid::build(pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
+        let (of_voxel, n) = cluster_objects(&grid, &opts);
+        (
+            n,
+            at.iter().map(|&i| of_voxel[of_input[i] as usize]).collect(),
+        )
+    }
+
+    #[test]
+    fn two_standing_boxes_closer_than_the_gap_stay_two_objects_and_a_fragment_joins() {
+        let mut pts = Vec::new();
+        box_points(
+            [0.0, 0.0, 0.0],
+            [0.05, 0.05, 0.06],
+            [0.8, 0.2, 0.2],
+            &mut pts,
+        );
+        let first = pts.len() - 1;
+        box_points(
+            [0.062, 0.0, 0.0],
+            [0.11, 0.05, 0.07],
+            [0.2, 0.3, 0.8],
+            &mut pts,
+        );
+        let second = pts.len() - 1;
+        // A flat shard of the red box's colour 12 mm off its −y side, seen
+        // apart (30 × 30 mm: an object's size, a fragment's surface).
+        box_points(
+            [0.01, -0.045, 0.03],
+            [0.04, -0.015, 0.032],
+            [0.8, 0.2, 0.2],
+            &mut pts,
+        );
+        let shard = pts.len() - 1;
+        let (n, of) = objects_of(&pts, &[first, second, shard]);
+        assert_eq!(n, 2, "two boxes 12 mm apart, the shard with the red one");
+        assert_ne!(of[0], of[1]);
+        assert_eq!(of[2], of[0]);
+    }
+
+    #[test]
+    fn a_sliver_touching_two_objects_joins_only_one() {
+        let mut pts = Vec::new();
+        box_points(
+            [0.0, 0.0, 0.0],
+            [0.05, 0.05, 0.06],
+            [0.8, 0.2, 0.2],
+            &mut pts,
+        );
+        let first = pts.len() - 1;
+        box_points(
+            [0.06, 0.0, 0.0],
+            [0.11, 0.05, 0.06],
+            [0.2, 0.3, 0.8],
+            &mut pts,
+        );
+        let second = pts.len() - 1;
+        // A green sliver in the 10 mm between them, off the table: a halo.
+        box_points(
+            [0.05, 0.0, 0.02],
+            [0.06, 0.012, 0.04],
+            [0.2, 0.8, 0.2],
+            &mut pts,
+        );
+        let (n, of) = objects_of(&pts, &[first, second]);
+        assert_eq!(n, 2);
+        assert_ne!(of[0], of[1]);
     }
 
     #[test]

@@ -1,0 +1,221 @@
+//! How clusters join after the touching test: fragments attach to one
+//! neighbour, and clusters bridge gaps across empty space (see
+//! [`super::objects`] for the whole object stage).
+
+use super::disjoint::DisjointSets;
+use super::voxels::{Voxel, VoxelGrid};
+use super::SegmentOptions;
+use std::collections::{HashMap, HashSet};
+
+/// Joins each cluster of fragments (pieces under `fragment_voxels`, joined
+/// among themselves) to the one large cluster it touches most, given the
+/// `(fragment piece, large piece, contacts)` links: a small piece of table
+/// halo or label between two objects then glues neither to the other. A
+/// cluster of fragments that is itself as large as a fragment limit is an
+/// object's surface broken up by noise (a drill of many colours) and joins
+/// every large cluster it touches, as touching pieces do.
+pub(super) fn attach_fragments(
+    joined: &mut DisjointSets,
+    piece_voxels: &[usize],
+    fragment_voxels: usize,
+    links: &[(u32, u32, usize)],
+) {
+    let mut group_voxels: HashMap<u32, usize> = HashMap::new();
+    for (p, &n) in piece_voxels.iter().enumerate() {
+        if n < fragment_voxels {
+            *group_voxels.entry(joined.find(p as u32)).or_default() += n;
+        }
+    }
+    let mut contacts: HashMap<(u32, u32), usize> = HashMap::new();
+    for &(fragment, large, all) in links {
+        let key = (joined.find(fragment), joined.find(large));
+        *contacts.entry(key).or_default() += all;
+    }
+    let mut contacts: Vec<_> = contacts.into_iter().collect();
+    contacts.sort_unstable();
+    let mut best: HashMap<u32, (usize, u32)> = HashMap::new();
+    let mut every = Vec::new();
+    for ((group, large), n) in contacts {
+        if group_voxels.get(&group).copied().unwrap_or(0) >= fragment_voxels {
+            every.push((group, large));
+        } else {
+            let entry = best.entry(group).or_insert((n, large));
+            if n > entry.0 {
+                *entry = (n, large);
+            }
+        }
+    }
+    let mut best: Vec<_> = best.into_iter().map(|(g, (_, l))| (g, l)).collect();
+    best.sort_unstable();
+    for (group, large) in best.into_iter().chain(every) {
+        joined.union(group, large);
+    }
+}
+
+/// Voxels of `grid` in `fragment_area` of surface: fewer make a fragment.
+pub(super) fn fragment_voxels(grid: &VoxelGrid, opts: &SegmentOptions) -> usize {
+    (opts.fragment_area / (grid.size * grid.size)).ceil() as usize
+}
+
+/// A cluster's size and height range, for gap bridging.
+#[derive(Clone, Copy, Debug)]
+struct Extent {
+    voxels: usize,
+    lowest: f64,
+    highest: f64,
+}
+
+impl Extent {
+    const EMPTY: Extent = Extent {
+        voxels: 0,
+        lowest: f64::INFINITY,
+        highest: f64::NEG_INFINITY,
+    };
+
+    fn add(self, other: Extent) -> Extent {
+        Extent {
+            voxels: self.voxels + other.voxels,
+            lowest: self.lowest.min(other.lowest),
+            highest: self.highest.max(other.highest),
+        }
+    }
+}
+
+/// Extent per cluster root after the touching joins (other entries empty).
+fn cluster_extents(grid: &VoxelGrid, piece: &[u32], joined: &mut DisjointSets) -> Vec<Extent> {
+    let count = piece.iter().map(|&p| p as usize + 1).max().unwrap_or(0);
+    let mut out = vec![Extent::EMPTY; count];
+    for (v, &p) in grid.voxels.iter().zip(piece) {
+        let root = joined.find(p) as usize;
+        out[root] = out[root].add(Extent {
+            voxels: 1,
+            lowest: v.centroid.z,
+            highest: v.centroid.z,
+        });
+    }
+    out
+}
+
+/// The gap-bridging pass: clusters (sets of pieces) joined across empty
+/// space, unless both are objects in their own right: larger than a
+/// fragment and each standing on the table (two cans side by side).
+pub(super) struct Bridge<'a> {
+    piece: &'a [u32],
+    touching: &'a HashSet<(u32, u32)>,
+    is_table: &'a [bool],
+    joined: &'a mut DisjointSets,
+    /// Extent per cluster root, kept up to date as clusters join.
+    clusters: Vec<Extent>,
+    /// Clusters with fewer voxels are fragments.
+    fragment_voxels: usize,
+    /// A cluster reaching lower than this stands on the table, m.
+    support_height: f64,
+    /// A cluster standing on the table at least this tall stands, m.
+    standing_height: f64,
+}
+
+impl<'a> Bridge<'a> {
+    /// The pass over `piece` (colour piece per voxel) after the touching
+    /// joins in `joined`; `touching` holds the pairs kept apart on purpose.
+    pub(super) fn new(
+        grid: &VoxelGrid,
+        piece: &'a [u32],
+        touching: &'a HashSet<(u32, u32)>,
+        is_table: &'a [bool],
+        joined: &'a mut DisjointSets,
+        opts: &SegmentOptions,
+    ) -> Self {
+        Bridge {
+            piece,
+            touching,
+            is_table,
+            clusters: cluster_extents(grid, piece, joined),
+            joined,
+            fragment_voxels: fragment_voxels(grid, opts),
+            support_height: opts.support_height,
+            standing_height: opts.standing_height,
+        }
+    }
+
+    /// True when the cluster of `root` is an object in its own right.
+    fn stands_alone(&self, root: u32) -> bool {
+        let e = self.clusters[root as usize];
+        e.voxels >= self.fragment_voxels
+            && e.lowest < self.support_height
+            && e.highest >= self.standing_height
+    }
+
+    /// Joins clusters with voxel centroids closer than `gap` through empty
+    /// space, not both standing alone. Voxels are bucketed in cells of edge
+    /// `gap`; only pairs of pieces met in one cell or two adjacent cells are
+    /// measured.
+    pub(super) fn gaps(&mut self, grid: &VoxelGrid, gap: f64) {
+        if gap <= 0.0 {
+            return;
+        }
+        let cell = |v: &Voxel| {
+            let c = v.centroid;
+            [
+                (c.x / gap).floor() as i32,
+                (c.y / gap).floor() as i32,
+                (c.z / gap).floor() as i32,
+            ]
+        };
+        let mut cells: HashMap<[i32; 3], Vec<u32>> = HashMap::new();
+        for (i, v) in grid.voxels.iter().enumerate() {
+            cells.entry(cell(v)).or_default().push(i as u32);
+        }
+        let mut keys: Vec<[i32; 3]> = cells.keys().copied().collect();
+        keys.sort_unstable();
+        for k in &keys {
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        let other = [k[0] + dx, k[1] + dy, k[2] + dz];
+                        // Each unordered pair of cells once.
+                        if other < *k {
+                            continue;
+                        }
+                        let (Some(a), Some(b)) = (cells.get(k), cells.get(&other)) else {
+                            continue;
+                        };
+                        self.join_close(grid, (a, b), gap);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Joins the clusters of the voxels in cells `a` and `b` that come
+    /// within `gap` of each other, not both standing alone and not kept
+    /// apart on purpose.
+    fn join_close(&mut self, grid: &VoxelGrid, (a, b): (&Vec<u32>, &Vec<u32>), gap: f64) {
+        let piece = self.piece;
+        let first = self.joined.find(piece[a[0] as usize]);
+        if a.iter()
+            .chain(b)
+            .all(|&v| self.joined.find(piece[v as usize]) == first)
+        {
+            return;
+        }
+        for &u in a {
+            for &w in b {
+                let (pu, pw) = (piece[u as usize], piece[w as usize]);
+                let (ru, rw) = (self.joined.find(pu), self.joined.find(pw));
+                if ru != rw
+                    && !(self.stands_alone(ru) && self.stands_alone(rw))
+                    && !self.is_table[pu as usize]
+                    && !self.is_table[pw as usize]
+                    && !self.touching.contains(&(pu, pw))
+                    && (grid.voxels[u as usize].centroid - grid.voxels[w as usize].centroid).norm()
+                        < gap
+                {
+                    self.joined.union(ru, rw);
+                    let root = self.joined.find(ru) as usize;
+                    self.clusters[root] =
+                        self.clusters[ru as usize].add(self.clusters[rw as usize]);
+                }
+            }
+        }
+    }
+}
