@@ -186,8 +186,9 @@ pub fn check_views(obs: &Observation) -> Result<(), SceneError> {
 
 /// Per-view arm masks (empty when no capsules are known).
 pub fn arm_masks(obs: &Observation, capsules: &[Capsule]) -> Vec<Option<Vec<bool>>> {
+    use rayon::prelude::*;
     obs.views
-        .iter()
+        .par_iter()
         .map(|v| {
             (!capsules.is_empty()).then(|| {
                 arm::render_arm_mask(

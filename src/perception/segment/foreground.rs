@@ -15,8 +15,9 @@ use super::SegmentOptions;
 use crate::perception::{self, arm::Capsule, PerceptionOptions};
 use crate::scene::error::SceneError;
 use crate::scene::model::Plane;
-use crate::sensor::observation::Observation;
+use crate::sensor::observation::{CameraView, Observation};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use rayon::prelude::*;
 
 /// A kept pixel: where it is in which image, and what it contributes.
 #[derive(Clone, Copy, Debug)]
@@ -66,36 +67,20 @@ pub fn foreground_and_map(
     perception: &PerceptionOptions,
 ) -> Result<(Foreground, Option<TableMap>), SceneError> {
     let arm = perception::arm_masks(obs, capsules);
+    // Views are independent up to the table fit: one thread each.
+    let per_view: Vec<(Vec<bool>, Vec<bool>, Vec<Point3<f64>>)> = obs
+        .views
+        .par_iter()
+        .enumerate()
+        .map(|(vi, v)| measured_pixels(v, arm[vi].as_deref(), opts))
+        .collect();
     let mut valid: Vec<Vec<bool>> = Vec::with_capacity(obs.views.len());
     let mut holes: Vec<Vec<bool>> = Vec::with_capacity(obs.views.len());
     let mut sparse = Vec::new();
-    for (vi, v) in obs.views.iter().enumerate() {
-        let n = v.camera.width as usize * v.camera.height as usize;
-        let Some(depth) = &v.depth else {
-            valid.push(vec![false; n]);
-            holes.push(vec![false; n]);
-            continue;
-        };
-        let w = v.camera.width as usize;
-        let on_arm = |i: usize| arm[vi].as_ref().is_some_and(|m| m[i]);
-        let flying = flying_pixels(&depth.data, w, opts.flying_jump);
-        let measured = |i: usize| {
-            let d = depth.data[i];
-            d.is_finite() && d > 0.0 && !flying[i]
-        };
-        let ok: Vec<bool> = (0..n).map(|i| measured(i) && !on_arm(i)).collect();
-        holes.push((0..n).map(|i| !measured(i) && !on_arm(i)).collect());
-        for (i, _) in ok.iter().enumerate().filter(|(_, k)| **k) {
-            let (x, y) = (i % w, i / w);
-            if x % 4 == 0 && y % 4 == 0 {
-                sparse.push(v.camera.back_project(
-                    x as f64 + 0.5,
-                    y as f64 + 0.5,
-                    depth.data[i] as f64,
-                ));
-            }
-        }
+    for (ok, hole, points) in per_view {
         valid.push(ok);
+        holes.push(hole);
+        sparse.extend(points);
     }
     if sparse.is_empty() {
         return Err(SceneError::invalid(
@@ -111,7 +96,7 @@ pub fn foreground_and_map(
     let table_from_base = base_from_table.inverse();
     let frames: Vec<Option<ViewFrame>> = obs
         .views
-        .iter()
+        .par_iter()
         .enumerate()
         .map(|(vi, v)| {
             let depth = v.depth.as_ref()?;
@@ -130,28 +115,38 @@ pub fn foreground_and_map(
         .flat_map(|f| f.band_pixels(band))
         .collect();
     let map = TableMap::learn(&on_band, depth_sigma);
-    let mut samples = Vec::new();
-    for (vi, v) in obs.views.iter().enumerate() {
-        let Some(frame) = &frames[vi] else { continue };
-        let keep = kept_pixels(frame, map.as_ref(), opts);
-        let eye = Point3::from(
-            (table_from_base * v.camera.base_from_camera)
-                .translation
-                .vector,
-        );
-        for (i, _) in keep.iter().enumerate().filter(|(_, k)| **k) {
-            let p = frame.points[i];
-            samples.push(Sample {
-                view: vi as u16,
-                pixel: i as u32,
-                input: VoxelInput {
-                    position: p,
-                    rgb: frame.rgb[i],
-                    to_camera: (eye - p).normalize(),
-                },
-            });
-        }
-    }
+    let samples: Vec<Sample> = obs
+        .views
+        .par_iter()
+        .enumerate()
+        .filter_map(|(vi, v)| Some((vi, v, frames[vi].as_ref()?)))
+        .flat_map_iter(|(vi, v, frame)| {
+            let keep = kept_pixels(frame, map.as_ref(), opts);
+            let eye = Point3::from(
+                (table_from_base * v.camera.base_from_camera)
+                    .translation
+                    .vector,
+            );
+            let kept: Vec<Sample> = keep
+                .iter()
+                .enumerate()
+                .filter(|(_, k)| **k)
+                .map(|(i, _)| {
+                    let p = frame.points[i];
+                    Sample {
+                        view: vi as u16,
+                        pixel: i as u32,
+                        input: VoxelInput {
+                            position: p,
+                            rgb: frame.rgb[i],
+                            to_camera: (eye - p).normalize(),
+                        },
+                    }
+                })
+                .collect();
+            kept
+        })
+        .collect();
     Ok((
         Foreground {
             table,
@@ -161,6 +156,40 @@ pub fn foreground_and_map(
         },
         map,
     ))
+}
+
+/// One view's measured pixels (finite depth, not flying, off the arm), its
+/// holes (no depth or flying, off the arm), and every 4th measured pixel in
+/// both directions back-projected, for the table fit.
+fn measured_pixels(
+    v: &CameraView,
+    arm: Option<&[bool]>,
+    opts: &SegmentOptions,
+) -> (Vec<bool>, Vec<bool>, Vec<Point3<f64>>) {
+    let n = v.camera.width as usize * v.camera.height as usize;
+    let Some(depth) = &v.depth else {
+        return (vec![false; n], vec![false; n], Vec::new());
+    };
+    let w = v.camera.width as usize;
+    let on_arm = |i: usize| arm.is_some_and(|m| m[i]);
+    let flying = flying_pixels(&depth.data, w, opts.flying_jump);
+    let measured = |i: usize| {
+        let d = depth.data[i];
+        d.is_finite() && d > 0.0 && !flying[i]
+    };
+    let ok: Vec<bool> = (0..n).map(|i| measured(i) && !on_arm(i)).collect();
+    let holes = (0..n).map(|i| !measured(i) && !on_arm(i)).collect();
+    let sparse = ok
+        .iter()
+        .enumerate()
+        .filter(|&(i, k)| *k && (i % w) % 4 == 0 && (i / w) % 4 == 0)
+        .map(|(i, _)| {
+            let (x, y) = (i % w, i / w);
+            v.camera
+                .back_project(x as f64 + 0.5, y as f64 + 0.5, depth.data[i] as f64)
+        })
+        .collect();
+    (ok, holes, sparse)
 }
 
 /// Pixel `i` of a row-major image `w` wide and its 8 neighbours (`i` not
