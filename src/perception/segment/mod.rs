@@ -154,7 +154,7 @@ impl Default for SegmentOptions {
             flying_jump: 0.012,
             flat_height: 0.012,
             split_touching: true,
-            object_chroma: 0.08,
+            object_chroma: 0.1,
             object_brightness: 0.5,
             object_split_angle: 50f64.to_radians(),
             object_split_share: 0.5,
