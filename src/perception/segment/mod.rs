@@ -24,6 +24,7 @@
 pub mod bars;
 pub mod disjoint;
 pub mod foreground;
+pub mod grounded;
 mod joins;
 pub mod masks;
 pub mod objects;
@@ -310,7 +311,8 @@ pub fn segment(
     );
     lap("voxels", &mut stages);
     let over = over_table(&grid, map.as_ref());
-    let (object_of, _) = objects::cluster_objects_on(&grid, opts, &over);
+    let (mut object_of, count) = objects::cluster_objects_on(&grid, opts, &over);
+    grounded::drop_background(&grid, &mut object_of, count, map.as_ref());
     lap("objects", &mut stages);
     let regions = parts::grow_parts(&grid, &object_of, opts);
     lap("parts", &mut stages);
