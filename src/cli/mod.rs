@@ -22,6 +22,7 @@ pub mod bench_tasks;
 pub mod depth_stats;
 pub mod grasp;
 pub mod inputs;
+pub mod judge;
 pub mod lang;
 pub mod plan;
 pub mod robot;

@@ -52,6 +52,8 @@ pub struct PlanProblemArgs {
     pub margin: f64,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    #[command(flatten)]
+    pub judge: super::judge::JudgeArgs,
 }
 
 #[derive(clap::Args, Debug)]
@@ -97,6 +99,8 @@ pub struct CheckArgs {
     /// Safety margin to obstacles, metres.
     #[arg(long, default_value_t = 0.0)]
     pub margin: f64,
+    #[command(flatten)]
+    pub judge: super::judge::JudgeArgs,
 }
 
 #[derive(clap::Args, Debug)]
@@ -125,6 +129,8 @@ pub struct BenchMotionArgs {
     /// Give the obstacles only as a point cloud sampled from their surfaces, this many metres apart (each sample a 4 mm ball).
     #[arg(long, value_name = "SPACING")]
     pub as_cloud: Option<f64>,
+    #[command(flatten)]
+    pub judge: super::judge::JudgeArgs,
 }
 
 #[derive(clap::Args, Debug)]
@@ -245,7 +251,8 @@ pub fn run(args: RobotArgs) -> CliResult {
         }
         RobotCommand::Plan(a) => plan_problem(a),
         RobotCommand::Check(a) => {
-            let robot = load_robot(&a.robot.robot)?;
+            let mut robot = load_robot(&a.robot.robot)?;
+            super::judge::apply(&mut robot, &a.judge)?;
             let q = parse_q(&robot, &a.q)?;
             let world = match &a.scene {
                 Some(path) => {
@@ -293,7 +300,8 @@ fn plan_problem(a: PlanProblemArgs) -> CliResult {
     use crate::plan::timing::time_free;
     use crate::plan::trajectory::JointTrajectory;
     use crate::plan::validate::{check_path, VALIDATION_RESOLUTION};
-    let robot = load_robot(&a.robot)?;
+    let mut robot = load_robot(&a.robot)?;
+    super::judge::apply(&mut robot, &a.judge)?;
     let scene_text = super::read_text(&a.scene)?;
     let world = scene_world(&scene_text, a.margin)
         .map_err(|e| CliError::input(format!("error: {}: {e}", a.scene.display())))?;
@@ -359,7 +367,8 @@ fn micros(v: f64) -> String {
 }
 
 pub fn run_bench_motion(args: BenchMotionArgs) -> CliResult {
-    let robot = load_robot(&args.robot)?;
+    let mut robot = load_robot(&args.robot)?;
+    super::judge::apply(&mut robot, &args.judge)?;
     let mut options = PlanOptions::default();
     options.rrt.seed = args.seed;
     options.simplify.seed = args.seed.wrapping_add(1);

@@ -129,6 +129,9 @@ pub fn run_problem_with(
         }
     }
     let mut checker = Checker::new(robot, &world);
+    // As in the pipeline: where the spheres reject an end, the judge decides.
+    let close = !checker.spheres_free(&problem.start) || !checker.spheres_free(&problem.goal);
+    checker.set_exact_fallback(close);
     let exact = ExactChecker::new(robot, &world);
     // The dense re-check with the exact shapes; a path it rejects is planned
     // again. Planning times count the search and simplification only.

@@ -1,28 +1,32 @@
 //! Collision geometry of a URDF link: `<collision>` elements as shapes.
 //!
 //! Boxes, cylinders, spheres and capsules map directly; meshes (`.stl`,
-//! `.obj`, found relative to the URDF or through `package://`) become their
-//! convex hull. A cylinder with a sphere of its radius on each end center is
+//! `.obj`, `.dae`, found relative to the URDF or through `package://`)
+//! become their convex hull among the shapes, and are kept as triangles for
+//! the mesh judge. A cylinder with a sphere of its radius on each end center is
 //! fused into one capsule, the usual way URDFs without `<capsule>` write one.
 
 use super::error::RobotError;
 use super::geometry::{pose, PlacedShape, Shape};
-use super::mesh::mesh_vertices;
+use super::judge::MeshGeometry;
+use super::mesh::{read_mesh, PlacedMesh, TriangleMesh};
 use nalgebra::{Isometry3, Point3, Vector3};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
-/// A link's collision elements as shapes; a cylinder with two spheres of its
-/// radius on its end centers becomes one capsule.
+/// A link's collision elements as shapes (a cylinder with two spheres of its
+/// radius on its end centers becomes one capsule), and its meshes.
 pub(crate) fn link_shapes(
     link: &urdf_rs::Link,
     file: &str,
     base_dir: Option<&Path>,
-) -> Result<Vec<PlacedShape>, RobotError> {
+) -> Result<(Vec<PlacedShape>, MeshGeometry), RobotError> {
     let bad = |message: String| RobotError::Model {
         file: file.to_string(),
         message: format!("link {}: {message}", link.name),
     };
     let mut shapes = Vec::new();
+    let mut meshes = Vec::new();
     for c in &link.collision {
         let at = pose(&c.origin);
         let shape = match &c.geometry {
@@ -51,15 +55,27 @@ pub(crate) fn link_shapes(
                     message: e.to_string(),
                 })?;
                 let s = scale.as_ref().map(|s| s.0).unwrap_or([1.0; 3]);
-                let points = mesh_vertices(filename, &bytes)
-                    .map_err(|message| RobotError::Mesh {
-                        file: file.to_string(),
-                        mesh: filename.clone(),
-                        message,
-                    })?
-                    .into_iter()
-                    .map(|p| Point3::new(p.x * s[0], p.y * s[1], p.z * s[2]))
-                    .collect();
+                let mesh_err = |message: String| RobotError::Mesh {
+                    file: file.to_string(),
+                    mesh: filename.clone(),
+                    message,
+                };
+                if s.iter().any(|v| !(v.is_finite() && *v != 0.0)) {
+                    return Err(mesh_err(format!("scale {s:?} must be finite and non-zero")));
+                }
+                let mut mesh = read_mesh(filename, &bytes).map_err(mesh_err)?;
+                for p in &mut mesh.vertices {
+                    *p = Point3::new(p.x * s[0], p.y * s[1], p.z * s[2]);
+                }
+                if s[0] * s[1] * s[2] < 0.0 {
+                    // A mirroring scale turns the triangles inside out.
+                    mesh.triangles.iter_mut().for_each(|t| t.swap(1, 2));
+                }
+                let points = mesh.vertices.clone();
+                meshes.push(PlacedMesh {
+                    pose: at,
+                    mesh: Arc::new(outward(mesh)),
+                });
                 Shape::Hull { points }
             }
         };
@@ -79,7 +95,21 @@ pub(crate) fn link_shapes(
         }
         shapes.push(PlacedShape { pose: at, shape });
     }
-    Ok(fuse_capsules(shapes))
+    let shapes = fuse_capsules(shapes);
+    let primitives = shapes
+        .iter()
+        .filter(|s| !matches!(s.shape, Shape::Hull { .. }))
+        .cloned()
+        .collect();
+    Ok((shapes, MeshGeometry { meshes, primitives }))
+}
+
+/// The mesh with its triangles facing outward (by the sign of its volume).
+fn outward(mut mesh: TriangleMesh) -> TriangleMesh {
+    if mesh.signed_volume() < 0.0 {
+        mesh.triangles.iter_mut().for_each(|t| t.swap(1, 2));
+    }
+    mesh
 }
 
 fn fuse_capsules(mut shapes: Vec<PlacedShape>) -> Vec<PlacedShape> {

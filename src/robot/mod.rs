@@ -11,10 +11,12 @@
 
 mod arm_model;
 mod chain;
+mod collada;
 pub mod collision;
 mod error;
 pub mod geometry;
 mod ik;
+pub mod judge;
 pub mod kinematics;
 pub mod limits;
 mod link_geometry;
@@ -28,6 +30,7 @@ pub use arm_model::panda_sensor_options;
 pub use chain::{ChainJoint, JointKind, MAX_JOINTS};
 pub use error::{IkError, IkFailure, RobotError};
 pub use ik::IkOptions;
+pub use judge::{Judge, MeshFit, MeshGeometry};
 pub use kinematics::{pose_error, Frames};
 pub use limits::JointLimits;
 pub use model::{Link, ModelSources, Robot};

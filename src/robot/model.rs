@@ -11,6 +11,7 @@
 use super::chain::{motion, ChainJoint, JointKind, JointRt, MAX_JOINTS};
 use super::error::RobotError;
 use super::geometry::{pose, PlacedShape};
+use super::judge::MeshGeometry;
 use super::limits::{JointLimits, LimitSidecar};
 use super::link_geometry::link_shapes;
 use nalgebra::{Isometry3, Unit, Vector3};
@@ -27,6 +28,9 @@ pub struct Link {
     pub offset: Isometry3<f64>,
     /// Collision shapes in the link frame.
     pub shapes: Vec<PlacedShape>,
+    /// What the mesh judge checks: the collision meshes as triangles (their
+    /// hulls are among `shapes`) and the link's other collision elements.
+    pub judged: MeshGeometry,
 }
 
 /// Any URDF joint, kept to recompute link mounts when a passive joint moves.
@@ -58,7 +62,11 @@ pub struct Robot {
     /// `allowed[i * links.len() + j]`: the pair is never checked.
     pub(crate) allowed: Vec<bool>,
     tree: Vec<TreeJoint>,
-    tree_links: Vec<(String, Vec<PlacedShape>)>,
+    pub(crate) tree_links: Vec<(String, Vec<PlacedShape>)>,
+    /// Per tree link, as `tree_links`: its collision meshes.
+    pub(crate) tree_meshes: Vec<MeshGeometry>,
+    /// Which geometry the exact check uses.
+    pub(crate) judge: super::judge::Judge,
     passive: Vec<(String, f64)>,
     pub(crate) spheres: super::collision::RobotSpheres,
     /// Whether the analytic Panda IK applies: decided by the IK on first use.
@@ -95,9 +103,13 @@ impl Robot {
         };
         let link_index = |name: &str| urdf.links.iter().position(|l| l.name == name);
         let mut tree_links = Vec::with_capacity(urdf.links.len());
+        let mut tree_meshes = Vec::with_capacity(urdf.links.len());
         for link in &urdf.links {
-            tree_links.push((link.name.clone(), link_shapes(link, &file, src.base_dir)?));
+            let (shapes, meshes) = link_shapes(link, &file, src.base_dir)?;
+            tree_links.push((link.name.clone(), shapes));
+            tree_meshes.push(meshes);
         }
+        let judge = super::judge::Judge::default_for(&tree_meshes);
         let mut parent_joint: Vec<Option<usize>> = vec![None; urdf.links.len()];
         let mut tree = Vec::with_capacity(urdf.joints.len());
         for (ji, j) in urdf.joints.iter().enumerate() {
@@ -287,6 +299,8 @@ impl Robot {
             allowed: Vec::new(),
             tree,
             tree_links,
+            tree_meshes,
+            judge,
             passive,
             spheres: Default::default(),
             analytic_panda: OnceLock::new(),
@@ -373,14 +387,16 @@ impl Robot {
         self.links = self
             .tree_links
             .iter()
+            .zip(&self.tree_meshes)
             .zip(&mount)
-            .map(|((name, shapes), m)| {
+            .map(|(((name, shapes), meshes), m)| {
                 let (frame, offset) = m.unwrap_or((0, Isometry3::identity()));
                 Link {
                     name: name.clone(),
                     frame,
                     offset,
                     shapes: shapes.clone(),
+                    judged: meshes.clone(),
                 }
             })
             .collect();

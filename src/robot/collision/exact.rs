@@ -10,11 +10,16 @@
 //! [`PointGrid`] with point-to-shape distances for the points near a shape's
 //! box, and a carried cloud goes coarse to fine through its sphere groups.
 //!
+//! A link judged by its meshes ([`crate::robot::judge`]) is checked on its
+//! triangles, with an inside test where surfaces are apart (an obstacle
+//! wholly inside a mesh, [`super::mesh_solid`]).
+//!
 //! A pair counts as a contact when its distance is at most the world's
 //! margin (environment) or zero (self-collision). [`super::sweep`] uses the
 //! clearance to certify whole straight motions.
 
 use super::bridge;
+use super::mesh_solid::{mesh_solid, MeshSolid};
 use super::points::PointGrid;
 use super::solid::Solid;
 pub use super::tally::Contact;
@@ -22,11 +27,12 @@ use super::tally::Rates;
 use super::tally::Tally;
 use super::world::{placed_shape, plane_invariant, World};
 use crate::robot::geometry::{Shape, Sphere};
+use crate::robot::judge::judged_geometry;
 use crate::robot::kinematics::Frames;
 use crate::robot::Robot;
 use crate::scene::model::CollisionGeometry;
 use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
-use parry3d_f64::math::Pose3;
+use parry3d_f64::math::{Pose3, Vec3};
 use parry3d_f64::shape::{ConvexPolyhedron, SharedShape};
 use std::sync::Arc;
 
@@ -43,6 +49,8 @@ struct Part {
     /// The shape's own box: centre and half extents in its frame.
     box_centre: Vector3<f64>,
     box_half: Vector3<f64>,
+    /// A mesh's inside test (None: a convex shape, solid already).
+    solid: Option<Arc<MeshSolid>>,
 }
 
 /// A carried point cloud, in the chain frame of the hand.
@@ -138,6 +146,86 @@ fn part(owner: usize, frame: usize, local: Isometry3<f64>, shape: SharedShape) -
         shape,
         box_centre: Vector3::new(lo.x + hi.x, lo.y + hi.y, lo.z + hi.z) * 0.5,
         box_half: Vector3::new(hi.x - lo.x, hi.y - lo.y, hi.z - lo.z) * 0.5,
+        solid: None,
+    }
+}
+
+/// The exact parts of one link: its judged meshes and other elements, or
+/// its planning shapes.
+fn link_parts(robot: &Robot, i: usize, parts: &mut Vec<Part>) {
+    let link = &robot.links[i];
+    let convex = |s: &crate::robot::geometry::PlacedShape| {
+        let (shape, fix) = parry_shape(&s.shape);
+        part(i, link.frame, link.offset * s.pose * fix, shape)
+    };
+    let Some(judged) = judged_geometry(robot, link) else {
+        parts.extend(link.shapes.iter().map(convex));
+        return;
+    };
+    parts.extend(judged.primitives.iter().map(convex));
+    for m in &judged.meshes {
+        parts.push(match mesh_solid(&m.mesh) {
+            Ok((shape, solid)) => {
+                let mut p = part(i, link.frame, link.offset * m.pose, shape);
+                p.solid = Some(Arc::new(solid));
+                p
+            }
+            // A mesh parry cannot index: its hull.
+            Err(_) => convex(&crate::robot::geometry::PlacedShape {
+                pose: m.pose,
+                shape: Shape::Hull {
+                    points: m.mesh.vertices.clone(),
+                },
+            }),
+        });
+    }
+}
+
+/// A point of `shape` at `pose` (on its surface), for containment tests.
+fn surface_point(
+    shape: &SharedShape,
+    solid: &Option<Arc<MeshSolid>>,
+    pose: &Pose3,
+) -> Option<Vec3> {
+    match solid {
+        Some(s) => Some(pose.transform_point(s.on_surface)),
+        None => shape
+            .as_support_map()
+            .map(|m| pose.transform_point(m.local_support_point(Vec3::X))),
+    }
+}
+
+/// Whether one of two shapes whose surfaces are apart lies inside the
+/// other; only meshes need asking, convex shapes are solid for parry.
+fn nested(
+    (sa, ma, pa): (&SharedShape, &Option<Arc<MeshSolid>>, &Pose3),
+    (sb, mb, pb): (&SharedShape, &Option<Arc<MeshSolid>>, &Pose3),
+) -> bool {
+    let inside = |m: &Option<Arc<MeshSolid>>, pose: &Pose3, p: Option<Vec3>| matches!((m, p), (Some(m), Some(p)) if m.contains(pose, p));
+    inside(ma, pa, surface_point(sb, mb, pb)) || inside(mb, pb, surface_point(sa, ma, pa))
+}
+
+/// Distance from a world point to a part (0 inside).
+fn point_distance(part: &Part, pose: &Pose3, p: Vec3) -> f64 {
+    match &part.solid {
+        Some(solid) => solid.distance_to_point(pose, p),
+        None => part.shape.distance_to_point(pose, p, true),
+    }
+}
+
+/// `d` for a part and a shape at the broad phase's `gap`, with nesting:
+/// positive distances between overlapping boxes are re-checked for one
+/// inside the other.
+fn with_nesting(
+    d: f64,
+    gap: f64,
+    a: (&SharedShape, &Option<Arc<MeshSolid>>, &Pose3),
+    b: (&SharedShape, &Option<Arc<MeshSolid>>, &Pose3),
+) -> f64 {
+    if d > 0.0 && gap <= 0.0 && (a.1.is_some() || b.1.is_some()) && nested(a, b) {
+        0.0
+    } else {
+        d
     }
 }
 
@@ -169,11 +257,8 @@ fn plane_gap(normal: &Vector3<f64>, offset: f64, lo: &Vector3<f64>, hi: &Vector3
 impl<'a> ExactChecker<'a> {
     pub fn new(robot: &'a Robot, world: &'a World) -> ExactChecker<'a> {
         let mut parts = Vec::new();
-        for (i, link) in robot.links.iter().enumerate() {
-            for s in &link.shapes {
-                let (shape, fix) = parry_shape(&s.shape);
-                parts.push(part(i, link.frame, link.offset * s.pose * fix, shape));
-            }
+        for i in 0..robot.links.len() {
+            link_parts(robot, i, &mut parts);
         }
         let n = robot.dof();
         let mut held_cloud = None;
@@ -323,8 +408,15 @@ impl<'a> ExactChecker<'a> {
         for &(i, k) in &self.self_pairs {
             let (a, b) = (&placed[i], &placed[k]);
             let gap = box_gap(&a.lo, &a.hi, &b.lo, &b.hi);
+            let (pi, pk) = (&self.parts[i], &self.parts[k]);
             let d = refined(gap, tally.cap, || {
-                distance(&a.pose, &self.parts[i].shape, &b.pose, &self.parts[k].shape)
+                let d = distance(&a.pose, &pi.shape, &b.pose, &pk.shape);
+                with_nesting(
+                    d,
+                    gap,
+                    (&pi.shape, &pi.solid, &a.pose),
+                    (&pk.shape, &pk.solid, &b.pose),
+                )
             });
             let names = || {
                 (
@@ -353,7 +445,15 @@ impl<'a> ExactChecker<'a> {
                 hi,
             } => {
                 let gap = box_gap(&at.lo, &at.hi, lo, hi);
-                refined(gap, cap, || distance(&at.pose, &part.shape, pose, shape))
+                refined(gap, cap, || {
+                    let d = distance(&at.pose, &part.shape, pose, shape);
+                    with_nesting(
+                        d,
+                        gap,
+                        (&part.shape, &part.solid, &at.pose),
+                        (shape, &None, pose),
+                    )
+                })
             }
             Env::Plane {
                 normal,
@@ -378,9 +478,7 @@ impl<'a> ExactChecker<'a> {
                 grid.for_points_near_box(&(at.lo - grow), &(at.hi + grow), |p| {
                     // The box bounds the shape: skip points it proves farther.
                     if ball_box_gap(&p, rho, &at.lo, &at.hi) < best {
-                        let d = part
-                            .shape
-                            .distance_to_point(&at.pose, bridge::point3(&p), true);
+                        let d = point_distance(part, &at.pose, bridge::point3(&p));
                         best = best.min(d - rho);
                     }
                     best > 0.0
@@ -438,9 +536,7 @@ impl<'a> ExactChecker<'a> {
                             if near >= tally.cap {
                                 near
                             } else {
-                                part.shape
-                                    .distance_to_point(&at.pose, bridge::point3(&p), true)
-                                    - cloud.radius
+                                point_distance(part, &at.pose, bridge::point3(&p)) - cloud.radius
                             }
                         })
                         .fold(f64::INFINITY, f64::min)

@@ -16,6 +16,7 @@
 pub mod bridge;
 mod checker;
 mod exact;
+mod mesh_solid;
 mod points;
 mod reach;
 mod robot_spheres;
