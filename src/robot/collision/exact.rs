@@ -197,36 +197,54 @@ fn surface_point(
 
 /// Whether one of two shapes whose surfaces are apart lies inside the
 /// other; only meshes need asking, convex shapes are solid for parry.
-fn nested(
-    (sa, ma, pa): (&SharedShape, &Option<Arc<MeshSolid>>, &Pose3),
-    (sb, mb, pb): (&SharedShape, &Option<Arc<MeshSolid>>, &Pose3),
-) -> bool {
+fn nested((sa, ma, pa): Side, (sb, mb, pb): Side) -> bool {
     let inside = |m: &Option<Arc<MeshSolid>>, pose: &Pose3, p: Option<Vec3>| matches!((m, p), (Some(m), Some(p)) if m.contains(pose, p));
     inside(ma, pa, surface_point(sb, mb, pb)) || inside(mb, pb, surface_point(sa, ma, pa))
 }
 
-/// Distance from a world point to a part (0 inside).
-fn point_distance(part: &Part, pose: &Pose3, p: Vec3) -> f64 {
+/// Distance from a world point to a part (0 inside); a mesh answers by its
+/// hull when that is at least `enough`.
+fn point_distance(part: &Part, pose: &Pose3, p: Vec3, enough: f64) -> f64 {
     match &part.solid {
-        Some(solid) => solid.distance_to_point(pose, p),
+        Some(solid) => {
+            if let Some(hull) = &solid.hull {
+                let bound = hull.distance_to_point(pose, p, true);
+                if bound >= enough {
+                    return bound;
+                }
+            }
+            solid.distance_to_point(pose, p)
+        }
         None => part.shape.distance_to_point(pose, p, true),
     }
 }
 
-/// `d` for a part and a shape at the broad phase's `gap`, with nesting:
-/// positive distances between overlapping boxes are re-checked for one
-/// inside the other.
-fn with_nesting(
-    d: f64,
-    gap: f64,
-    a: (&SharedShape, &Option<Arc<MeshSolid>>, &Pose3),
-    b: (&SharedShape, &Option<Arc<MeshSolid>>, &Pose3),
-) -> f64 {
-    if d > 0.0 && gap <= 0.0 && (a.1.is_some() || b.1.is_some()) && nested(a, b) {
-        0.0
-    } else {
-        d
-    }
+/// One side of a distance query: shape, its mesh solid if a mesh, pose.
+type Side<'s> = (&'s SharedShape, &'s Option<Arc<MeshSolid>>, &'s Pose3);
+
+/// A side's convex shape: the shape, or a mesh's hull.
+fn hull_of(s: Side<'_>) -> &SharedShape {
+    s.1.as_ref().and_then(|m| m.hull.as_ref()).unwrap_or(s.0)
+}
+
+/// The distance of two sides whose boxes are `gap` apart: a lower bound of
+/// at least `cap` when they are that far (the boxes, then a mesh's hull),
+/// else exact, with one mesh inside the other counted as touching.
+fn side_distance(a: Side, b: Side, gap: f64, cap: f64) -> f64 {
+    refined(gap, cap, || {
+        if a.1.is_some() || b.1.is_some() {
+            let bound = distance(a.2, hull_of(a), b.2, hull_of(b));
+            if bound >= cap {
+                return bound;
+            }
+        }
+        let d = distance(a.2, a.0, b.2, b.0);
+        if d > 0.0 && gap <= 0.0 && (a.1.is_some() || b.1.is_some()) && nested(a, b) {
+            0.0
+        } else {
+            d
+        }
+    })
 }
 
 /// A part placed at one configuration.
@@ -409,15 +427,12 @@ impl<'a> ExactChecker<'a> {
             let (a, b) = (&placed[i], &placed[k]);
             let gap = box_gap(&a.lo, &a.hi, &b.lo, &b.hi);
             let (pi, pk) = (&self.parts[i], &self.parts[k]);
-            let d = refined(gap, tally.cap, || {
-                let d = distance(&a.pose, &pi.shape, &b.pose, &pk.shape);
-                with_nesting(
-                    d,
-                    gap,
-                    (&pi.shape, &pi.solid, &a.pose),
-                    (&pk.shape, &pk.solid, &b.pose),
-                )
-            });
+            let d = side_distance(
+                (&pi.shape, &pi.solid, &a.pose),
+                (&pk.shape, &pk.solid, &b.pose),
+                gap,
+                tally.cap,
+            );
             let names = || {
                 (
                     self.name(self.parts[i].owner),
@@ -445,15 +460,12 @@ impl<'a> ExactChecker<'a> {
                 hi,
             } => {
                 let gap = box_gap(&at.lo, &at.hi, lo, hi);
-                refined(gap, cap, || {
-                    let d = distance(&at.pose, &part.shape, pose, shape);
-                    with_nesting(
-                        d,
-                        gap,
-                        (&part.shape, &part.solid, &at.pose),
-                        (shape, &None, pose),
-                    )
-                })
+                side_distance(
+                    (&part.shape, &part.solid, &at.pose),
+                    (shape, &None, pose),
+                    gap,
+                    cap,
+                )
             }
             Env::Plane {
                 normal,
@@ -462,7 +474,12 @@ impl<'a> ExactChecker<'a> {
                 shape,
             } => {
                 let gap = plane_gap(normal, *offset, &at.lo, &at.hi);
-                refined(gap, cap, || distance(&at.pose, &part.shape, pose, shape))
+                side_distance(
+                    (&part.shape, &part.solid, &at.pose),
+                    (shape, &None, pose),
+                    gap,
+                    cap,
+                )
             }
             Env::Points(grid) => {
                 let Some((glo, ghi)) = grid.aabb() else {
@@ -478,7 +495,7 @@ impl<'a> ExactChecker<'a> {
                 grid.for_points_near_box(&(at.lo - grow), &(at.hi + grow), |p| {
                     // The box bounds the shape: skip points it proves farther.
                     if ball_box_gap(&p, rho, &at.lo, &at.hi) < best {
-                        let d = point_distance(part, &at.pose, bridge::point3(&p));
+                        let d = point_distance(part, &at.pose, bridge::point3(&p), best + rho);
                         best = best.min(d - rho);
                     }
                     best > 0.0
@@ -536,7 +553,12 @@ impl<'a> ExactChecker<'a> {
                             if near >= tally.cap {
                                 near
                             } else {
-                                point_distance(part, &at.pose, bridge::point3(&p)) - cloud.radius
+                                point_distance(
+                                    part,
+                                    &at.pose,
+                                    bridge::point3(&p),
+                                    tally.cap + cloud.radius,
+                                ) - cloud.radius
                             }
                         })
                         .fold(f64::INFINITY, f64::min)

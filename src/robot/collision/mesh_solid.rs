@@ -10,7 +10,7 @@
 use crate::robot::mesh::TriangleMesh;
 use parry3d_f64::math::{Pose3, Vec3};
 use parry3d_f64::query::PointQuery;
-use parry3d_f64::shape::{SharedShape, TriMesh, TriMeshFlags};
+use parry3d_f64::shape::{ConvexPolyhedron, SharedShape, TriMesh, TriMeshFlags};
 use std::collections::HashMap;
 
 /// The inside test of one mesh, in its own frame.
@@ -19,6 +19,8 @@ pub(crate) struct MeshSolid {
     closed: bool,
     /// A point on the surface, for "is this mesh inside that shape".
     pub(crate) on_surface: Vec3,
+    /// The convex hull: its distances bound the mesh's from below, cheaply.
+    pub(crate) hull: Option<SharedShape>,
 }
 
 /// The parry shape of `mesh` and its inside test, or why it cannot be built.
@@ -37,12 +39,14 @@ pub(crate) fn mesh_solid(mesh: &TriangleMesh) -> Result<(SharedShape, MeshSolid)
     let trimesh = TriMesh::with_flags(vertices.clone(), mesh.triangles.clone(), flags)
         .map_err(|e| format!("not a usable triangle mesh: {e:?}"))?;
     let shape = SharedShape::new(trimesh.clone());
+    let hull = ConvexPolyhedron::from_convex_hull(&vertices).map(SharedShape::new);
     Ok((
         shape,
         MeshSolid {
             trimesh,
             closed,
             on_surface: vertices[mesh.triangles[0][0] as usize],
+            hull,
         },
     ))
 }
