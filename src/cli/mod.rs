@@ -19,6 +19,7 @@ pub mod bench_recordings;
 pub mod bench_segmentation;
 pub mod bench_stand_in;
 pub mod bench_tasks;
+pub mod bench_vamp;
 pub mod depth_stats;
 pub mod grasp;
 pub mod inputs;

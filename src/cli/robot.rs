@@ -131,6 +131,12 @@ pub struct BenchMotionArgs {
     pub as_cloud: Option<f64>,
     #[command(flatten)]
     pub judge: super::judge::JudgeArgs,
+    /// Also run VAMP's planner (a Python with `vamp` importable: --python, or $COPAC_VAMP_PYTHON, or python3) on the same problems and print both rows; without one, print how to run it.
+    #[arg(long)]
+    pub compare_vamp: bool,
+    /// Python interpreter for --compare-vamp.
+    #[arg(long, value_name = "PATH", requires = "compare_vamp")]
+    pub python: Option<PathBuf>,
 }
 
 #[derive(clap::Args, Debug)]
@@ -386,9 +392,21 @@ pub fn run_bench_motion(args: BenchMotionArgs) -> CliResult {
         spacing,
         radius: CLOUD_POINT_RADIUS,
     });
+    if args.compare_vamp && as_cloud.is_some() {
+        return Err(CliError::input(
+            "error: --compare-vamp runs VAMP on the primitive obstacles; drop --as-cloud",
+        ));
+    }
     let mut all: Vec<ProblemResult> = Vec::new();
+    let mut for_vamp = Vec::new();
     for dir in &args.dirs {
         let problems = problems_in(dir).map_err(|e| CliError::input(format!("error: {e}")))?;
+        let set = crate::plan::vamp::scenario(dir);
+        for_vamp.extend(
+            problems
+                .iter()
+                .map(|(s, r)| (s.clone(), r.clone(), set.clone())),
+        );
         let mut results = Vec::new();
         for (scene, request) in &problems {
             let r = run_problem_with(&robot, scene, request, &options, as_cloud);
@@ -405,6 +423,16 @@ pub fn run_bench_motion(args: BenchMotionArgs) -> CliResult {
     }
     for r in all.iter().filter(|r| !r.solved) {
         eprintln!("failed: {}: {}", r.name, r.error.as_deref().unwrap_or("?"));
+    }
+    if args.compare_vamp {
+        let dirs: Vec<String> = args.dirs.iter().map(|d| d.display().to_string()).collect();
+        super::bench_vamp::compare(
+            args.python.as_deref(),
+            &robot,
+            &all,
+            &for_vamp,
+            &dirs.join(" "),
+        )?;
     }
     Ok(())
 }

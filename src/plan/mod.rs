@@ -40,6 +40,7 @@ pub mod timing;
 pub mod topp;
 pub mod trajectory;
 pub mod validate;
+pub mod vamp;
 
 pub use dry_run::DryRun;
 pub use motion::{plan_motion, plan_motion_certified, MotionFailure, MotionPlan, CERTIFY_ATTEMPTS};
