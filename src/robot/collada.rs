@@ -9,7 +9,6 @@
 //! a URDF's mesh is taken in its link frame as written. Lines and points are
 //! skipped; anything malformed is an error naming the element.
 
-use super::mesh::{MeshBuilder, TriangleMesh};
 use nalgebra::{Matrix4, Point3, Rotation3, Unit, Vector3};
 use quick_xml::events::Event;
 use std::collections::HashMap;
@@ -116,8 +115,21 @@ fn parse_xml(text: &str) -> Result<Element, String> {
     }
 }
 
-/// The mesh in a COLLADA document.
-pub fn dae_mesh(bytes: &[u8]) -> Result<TriangleMesh, String> {
+/// A triangle's corners.
+pub type Corners = [Point3<f64>; 3];
+
+/// Collects triangles (the mesh reader merges their vertices).
+#[derive(Default)]
+struct MeshBuilder(Vec<Corners>);
+
+impl MeshBuilder {
+    fn triangle(&mut self, a: Point3<f64>, b: Point3<f64>, c: Point3<f64>) {
+        self.0.push([a, b, c]);
+    }
+}
+
+/// The triangles of a COLLADA document, in metres.
+pub fn dae_triangles(bytes: &[u8]) -> Result<Vec<Corners>, String> {
     let text = std::str::from_utf8(bytes).map_err(|_| "COLLADA file is not UTF-8".to_string())?;
     let root = parse_xml(text)?;
     let collada = root
@@ -166,7 +178,7 @@ pub fn dae_mesh(bytes: &[u8]) -> Result<TriangleMesh, String> {
             }
         }
     }
-    Ok(out.finish())
+    Ok(out.0)
 }
 
 fn visual_scene(collada: &Element) -> Result<Option<&Element>, String> {
@@ -471,26 +483,32 @@ mod tests {
 
     #[test]
     fn reads_polylist_and_triangles_with_units_and_node_transforms() {
-        let m = dae_mesh(DAE.as_bytes()).unwrap();
-        assert_eq!((m.vertices.len(), m.triangles.len()), (4, 4));
-        // 10 mm edges: volume (0.01 m)³ / 6, outward.
-        assert!((m.signed_volume() - 1e-6 / 6.0).abs() < 1e-15);
-        // (10, 0, 0) mm rotated 90° about z, then moved 1 m along x.
-        assert!(m
-            .vertices
+        let t = dae_triangles(DAE.as_bytes()).unwrap();
+        assert_eq!(t.len(), 4);
+        // 10 mm edges: volume (0.01 m)³ / 6, outward (about any origin).
+        let volume: f64 = t
             .iter()
+            .map(|[a, b, c]| a.coords.dot(&b.coords.cross(&c.coords)) / 6.0)
+            .sum();
+        assert!((volume - 1e-6 / 6.0).abs() < 1e-15, "{volume}");
+        // (10, 0, 0) mm rotated 90° about z, then moved 1 m along x.
+        assert!(t
+            .iter()
+            .flatten()
             .any(|p| (p - Point3::new(1.0, 0.01, 0.0)).norm() < 1e-12));
     }
 
     #[test]
     fn errors_name_what_is_wrong() {
         let broken = DAE.replace("0 3 2 1 2 3", "0 3 2 1 2 9");
-        assert!(dae_mesh(broken.as_bytes())
+        assert!(dae_triangles(broken.as_bytes())
             .unwrap_err()
             .contains("index 9 out of range"));
         let missing = DAE.replace("url=\"#tet\"", "url=\"#nope\"");
-        assert!(dae_mesh(missing.as_bytes()).unwrap_err().contains("#nope"));
-        assert!(dae_mesh(b"<a><b></a>").is_err());
-        assert!(dae_mesh(b"<foo/>").unwrap_err().contains("COLLADA"));
+        assert!(dae_triangles(missing.as_bytes())
+            .unwrap_err()
+            .contains("#nope"));
+        assert!(dae_triangles(b"<a><b></a>").is_err());
+        assert!(dae_triangles(b"<foo/>").unwrap_err().contains("COLLADA"));
     }
 }

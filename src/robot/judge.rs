@@ -20,37 +20,9 @@
 
 use super::geometry::{PlacedShape, Shape};
 use super::mesh::PlacedMesh;
-use super::model::Link;
-use super::Robot;
+pub use super::mesh::{Judge, MeshGeometry};
+use super::{Link, Robot};
 use nalgebra::{Isometry3, Point3};
-
-/// A link's geometry for the mesh judge, in the link frame.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct MeshGeometry {
-    pub meshes: Vec<PlacedMesh>,
-    /// The link's collision elements that are not meshes (judged as they are).
-    pub primitives: Vec<PlacedShape>,
-}
-
-/// The geometry of the exact check.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Judge {
-    /// The planning shapes (capsules, primitives, mesh hulls).
-    Shapes,
-    /// Each link's collision meshes where it has them, else its shapes.
-    Meshes,
-}
-
-impl Judge {
-    /// Meshes where the URDF has any, else the shapes.
-    pub(crate) fn default_for(tree_meshes: &[MeshGeometry]) -> Judge {
-        if tree_meshes.iter().any(|m| !m.meshes.is_empty()) {
-            Judge::Meshes
-        } else {
-            Judge::Shapes
-        }
-    }
-}
 
 /// How far a link's meshes reach beyond the planning shapes of the link and
 /// of the links rigidly attached to it.

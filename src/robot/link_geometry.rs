@@ -8,7 +8,7 @@
 
 use super::error::RobotError;
 use super::geometry::{pose, PlacedShape, Shape};
-use super::judge::MeshGeometry;
+use super::mesh::MeshGeometry;
 use super::mesh::{read_mesh, PlacedMesh, TriangleMesh};
 use nalgebra::{Isometry3, Point3, Vector3};
 use std::path::{Path, PathBuf};

@@ -6,6 +6,7 @@
 //! STL repeats per facet are merged (bit-identical coordinates) to give the
 //! triangles shared edges.
 
+use super::geometry::PlacedShape;
 use nalgebra::{Isometry3, Point3};
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -15,6 +16,34 @@ use std::sync::Arc;
 pub struct PlacedMesh {
     pub pose: Isometry3<f64>,
     pub mesh: Arc<TriangleMesh>,
+}
+
+/// A link's geometry for the mesh judge, in the link frame.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MeshGeometry {
+    pub meshes: Vec<PlacedMesh>,
+    /// The link's collision elements that are not meshes (judged as they are).
+    pub primitives: Vec<PlacedShape>,
+}
+
+/// The geometry of the exact check.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Judge {
+    /// The planning shapes (capsules, primitives, mesh hulls).
+    Shapes,
+    /// Each link's collision meshes where it has them, else its shapes.
+    Meshes,
+}
+
+impl Judge {
+    /// Meshes where the URDF has any, else the shapes.
+    pub(crate) fn default_for(tree_meshes: &[MeshGeometry]) -> Judge {
+        if tree_meshes.iter().any(|m| !m.meshes.is_empty()) {
+            Judge::Meshes
+        } else {
+            Judge::Shapes
+        }
+    }
 }
 
 /// A triangle mesh: vertices and counter-clockwise index triples.
@@ -39,13 +68,13 @@ impl TriangleMesh {
 
 /// Builds a mesh from triangle corners, merging identical vertices.
 #[derive(Default)]
-pub(crate) struct MeshBuilder {
+struct MeshBuilder {
     mesh: Option<TriangleMesh>,
     index: HashMap<[u64; 3], u32>,
 }
 
 impl MeshBuilder {
-    pub(crate) fn vertex(&mut self, p: Point3<f64>) -> u32 {
+    fn vertex(&mut self, p: Point3<f64>) -> u32 {
         let mesh = self.mesh.get_or_insert_with(|| TriangleMesh {
             vertices: Vec::new(),
             triangles: Vec::new(),
@@ -59,7 +88,7 @@ impl MeshBuilder {
     }
 
     /// A triangle; degenerate ones (two equal corners) are dropped.
-    pub(crate) fn triangle(&mut self, a: Point3<f64>, b: Point3<f64>, c: Point3<f64>) {
+    fn triangle(&mut self, a: Point3<f64>, b: Point3<f64>, c: Point3<f64>) {
         let t = [self.vertex(a), self.vertex(b), self.vertex(c)];
         if t[0] != t[1] && t[1] != t[2] && t[0] != t[2] {
             if let Some(mesh) = &mut self.mesh {
@@ -68,7 +97,7 @@ impl MeshBuilder {
         }
     }
 
-    pub(crate) fn finish(self) -> TriangleMesh {
+    fn finish(self) -> TriangleMesh {
         self.mesh.unwrap_or(TriangleMesh {
             vertices: Vec::new(),
             triangles: Vec::new(),
@@ -84,7 +113,11 @@ pub fn read_mesh(name: &str, bytes: &[u8]) -> Result<TriangleMesh, String> {
     } else if lower.ends_with(".obj") {
         obj_mesh(bytes)?
     } else if lower.ends_with(".dae") {
-        super::collada::dae_mesh(bytes)?
+        let mut out = MeshBuilder::default();
+        for [a, b, c] in super::collada::dae_triangles(bytes)? {
+            out.triangle(a, b, c);
+        }
+        out.finish()
     } else {
         return Err("unsupported mesh format (copac reads .stl, .obj and .dae)".to_string());
     };

@@ -11,9 +11,9 @@
 use super::chain::{motion, ChainJoint, JointKind, JointRt, MAX_JOINTS};
 use super::error::RobotError;
 use super::geometry::{pose, PlacedShape};
-use super::judge::MeshGeometry;
 use super::limits::{JointLimits, LimitSidecar};
 use super::link_geometry::link_shapes;
+use super::mesh::MeshGeometry;
 use nalgebra::{Isometry3, Unit, Vector3};
 use std::path::Path;
 use std::sync::OnceLock;
@@ -66,7 +66,7 @@ pub struct Robot {
     /// Per tree link, as `tree_links`: its collision meshes.
     pub(crate) tree_meshes: Vec<MeshGeometry>,
     /// Which geometry the exact check uses.
-    pub(crate) judge: super::judge::Judge,
+    pub(crate) judge: super::mesh::Judge,
     passive: Vec<(String, f64)>,
     pub(crate) spheres: super::collision::RobotSpheres,
     /// Whether the analytic Panda IK applies: decided by the IK on first use.
@@ -109,7 +109,7 @@ impl Robot {
             tree_links.push((link.name.clone(), shapes));
             tree_meshes.push(meshes);
         }
-        let judge = super::judge::Judge::default_for(&tree_meshes);
+        let judge = super::mesh::Judge::default_for(&tree_meshes);
         let mut parent_joint: Vec<Option<usize>> = vec![None; urdf.links.len()];
         let mut tree = Vec::with_capacity(urdf.joints.len());
         for (ji, j) in urdf.joints.iter().enumerate() {
