@@ -19,7 +19,7 @@
 //! clearance to certify whole straight motions.
 
 use super::bridge;
-use super::mesh_solid::{mesh_solid, MeshSolid};
+use super::mesh_solid::{mesh_solid, point_distance, side_distance, MeshSolid};
 use super::points::PointGrid;
 use super::solid::Solid;
 pub use super::tally::Contact;
@@ -32,7 +32,7 @@ use crate::robot::kinematics::Frames;
 use crate::robot::Robot;
 use crate::scene::model::CollisionGeometry;
 use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
-use parry3d_f64::math::{Pose3, Vec3};
+use parry3d_f64::math::Pose3;
 use parry3d_f64::shape::{ConvexPolyhedron, SharedShape};
 use std::sync::Arc;
 
@@ -179,72 +179,6 @@ fn link_parts(robot: &Robot, i: usize, parts: &mut Vec<Part>) {
             }),
         });
     }
-}
-
-/// A point of `shape` at `pose` (on its surface), for containment tests.
-fn surface_point(
-    shape: &SharedShape,
-    solid: &Option<Arc<MeshSolid>>,
-    pose: &Pose3,
-) -> Option<Vec3> {
-    match solid {
-        Some(s) => Some(pose.transform_point(s.on_surface)),
-        None => shape
-            .as_support_map()
-            .map(|m| pose.transform_point(m.local_support_point(Vec3::X))),
-    }
-}
-
-/// Whether one of two shapes whose surfaces are apart lies inside the
-/// other; only meshes need asking, convex shapes are solid for parry.
-fn nested((sa, ma, pa): Side, (sb, mb, pb): Side) -> bool {
-    let inside = |m: &Option<Arc<MeshSolid>>, pose: &Pose3, p: Option<Vec3>| matches!((m, p), (Some(m), Some(p)) if m.contains(pose, p));
-    inside(ma, pa, surface_point(sb, mb, pb)) || inside(mb, pb, surface_point(sa, ma, pa))
-}
-
-/// Distance from a world point to a part (0 inside); a mesh answers by its
-/// hull when that is at least `enough`.
-fn point_distance(part: &Part, pose: &Pose3, p: Vec3, enough: f64) -> f64 {
-    match &part.solid {
-        Some(solid) => {
-            if let Some(hull) = &solid.hull {
-                let bound = hull.distance_to_point(pose, p, true);
-                if bound >= enough {
-                    return bound;
-                }
-            }
-            solid.distance_to_point(pose, p)
-        }
-        None => part.shape.distance_to_point(pose, p, true),
-    }
-}
-
-/// One side of a distance query: shape, its mesh solid if a mesh, pose.
-type Side<'s> = (&'s SharedShape, &'s Option<Arc<MeshSolid>>, &'s Pose3);
-
-/// A side's convex shape: the shape, or a mesh's hull.
-fn hull_of(s: Side<'_>) -> &SharedShape {
-    s.1.as_ref().and_then(|m| m.hull.as_ref()).unwrap_or(s.0)
-}
-
-/// The distance of two sides whose boxes are `gap` apart: a lower bound of
-/// at least `cap` when they are that far (the boxes, then a mesh's hull),
-/// else exact, with one mesh inside the other counted as touching.
-fn side_distance(a: Side, b: Side, gap: f64, cap: f64) -> f64 {
-    refined(gap, cap, || {
-        if a.1.is_some() || b.1.is_some() {
-            let bound = distance(a.2, hull_of(a), b.2, hull_of(b));
-            if bound >= cap {
-                return bound;
-            }
-        }
-        let d = distance(a.2, a.0, b.2, b.0);
-        if d > 0.0 && gap <= 0.0 && (a.1.is_some() || b.1.is_some()) && nested(a, b) {
-            0.0
-        } else {
-            d
-        }
-    })
 }
 
 /// A part placed at one configuration.
@@ -495,7 +429,11 @@ impl<'a> ExactChecker<'a> {
                 grid.for_points_near_box(&(at.lo - grow), &(at.hi + grow), |p| {
                     // The box bounds the shape: skip points it proves farther.
                     if ball_box_gap(&p, rho, &at.lo, &at.hi) < best {
-                        let d = point_distance(part, &at.pose, bridge::point3(&p), best + rho);
+                        let d = point_distance(
+                            (&part.shape, &part.solid, &at.pose),
+                            bridge::point3(&p),
+                            best + rho,
+                        );
                         best = best.min(d - rho);
                     }
                     best > 0.0
@@ -554,8 +492,7 @@ impl<'a> ExactChecker<'a> {
                                 near
                             } else {
                                 point_distance(
-                                    part,
-                                    &at.pose,
+                                    (&part.shape, &part.solid, &at.pose),
                                     bridge::point3(&p),
                                     tally.cap + cloud.radius,
                                 ) - cloud.radius
@@ -614,23 +551,6 @@ type Single = std::iter::Empty<f64>;
 
 fn ball_box_gap(c: &Point3<f64>, r: f64, lo: &Vector3<f64>, hi: &Vector3<f64>) -> f64 {
     box_gap(&c.coords, &c.coords, lo, hi) - r
-}
-
-/// The broad phase's lower bound `gap` when it reaches `cap`, else the
-/// exact distance.
-#[inline(always)]
-fn refined(gap: f64, cap: f64, exact: impl FnOnce() -> f64) -> f64 {
-    if gap >= cap {
-        gap
-    } else {
-        exact()
-    }
-}
-
-fn distance(pa: &Pose3, a: &SharedShape, pb: &Pose3, b: &SharedShape) -> f64 {
-    parry3d_f64::query::distance(pa, a.0.as_ref(), pb, b.0.as_ref())
-        .map(|d| d.distance)
-        .unwrap_or(0.0)
 }
 
 fn env_of(o: &super::world::Obstacle) -> Env {

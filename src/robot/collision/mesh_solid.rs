@@ -6,12 +6,17 @@
 //! directions) answers inside/outside through parry's pseudo-normals; any
 //! other mesh through its generalized winding number (≥ ½ inside), which
 //! tolerates small holes.
+//!
+//! Also the distance queries of the exact check that know meshes: a mesh's
+//! hull bounds its distances from below first (cheap GJK), and a positive
+//! distance between overlapping boxes asks whether one is nested in the other.
 
 use crate::robot::mesh::TriangleMesh;
 use parry3d_f64::math::{Pose3, Vec3};
 use parry3d_f64::query::PointQuery;
 use parry3d_f64::shape::{ConvexPolyhedron, SharedShape, TriMesh, TriMeshFlags};
 use std::collections::HashMap;
+use std::sync::Arc;
 
 /// The inside test of one mesh, in its own frame.
 pub(crate) struct MeshSolid {
@@ -101,6 +106,89 @@ impl MeshSolid {
             (proj.point - local).length()
         }
     }
+}
+
+/// A point of `shape` at `pose` (on its surface), for containment tests.
+fn surface_point(
+    shape: &SharedShape,
+    solid: &Option<Arc<MeshSolid>>,
+    pose: &Pose3,
+) -> Option<Vec3> {
+    match solid {
+        Some(s) => Some(pose.transform_point(s.on_surface)),
+        None => shape
+            .as_support_map()
+            .map(|m| pose.transform_point(m.local_support_point(Vec3::X))),
+    }
+}
+
+/// Whether one of two shapes whose surfaces are apart lies inside the
+/// other; only meshes need asking, convex shapes are solid for parry.
+fn nested((sa, ma, pa): Side, (sb, mb, pb): Side) -> bool {
+    let inside = |m: &Option<Arc<MeshSolid>>, pose: &Pose3, p: Option<Vec3>| matches!((m, p), (Some(m), Some(p)) if m.contains(pose, p));
+    inside(ma, pa, surface_point(sb, mb, pb)) || inside(mb, pb, surface_point(sa, ma, pa))
+}
+
+/// Distance from a world point to a part (0 inside); a mesh answers by its
+/// hull when that is at least `enough`.
+pub(crate) fn point_distance((shape, solid, pose): Side, p: Vec3, enough: f64) -> f64 {
+    match solid {
+        Some(solid) => {
+            if let Some(hull) = &solid.hull {
+                let bound = hull.distance_to_point(pose, p, true);
+                if bound >= enough {
+                    return bound;
+                }
+            }
+            solid.distance_to_point(pose, p)
+        }
+        None => shape.distance_to_point(pose, p, true),
+    }
+}
+
+/// One side of a distance query: shape, its mesh solid if a mesh, pose.
+pub(crate) type Side<'s> = (&'s SharedShape, &'s Option<Arc<MeshSolid>>, &'s Pose3);
+
+/// A side's convex shape: the shape, or a mesh's hull.
+fn hull_of(s: Side<'_>) -> &SharedShape {
+    s.1.as_ref().and_then(|m| m.hull.as_ref()).unwrap_or(s.0)
+}
+
+/// The distance of two sides whose boxes are `gap` apart: a lower bound of
+/// at least `cap` when they are that far (the boxes, then a mesh's hull),
+/// else exact, with one mesh inside the other counted as touching.
+pub(crate) fn side_distance(a: Side, b: Side, gap: f64, cap: f64) -> f64 {
+    refined(gap, cap, || {
+        if a.1.is_some() || b.1.is_some() {
+            let bound = distance(a.2, hull_of(a), b.2, hull_of(b));
+            if bound >= cap {
+                return bound;
+            }
+        }
+        let d = distance(a.2, a.0, b.2, b.0);
+        if d > 0.0 && gap <= 0.0 && (a.1.is_some() || b.1.is_some()) && nested(a, b) {
+            0.0
+        } else {
+            d
+        }
+    })
+}
+
+/// The broad phase's lower bound `gap` when it reaches `cap`, else the
+/// exact distance.
+#[inline(always)]
+pub(crate) fn refined(gap: f64, cap: f64, exact: impl FnOnce() -> f64) -> f64 {
+    if gap >= cap {
+        gap
+    } else {
+        exact()
+    }
+}
+
+pub(crate) fn distance(pa: &Pose3, a: &SharedShape, pb: &Pose3, b: &SharedShape) -> f64 {
+    parry3d_f64::query::distance(pa, a.0.as_ref(), pb, b.0.as_ref())
+        .map(|d| d.distance)
+        .unwrap_or(0.0)
 }
 
 #[cfg(test)]
