@@ -52,6 +52,8 @@ pub struct PlanProblemArgs {
     pub margin: f64,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    #[command(flatten)]
+    pub judge: super::judge::JudgeArgs,
 }
 
 #[derive(clap::Args, Debug)]
@@ -97,6 +99,8 @@ pub struct CheckArgs {
     /// Safety margin to obstacles, metres.
     #[arg(long, default_value_t = 0.0)]
     pub margin: f64,
+    #[command(flatten)]
+    pub judge: super::judge::JudgeArgs,
 }
 
 #[derive(clap::Args, Debug)]
@@ -125,6 +129,14 @@ pub struct BenchMotionArgs {
     /// Give the obstacles only as a point cloud sampled from their surfaces, this many metres apart (each sample a 4 mm ball).
     #[arg(long, value_name = "SPACING")]
     pub as_cloud: Option<f64>,
+    #[command(flatten)]
+    pub judge: super::judge::JudgeArgs,
+    /// Also run VAMP's planner (a Python with `vamp` importable: --python, or $COPAC_VAMP_PYTHON, or python3) on the same problems and print both rows; without one, print how to run it.
+    #[arg(long)]
+    pub compare_vamp: bool,
+    /// Python interpreter for --compare-vamp.
+    #[arg(long, value_name = "PATH", requires = "compare_vamp")]
+    pub python: Option<PathBuf>,
 }
 
 #[derive(clap::Args, Debug)]
@@ -245,7 +257,8 @@ pub fn run(args: RobotArgs) -> CliResult {
         }
         RobotCommand::Plan(a) => plan_problem(a),
         RobotCommand::Check(a) => {
-            let robot = load_robot(&a.robot.robot)?;
+            let mut robot = load_robot(&a.robot.robot)?;
+            super::judge::apply(&mut robot, &a.judge)?;
             let q = parse_q(&robot, &a.q)?;
             let world = match &a.scene {
                 Some(path) => {
@@ -293,7 +306,8 @@ fn plan_problem(a: PlanProblemArgs) -> CliResult {
     use crate::plan::timing::time_free;
     use crate::plan::trajectory::JointTrajectory;
     use crate::plan::validate::{check_path, VALIDATION_RESOLUTION};
-    let robot = load_robot(&a.robot)?;
+    let mut robot = load_robot(&a.robot)?;
+    super::judge::apply(&mut robot, &a.judge)?;
     let scene_text = super::read_text(&a.scene)?;
     let world = scene_world(&scene_text, a.margin)
         .map_err(|e| CliError::input(format!("error: {}: {e}", a.scene.display())))?;
@@ -359,7 +373,8 @@ fn micros(v: f64) -> String {
 }
 
 pub fn run_bench_motion(args: BenchMotionArgs) -> CliResult {
-    let robot = load_robot(&args.robot)?;
+    let mut robot = load_robot(&args.robot)?;
+    super::judge::apply(&mut robot, &args.judge)?;
     let mut options = PlanOptions::default();
     options.rrt.seed = args.seed;
     options.simplify.seed = args.seed.wrapping_add(1);
@@ -377,9 +392,21 @@ pub fn run_bench_motion(args: BenchMotionArgs) -> CliResult {
         spacing,
         radius: CLOUD_POINT_RADIUS,
     });
+    if args.compare_vamp && as_cloud.is_some() {
+        return Err(CliError::input(
+            "error: --compare-vamp runs VAMP on the primitive obstacles; drop --as-cloud",
+        ));
+    }
     let mut all: Vec<ProblemResult> = Vec::new();
+    let mut for_vamp = Vec::new();
     for dir in &args.dirs {
         let problems = problems_in(dir).map_err(|e| CliError::input(format!("error: {e}")))?;
+        let set = crate::plan::vamp::scenario(dir);
+        for_vamp.extend(
+            problems
+                .iter()
+                .map(|(s, r)| (s.clone(), r.clone(), set.clone())),
+        );
         let mut results = Vec::new();
         for (scene, request) in &problems {
             let r = run_problem_with(&robot, scene, request, &options, as_cloud);
@@ -396,6 +423,16 @@ pub fn run_bench_motion(args: BenchMotionArgs) -> CliResult {
     }
     for r in all.iter().filter(|r| !r.solved) {
         eprintln!("failed: {}: {}", r.name, r.error.as_deref().unwrap_or("?"));
+    }
+    if args.compare_vamp {
+        let dirs: Vec<String> = args.dirs.iter().map(|d| d.display().to_string()).collect();
+        super::bench_vamp::compare(
+            args.python.as_deref(),
+            &robot,
+            &all,
+            &for_vamp,
+            &dirs.join(" "),
+        )?;
     }
     Ok(())
 }

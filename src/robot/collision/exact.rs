@@ -10,11 +10,16 @@
 //! [`PointGrid`] with point-to-shape distances for the points near a shape's
 //! box, and a carried cloud goes coarse to fine through its sphere groups.
 //!
+//! A link judged by its meshes ([`crate::robot::judge`]) is checked on its
+//! triangles, with an inside test where surfaces are apart (an obstacle
+//! wholly inside a mesh, [`super::mesh_solid`]).
+//!
 //! A pair counts as a contact when its distance is at most the world's
 //! margin (environment) or zero (self-collision). [`super::sweep`] uses the
 //! clearance to certify whole straight motions.
 
 use super::bridge;
+use super::mesh_solid::{mesh_solid, point_distance, side_distance, MeshSolid};
 use super::points::PointGrid;
 use super::solid::Solid;
 pub use super::tally::Contact;
@@ -22,6 +27,7 @@ use super::tally::Rates;
 use super::tally::Tally;
 use super::world::{placed_shape, plane_invariant, World};
 use crate::robot::geometry::{Shape, Sphere};
+use crate::robot::judge::judged_geometry;
 use crate::robot::kinematics::Frames;
 use crate::robot::Robot;
 use crate::scene::model::CollisionGeometry;
@@ -43,6 +49,8 @@ struct Part {
     /// The shape's own box: centre and half extents in its frame.
     box_centre: Vector3<f64>,
     box_half: Vector3<f64>,
+    /// A mesh's inside test (None: a convex shape, solid already).
+    solid: Option<Arc<MeshSolid>>,
 }
 
 /// A carried point cloud, in the chain frame of the hand.
@@ -138,6 +146,38 @@ fn part(owner: usize, frame: usize, local: Isometry3<f64>, shape: SharedShape) -
         shape,
         box_centre: Vector3::new(lo.x + hi.x, lo.y + hi.y, lo.z + hi.z) * 0.5,
         box_half: Vector3::new(hi.x - lo.x, hi.y - lo.y, hi.z - lo.z) * 0.5,
+        solid: None,
+    }
+}
+
+/// The exact parts of one link: its judged meshes and other elements, or
+/// its planning shapes.
+fn link_parts(robot: &Robot, i: usize, parts: &mut Vec<Part>) {
+    let link = &robot.links[i];
+    let convex = |s: &crate::robot::geometry::PlacedShape| {
+        let (shape, fix) = parry_shape(&s.shape);
+        part(i, link.frame, link.offset * s.pose * fix, shape)
+    };
+    let Some(judged) = judged_geometry(robot, link) else {
+        parts.extend(link.shapes.iter().map(convex));
+        return;
+    };
+    parts.extend(judged.primitives.iter().map(convex));
+    for m in &judged.meshes {
+        parts.push(match mesh_solid(&m.mesh) {
+            Ok((shape, solid)) => {
+                let mut p = part(i, link.frame, link.offset * m.pose, shape);
+                p.solid = Some(Arc::new(solid));
+                p
+            }
+            // A mesh parry cannot index: its hull.
+            Err(_) => convex(&crate::robot::geometry::PlacedShape {
+                pose: m.pose,
+                shape: Shape::Hull {
+                    points: m.mesh.vertices.clone(),
+                },
+            }),
+        });
     }
 }
 
@@ -169,11 +209,8 @@ fn plane_gap(normal: &Vector3<f64>, offset: f64, lo: &Vector3<f64>, hi: &Vector3
 impl<'a> ExactChecker<'a> {
     pub fn new(robot: &'a Robot, world: &'a World) -> ExactChecker<'a> {
         let mut parts = Vec::new();
-        for (i, link) in robot.links.iter().enumerate() {
-            for s in &link.shapes {
-                let (shape, fix) = parry_shape(&s.shape);
-                parts.push(part(i, link.frame, link.offset * s.pose * fix, shape));
-            }
+        for i in 0..robot.links.len() {
+            link_parts(robot, i, &mut parts);
         }
         let n = robot.dof();
         let mut held_cloud = None;
@@ -323,9 +360,13 @@ impl<'a> ExactChecker<'a> {
         for &(i, k) in &self.self_pairs {
             let (a, b) = (&placed[i], &placed[k]);
             let gap = box_gap(&a.lo, &a.hi, &b.lo, &b.hi);
-            let d = refined(gap, tally.cap, || {
-                distance(&a.pose, &self.parts[i].shape, &b.pose, &self.parts[k].shape)
-            });
+            let (pi, pk) = (&self.parts[i], &self.parts[k]);
+            let d = side_distance(
+                (&pi.shape, &pi.solid, &a.pose),
+                (&pk.shape, &pk.solid, &b.pose),
+                gap,
+                tally.cap,
+            );
             let names = || {
                 (
                     self.name(self.parts[i].owner),
@@ -353,7 +394,12 @@ impl<'a> ExactChecker<'a> {
                 hi,
             } => {
                 let gap = box_gap(&at.lo, &at.hi, lo, hi);
-                refined(gap, cap, || distance(&at.pose, &part.shape, pose, shape))
+                side_distance(
+                    (&part.shape, &part.solid, &at.pose),
+                    (shape, &None, pose),
+                    gap,
+                    cap,
+                )
             }
             Env::Plane {
                 normal,
@@ -362,7 +408,12 @@ impl<'a> ExactChecker<'a> {
                 shape,
             } => {
                 let gap = plane_gap(normal, *offset, &at.lo, &at.hi);
-                refined(gap, cap, || distance(&at.pose, &part.shape, pose, shape))
+                side_distance(
+                    (&part.shape, &part.solid, &at.pose),
+                    (shape, &None, pose),
+                    gap,
+                    cap,
+                )
             }
             Env::Points(grid) => {
                 let Some((glo, ghi)) = grid.aabb() else {
@@ -378,9 +429,11 @@ impl<'a> ExactChecker<'a> {
                 grid.for_points_near_box(&(at.lo - grow), &(at.hi + grow), |p| {
                     // The box bounds the shape: skip points it proves farther.
                     if ball_box_gap(&p, rho, &at.lo, &at.hi) < best {
-                        let d = part
-                            .shape
-                            .distance_to_point(&at.pose, bridge::point3(&p), true);
+                        let d = point_distance(
+                            (&part.shape, &part.solid, &at.pose),
+                            bridge::point3(&p),
+                            best + rho,
+                        );
                         best = best.min(d - rho);
                     }
                     best > 0.0
@@ -438,9 +491,11 @@ impl<'a> ExactChecker<'a> {
                             if near >= tally.cap {
                                 near
                             } else {
-                                part.shape
-                                    .distance_to_point(&at.pose, bridge::point3(&p), true)
-                                    - cloud.radius
+                                point_distance(
+                                    (&part.shape, &part.solid, &at.pose),
+                                    bridge::point3(&p),
+                                    tally.cap + cloud.radius,
+                                ) - cloud.radius
                             }
                         })
                         .fold(f64::INFINITY, f64::min)
@@ -496,23 +551,6 @@ type Single = std::iter::Empty<f64>;
 
 fn ball_box_gap(c: &Point3<f64>, r: f64, lo: &Vector3<f64>, hi: &Vector3<f64>) -> f64 {
     box_gap(&c.coords, &c.coords, lo, hi) - r
-}
-
-/// The broad phase's lower bound `gap` when it reaches `cap`, else the
-/// exact distance.
-#[inline(always)]
-fn refined(gap: f64, cap: f64, exact: impl FnOnce() -> f64) -> f64 {
-    if gap >= cap {
-        gap
-    } else {
-        exact()
-    }
-}
-
-fn distance(pa: &Pose3, a: &SharedShape, pb: &Pose3, b: &SharedShape) -> f64 {
-    parry3d_f64::query::distance(pa, a.0.as_ref(), pb, b.0.as_ref())
-        .map(|d| d.distance)
-        .unwrap_or(0.0)
 }
 
 fn env_of(o: &super::world::Obstacle) -> Env {
