@@ -91,6 +91,8 @@ fn colour_pieces(grid: &VoxelGrid, opts: &SegmentOptions) -> (Vec<u32>, usize) {
 /// `support_height`): two pieces on the table lie side by side, like the
 /// head and handle of a hammer, and a piece fixed to a vertical face (a
 /// drawer's handle on its front) rests on nothing, so it stays with it.
+/// They also stay apart when both stand on the table `standing_height`
+/// tall (with `standing_crease_share` of their contacts a concave crease).
 pub fn cluster_objects(grid: &VoxelGrid, opts: &SegmentOptions) -> (Vec<u32>, usize) {
     cluster_objects_on(grid, opts, &[])
 }
