@@ -5,9 +5,10 @@
 //! with and without a carried point cloud. Configurations are drawn two
 //! ways: uniformly within the joint limits, and by IK for hand poses close
 //! around the objects, so that many of them graze the clouds. Both kinds of
-//! answer must occur, or the comparison would prove nothing.
+//! answer must occur, or the comparison would prove nothing. The batched
+//! check (eight configurations in f32 lanes) is held to the same test.
 
-use copac::robot::collision::{Checker, ExactChecker, World};
+use copac::robot::collision::{Checker, ExactChecker, World, LANES};
 use copac::robot::rng::Rng;
 use copac::robot::Robot;
 use copac::scene::mcap::reader::Recording;
@@ -88,8 +89,10 @@ fn compare(robot: &Robot, world: &World, configurations: &[Vec<f64>]) -> (usize,
     let mut fast = Checker::new(robot, world);
     let exact = ExactChecker::new(robot, world);
     let (mut free, mut contact) = (0, 0);
+    let mut exact_free = Vec::with_capacity(configurations.len());
     for q in configurations {
         let contacts = exact.contacts(q, 1);
+        exact_free.push(contacts.is_empty());
         if contacts.is_empty() {
             free += 1;
         } else {
@@ -100,7 +103,64 @@ fn compare(robot: &Robot, world: &World, configurations: &[Vec<f64>]) -> (usize,
             );
         }
     }
+    batched_agreement(robot, world, configurations, exact_free);
     (free, contact)
+}
+
+/// The batched checker on the same configurations, eight at a time:
+/// every configuration in exact contact goes into a batch of seven free
+/// ones, at each lane in turn, and the batch must be blocked;
+/// a batch of free ones called blocked names a lane that is blocked on its
+/// own too; the AVX2 and portable kernels agree on every batch.
+fn batched_agreement(robot: &Robot, world: &World, qs: &[Vec<f64>], exact_free: Vec<bool>) {
+    let mut fast = Checker::new(robot, world);
+    let mut portable = Checker::new(robot, world);
+    portable.set_avx2(false);
+    let mut batch = |flat: &[f64]| {
+        let found = fast.first_blocked(flat);
+        assert_eq!(found, portable.first_blocked(flat), "kernels differ");
+        if let Some(lane) = found {
+            let q = &flat[lane * robot.dof()..(lane + 1) * robot.dof()];
+            assert_eq!(fast.first_blocked(q), Some(0), "lane {lane} alone");
+        }
+        found
+    };
+    // Free for the exact shapes and for the scalar spheres (which reject
+    // many near the clouds): the batches a planner finds free.
+    let mut scalar = Checker::new(robot, world);
+    let free: Vec<&Vec<f64>> = qs
+        .iter()
+        .zip(&exact_free)
+        .filter(|p| *p.1 && scalar.spheres_free(p.0))
+        .map(|p| p.0)
+        .collect();
+    let mut free_batches = 0;
+    for chunk in free.chunks(LANES) {
+        let flat: Vec<f64> = chunk.iter().flat_map(|q| q.iter().copied()).collect();
+        free_batches += batch(&flat).is_none() as usize;
+    }
+    let mut contacts = 0;
+    for (k, q) in qs
+        .iter()
+        .zip(&exact_free)
+        .filter(|p| !*p.1)
+        .map(|p| p.0)
+        .enumerate()
+    {
+        let lane = k % LANES;
+        let mut rows: Vec<&Vec<f64>> = (0..LANES - 1).map(|i| free[(k + i) % free.len()]).collect();
+        rows.insert(lane, q);
+        let flat: Vec<f64> = rows.iter().flat_map(|q| q.iter().copied()).collect();
+        assert!(
+            batch(&flat).is_some(),
+            "a batch with a contact at lane {lane} called free: {q:?}"
+        );
+        contacts += 1;
+    }
+    assert!(
+        free_batches > 3 && contacts > 50,
+        "{free_batches} free batches, {contacts} contacts in batches"
+    );
 }
 
 fn agreement(task: &str) {

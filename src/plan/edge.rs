@@ -1,14 +1,15 @@
 //! Straight joint-space motions checked for collisions at a fixed
-//! workspace resolution.
+//! resolution, in batches.
 //!
-//! An edge from `a` to `b` is checked at `n = ⌈D / resolution⌉` evenly
-//! spaced configurations, where D bounds how far any point of the robot
-//! moves on the edge ([`Checker::displacement_bound`]): no point of the arm,
-//! hand or carried object moves more than `resolution` metres between two
-//! checks. They are visited in bisection order so a blocked edge is usually
-//! found early. The end points are assumed checked by the caller.
+//! An edge from `a` to `b` is checked at `n = ⌈Δ / resolution⌉` evenly
+//! spaced configurations, Δ the largest joint change. They go to the
+//! checker [`LANES`] at a time ([`Checker::first_blocked`]), as a rake:
+//! batch k holds the configurations k+1, k+1+m, k+1+2m, … (m batches), so
+//! the first batch already spans the whole edge and a blocked edge is
+//! usually found in it (VAMP's order). The end points are assumed checked
+//! by the caller, except by [`step_free`], which checks the far end too.
 
-use crate::robot::collision::Checker;
+use crate::robot::collision::{Checker, LANES};
 
 /// Default planning resolution: 1 cm of robot motion between checks.
 pub const PLANNING_RESOLUTION: f64 = 0.01;
@@ -24,13 +25,36 @@ pub fn edge_free(
     !edge_blocked(checker, a, b, resolution, scratch)
 }
 
-/// Like [`edge_free`], but true when blocked, leaving the first blocked
-/// configuration found in `scratch` (so a caller can say what collides).
+/// Whether `b` and the straight motion `a → b` are free: the far end is
+/// checked in the same batches as the motion.
+pub fn step_free(
+    checker: &mut Checker,
+    a: &[f64],
+    b: &[f64],
+    resolution: f64,
+    scratch: &mut Vec<f64>,
+) -> bool {
+    !rake_blocked(checker, a, b, resolution, true, scratch)
+}
+
+/// Like [`edge_free`], but true when blocked, leaving a blocked
+/// configuration in `scratch` (so a caller can say what collides).
 pub fn edge_blocked(
     checker: &mut Checker,
     a: &[f64],
     b: &[f64],
     resolution: f64,
+    scratch: &mut Vec<f64>,
+) -> bool {
+    rake_blocked(checker, a, b, resolution, false, scratch)
+}
+
+fn rake_blocked(
+    checker: &mut Checker,
+    a: &[f64],
+    b: &[f64],
+    resolution: f64,
+    with_end: bool,
     scratch: &mut Vec<f64>,
 ) -> bool {
     let span = a
@@ -39,27 +63,33 @@ pub fn edge_blocked(
         .map(|(x, y)| (y - x).abs())
         .fold(0.0, f64::max);
     let n = (span / resolution).ceil() as usize;
-    if n <= 1 {
+    // Configurations 1..=last of n (n itself is b).
+    let last = if with_end {
+        n.max(1)
+    } else {
+        n.saturating_sub(1)
+    };
+    if last == 0 {
         return false;
     }
-    scratch.clear();
-    scratch.extend_from_slice(a);
-    // Bisection order: level `step` visits the odd multiples of step/2,
-    // none of which a coarser level visited; together they cover 1..n−1.
-    let mut step = n.next_power_of_two();
-    while step >= 2 {
-        let mut i = step / 2;
-        while i < n {
-            let t = i as f64 / n as f64;
-            for (k, v) in scratch.iter_mut().enumerate() {
-                *v = a[k] + (b[k] - a[k]) * t;
+    let dof = a.len();
+    let batches = last.div_ceil(LANES);
+    let mut batch = [0.0; LANES * crate::robot::MAX_JOINTS];
+    for k in 0..batches {
+        let mut count = 0;
+        for i in (k + 1..=last).step_by(batches) {
+            let t = i as f64 / n.max(1) as f64;
+            let row = &mut batch[count * dof..(count + 1) * dof];
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = a[j] + (b[j] - a[j]) * t;
             }
-            if !checker.is_free(scratch) {
-                return true;
-            }
-            i += step;
+            count += 1;
         }
-        step /= 2;
+        if let Some(lane) = checker.first_blocked(&batch[..count * dof]) {
+            scratch.clear();
+            scratch.extend_from_slice(&batch[lane * dof..(lane + 1) * dof]);
+            return true;
+        }
     }
     false
 }

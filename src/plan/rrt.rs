@@ -7,13 +7,13 @@
 //! still going after [`RETREAT_AFTER`] iterations seeds each tree with its
 //! root's retreat ([`retreat`]): the hand backed out along its approach
 //! axis, which is how a hand inside a cage, a shelf or a drawer gets out,
-//! and which uniform samples almost never find. Every edge is checked
-//! with [`super::edge::edge_free`]. The straight start→goal motion is
+//! and which uniform samples almost never find. Every new node is checked
+//! with its edge, in batches of configurations ([`super::edge::step_free`]). The straight start→goal motion is
 //! tried first. Sampling uses [`crate::robot::rng::Rng`] from the seed, so a
 //! run that ends by success or by the iteration cap is deterministic; the
 //! search also stops at [`RrtOptions::time_budget`], whichever comes first.
 
-use super::edge::{distance, edge_free};
+use super::edge::{distance, edge_free, step_free};
 use crate::robot::collision::Checker;
 use crate::robot::rng::Rng;
 use crate::robot::IkOptions;
@@ -229,8 +229,7 @@ fn retreat(
         };
         // A step of 2 cm moves no joint far; more means IK flipped branch.
         if distance(&previous, &q) > options.range
-            || !checker.is_free(&q)
-            || !edge_free(checker, &previous, &q, options.resolution, scratch)
+            || !step_free(checker, &previous, &q, options.resolution, scratch)
         {
             break;
         }
@@ -255,7 +254,7 @@ fn extend(
     for (k, v) in step.iter_mut().enumerate() {
         *v = from[k] + (target[k] - from[k]) * t;
     }
-    if !checker.is_free(step) || !edge_free(checker, &from, step, options.resolution, scratch) {
+    if !step_free(checker, &from, step, options.resolution, scratch) {
         return Extend::Trapped;
     }
     let i = tree.push(step, near);

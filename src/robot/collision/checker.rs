@@ -14,7 +14,9 @@
 //! configuration the spheres reject: still never free where the exact
 //! shapes touch, and the exact cost is paid only near obstacles.
 
+use super::batch::{avx2_available, to_lanes, BatchModel, LaneScratch};
 use super::exact::ExactChecker;
+use super::lanes::{F8, LANES};
 use super::reach::reach;
 use super::solid::Solid;
 use super::world::{plane_invariant, Attached, World};
@@ -51,6 +53,12 @@ pub struct Checker<'a> {
     /// parry shapes, and a carried cloud's groups, cost more than most
     /// segments' checks).
     exact: Option<Box<ExactChecker<'a>>>,
+    /// The sphere model and obstacles in f32 lanes, for batches.
+    batch: BatchModel,
+    lanes: LaneScratch,
+    lane_q: Vec<F8>,
+    /// Whether batches run the AVX2 kernel.
+    avx2: bool,
     /// Configurations checked so far.
     pub checks: u64,
 }
@@ -58,46 +66,19 @@ pub struct Checker<'a> {
 impl<'a> Checker<'a> {
     pub fn new(robot: &'a Robot, world: &'a World) -> Checker<'a> {
         let sets = &robot.spheres.links;
-        let mut candidates = Vec::with_capacity(sets.len());
-        // Frame 1's origin lies on the first joint's axis, so it never moves
-        // when that joint is revolute: a link beyond it stays within a ball
-        // around it, and obstacles outside that ball are never checked.
-        let pivot = robot
-            .joints
-            .first()
-            .filter(|j| j.kind == crate::robot::JointKind::Revolute)
-            .map(|j| Point3::from(j.origin.translation.vector));
-        let offsets: Vec<f64> = robot
-            .joints
+        let lists = reachable_obstacles(robot, world);
+        let candidates = lists
             .iter()
-            .map(|j| j.origin.translation.vector.norm())
-            .collect();
-        for set in sets {
-            let ball = pivot.filter(|_| set.frame >= 1).map(|p| {
-                let inside = set
-                    .spheres
-                    .iter()
-                    .map(|s| s.center.coords.norm() + s.radius)
-                    .fold(0.0, f64::max);
-                (p, offsets[1..set.frame].iter().sum::<f64>() + inside)
-            });
-            let mut list = Candidates::default();
-            for (j, o) in world.obstacles.iter().enumerate() {
-                let out_of_reach = ball.is_some_and(|(p, r)| !o.solid.hits(&p, r + world.margin));
-                let skip = !o.enabled
-                    || out_of_reach
-                    || match &o.solid {
-                        Solid::HalfSpace { normal, .. } => {
-                            plane_invariant(robot, set.frame, normal)
-                        }
-                        _ => false,
-                    };
-                if !skip {
-                    list.push(j, o.aabb);
+            .map(|list| {
+                let mut c = Candidates::default();
+                for &j in list {
+                    c.push(j, world.obstacles[j].aabb);
                 }
-            }
-            candidates.push(list);
-        }
+                c
+            })
+            .collect();
+        let batch = BatchModel::new(robot, world, &lists);
+        let lanes = batch.scratch();
         let reach = reach(robot, world);
         Checker {
             reach,
@@ -126,6 +107,10 @@ impl<'a> Checker<'a> {
             group_placed: vec![false; world.attached.as_ref().map_or(0, |a| a.groups.len())],
             fallback: false,
             exact: None,
+            batch,
+            lanes,
+            lane_q: Vec::with_capacity(robot.dof()),
+            avx2: avx2_available(),
             checks: 0,
         }
     }
@@ -223,6 +208,46 @@ impl<'a> Checker<'a> {
         self.exact
             .get_or_insert_with(|| Box::new(ExactChecker::new(robot, world)))
             .is_free(q)
+    }
+
+    /// The index of a configuration in collision among up to [`LANES`]
+    /// of them (`configs`: row-major, [`Robot::dof`] values each), or None
+    /// when all are free: one batch in f32 lanes ([`super::batch`]), which
+    /// stops at the first sphere that touches in any lane. The index is the
+    /// first of the lanes found touching; with the exact fallback on, the
+    /// configurations are judged in order as by [`Checker::is_free`] and it
+    /// is the first one not free.
+    pub fn first_blocked(&mut self, configs: &[f64]) -> Option<usize> {
+        let dof = self.robot.dof();
+        let count = configs.len() / dof;
+        debug_assert!(count <= LANES && configs.len() == count * dof);
+        if count == 0 {
+            return None;
+        }
+        let scalar =
+            |c: &mut Self| (0..count).find(|&i| !c.is_free(&configs[i * dof..(i + 1) * dof]));
+        if to_lanes(configs, dof, &mut self.lane_q).is_none() {
+            return scalar(self);
+        }
+        self.checks += count as u64;
+        let mask = self.batch.blocked(&self.lane_q, &mut self.lanes, self.avx2);
+        if mask == 0 {
+            return None;
+        }
+        if self.fallback {
+            self.checks -= count as u64;
+            return scalar(self);
+        }
+        // Lanes past `count` repeat the last configuration.
+        Some((mask.trailing_zeros() as usize).min(count - 1))
+    }
+
+    /// Whether batches use the AVX2 kernel (only where the CPU has it; on
+    /// by default there) or the portable one; what is now in use. Both
+    /// give the same answers.
+    pub fn set_avx2(&mut self, on: bool) -> bool {
+        self.avx2 = on && avx2_available();
+        self.avx2
     }
 
     /// [`Checker::is_free`] by the sphere model alone.
@@ -395,6 +420,51 @@ impl Checker<'_> {
         }
         self.group_placed[gi] = true;
     }
+}
+
+/// Per link set, the obstacles it can reach: enabled, within its reach, and
+/// not a half-space it can neither approach nor leave.
+fn reachable_obstacles(robot: &Robot, world: &World) -> Vec<Vec<usize>> {
+    let sets = &robot.spheres.links;
+    let mut out = Vec::with_capacity(sets.len());
+    // Frame 1's origin lies on the first joint's axis, so it never moves
+    // when that joint is revolute: a link beyond it stays within a ball
+    // around it, and obstacles outside that ball are never checked.
+    let pivot = robot
+        .joints
+        .first()
+        .filter(|j| j.kind == crate::robot::JointKind::Revolute)
+        .map(|j| Point3::from(j.origin.translation.vector));
+    let offsets: Vec<f64> = robot
+        .joints
+        .iter()
+        .map(|j| j.origin.translation.vector.norm())
+        .collect();
+    for set in sets {
+        let ball = pivot.filter(|_| set.frame >= 1).map(|p| {
+            let inside = set
+                .spheres
+                .iter()
+                .map(|s| s.center.coords.norm() + s.radius)
+                .fold(0.0, f64::max);
+            (p, offsets[1..set.frame].iter().sum::<f64>() + inside)
+        });
+        let mut list = Vec::new();
+        for (j, o) in world.obstacles.iter().enumerate() {
+            let out_of_reach = ball.is_some_and(|(p, r)| !o.solid.hits(&p, r + world.margin));
+            let skip = !o.enabled
+                || out_of_reach
+                || match &o.solid {
+                    Solid::HalfSpace { normal, .. } => plane_invariant(robot, set.frame, normal),
+                    _ => false,
+                };
+            if !skip {
+                list.push(j);
+            }
+        }
+        out.push(list);
+    }
+    out
 }
 
 #[inline(always)]

@@ -13,9 +13,11 @@
 //! Self-collision skips the robot's allowed pairs (SRDF) and links rigidly
 //! joined to each other.
 
+mod batch;
 pub mod bridge;
 mod checker;
 mod exact;
+mod lanes;
 mod points;
 mod reach;
 mod robot_spheres;
@@ -27,6 +29,7 @@ mod world;
 
 pub use checker::Checker;
 pub use exact::{Contact, ExactChecker};
+pub use lanes::LANES;
 pub use points::PointGrid;
 pub use robot_spheres::{LinkSpheres, RobotSpheres};
 pub use surface::surface_points;

@@ -16,6 +16,7 @@
 //! when its bound settles the question, and the scan tests the points
 //! themselves. A free answer is never wrong.
 
+use super::lanes::{F8, LANES};
 use nalgebra::{Point3, Vector3};
 
 /// Cells along the longest side are capped so a grid stays small.
@@ -239,6 +240,69 @@ impl PointGrid {
             !hit
         });
         hit
+    }
+
+    /// [`Self::hits`] for eight balls at once (centres and radii in f32
+    /// lanes): the lanes that overlap, at least the first one found when
+    /// any does. The bounding box and the distance field answer in lanes;
+    /// a lane in the field's band scans its points in f64.
+    #[inline(always)]
+    pub(super) fn hits_lanes(&self, c: &[F8; 3], r: F8) -> u8 {
+        if self.is_empty() {
+            return 0;
+        }
+        let rho = F8::splat(self.radius as f32);
+        let reach = r + rho;
+        let mut d2 = F8::ZERO;
+        for k in 0..3 {
+            let d = (F8::splat(self.lo[k] as f32) - c[k])
+                .max(c[k] - F8::splat(self.hi[k] as f32))
+                .max(F8::ZERO);
+            d2 = d2 + d * d;
+        }
+        let near = d2.lt(reach * reach);
+        if near == 0 {
+            return 0;
+        }
+        let inv = 1.0 / self.cell as f32;
+        let cells = [0, 1, 2].map(|k| (c[k] - F8::splat(self.origin[k] as f32)) * F8::splat(inv));
+        let mut field = F8::splat(f32::NAN);
+        for lane in 0..LANES {
+            if near & (1 << lane) == 0 {
+                continue;
+            }
+            let mut index = 0;
+            let inside = (0..3).all(|k| {
+                let f = cells[k].0[lane];
+                let ok = f >= 0.0 && f < self.dims[k] as f32;
+                index = index * self.dims[k] + if ok { f as usize } else { 0 };
+                ok
+            });
+            if inside {
+                field.0[lane] = self.field[index];
+            }
+        }
+        // Outside the grid (NaN) neither bound decides.
+        let slack = F8::splat((self.cell * 3f64.sqrt() + 1e-6) as f32);
+        let hit = near & (field + slack - rho).lt(r);
+        if hit != 0 {
+            return hit;
+        }
+        let free = r.lt(field - slack - rho);
+        let open = near & !free;
+        for lane in 0..LANES {
+            if open & (1 << lane) != 0 {
+                let p = Point3::new(
+                    c[0].0[lane] as f64,
+                    c[1].0[lane] as f64,
+                    c[2].0[lane] as f64,
+                );
+                if self.hits(&p, r.0[lane] as f64) {
+                    return 1 << lane;
+                }
+            }
+        }
+        0
     }
 
     /// The distance from `c` to the nearest inflated point's surface
