@@ -113,10 +113,12 @@ pub(super) struct BatchModel {
     margin: f32,
 }
 
-/// Per-batch scratch: frames and placed sphere centres.
+/// Per-batch scratch: frames and placed bounds, group bounds and spheres.
 pub(super) struct LaneScratch {
     rot: Vec<[[F8; 3]; 3]>,
     trans: Vec<[F8; 3]>,
+    bounds: Vec<[F8; 3]>,
+    groups: Vec<Vec<[F8; 3]>>,
     centres: Vec<Vec<[F8; 3]>>,
     placed: Vec<bool>,
 }
@@ -215,6 +217,12 @@ impl BatchModel {
         LaneScratch {
             rot: vec![[[F8::ZERO; 3]; 3]; frames],
             trans: vec![[F8::ZERO; 3]; frames],
+            bounds: vec![[F8::ZERO; 3]; self.sets.len()],
+            groups: self
+                .sets
+                .iter()
+                .map(|s| vec![[F8::ZERO; 3]; s.groups.len()])
+                .collect(),
             centres: self
                 .sets
                 .iter()
@@ -300,7 +308,10 @@ unsafe fn blocked_avx2(model: &BatchModel, q: &[F8], scratch: &mut LaneScratch) 
 #[inline(always)]
 fn blocked(model: &BatchModel, q: &[F8], s: &mut LaneScratch) -> u8 {
     forward_kinematics(model, q, s);
-    s.placed.iter_mut().for_each(|p| *p = false);
+    for (i, set) in model.sets.iter().enumerate() {
+        s.bounds[i] = place(s, set.frame, &set.bound.c);
+        s.placed[i] = false;
+    }
     let margin = model.margin + PAD;
     for i in (0..model.sets.len()).rev() {
         let hit = environment(model, i, margin, s);
@@ -333,13 +344,19 @@ fn forward_kinematics(model: &BatchModel, q: &[F8], s: &mut LaneScratch) {
             t = axpy3(t, *col, F8::splat(jt));
         }
         let ro: [[F8; 3]; 3] = match &j.permutation {
-            Some(p) => p.map(|(i, sign)| r[i].map(|v| if sign < 0.0 { -v } else { v })),
-            None => j.r.map(|c| {
-                let mut out = [F8::ZERO; 3];
-                for (col, w) in r.iter().zip(c) {
-                    out = axpy3(out, *col, F8::splat(w));
+            Some(p) => v3(|k| {
+                let (i, sign) = p[k];
+                let c = r[i];
+                match sign < 0.0 {
+                    true => [-c[0], -c[1], -c[2]],
+                    false => c,
                 }
-                out
+            }),
+            None => v3(|k| {
+                let c = j.r[k];
+                let out = axpy3([F8::ZERO; 3], r[0], F8::splat(c[0]));
+                let out = axpy3(out, r[1], F8::splat(c[1]));
+                axpy3(out, r[2], F8::splat(c[2]))
             }),
         };
         let v = q[k];
@@ -348,8 +365,8 @@ fn forward_kinematics(model: &BatchModel, q: &[F8], s: &mut LaneScratch) {
                 let (sn, cs) = (v * F8::splat(*sign)).sin_cos();
                 let [c0, c1, c2] = ro;
                 [
-                    [0, 1, 2].map(|i| c0[i] * cs + c1[i] * sn),
-                    [0, 1, 2].map(|i| c1[i] * cs - c0[i] * sn),
+                    v3(|i| c0[i] * cs + c1[i] * sn),
+                    v3(|i| c1[i] * cs - c0[i] * sn),
                     c2,
                 ]
             }
@@ -370,12 +387,10 @@ fn forward_kinematics(model: &BatchModel, q: &[F8], s: &mut LaneScratch) {
                     let diagonal = if i == k { cs } else { F8::ZERO };
                     diagonal + sn * F8::splat(cross) + vers * F8::splat(a[i] * a[k])
                 };
-                [0, 1, 2].map(|k| {
-                    let mut out = [F8::ZERO; 3];
-                    for (i, col) in ro.iter().enumerate() {
-                        out = axpy3(out, *col, entry(i, k));
-                    }
-                    out
+                v3(|k| {
+                    let out = axpy3([F8::ZERO; 3], ro[0], entry(0, k));
+                    let out = axpy3(out, ro[1], entry(1, k));
+                    axpy3(out, ro[2], entry(2, k))
                 })
             }
             LaneMotion::Prismatic(a) => {
@@ -390,6 +405,12 @@ fn forward_kinematics(model: &BatchModel, q: &[F8], s: &mut LaneScratch) {
     }
 }
 
+/// `[f(0), f(1), f(2)]`, inlined (`array::map` is not, in this kernel).
+#[inline(always)]
+pub(super) fn v3<T>(f: impl Fn(usize) -> T) -> [T; 3] {
+    [f(0), f(1), f(2)]
+}
+
 /// A local point of chain frame `frame` in the world, per lane.
 #[inline(always)]
 fn place(s: &LaneScratch, frame: usize, p: &[f32; 3]) -> [F8; 3] {
@@ -401,7 +422,7 @@ fn place(s: &LaneScratch, frame: usize, p: &[f32; 3]) -> [F8; 3] {
     out
 }
 
-/// Places every sphere of set `i`, once per batch.
+/// Places every sphere and group bound of set `i`, once per batch.
 #[inline(always)]
 fn place_set(model: &BatchModel, i: usize, s: &mut LaneScratch) {
     if s.placed[i] {
@@ -411,6 +432,10 @@ fn place_set(model: &BatchModel, i: usize, s: &mut LaneScratch) {
     for k in 0..set.spheres.len() {
         let c = place(s, set.frame, &set.spheres[k].c);
         s.centres[i][k] = c;
+    }
+    for g in 0..set.groups.len() {
+        let c = place(s, set.frame, &set.groups[g].0.c);
+        s.groups[i][g] = c;
     }
     s.placed[i] = true;
 }
@@ -423,7 +448,7 @@ fn environment(model: &BatchModel, i: usize, margin: f32, s: &mut LaneScratch) -
     if set.candidates.is_empty() {
         return 0;
     }
-    let bound = place(s, set.frame, &set.bound.c);
+    let bound = s.bounds[i];
     let reach = F8::splat(set.bound.r + margin);
     for &o in &set.candidates {
         let obstacle = &model.obstacles[o];
@@ -435,9 +460,9 @@ fn environment(model: &BatchModel, i: usize, margin: f32, s: &mut LaneScratch) -
         place_set(model, i, s);
         // A point grid answers a big ball slowly: clouds skip the groups.
         let grouped = !matches!(obstacle.solid, LaneSolid::Points(_));
-        for (gb, range) in &set.groups {
+        for (g, (gb, range)) in set.groups.iter().enumerate() {
             if grouped {
-                let c = place(s, set.frame, &gb.c);
+                let c = s.groups[i][g];
                 if solid_hits(&obstacle.solid, &c, F8::splat(gb.r + margin)) == 0 {
                     continue;
                 }
@@ -471,8 +496,11 @@ fn box_gap2(lo: &[f32; 3], hi: &[f32; 3], c: &[F8; 3]) -> F8 {
 #[inline(always)]
 fn solid_hits(solid: &LaneSolid, c: &[F8; 3], r: F8) -> u8 {
     let local = |rt: &[[f32; 3]; 3], t: &[f32; 3]| {
-        let d = [0, 1, 2].map(|k| c[k] - F8::splat(t[k]));
-        rt.map(|row| d[0] * F8::splat(row[0]) + d[1] * F8::splat(row[1]) + d[2] * F8::splat(row[2]))
+        let d = v3(|k| c[k] - F8::splat(t[k]));
+        v3(|i| {
+            let row = rt[i];
+            d[0] * F8::splat(row[0]) + d[1] * F8::splat(row[1]) + d[2] * F8::splat(row[2])
+        })
     };
     match solid {
         LaneSolid::Box { rt, t, half } => {
@@ -497,7 +525,7 @@ fn solid_hits(solid: &LaneSolid, c: &[F8; 3], r: F8) -> u8 {
         }
         LaneSolid::Ball { c: b, r: rb } => {
             let reach = r + F8::splat(*rb);
-            let d = [0, 1, 2].map(|k| c[k] - F8::splat(b[k]));
+            let d = v3(|k| c[k] - F8::splat(b[k]));
             (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).lt(reach * reach)
         }
         LaneSolid::HalfSpace { normal, offset } => {
@@ -515,30 +543,33 @@ fn solid_hits(solid: &LaneSolid, c: &[F8; 3], r: F8) -> u8 {
 #[inline(always)]
 fn pair(model: &BatchModel, a: usize, b: usize, s: &mut LaneScratch) -> u8 {
     let (sa, sb) = (&model.sets[a], &model.sets[b]);
-    let ba = place(s, sa.frame, &sa.bound.c);
-    let bb = place(s, sb.frame, &sb.bound.c);
-    if overlap(&ba, &bb, sa.bound.r + sb.bound.r + 2.0 * PAD) == 0 {
+    let bb = s.bounds[b];
+    if overlap(&s.bounds[a], &bb, sa.bound.r + sb.bound.r + 2.0 * PAD) == 0 {
         return 0;
     }
     place_set(model, a, s);
     place_set(model, b, s);
-    for (ga, ra) in &sa.groups {
-        let ca = place(s, sa.frame, &ga.c);
+    for (x, (ga, ra)) in sa.groups.iter().enumerate() {
+        let ca = s.groups[a][x];
         if overlap(&ca, &bb, ga.r + sb.bound.r + 2.0 * PAD) == 0 {
             continue;
         }
-        for (gb, rb) in &sb.groups {
-            let cb = place(s, sb.frame, &gb.c);
+        for (y, (gb, rb)) in sb.groups.iter().enumerate() {
+            let cb = s.groups[b][y];
             if overlap(&ca, &cb, ga.r + gb.r + 2.0 * PAD) == 0 {
                 continue;
             }
-            for x in ra.clone() {
-                for y in rb.clone() {
-                    let reach = sa.spheres[x].r + sb.spheres[y].r + 2.0 * PAD;
-                    let hit = overlap(&s.centres[a][x], &s.centres[b][y], reach);
-                    if hit != 0 {
-                        return hit;
-                    }
+            for i in ra.clone() {
+                let (ci, ri) = (s.centres[a][i], sa.spheres[i].r + 2.0 * PAD);
+                if overlap(&ci, &cb, ri + gb.r) == 0 {
+                    continue;
+                }
+                let mut hit = 0;
+                for j in rb.clone() {
+                    hit |= overlap(&ci, &s.centres[b][j], ri + sb.spheres[j].r);
+                }
+                if hit != 0 {
+                    return hit;
                 }
             }
         }
@@ -549,7 +580,7 @@ fn pair(model: &BatchModel, a: usize, b: usize, s: &mut LaneScratch) -> u8 {
 /// Lanes where the points are closer than `reach`.
 #[inline(always)]
 fn overlap(a: &[F8; 3], b: &[F8; 3], reach: f32) -> u8 {
-    let d = [0, 1, 2].map(|k| a[k] - b[k]);
+    let d = v3(|k| a[k] - b[k]);
     (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).lt(F8::splat(reach * reach))
 }
 
@@ -621,5 +652,32 @@ mod tests {
             }
         }
         assert!(worst < PAD as f64 / 10.0, "worst lane error {worst} m");
+    }
+}
+#[cfg(test)]
+mod probe {
+    #[test]
+    fn probe_model() {
+        let robot = crate::robot::Robot::panda_mbm();
+        let s = &robot.spheres;
+        for l in &s.links {
+            eprintln!(
+                "link {} frame {} spheres {} groups {} bound r {:.3}",
+                l.link,
+                l.frame,
+                l.spheres.len(),
+                l.groups.len(),
+                l.bound.radius
+            );
+        }
+        eprintln!("pairs {} {:?}", s.pairs.len(), s.pairs);
+        let text = std::fs::read_to_string("tests/plan/mbm/box_panda_scene0003.yaml").unwrap();
+        let w = crate::plan::moveit::scene_world(&text, 0.0).unwrap();
+        let c = super::super::checker::reachable_obstacles(&robot, &w);
+        eprintln!(
+            "obstacles {} candidates {:?}",
+            w.obstacles().len(),
+            c.iter().map(|v| v.len()).collect::<Vec<_>>()
+        );
     }
 }

@@ -424,7 +424,7 @@ impl Checker<'_> {
 
 /// Per link set, the obstacles it can reach: enabled, within its reach, and
 /// not a half-space it can neither approach nor leave.
-fn reachable_obstacles(robot: &Robot, world: &World) -> Vec<Vec<usize>> {
+pub(super) fn reachable_obstacles(robot: &Robot, world: &World) -> Vec<Vec<usize>> {
     let sets = &robot.spheres.links;
     let mut out = Vec::with_capacity(sets.len());
     // Frame 1's origin lies on the first joint's axis, so it never moves

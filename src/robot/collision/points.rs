@@ -16,6 +16,7 @@
 //! when its bound settles the question, and the scan tests the points
 //! themselves. A free answer is never wrong.
 
+use super::batch::v3;
 use super::lanes::{F8, LANES};
 use nalgebra::{Point3, Vector3};
 
@@ -265,7 +266,7 @@ impl PointGrid {
             return 0;
         }
         let inv = 1.0 / self.cell as f32;
-        let cells = [0, 1, 2].map(|k| (c[k] - F8::splat(self.origin[k] as f32)) * F8::splat(inv));
+        let cells = v3(|k| (c[k] - F8::splat(self.origin[k] as f32)) * F8::splat(inv));
         let mut field = F8::splat(f32::NAN);
         for lane in 0..LANES {
             if near & (1 << lane) == 0 {
