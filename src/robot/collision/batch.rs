@@ -1,6 +1,6 @@
 //! The batched check: eight configurations at once, as in VAMP (Thomason,
 //! Kingston & Kavraki, ICRA 2024), one configuration per f32 lane
-//! ([`F8`]).
+//! ([`F8<A>`]).
 //!
 //! Forward kinematics runs on the lanes (structure of arrays: every matrix
 //! entry is eight values), then the sphere model is tested against the
@@ -27,6 +27,28 @@ use crate::robot::geometry::Sphere;
 use crate::robot::Robot;
 use std::ops::Range;
 use std::sync::Arc;
+
+/// `[e(0), e(1), e(2)]` for `v3!(|k| e(k))`, written out: a closure
+/// would be a function of its own, without the kernel's target features.
+macro_rules! v3 {
+    (|$k:ident| $e:expr) => {
+        [
+            {
+                let $k = 0usize;
+                $e
+            },
+            {
+                let $k = 1usize;
+                $e
+            },
+            {
+                let $k = 2usize;
+                $e
+            },
+        ]
+    };
+}
+pub(super) use v3;
 
 /// Metres added to every sphere's radius in lanes: covers f32 rounding.
 pub const PAD: f32 = 1e-4;
@@ -114,12 +136,12 @@ pub(super) struct BatchModel {
 }
 
 /// Per-batch scratch: frames and placed bounds, group bounds and spheres.
-pub(super) struct LaneScratch {
-    rot: Vec<[[F8; 3]; 3]>,
-    trans: Vec<[F8; 3]>,
-    bounds: Vec<[F8; 3]>,
-    groups: Vec<Vec<[F8; 3]>>,
-    centres: Vec<Vec<[F8; 3]>>,
+pub(super) struct LaneScratch<const A: bool> {
+    rot: Vec<[[F8<A>; 3]; 3]>,
+    trans: Vec<[F8<A>; 3]>,
+    bounds: Vec<[F8<A>; 3]>,
+    groups: Vec<Vec<[F8<A>; 3]>>,
+    centres: Vec<Vec<[F8<A>; 3]>>,
     placed: Vec<bool>,
 }
 
@@ -212,37 +234,46 @@ impl BatchModel {
         }
     }
 
-    pub(super) fn scratch(&self) -> LaneScratch {
+    pub(super) fn scratch<const A: bool>(&self) -> LaneScratch<A> {
         let frames = self.joints.len() + 1;
         LaneScratch {
-            rot: vec![[[F8::ZERO; 3]; 3]; frames],
-            trans: vec![[F8::ZERO; 3]; frames],
-            bounds: vec![[F8::ZERO; 3]; self.sets.len()],
+            rot: vec![[[F8::<A>::ZERO; 3]; 3]; frames],
+            trans: vec![[F8::<A>::ZERO; 3]; frames],
+            bounds: vec![[F8::<A>::ZERO; 3]; self.sets.len()],
             groups: self
                 .sets
                 .iter()
-                .map(|s| vec![[F8::ZERO; 3]; s.groups.len()])
+                .map(|s| vec![[F8::<A>::ZERO; 3]; s.groups.len()])
                 .collect(),
             centres: self
                 .sets
                 .iter()
-                .map(|s| vec![[F8::ZERO; 3]; s.spheres.len()])
+                .map(|s| vec![[F8::<A>::ZERO; 3]; s.spheres.len()])
                 .collect(),
             placed: vec![false; self.sets.len()],
         }
     }
 
     /// The lanes in collision (a non-empty subset when any is), for joint
-    /// values `q[j]` per lane; the best kernel this CPU runs.
-    pub(super) fn blocked(&self, q: &[F8], scratch: &mut LaneScratch, avx2: bool) -> u8 {
-        #[cfg(target_arch = "x86_64")]
-        if avx2 {
-            // SAFETY: `avx2` is only true when the CPU reports AVX2
-            // (`avx2_available`).
-            return unsafe { blocked_avx2(self, q, scratch) };
-        }
-        let _ = avx2;
+    /// values `q[j]` per lane, by the portable kernel.
+    pub(super) fn blocked_portable(&self, q: &[F8], scratch: &mut LaneScratch<false>) -> u8 {
         blocked(self, q, scratch)
+    }
+
+    /// [`BatchModel::blocked_portable`] by the AVX2 kernel, or None where
+    /// the CPU has no AVX2.
+    pub(super) fn blocked_avx2(
+        &self,
+        q: &[F8<true>],
+        scratch: &mut LaneScratch<true>,
+    ) -> Option<u8> {
+        #[cfg(target_arch = "x86_64")]
+        if avx2_available() {
+            // SAFETY: the CPU has AVX2.
+            return Some(unsafe { blocked_avx2(self, q, scratch) });
+        }
+        let _ = (q, scratch);
+        None
     }
 }
 
@@ -299,14 +330,14 @@ fn lane_solid(s: &Solid) -> LaneSolid {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn blocked_avx2(model: &BatchModel, q: &[F8], scratch: &mut LaneScratch) -> u8 {
+unsafe fn blocked_avx2(model: &BatchModel, q: &[F8<true>], scratch: &mut LaneScratch<true>) -> u8 {
     blocked(model, q, scratch)
 }
 
 /// The kernel: FK on the lanes, then environment (distal sets first),
 /// self-collision and the carried object.
 #[inline(always)]
-fn blocked(model: &BatchModel, q: &[F8], s: &mut LaneScratch) -> u8 {
+fn blocked<const A: bool>(model: &BatchModel, q: &[F8<A>], s: &mut LaneScratch<A>) -> u8 {
     forward_kinematics(model, q, s);
     for (i, set) in model.sets.iter().enumerate() {
         s.bounds[i] = place(s, set.frame, &set.bound.c);
@@ -329,22 +360,22 @@ fn blocked(model: &BatchModel, q: &[F8], s: &mut LaneScratch) -> u8 {
 }
 
 #[inline(always)]
-fn forward_kinematics(model: &BatchModel, q: &[F8], s: &mut LaneScratch) {
-    let one = F8::splat(1.0);
+fn forward_kinematics<const A: bool>(model: &BatchModel, q: &[F8<A>], s: &mut LaneScratch<A>) {
+    let one = F8::<A>::splat(1.0);
     let mut r = [
-        [one, F8::ZERO, F8::ZERO],
-        [F8::ZERO, one, F8::ZERO],
-        [F8::ZERO, F8::ZERO, one],
+        [one, F8::<A>::ZERO, F8::<A>::ZERO],
+        [F8::<A>::ZERO, one, F8::<A>::ZERO],
+        [F8::<A>::ZERO, F8::<A>::ZERO, one],
     ];
-    let mut t = [F8::ZERO; 3];
+    let mut t = [F8::<A>::ZERO; 3];
     s.rot[0] = r;
     s.trans[0] = t;
     for (k, j) in model.joints.iter().enumerate() {
         for (col, jt) in r.iter().zip(j.t) {
-            t = axpy3(t, *col, F8::splat(jt));
+            t = axpy3(t, *col, F8::<A>::splat(jt));
         }
-        let ro: [[F8; 3]; 3] = match &j.permutation {
-            Some(p) => v3(|k| {
+        let ro: [[F8<A>; 3]; 3] = match &j.permutation {
+            Some(p) => v3!(|k| {
                 let (i, sign) = p[k];
                 let c = r[i];
                 match sign < 0.0 {
@@ -352,50 +383,36 @@ fn forward_kinematics(model: &BatchModel, q: &[F8], s: &mut LaneScratch) {
                     false => c,
                 }
             }),
-            None => v3(|k| {
+            None => v3!(|k| {
                 let c = j.r[k];
-                let out = axpy3([F8::ZERO; 3], r[0], F8::splat(c[0]));
-                let out = axpy3(out, r[1], F8::splat(c[1]));
-                axpy3(out, r[2], F8::splat(c[2]))
+                let out = axpy3([F8::<A>::ZERO; 3], r[0], F8::<A>::splat(c[0]));
+                let out = axpy3(out, r[1], F8::<A>::splat(c[1]));
+                axpy3(out, r[2], F8::<A>::splat(c[2]))
             }),
         };
         let v = q[k];
         r = match &j.motion {
             LaneMotion::AboutZ(sign) => {
-                let (sn, cs) = (v * F8::splat(*sign)).sin_cos();
+                let (sn, cs) = (v * F8::<A>::splat(*sign)).sin_cos();
                 let [c0, c1, c2] = ro;
                 [
-                    v3(|i| c0[i] * cs + c1[i] * sn),
-                    v3(|i| c1[i] * cs - c0[i] * sn),
+                    v3!(|i| c0[i] * cs + c1[i] * sn),
+                    v3!(|i| c1[i] * cs - c0[i] * sn),
                     c2,
                 ]
             }
             LaneMotion::Revolute(a) => {
                 let (sn, cs) = v.sin_cos();
-                let vers = F8::splat(1.0) - cs;
-                // Rodrigues: entry (i, k) of the joint's rotation.
-                let entry = |i: usize, k: usize| {
-                    let cross = match (i, k) {
-                        (0, 1) => -a[2],
-                        (0, 2) => a[1],
-                        (1, 0) => a[2],
-                        (1, 2) => -a[0],
-                        (2, 0) => -a[1],
-                        (2, 1) => a[0],
-                        _ => 0.0,
-                    };
-                    let diagonal = if i == k { cs } else { F8::ZERO };
-                    diagonal + sn * F8::splat(cross) + vers * F8::splat(a[i] * a[k])
-                };
-                v3(|k| {
-                    let out = axpy3([F8::ZERO; 3], ro[0], entry(0, k));
-                    let out = axpy3(out, ro[1], entry(1, k));
-                    axpy3(out, ro[2], entry(2, k))
+                let vers = F8::<A>::splat(1.0) - cs;
+                v3!(|k| {
+                    let out = axpy3([F8::<A>::ZERO; 3], ro[0], rodrigues(a, sn, cs, vers, 0, k));
+                    let out = axpy3(out, ro[1], rodrigues(a, sn, cs, vers, 1, k));
+                    axpy3(out, ro[2], rodrigues(a, sn, cs, vers, 2, k))
                 })
             }
             LaneMotion::Prismatic(a) => {
                 for (col, w) in ro.iter().zip(a) {
-                    t = axpy3(t, *col, v * F8::splat(*w));
+                    t = axpy3(t, *col, v * F8::<A>::splat(*w));
                 }
                 ro
             }
@@ -405,26 +422,20 @@ fn forward_kinematics(model: &BatchModel, q: &[F8], s: &mut LaneScratch) {
     }
 }
 
-/// `[f(0), f(1), f(2)]`, inlined (`array::map` is not, in this kernel).
-#[inline(always)]
-pub(super) fn v3<T>(f: impl Fn(usize) -> T) -> [T; 3] {
-    [f(0), f(1), f(2)]
-}
-
 /// A local point of chain frame `frame` in the world, per lane.
 #[inline(always)]
-fn place(s: &LaneScratch, frame: usize, p: &[f32; 3]) -> [F8; 3] {
+fn place<const A: bool>(s: &LaneScratch<A>, frame: usize, p: &[f32; 3]) -> [F8<A>; 3] {
     let (r, t) = (&s.rot[frame], &s.trans[frame]);
     let mut out = *t;
     for (col, w) in r.iter().zip(p) {
-        out = axpy3(out, *col, F8::splat(*w));
+        out = axpy3(out, *col, F8::<A>::splat(*w));
     }
     out
 }
 
 /// Places every sphere and group bound of set `i`, once per batch.
 #[inline(always)]
-fn place_set(model: &BatchModel, i: usize, s: &mut LaneScratch) {
+fn place_set<const A: bool>(model: &BatchModel, i: usize, s: &mut LaneScratch<A>) {
     if s.placed[i] {
         return;
     }
@@ -443,13 +454,18 @@ fn place_set(model: &BatchModel, i: usize, s: &mut LaneScratch) {
 /// Set `i` against its candidate obstacles: the lanes of the first sphere
 /// that touches one, or 0.
 #[inline(always)]
-fn environment(model: &BatchModel, i: usize, margin: f32, s: &mut LaneScratch) -> u8 {
+fn environment<const A: bool>(
+    model: &BatchModel,
+    i: usize,
+    margin: f32,
+    s: &mut LaneScratch<A>,
+) -> u8 {
     let set = &model.sets[i];
     if set.candidates.is_empty() {
         return 0;
     }
     let bound = s.bounds[i];
-    let reach = F8::splat(set.bound.r + margin);
+    let reach = F8::<A>::splat(set.bound.r + margin);
     for &o in &set.candidates {
         let obstacle = &model.obstacles[o];
         if box_gap2(&obstacle.lo, &obstacle.hi, &bound).lt(reach * reach) == 0
@@ -463,12 +479,12 @@ fn environment(model: &BatchModel, i: usize, margin: f32, s: &mut LaneScratch) -
         for (g, (gb, range)) in set.groups.iter().enumerate() {
             if grouped {
                 let c = s.groups[i][g];
-                if solid_hits(&obstacle.solid, &c, F8::splat(gb.r + margin)) == 0 {
+                if solid_hits(&obstacle.solid, &c, F8::<A>::splat(gb.r + margin)) == 0 {
                     continue;
                 }
             }
             for k in range.clone() {
-                let r = F8::splat(set.spheres[k].r + margin);
+                let r = F8::<A>::splat(set.spheres[k].r + margin);
                 let hit = solid_hits(&obstacle.solid, &s.centres[i][k], r);
                 if hit != 0 {
                     return hit;
@@ -481,33 +497,62 @@ fn environment(model: &BatchModel, i: usize, margin: f32, s: &mut LaneScratch) -
 
 /// Squared distance from each lane's point to the box `[lo, hi]`.
 #[inline(always)]
-fn box_gap2(lo: &[f32; 3], hi: &[f32; 3], c: &[F8; 3]) -> F8 {
-    let mut d2 = F8::ZERO;
+fn box_gap2<const A: bool>(lo: &[f32; 3], hi: &[f32; 3], c: &[F8<A>; 3]) -> F8<A> {
+    let mut d2 = F8::<A>::ZERO;
     for k in 0..3 {
-        let d = (F8::splat(lo[k]) - c[k])
-            .max(c[k] - F8::splat(hi[k]))
-            .max(F8::ZERO);
+        let d = (F8::<A>::splat(lo[k]) - c[k])
+            .max(c[k] - F8::<A>::splat(hi[k]))
+            .max(F8::<A>::ZERO);
         d2 = d2 + d * d;
     }
     d2
 }
 
+/// `rt · (c − t)` per lane.
+#[inline(always)]
+fn to_local<const A: bool>(rt: &[[f32; 3]; 3], t: &[f32; 3], c: &[F8<A>; 3]) -> [F8<A>; 3] {
+    let d = v3!(|k| c[k] - F8::<A>::splat(t[k]));
+    v3!(|i| {
+        let row = rt[i];
+        d[0] * F8::<A>::splat(row[0])
+            + d[1] * F8::<A>::splat(row[1])
+            + d[2] * F8::<A>::splat(row[2])
+    })
+}
+
+/// Entry (i, k) of the rotation by the angles (sin, cos; versine 1 − cos)
+/// about the unit axis `a` (Rodrigues).
+#[inline(always)]
+fn rodrigues<const A: bool>(
+    a: &[f32; 3],
+    sn: F8<A>,
+    cs: F8<A>,
+    vers: F8<A>,
+    i: usize,
+    k: usize,
+) -> F8<A> {
+    let cross = match (i, k) {
+        (0, 1) => -a[2],
+        (0, 2) => a[1],
+        (1, 0) => a[2],
+        (1, 2) => -a[0],
+        (2, 0) => -a[1],
+        (2, 1) => a[0],
+        _ => 0.0,
+    };
+    let diagonal = if i == k { cs } else { F8::<A>::ZERO };
+    diagonal + sn * F8::<A>::splat(cross) + vers * F8::<A>::splat(a[i] * a[k])
+}
+
 /// Lanes whose ball (c, r) overlaps the solid.
 #[inline(always)]
-fn solid_hits(solid: &LaneSolid, c: &[F8; 3], r: F8) -> u8 {
-    let local = |rt: &[[f32; 3]; 3], t: &[f32; 3]| {
-        let d = v3(|k| c[k] - F8::splat(t[k]));
-        v3(|i| {
-            let row = rt[i];
-            d[0] * F8::splat(row[0]) + d[1] * F8::splat(row[1]) + d[2] * F8::splat(row[2])
-        })
-    };
+fn solid_hits<const A: bool>(solid: &LaneSolid, c: &[F8<A>; 3], r: F8<A>) -> u8 {
     match solid {
         LaneSolid::Box { rt, t, half } => {
-            let l = local(rt, t);
-            let mut d2 = F8::ZERO;
+            let l = to_local(rt, t, c);
+            let mut d2 = F8::<A>::ZERO;
             for k in 0..3 {
-                let d = (l[k].abs() - F8::splat(half[k])).max(F8::ZERO);
+                let d = (l[k].abs() - F8::<A>::splat(half[k])).max(F8::<A>::ZERO);
                 d2 = d2 + d * d;
             }
             d2.lt(r * r)
@@ -518,21 +563,22 @@ fn solid_hits(solid: &LaneSolid, c: &[F8; 3], r: F8) -> u8 {
             radius,
             half_height,
         } => {
-            let l = local(rt, t);
-            let radial = ((l[0] * l[0] + l[1] * l[1]).sqrt() - F8::splat(*radius)).max(F8::ZERO);
-            let axial = (l[2].abs() - F8::splat(*half_height)).max(F8::ZERO);
+            let l = to_local(rt, t, c);
+            let radial =
+                ((l[0] * l[0] + l[1] * l[1]).sqrt() - F8::<A>::splat(*radius)).max(F8::<A>::ZERO);
+            let axial = (l[2].abs() - F8::<A>::splat(*half_height)).max(F8::<A>::ZERO);
             (radial * radial + axial * axial).lt(r * r)
         }
         LaneSolid::Ball { c: b, r: rb } => {
-            let reach = r + F8::splat(*rb);
-            let d = v3(|k| c[k] - F8::splat(b[k]));
+            let reach = r + F8::<A>::splat(*rb);
+            let d = v3!(|k| c[k] - F8::<A>::splat(b[k]));
             (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).lt(reach * reach)
         }
         LaneSolid::HalfSpace { normal, offset } => {
-            let h = c[0] * F8::splat(normal[0])
-                + c[1] * F8::splat(normal[1])
-                + c[2] * F8::splat(normal[2])
-                - F8::splat(*offset);
+            let h = c[0] * F8::<A>::splat(normal[0])
+                + c[1] * F8::<A>::splat(normal[1])
+                + c[2] * F8::<A>::splat(normal[2])
+                - F8::<A>::splat(*offset);
             h.lt(r)
         }
         LaneSolid::Points(grid) => grid.hits_lanes(c, r),
@@ -541,7 +587,7 @@ fn solid_hits(solid: &LaneSolid, c: &[F8; 3], r: F8) -> u8 {
 
 /// Sets `a` and `b` against each other, bound, groups, spheres (no margin).
 #[inline(always)]
-fn pair(model: &BatchModel, a: usize, b: usize, s: &mut LaneScratch) -> u8 {
+fn pair<const A: bool>(model: &BatchModel, a: usize, b: usize, s: &mut LaneScratch<A>) -> u8 {
     let (sa, sb) = (&model.sets[a], &model.sets[b]);
     let bb = s.bounds[b];
     if overlap(&s.bounds[a], &bb, sa.bound.r + sb.bound.r + 2.0 * PAD) == 0 {
@@ -579,19 +625,23 @@ fn pair(model: &BatchModel, a: usize, b: usize, s: &mut LaneScratch) -> u8 {
 
 /// Lanes where the points are closer than `reach`.
 #[inline(always)]
-fn overlap(a: &[F8; 3], b: &[F8; 3], reach: f32) -> u8 {
-    let d = v3(|k| a[k] - b[k]);
-    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).lt(F8::splat(reach * reach))
+fn overlap<const A: bool>(a: &[F8<A>; 3], b: &[F8<A>; 3], reach: f32) -> u8 {
+    let d = v3!(|k| a[k] - b[k]);
+    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).lt(F8::<A>::splat(reach * reach))
 }
 
 /// Joint values of up to [`LANES`] configurations (row-major, `dof` each)
 /// as lanes; lanes past the last configuration repeat it. None when a
 /// value is not finite or too large for the lanes' sine.
-pub(super) fn to_lanes(configs: &[f64], dof: usize, out: &mut Vec<F8>) -> Option<()> {
+pub(super) fn to_lanes<const A: bool>(
+    configs: &[f64],
+    dof: usize,
+    out: &mut Vec<F8<A>>,
+) -> Option<()> {
     let count = configs.len() / dof;
     out.clear();
     for j in 0..dof {
-        let mut lane = F8::ZERO;
+        let mut lane = F8::<A>::ZERO;
         for (l, v) in lane.0.iter_mut().enumerate() {
             let x = configs[l.min(count - 1) * dof + j];
             if !(x.abs() < 1e4) {
@@ -618,7 +668,7 @@ mod tests {
         let world = World::new(0.0);
         let none = vec![Vec::new(); robot.spheres.links.len()];
         let model = BatchModel::new(&robot, &world, &none);
-        let mut scratch = model.scratch();
+        let mut scratch: LaneScratch<false> = model.scratch();
         let mut rng = Rng::new(5);
         let mut rt = vec![(nalgebra::Matrix3::identity(), nalgebra::Vector3::zeros()); 8];
         let mut worst = 0.0f64;
@@ -652,32 +702,5 @@ mod tests {
             }
         }
         assert!(worst < PAD as f64 / 10.0, "worst lane error {worst} m");
-    }
-}
-#[cfg(test)]
-mod probe {
-    #[test]
-    fn probe_model() {
-        let robot = crate::robot::Robot::panda_mbm();
-        let s = &robot.spheres;
-        for l in &s.links {
-            eprintln!(
-                "link {} frame {} spheres {} groups {} bound r {:.3}",
-                l.link,
-                l.frame,
-                l.spheres.len(),
-                l.groups.len(),
-                l.bound.radius
-            );
-        }
-        eprintln!("pairs {} {:?}", s.pairs.len(), s.pairs);
-        let text = std::fs::read_to_string("tests/plan/mbm/box_panda_scene0003.yaml").unwrap();
-        let w = crate::plan::moveit::scene_world(&text, 0.0).unwrap();
-        let c = super::super::checker::reachable_obstacles(&robot, &w);
-        eprintln!(
-            "obstacles {} candidates {:?}",
-            w.obstacles().len(),
-            c.iter().map(|v| v.len()).collect::<Vec<_>>()
-        );
     }
 }

@@ -55,10 +55,9 @@ pub struct Checker<'a> {
     exact: Option<Box<ExactChecker<'a>>>,
     /// The sphere model and obstacles in f32 lanes, for batches.
     batch: BatchModel,
-    lanes: LaneScratch,
-    lane_q: Vec<F8>,
-    /// Whether batches run the AVX2 kernel.
-    avx2: bool,
+    portable: (Vec<F8>, LaneScratch<false>),
+    /// The AVX2 kernel's lanes, when batches run it.
+    avx2: Option<(Vec<F8<true>>, LaneScratch<true>)>,
     /// Configurations checked so far.
     pub checks: u64,
 }
@@ -78,7 +77,6 @@ impl<'a> Checker<'a> {
             })
             .collect();
         let batch = BatchModel::new(robot, world, &lists);
-        let lanes = batch.scratch();
         let reach = reach(robot, world);
         Checker {
             reach,
@@ -107,10 +105,9 @@ impl<'a> Checker<'a> {
             group_placed: vec![false; world.attached.as_ref().map_or(0, |a| a.groups.len())],
             fallback: false,
             exact: None,
+            avx2: avx2_available().then(|| (Vec::new(), batch.scratch())),
+            portable: (Vec::new(), batch.scratch()),
             batch,
-            lanes,
-            lane_q: Vec::with_capacity(robot.dof()),
-            avx2: avx2_available(),
             checks: 0,
         }
     }
@@ -226,11 +223,19 @@ impl<'a> Checker<'a> {
         }
         let scalar =
             |c: &mut Self| (0..count).find(|&i| !c.is_free(&configs[i * dof..(i + 1) * dof]));
-        if to_lanes(configs, dof, &mut self.lane_q).is_none() {
+        let mask = match &mut self.avx2 {
+            Some((q, scratch)) => {
+                to_lanes(configs, dof, q).and_then(|_| self.batch.blocked_avx2(q, scratch))
+            }
+            None => {
+                let (q, scratch) = &mut self.portable;
+                to_lanes(configs, dof, q).map(|_| self.batch.blocked_portable(q, scratch))
+            }
+        };
+        let Some(mask) = mask else {
             return scalar(self);
-        }
+        };
         self.checks += count as u64;
-        let mask = self.batch.blocked(&self.lane_q, &mut self.lanes, self.avx2);
         if mask == 0 {
             return None;
         }
@@ -246,8 +251,8 @@ impl<'a> Checker<'a> {
     /// by default there) or the portable one; what is now in use. Both
     /// give the same answers.
     pub fn set_avx2(&mut self, on: bool) -> bool {
-        self.avx2 = on && avx2_available();
-        self.avx2
+        self.avx2 = (on && avx2_available()).then(|| (Vec::new(), self.batch.scratch()));
+        self.avx2.is_some()
     }
 
     /// [`Checker::is_free`] by the sphere model alone.
@@ -424,7 +429,7 @@ impl Checker<'_> {
 
 /// Per link set, the obstacles it can reach: enabled, within its reach, and
 /// not a half-space it can neither approach nor leave.
-pub(super) fn reachable_obstacles(robot: &Robot, world: &World) -> Vec<Vec<usize>> {
+fn reachable_obstacles(robot: &Robot, world: &World) -> Vec<Vec<usize>> {
     let sets = &robot.spheres.links;
     let mut out = Vec::with_capacity(sets.len());
     // Frame 1's origin lies on the first joint's axis, so it never moves

@@ -1,30 +1,58 @@
 //! Eight f32 lanes: the value type of the batched checker ([`super::batch`]).
 //!
-//! [`F8`] is a plain `[f32; 8]` whose operations are lane-wise loops marked
-//! `#[inline(always)]`. Compiled inside a function with
-//! `#[target_feature(enable = "avx2")]` they become single AVX instructions;
-//! compiled anywhere else they are the portable fallback (SSE2 pairs on
-//! x86-64, scalar elsewhere). No fused multiply-add is used, so both forms
-//! round identically and give the same answers on every machine.
+//! `F8<false>` (the default) is a plain `[f32; 8]` whose operations are
+//! lane-wise loops, the portable kernel's type. `F8<true>` holds the same
+//! array, but its operations are AVX intrinsics (`std::arch`); it is used
+//! only inside the kernel compiled with `#[target_feature(enable = "avx2")]`,
+//! which runs only where the CPU reports AVX2. (Loops over `[f32; 8]` in
+//! that kernel were vectorised by LLVM too, but half-width and with
+//! shuffles for every mask, no faster than the portable build.) No fused
+//! multiply-add is used, so both kinds round identically and give the same
+//! answers on every machine.
 //!
 //! Comparisons give a lane mask as the low 8 bits of a `u8` (bit i: lane i).
 
+#[cfg(target_arch = "x86_64")]
+use std::arch::x86_64::*;
 use std::ops::{Add, Mul, Neg, Sub};
 
 /// Lanes per batch.
 pub const LANES: usize = 8;
 
-/// Eight f32 values, one per configuration of a batch.
+/// Eight f32 values, one per configuration of a batch; `AVX`: operations
+/// by AVX intrinsics (only inside the AVX2 kernel).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(32))]
-pub struct F8(pub [f32; LANES]);
+pub struct F8<const AVX: bool = false>(pub [f32; LANES]);
+
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn load(v: &[f32; LANES]) -> __m256 {
+    // SAFETY: 8 floats, 32-byte aligned by F8's repr; reached only from
+    // the AVX2 kernel.
+    unsafe { _mm256_load_ps(v.as_ptr()) }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn store<const A: bool>(v: __m256) -> F8<A> {
+    let mut out = F8([0.0; LANES]);
+    // SAFETY: as in `load`.
+    unsafe { _mm256_store_ps(out.0.as_mut_ptr(), v) };
+    out
+}
 
 macro_rules! lanewise {
-    ($trait:ident, $method:ident, $op:tt) => {
-        impl $trait for F8 {
-            type Output = F8;
+    ($trait:ident, $method:ident, $op:tt, $intrinsic:ident) => {
+        impl<const A: bool> $trait for F8<A> {
+            type Output = F8<A>;
             #[inline(always)]
-            fn $method(self, o: F8) -> F8 {
+            fn $method(self, o: F8<A>) -> F8<A> {
+                #[cfg(target_arch = "x86_64")]
+                if A {
+                    // SAFETY: `A` is only set inside the AVX2 kernel.
+                    return store(unsafe { $intrinsic(load(&self.0), load(&o.0)) });
+                }
                 let mut out = [0.0; LANES];
                 for i in 0..LANES {
                     out[i] = self.0[i] $op o.0[i];
@@ -34,28 +62,28 @@ macro_rules! lanewise {
         }
     };
 }
-lanewise!(Add, add, +);
-lanewise!(Sub, sub, -);
-lanewise!(Mul, mul, *);
+lanewise!(Add, add, +, _mm256_add_ps);
+lanewise!(Sub, sub, -, _mm256_sub_ps);
+lanewise!(Mul, mul, *, _mm256_mul_ps);
 
-impl Neg for F8 {
-    type Output = F8;
+impl<const A: bool> Neg for F8<A> {
+    type Output = F8<A>;
     #[inline(always)]
-    fn neg(self) -> F8 {
-        self.map(|v| -v)
+    fn neg(self) -> F8<A> {
+        F8::ZERO - self
     }
 }
 
-impl F8 {
-    pub const ZERO: F8 = F8([0.0; LANES]);
+impl<const A: bool> F8<A> {
+    pub const ZERO: F8<A> = F8([0.0; LANES]);
 
     #[inline(always)]
-    pub fn splat(v: f32) -> F8 {
+    pub fn splat(v: f32) -> F8<A> {
         F8([v; LANES])
     }
 
     #[inline(always)]
-    pub fn map(self, f: impl Fn(f32) -> f32) -> F8 {
+    fn map(self, f: impl Fn(f32) -> f32) -> F8<A> {
         let mut out = [0.0; LANES];
         for i in 0..LANES {
             out[i] = f(self.0[i]);
@@ -63,34 +91,50 @@ impl F8 {
         F8(out)
     }
 
+    /// Lane-wise maximum (`maxps` semantics: the second operand on NaN).
     #[inline(always)]
-    fn zip(self, o: F8, f: impl Fn(f32, f32) -> f32) -> F8 {
+    pub fn max(self, o: F8<A>) -> F8<A> {
+        #[cfg(target_arch = "x86_64")]
+        if A {
+            // SAFETY: `A` is only set inside the AVX2 kernel.
+            return store(unsafe { _mm256_max_ps(load(&self.0), load(&o.0)) });
+        }
         let mut out = [0.0; LANES];
         for i in 0..LANES {
-            out[i] = f(self.0[i], o.0[i]);
+            out[i] = if self.0[i] > o.0[i] {
+                self.0[i]
+            } else {
+                o.0[i]
+            };
         }
         F8(out)
     }
 
-    /// Lane-wise maximum (`maxps` semantics: the second operand on NaN).
     #[inline(always)]
-    pub fn max(self, o: F8) -> F8 {
-        self.zip(o, |a, b| if a > b { a } else { b })
+    pub fn abs(self) -> F8<A> {
+        self.max(-self)
     }
 
     #[inline(always)]
-    pub fn abs(self) -> F8 {
-        self.map(|v| f32::from_bits(v.to_bits() & 0x7fff_ffff))
-    }
-
-    #[inline(always)]
-    pub fn sqrt(self) -> F8 {
+    pub fn sqrt(self) -> F8<A> {
+        #[cfg(target_arch = "x86_64")]
+        if A {
+            // SAFETY: `A` is only set inside the AVX2 kernel.
+            return store(unsafe { _mm256_sqrt_ps(load(&self.0)) });
+        }
         self.map(f32::sqrt)
     }
 
-    /// Lanes where `self < o`.
+    /// Lanes where `self < o` (false where either is NaN).
     #[inline(always)]
-    pub fn lt(self, o: F8) -> u8 {
+    pub fn lt(self, o: F8<A>) -> u8 {
+        #[cfg(target_arch = "x86_64")]
+        if A {
+            // SAFETY: `A` is only set inside the AVX2 kernel.
+            return unsafe {
+                _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(load(&self.0), load(&o.0))) as u8
+            };
+        }
         let mut m = 0u8;
         for i in 0..LANES {
             m |= ((self.0[i] < o.0[i]) as u8) << i;
@@ -102,7 +146,7 @@ impl F8 {
     /// and the minimax polynomials of Cephes' `sinf`/`cosf` on [−π/4, π/4]:
     /// within 3·10⁻⁷ of the true values (tested).
     #[inline(always)]
-    pub fn sin_cos(self) -> (F8, F8) {
+    pub fn sin_cos(self) -> (F8<A>, F8<A>) {
         const DP1: f32 = 1.570_312_5;
         const DP2: f32 = 4.837_513e-4;
         const DP3: f32 = 7.549_79e-8;
@@ -130,7 +174,7 @@ impl F8 {
 
 /// `a + b · s` for three-vectors of lanes.
 #[inline(always)]
-pub fn axpy3(a: [F8; 3], b: [F8; 3], s: F8) -> [F8; 3] {
+pub fn axpy3<const A: bool>(a: [F8<A>; 3], b: [F8<A>; 3], s: F8<A>) -> [F8<A>; 3] {
     [a[0] + b[0] * s, a[1] + b[1] * s, a[2] + b[2] * s]
 }
 
@@ -143,7 +187,7 @@ mod tests {
         let mut worst = 0.0f64;
         for i in 0..200_000 {
             let x = -7.0 + 14.0 * i as f64 / 200_000.0;
-            let lanes = F8::splat(x as f32);
+            let lanes = F8::<false>::splat(x as f32);
             let (s, c) = lanes.sin_cos();
             let xf = x as f32 as f64;
             worst = worst
@@ -155,7 +199,7 @@ mod tests {
 
     #[test]
     fn masks_name_the_lanes() {
-        let a = F8([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
+        let a = F8::<false>([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
         assert_eq!(a.lt(F8::splat(3.0)), 0b0000_0111);
         assert_eq!((-a).abs(), a);
         assert_eq!(a.max(F8::splat(2.5)).0[0], 2.5);

@@ -248,17 +248,17 @@ impl PointGrid {
     /// any does. The bounding box and the distance field answer in lanes;
     /// a lane in the field's band scans its points in f64.
     #[inline(always)]
-    pub(super) fn hits_lanes(&self, c: &[F8; 3], r: F8) -> u8 {
+    pub(super) fn hits_lanes<const A: bool>(&self, c: &[F8<A>; 3], r: F8<A>) -> u8 {
         if self.is_empty() {
             return 0;
         }
-        let rho = F8::splat(self.radius as f32);
+        let rho = F8::<A>::splat(self.radius as f32);
         let reach = r + rho;
-        let mut d2 = F8::ZERO;
+        let mut d2 = F8::<A>::ZERO;
         for k in 0..3 {
-            let d = (F8::splat(self.lo[k] as f32) - c[k])
-                .max(c[k] - F8::splat(self.hi[k] as f32))
-                .max(F8::ZERO);
+            let d = (F8::<A>::splat(self.lo[k] as f32) - c[k])
+                .max(c[k] - F8::<A>::splat(self.hi[k] as f32))
+                .max(F8::<A>::ZERO);
             d2 = d2 + d * d;
         }
         let near = d2.lt(reach * reach);
@@ -266,8 +266,8 @@ impl PointGrid {
             return 0;
         }
         let inv = 1.0 / self.cell as f32;
-        let cells = v3(|k| (c[k] - F8::splat(self.origin[k] as f32)) * F8::splat(inv));
-        let mut field = F8::splat(f32::NAN);
+        let cells = v3!(|k| (c[k] - F8::<A>::splat(self.origin[k] as f32)) * F8::<A>::splat(inv));
+        let mut field = F8::<A>::splat(f32::NAN);
         for lane in 0..LANES {
             if near & (1 << lane) == 0 {
                 continue;
@@ -284,7 +284,7 @@ impl PointGrid {
             }
         }
         // Outside the grid (NaN) neither bound decides.
-        let slack = F8::splat((self.cell * 3f64.sqrt() + 1e-6) as f32);
+        let slack = F8::<A>::splat((self.cell * 3f64.sqrt() + 1e-6) as f32);
         let hit = near & (field + slack - rho).lt(r);
         if hit != 0 {
             return hit;
