@@ -19,7 +19,7 @@
 //! The kernel [`blocked`] is compiled twice: for AVX2 (chosen at run time
 //! when the CPU has it) and portably.
 
-use super::lanes::{axpy3, F8};
+use super::lanes::{axpy3, v3, F8};
 use super::solid::{PointGrid, Solid};
 use super::world::World;
 use crate::robot::chain::{JointRt, RtMotion};
@@ -27,28 +27,6 @@ use crate::robot::geometry::Sphere;
 use crate::robot::Robot;
 use std::ops::Range;
 use std::sync::Arc;
-
-/// `[e(0), e(1), e(2)]` for `v3!(|k| e(k))`, written out: a closure
-/// would be a function of its own, without the kernel's target features.
-macro_rules! v3 {
-    (|$k:ident| $e:expr) => {
-        [
-            {
-                let $k = 0usize;
-                $e
-            },
-            {
-                let $k = 1usize;
-                $e
-            },
-            {
-                let $k = 2usize;
-                $e
-            },
-        ]
-    };
-}
-pub(super) use v3;
 
 /// Metres added to every sphere's radius in lanes: covers f32 rounding.
 pub const PAD: f32 = 1e-4;

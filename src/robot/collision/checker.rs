@@ -207,17 +207,26 @@ impl<'a> Checker<'a> {
             .is_free(q)
     }
 
-    /// The index of a configuration in collision among up to [`LANES`]
-    /// of them (`configs`: row-major, [`Robot::dof`] values each), or None
-    /// when all are free: one batch in f32 lanes ([`super::batch`]), which
+    /// The index of a configuration in collision among `configs`
+    /// (row-major, [`Robot::dof`] values each), or None when all are free:
+    /// batches of [`LANES`] in f32 lanes ([`super::batch`]), each of which
     /// stops at the first sphere that touches in any lane. The index is the
-    /// first of the lanes found touching; with the exact fallback on, the
-    /// configurations are judged in order as by [`Checker::is_free`] and it
-    /// is the first one not free.
+    /// first of the lanes found touching in the first blocked batch; with
+    /// the exact fallback on, that batch's configurations are judged in
+    /// order as by [`Checker::is_free`] and it is the first one not free.
     pub fn first_blocked(&mut self, configs: &[f64]) -> Option<usize> {
         let dof = self.robot.dof();
+        let batch = LANES * dof;
+        (0..configs.len().div_ceil(batch)).find_map(|k| {
+            let chunk = &configs[k * batch..((k + 1) * batch).min(configs.len())];
+            self.batch_blocked(chunk).map(|i| k * LANES + i)
+        })
+    }
+
+    /// [`Checker::first_blocked`] for one batch of at most [`LANES`].
+    fn batch_blocked(&mut self, configs: &[f64]) -> Option<usize> {
+        let dof = self.robot.dof();
         let count = configs.len() / dof;
-        debug_assert!(count <= LANES && configs.len() == count * dof);
         if count == 0 {
             return None;
         }
@@ -235,16 +244,12 @@ impl<'a> Checker<'a> {
         let Some(mask) = mask else {
             return scalar(self);
         };
-        self.checks += count as u64;
-        if mask == 0 {
-            return None;
-        }
-        if self.fallback {
-            self.checks -= count as u64;
+        if mask != 0 && self.fallback {
             return scalar(self);
         }
+        self.checks += count as u64;
         // Lanes past `count` repeat the last configuration.
-        Some((mask.trailing_zeros() as usize).min(count - 1))
+        (mask != 0).then(|| (mask.trailing_zeros() as usize).min(count - 1))
     }
 
     /// Whether batches use the AVX2 kernel (only where the CPU has it; on

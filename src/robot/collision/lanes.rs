@@ -16,6 +16,28 @@
 use std::arch::x86_64::*;
 use std::ops::{Add, Mul, Neg, Sub};
 
+/// `[e(0), e(1), e(2)]` for `v3!(|k| e(k))`, written out: a closure
+/// would be a function of its own, without the kernel's target features.
+macro_rules! v3 {
+    (|$k:ident| $e:expr) => {
+        [
+            {
+                let $k = 0usize;
+                $e
+            },
+            {
+                let $k = 1usize;
+                $e
+            },
+            {
+                let $k = 2usize;
+                $e
+            },
+        ]
+    };
+}
+pub(super) use v3;
+
 /// Lanes per batch.
 pub const LANES: usize = 8;
 

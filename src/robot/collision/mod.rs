@@ -7,6 +7,8 @@
 //! - [`Checker`]: the planner's check. Conservative spheres (containing the
 //!   link shapes, bulging ≤ 3 mm for capsules), bounds first, no allocation;
 //!   optionally handing what the spheres reject to the exact shapes.
+//!   [`Checker::first_blocked`] checks up to [`LANES`] configurations at
+//!   once in f32 lanes (the planner's edges), AVX2 where the CPU has it.
 //! - [`ExactChecker`]: parry distance queries on the exact shapes, listing
 //!   every contact by name.
 //!

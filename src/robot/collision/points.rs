@@ -16,8 +16,7 @@
 //! when its bound settles the question, and the scan tests the points
 //! themselves. A free answer is never wrong.
 
-use super::batch::v3;
-use super::lanes::{F8, LANES};
+use super::lanes::{v3, F8, LANES};
 use nalgebra::{Point3, Vector3};
 
 /// Cells along the longest side are capped so a grid stays small.
