@@ -19,10 +19,10 @@
 //! The kernel [`blocked`] is compiled twice: for AVX2 (chosen at run time
 //! when the CPU has it) and portably.
 
+use super::lane_fk::{forward_kinematics, lane_joint, LaneJoint};
 use super::lanes::{axpy3, v3, F8};
 use super::solid::{PointGrid, Solid};
 use super::world::World;
-use crate::robot::chain::{JointRt, RtMotion};
 use crate::robot::geometry::Sphere;
 use crate::robot::Robot;
 use std::ops::Range;
@@ -84,20 +84,6 @@ struct LaneObstacle {
     solid: LaneSolid,
     lo: [f32; 3],
     hi: [f32; 3],
-}
-
-enum LaneMotion {
-    AboutZ(f32),
-    Revolute([f32; 3]),
-    Prismatic([f32; 3]),
-}
-
-struct LaneJoint {
-    /// Columns of the fixed rotation, or their signed permutation.
-    r: [[f32; 3]; 3],
-    permutation: Option<[(usize, f32); 3]>,
-    t: [f32; 3],
-    motion: LaneMotion,
 }
 
 /// Everything the lanes kernel reads: the chain, the spheres, the
@@ -263,19 +249,6 @@ pub(super) fn avx2_available() -> bool {
     false
 }
 
-fn lane_joint(j: &JointRt) -> LaneJoint {
-    LaneJoint {
-        r: [0, 1, 2].map(|k| [0, 1, 2].map(|i| j.r[(i, k)] as f32)),
-        permutation: j.permutation.map(|p| p.map(|(i, s)| (i, s as f32))),
-        t: f3(&j.t),
-        motion: match &j.motion {
-            RtMotion::AboutZ(s) => LaneMotion::AboutZ(*s as f32),
-            RtMotion::Revolute(a) => LaneMotion::Revolute(f3(&a.into_inner())),
-            RtMotion::Prismatic(a) => LaneMotion::Prismatic(f3(a)),
-        },
-    }
-}
-
 fn lane_solid(s: &Solid) -> LaneSolid {
     match s {
         Solid::Box { rt, t, half } => LaneSolid::Box {
@@ -316,7 +289,7 @@ unsafe fn blocked_avx2(model: &BatchModel, q: &[F8<true>], scratch: &mut LaneScr
 /// self-collision and the carried object.
 #[inline(always)]
 fn blocked<const A: bool>(model: &BatchModel, q: &[F8<A>], s: &mut LaneScratch<A>) -> u8 {
-    forward_kinematics(model, q, s);
+    forward_kinematics(&model.joints, q, &mut s.rot, &mut s.trans);
     for (i, set) in model.sets.iter().enumerate() {
         s.bounds[i] = place(s, set.frame, &set.bound.c);
         s.placed[i] = false;
@@ -335,69 +308,6 @@ fn blocked<const A: bool>(model: &BatchModel, q: &[F8<A>], s: &mut LaneScratch<A
         }
     }
     0
-}
-
-#[inline(always)]
-fn forward_kinematics<const A: bool>(model: &BatchModel, q: &[F8<A>], s: &mut LaneScratch<A>) {
-    let one = F8::<A>::splat(1.0);
-    let mut r = [
-        [one, F8::<A>::ZERO, F8::<A>::ZERO],
-        [F8::<A>::ZERO, one, F8::<A>::ZERO],
-        [F8::<A>::ZERO, F8::<A>::ZERO, one],
-    ];
-    let mut t = [F8::<A>::ZERO; 3];
-    s.rot[0] = r;
-    s.trans[0] = t;
-    for (k, j) in model.joints.iter().enumerate() {
-        for (col, jt) in r.iter().zip(j.t) {
-            t = axpy3(t, *col, F8::<A>::splat(jt));
-        }
-        let ro: [[F8<A>; 3]; 3] = match &j.permutation {
-            Some(p) => v3!(|k| {
-                let (i, sign) = p[k];
-                let c = r[i];
-                match sign < 0.0 {
-                    true => [-c[0], -c[1], -c[2]],
-                    false => c,
-                }
-            }),
-            None => v3!(|k| {
-                let c = j.r[k];
-                let out = axpy3([F8::<A>::ZERO; 3], r[0], F8::<A>::splat(c[0]));
-                let out = axpy3(out, r[1], F8::<A>::splat(c[1]));
-                axpy3(out, r[2], F8::<A>::splat(c[2]))
-            }),
-        };
-        let v = q[k];
-        r = match &j.motion {
-            LaneMotion::AboutZ(sign) => {
-                let (sn, cs) = (v * F8::<A>::splat(*sign)).sin_cos();
-                let [c0, c1, c2] = ro;
-                [
-                    v3!(|i| c0[i] * cs + c1[i] * sn),
-                    v3!(|i| c1[i] * cs - c0[i] * sn),
-                    c2,
-                ]
-            }
-            LaneMotion::Revolute(a) => {
-                let (sn, cs) = v.sin_cos();
-                let vers = F8::<A>::splat(1.0) - cs;
-                v3!(|k| {
-                    let out = axpy3([F8::<A>::ZERO; 3], ro[0], rodrigues(a, sn, cs, vers, 0, k));
-                    let out = axpy3(out, ro[1], rodrigues(a, sn, cs, vers, 1, k));
-                    axpy3(out, ro[2], rodrigues(a, sn, cs, vers, 2, k))
-                })
-            }
-            LaneMotion::Prismatic(a) => {
-                for (col, w) in ro.iter().zip(a) {
-                    t = axpy3(t, *col, v * F8::<A>::splat(*w));
-                }
-                ro
-            }
-        };
-        s.rot[k + 1] = r;
-        s.trans[k + 1] = t;
-    }
 }
 
 /// A local point of chain frame `frame` in the world, per lane.
@@ -496,30 +406,6 @@ fn to_local<const A: bool>(rt: &[[f32; 3]; 3], t: &[f32; 3], c: &[F8<A>; 3]) -> 
             + d[1] * F8::<A>::splat(row[1])
             + d[2] * F8::<A>::splat(row[2])
     })
-}
-
-/// Entry (i, k) of the rotation by the angles (sin, cos; versine 1 − cos)
-/// about the unit axis `a` (Rodrigues).
-#[inline(always)]
-fn rodrigues<const A: bool>(
-    a: &[f32; 3],
-    sn: F8<A>,
-    cs: F8<A>,
-    vers: F8<A>,
-    i: usize,
-    k: usize,
-) -> F8<A> {
-    let cross = match (i, k) {
-        (0, 1) => -a[2],
-        (0, 2) => a[1],
-        (1, 0) => a[2],
-        (1, 2) => -a[0],
-        (2, 0) => -a[1],
-        (2, 1) => a[0],
-        _ => 0.0,
-    };
-    let diagonal = if i == k { cs } else { F8::<A>::ZERO };
-    diagonal + sn * F8::<A>::splat(cross) + vers * F8::<A>::splat(a[i] * a[k])
 }
 
 /// Lanes whose ball (c, r) overlaps the solid.
@@ -662,7 +548,7 @@ mod tests {
                 })
                 .collect();
             to_lanes(&configs, robot.dof(), &mut lanes).unwrap();
-            forward_kinematics(&model, &lanes, &mut scratch);
+            forward_kinematics(&model.joints, &lanes, &mut scratch.rot, &mut scratch.trans);
             scratch.placed.iter_mut().for_each(|p| *p = false);
             for l in 0..LANES {
                 robot.fk_rt_into(&configs[l * 7..(l + 1) * 7], &mut rt);

@@ -19,6 +19,7 @@ mod batch;
 pub mod bridge;
 mod checker;
 mod exact;
+mod lane_fk;
 mod lanes;
 mod points;
 mod reach;
