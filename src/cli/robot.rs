@@ -482,13 +482,21 @@ fn summarize(label: &str, results: &[ProblemResult]) {
         solved.len(),
         results.len()
     );
-    let rows: [(&str, Vec<f64>); 3] = [
+    let rows: [(&str, Vec<f64>); 5] = [
         ("planning", solved.iter().map(|r| r.planning_time).collect()),
         (
             "simplification",
             solved.iter().map(|r| r.simplify_time).collect(),
         ),
         ("total", solved.iter().map(|r| r.total_time()).collect()),
+        ("world build", solved.iter().map(|r| r.build_time).collect()),
+        (
+            "build + total",
+            solved
+                .iter()
+                .map(|r| r.build_time + r.total_time())
+                .collect(),
+        ),
     ];
     for (name, values) in rows {
         if let Some([min, med, p95, max]) = distribution(&values) {

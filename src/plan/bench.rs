@@ -29,6 +29,10 @@ pub struct ProblemResult {
     /// limit checks; not the blend collision checks).
     pub topp_time: f64,
     pub timing_time: f64,
+    /// Seconds to build the world's collision geometry and the checker
+    /// (with `--as-cloud`: sampling the surfaces, the grid and its
+    /// distance field); not part of the planning time.
+    pub build_time: f64,
     pub error: Option<String>,
 }
 
@@ -103,6 +107,7 @@ pub fn run_problem_with(
         duration: 0.0,
         topp_time: 0.0,
         timing_time: 0.0,
+        build_time: 0.0,
         error: Some(error),
     };
     let read = |p: &Path| {
@@ -112,6 +117,7 @@ pub fn run_problem_with(
         (Ok(s), Ok(r)) => (s, r),
         (Err(e), _) | (_, Err(e)) => return fail(e),
     };
+    let built = std::time::Instant::now();
     let world = match scene_world(&scene_text, 0.0) {
         Ok(w) => match as_cloud {
             Some(c) => w.as_point_clouds(c.spacing, c.radius),
@@ -129,6 +135,7 @@ pub fn run_problem_with(
         }
     }
     let mut checker = Checker::new(robot, &world);
+    let build_time = built.elapsed().as_secs_f64();
     // As in the pipeline: where the spheres reject an end, the judge decides.
     let close = !checker.spheres_free(&problem.start) || !checker.spheres_free(&problem.goal);
     checker.set_exact_fallback(close);
@@ -160,6 +167,7 @@ pub fn run_problem_with(
         duration: 0.0,
         topp_time: 0.0,
         timing_time: 0.0,
+        build_time,
         error: None,
     };
     let mut traj = JointTrajectory::new(robot.joint_names());
