@@ -166,7 +166,7 @@ impl Default for SegmentOptions {
             concave_tolerance: 0.1,
             object_gap: 0.025,
             fragment_area: 0.002,
-            min_object_voxels: 20,
+            min_object_voxels: 40,
             part_chroma: 0.05,
             part_brightness: 0.25,
             flat_curvature: 0.0075,
