@@ -121,17 +121,16 @@ pub fn foreground_and_map(
         .enumerate()
         .filter_map(|(vi, v)| Some((vi, v, frames[vi].as_ref()?)))
         .flat_map_iter(|(vi, v, frame)| {
-            let keep = kept_pixels(frame, map.as_ref(), opts);
             let eye = Point3::from(
                 (table_from_base * v.camera.base_from_camera)
                     .translation
                     .vector,
             );
-            let kept: Vec<Sample> = keep
-                .iter()
+            kept_pixels(frame, map.as_ref(), opts)
+                .into_iter()
                 .enumerate()
-                .filter(|(_, k)| **k)
-                .map(|(i, _)| {
+                .filter(|&(_, k)| k)
+                .map(move |(i, _)| {
                     let p = frame.points[i];
                     Sample {
                         view: vi as u16,
@@ -143,8 +142,6 @@ pub fn foreground_and_map(
                         },
                     }
                 })
-                .collect();
-            kept
         })
         .collect();
     Ok((

@@ -16,12 +16,12 @@ use std::collections::{HashMap, HashSet};
 /// every large cluster it touches, as touching pieces do.
 pub(super) fn attach_fragments(
     joined: &mut DisjointSets,
-    piece_voxels: &[usize],
+    pieces: &[Extent],
     fragment_voxels: usize,
     links: &[(u32, u32, usize)],
 ) {
     let mut group_voxels: HashMap<u32, usize> = HashMap::new();
-    for (p, &n) in piece_voxels.iter().enumerate() {
+    for (p, n) in pieces.iter().map(|e| e.voxels).enumerate() {
         if n < fragment_voxels {
             *group_voxels.entry(joined.find(p as u32)).or_default() += n;
         }
@@ -57,12 +57,13 @@ pub(super) fn fragment_voxels(grid: &VoxelGrid, opts: &SegmentOptions) -> usize 
     (opts.fragment_area / (grid.size * grid.size)).ceil() as usize
 }
 
-/// A cluster's size and height range, for gap bridging.
+/// A piece's or a cluster's size and height range.
 #[derive(Clone, Copy, Debug)]
-struct Extent {
-    voxels: usize,
-    lowest: f64,
-    highest: f64,
+pub(super) struct Extent {
+    pub(super) voxels: usize,
+    /// Lowest and highest voxel centroid over the table, m.
+    pub(super) lowest: f64,
+    pub(super) highest: f64,
 }
 
 impl Extent {
@@ -79,21 +80,30 @@ impl Extent {
             highest: self.highest.max(other.highest),
         }
     }
-}
 
-/// Extent per cluster root after the touching joins (other entries empty).
-fn cluster_extents(grid: &VoxelGrid, piece: &[u32], joined: &mut DisjointSets) -> Vec<Extent> {
-    let count = piece.iter().map(|&p| p as usize + 1).max().unwrap_or(0);
-    let mut out = vec![Extent::EMPTY; count];
-    for (v, &p) in grid.voxels.iter().zip(piece) {
-        let root = joined.find(p) as usize;
-        out[root] = out[root].add(Extent {
-            voxels: 1,
-            lowest: v.centroid.z,
-            highest: v.centroid.z,
-        });
+    /// Extent of each of the `count` pieces (`piece` per voxel of `grid`).
+    pub(super) fn of_pieces(grid: &VoxelGrid, piece: &[u32], count: usize) -> Vec<Extent> {
+        let mut out = vec![Extent::EMPTY; count];
+        for (v, &p) in grid.voxels.iter().zip(piece) {
+            let z = v.centroid.z;
+            out[p as usize] = out[p as usize].add(Extent {
+                voxels: 1,
+                lowest: z,
+                highest: z,
+            });
+        }
+        out
     }
-    out
+
+    /// Reaches down to the table (lower than `support_height`).
+    pub(super) fn on_table(&self, opts: &SegmentOptions) -> bool {
+        self.lowest < opts.support_height
+    }
+
+    /// Stands on the table, `standing_height` tall or taller.
+    pub(super) fn stands(&self, opts: &SegmentOptions) -> bool {
+        self.on_table(opts) && self.highest >= opts.standing_height
+    }
 }
 
 /// The gap-bridging pass: clusters (sets of pieces) joined across empty
@@ -108,10 +118,7 @@ pub(super) struct Bridge<'a> {
     clusters: Vec<Extent>,
     /// Clusters with fewer voxels are fragments.
     fragment_voxels: usize,
-    /// A cluster reaching lower than this stands on the table, m.
-    support_height: f64,
-    /// A cluster standing on the table at least this tall stands, m.
-    standing_height: f64,
+    opts: &'a SegmentOptions,
 }
 
 impl<'a> Bridge<'a> {
@@ -120,29 +127,32 @@ impl<'a> Bridge<'a> {
     pub(super) fn new(
         grid: &VoxelGrid,
         piece: &'a [u32],
+        pieces: &[Extent],
         touching: &'a HashSet<(u32, u32)>,
         is_table: &'a [bool],
         joined: &'a mut DisjointSets,
-        opts: &SegmentOptions,
+        opts: &'a SegmentOptions,
     ) -> Self {
+        let mut clusters = vec![Extent::EMPTY; pieces.len()];
+        for (p, e) in pieces.iter().enumerate() {
+            let root = joined.find(p as u32) as usize;
+            clusters[root] = clusters[root].add(*e);
+        }
         Bridge {
             piece,
             touching,
             is_table,
-            clusters: cluster_extents(grid, piece, joined),
+            clusters,
             joined,
             fragment_voxels: fragment_voxels(grid, opts),
-            support_height: opts.support_height,
-            standing_height: opts.standing_height,
+            opts,
         }
     }
 
     /// True when the cluster of `root` is an object in its own right.
     fn stands_alone(&self, root: u32) -> bool {
         let e = self.clusters[root as usize];
-        e.voxels >= self.fragment_voxels
-            && e.lowest < self.support_height
-            && e.highest >= self.standing_height
+        e.voxels >= self.fragment_voxels && e.stands(self.opts)
     }
 
     /// Joins clusters with voxel centroids closer than `gap` through empty

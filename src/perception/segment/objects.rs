@@ -18,7 +18,7 @@
 //! fewer than `min_object_voxels` are depth noise and dropped.
 
 use super::disjoint::DisjointSets;
-use super::joins::{attach_fragments, fragment_voxels, Bridge};
+use super::joins::{attach_fragments, fragment_voxels, Bridge, Extent};
 use super::voxels::{colour_difference, is_concave, normal_angle, Voxel, VoxelGrid};
 use super::SegmentOptions;
 use std::collections::{HashMap, HashSet};
@@ -145,14 +145,9 @@ pub fn cluster_objects_on(
             coloured as f64 >= TABLE_PIECE_SHARE * m.len() as f64 && m[k].height < opts.flat_height
         })
         .collect();
-    let mut lowest = vec![f64::INFINITY; pieces];
-    let mut highest = vec![f64::NEG_INFINITY; pieces];
-    for (v, &p) in grid.voxels.iter().zip(&piece) {
-        lowest[p as usize] = lowest[p as usize].min(v.centroid.z);
-        highest[p as usize] = highest[p as usize].max(v.centroid.z);
-    }
-    let on_table = |p: u32| lowest[p as usize] < opts.support_height;
-    let standing = |p: u32| on_table(p) && highest[p as usize] >= opts.standing_height;
+    let extent = Extent::of_pieces(grid, &piece, pieces);
+    let on_table = |p: u32| extent[p as usize].on_table(opts);
+    let standing = |p: u32| extent[p as usize].stands(opts);
     let up = opts.support_angle.cos();
     // `a` rests on `b` at this contact: the fold is `b`'s face turned up
     // meeting `a` above it.
@@ -180,11 +175,7 @@ pub fn cluster_objects_on(
         }
     }
     let fragment_voxels = fragment_voxels(grid, opts);
-    let mut piece_voxels = vec![0usize; pieces];
-    for &p in &piece {
-        piece_voxels[p as usize] += 1;
-    }
-    let big = |p: u32| piece_voxels[p as usize] >= fragment_voxels;
+    let big = |p: u32| extent[p as usize].voxels >= fragment_voxels;
     let mut joined = DisjointSets::new(pieces);
     let mut touching = HashSet::new();
     let mut fragment_links = Vec::new();
@@ -208,8 +199,17 @@ pub fn cluster_objects_on(
             fragment_links.push((p, q, all));
         }
     }
-    attach_fragments(&mut joined, &piece_voxels, fragment_voxels, &fragment_links);
-    Bridge::new(grid, &piece, &touching, &is_table, &mut joined, opts).gaps(grid, opts.object_gap);
+    attach_fragments(&mut joined, &extent, fragment_voxels, &fragment_links);
+    Bridge::new(
+        grid,
+        &piece,
+        &extent,
+        &touching,
+        &is_table,
+        &mut joined,
+        opts,
+    )
+    .gaps(grid, opts.object_gap);
     let (component, count) = joined.components();
     let component: Vec<u32> = piece.iter().map(|&p| component[p as usize]).collect();
     let mut size = vec![0usize; count];
