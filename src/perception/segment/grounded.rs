@@ -104,10 +104,14 @@ mod tests {
         block((0.62, -0.38), &mut pts); // near the side edge, wholly on the table
         let (grid, of_input) = VoxelGrid::build(&pts, 0.005, 3, (0.05, 0.25));
         let third = of_input.len() / 3;
-        let mut object_of: Vec<u32> = (0..grid.voxels.len())
-            .map(|v| {
-                let first = of_input.iter().position(|&x| x as usize == v).unwrap_or(0);
-                (first / third) as u32
+        // Each voxel's block, by where it lies.
+        let mut object_of: Vec<u32> = grid
+            .voxels
+            .iter()
+            .map(|v| match (v.centroid.x > 0.9, v.centroid.y < -0.3) {
+                (true, _) => 1,
+                (false, true) => 2,
+                (false, false) => 0,
             })
             .collect();
         let kept = drop_background(&grid, &mut object_of, 3, Some(&map));
