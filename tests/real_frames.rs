@@ -110,7 +110,9 @@ fn the_three_real_frame_programs_plan() {
             .join(format!("examples/real/{program}.copa"))
             .to_string_lossy()
             .to_string();
-        let out = copac(&[&source, "--scene", &rec]);
+        let picture = tmp.path().join(format!("{program}.png"));
+        let picture = picture.to_string_lossy().to_string();
+        let out = copac(&[&source, "--scene", &rec, "--grasp-image", &picture]);
         let text = String::from_utf8_lossy(&out.stdout).to_string();
         assert!(
             out.status.success()
@@ -119,5 +121,7 @@ fn the_three_real_frame_programs_plan() {
             "{program} on {frame}: {text}\n{}",
             String::from_utf8_lossy(&out.stderr)
         );
+        let drawn = image::open(&picture).expect("the grasp picture");
+        assert_eq!((drawn.width(), drawn.height()), (640, 480));
     }
 }

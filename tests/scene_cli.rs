@@ -374,3 +374,45 @@ fn depth_stats_measures_each_camera() {
     assert_eq!(missing.status.code(), Some(4));
     assert!(String::from_utf8_lossy(&missing.stderr).contains("/nonexistent/x.mcap"));
 }
+
+/// `copac plan --grasp-image` draws the chosen grasp on its part over the
+/// first camera; a scene without images is refused and nothing is written.
+#[test]
+fn plan_draws_the_grasp_on_its_part() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).to_string_lossy().to_string();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let example = |n: &str| root.join("examples").join(n).to_string_lossy().to_string();
+    ok(&copac(&[
+        "scene",
+        "synth",
+        "hammer_nail",
+        "--seed",
+        "4",
+        "-o",
+        &p("s.mcap"),
+    ]));
+    ok(&copac(&[
+        &example("hammer_nail.copa"),
+        "--scene",
+        &p("s.mcap"),
+        "--no-motion",
+        "--grasp-image",
+        &p("grasp.png"),
+    ]));
+    let img = image::open(p("grasp.png")).unwrap().to_rgb8();
+    assert_eq!((img.width(), img.height()), (640, 480));
+    let hand = img.pixels().filter(|px| px.0 == [255, 140, 0]).count();
+    assert!(hand > 100, "the hand's outline is drawn ({hand} px)");
+    let refused = copac(&[
+        &example("hammer_nail.copa"),
+        "--scene",
+        &example("hammer_nail.yaml"),
+        "--grasp-image",
+        &p("none.png"),
+    ]);
+    assert!(!refused.status.success());
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(err.contains("--grasp-image needs camera images"), "{err}");
+    assert!(!Path::new(&p("none.png")).exists());
+}

@@ -65,6 +65,13 @@ pub struct PlanArgs {
     /// Add the time of every stage (decode, perception, check, grasp, solve, plan, re-check) to the output.
     #[arg(long)]
     pub timings: bool,
+    /// Also draw the first grasp stage's chosen grasp on its part over a camera image, as PNG
+    /// (needs an .mcap recording).
+    #[arg(long, value_name = "PNG")]
+    pub grasp_image: Option<PathBuf>,
+    /// Camera view index of --grasp-image.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub grasp_view: usize,
     /// How a recording is read and segmented (--segmenter, --segment-option, cameras).
     #[command(flatten)]
     pub sensors: super::scene::SensorArgs,
@@ -190,6 +197,34 @@ pub(super) fn results_mcap(
     })
 }
 
+/// The PNG of `--grasp-image`: the first grasp stage's grasp on its part.
+fn grasp_picture(
+    args: &PlanArgs,
+    loaded: &super::inputs::LoadedScene,
+    program: &crate::check::hir::Program,
+    result: &JobResult,
+    options: &JobOptions,
+) -> Result<Vec<u8>, CliError> {
+    use crate::perception::annotate;
+    let obs = loaded.observation.as_ref().ok_or_else(|| {
+        CliError::input(format!(
+            "error: --grasp-image needs camera images: {} is not an .mcap recording",
+            args.scene.display()
+        ))
+    })?;
+    let drawing =
+        pipeline::picture::first_grasp_drawing(program, &loaded.scene, result, &options.grasp)
+            .ok_or_else(|| {
+                CliError::input(
+                    "error: --grasp-image: no step ran the grasp stage (the program's first \
+                     step starts with the object already held)",
+                )
+            })?;
+    let image = annotate::grasp::grasp_image(&obs.views, &obs.labels, args.grasp_view, &drawing)
+        .map_err(|e| CliError::input(format!("error: --grasp-image: {e}")))?;
+    annotate::encode_png(&image).map_err(|e| CliError::input(format!("error: --grasp-image: {e}")))
+}
+
 /// Seconds per stage of one `copac plan` run.
 #[derive(Clone, Copy, Debug, Default)]
 struct StageTimes {
@@ -310,7 +345,14 @@ pub fn run_plan(args: PlanArgs) -> CliResult {
         Some(Ok(out)) => Some(&out.trajectory),
         _ => None,
     };
+    let grasp_png = match &args.grasp_image {
+        Some(_) => Some(grasp_picture(&args, &loaded, &program, &result, &options)?),
+        None => None,
+    };
     // Side files first, so a failure to write them leaves nothing half-done.
+    if let (Some(path), Some(png)) = (&args.grasp_image, &grasp_png) {
+        write_atomic(path, png)?;
+    }
     if let Some(traj) = trajectory {
         if let Some(path) = &args.trajectory {
             write_atomic(path, crate::output::trajectory_files::json(traj).as_bytes())?;

@@ -44,6 +44,23 @@ impl LocalBox {
             Vector3::new(b.x, b.y, b.z),
         ]
     }
+
+    /// The 12 edges, as pairs of [`LocalBox::corners`] indices: corners
+    /// differ in one coordinate along an edge (bit 0: x, 1: y, 2: z).
+    pub const EDGES: [(usize, usize); 12] = [
+        (0, 1),
+        (2, 3),
+        (4, 5),
+        (6, 7),
+        (0, 2),
+        (1, 3),
+        (4, 6),
+        (5, 7),
+        (0, 4),
+        (1, 5),
+        (2, 6),
+        (3, 7),
+    ];
 }
 
 /// Which box of the hand hit something.
@@ -131,6 +148,18 @@ impl PandaHand {
             min: Vector3::new(-self.finger_half_width, -opening * 0.5, self.finger_base_z),
             max: Vector3::new(self.finger_half_width, opening * 0.5, self.fingertip_z),
         }
+    }
+
+    /// The edges of the palm and finger boxes at `opening`, carried to the
+    /// base frame by `tcp`: the hand's outline for pictures.
+    pub fn outline(&self, tcp: &Isometry3<f64>, opening: f64) -> Vec<(Point3<f64>, Point3<f64>)> {
+        self.boxes(opening)
+            .iter()
+            .flat_map(|(_, b)| {
+                let c = b.corners().map(|v| tcp * Point3::from(v));
+                LocalBox::EDGES.map(|(i, k)| (c[i], c[k]))
+            })
+            .collect()
     }
 
     /// Palm, left and right finger boxes at `opening`.
@@ -297,6 +326,28 @@ mod tests {
         };
         assert!((b.signed_distance(&Vector3::zeros()) + 1.0).abs() < 1e-12);
         assert!((b.signed_distance(&Vector3::new(3.0, 0.0, 0.0)) - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_outline_is_the_three_boxes_edges_carried_by_the_tcp() {
+        let hand = PandaHand::default();
+        let tcp = Isometry3::translation(0.3, 0.0, 0.2);
+        let edges = hand.outline(&tcp, 0.05);
+        assert_eq!(edges.len(), 36);
+        let palm = hand.palm();
+        let size = palm.max - palm.min;
+        for (a, b) in &edges[..12] {
+            let d = (b - a).abs();
+            // Along one axis by that axis's size, no other.
+            let along: Vec<usize> = (0..3).filter(|&k| d[k] > 1e-12).collect();
+            assert_eq!(along.len(), 1, "{a} {b}");
+            assert!((d[along[0]] - size[along[0]]).abs() < 1e-12);
+            assert!(a.x >= 0.3 + palm.min.x - 1e-12 && a.z <= 0.2 + palm.max.z + 1e-12);
+        }
+        // The fingers are 5 cm apart between the pads.
+        let ys: Vec<f64> = edges[12..].iter().map(|(a, _)| a.y).collect();
+        let inner = ys.iter().filter(|y| y.abs() < 0.025 + 1e-9).count();
+        assert!(inner > 0 && ys.iter().all(|y| y.abs() >= 0.025 - 1e-9));
     }
 
     #[test]

@@ -13,6 +13,7 @@
 //! robot's recorded (or IK-derived) configuration. A step that ends with the
 //! gripper closed while a later step grasps something else is an error.
 
+pub mod picture;
 pub mod report;
 
 use crate::check::hir::{self, PartRef};

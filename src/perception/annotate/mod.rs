@@ -11,9 +11,12 @@
 //!   projected normal (6 cm long) and its mark; optionally cropped to one
 //!   object with the paper's margin ([`GRASP_MARGIN`] 10% for the grasp
 //!   stage, [`TASK_MARGIN`] 20% for task parts).
+//! - [`grasp::grasp_image`]: the chosen grasp on its part, for people
+//!   checking a plan (not shown to the model).
 
 pub mod draw;
 pub mod font;
+pub mod grasp;
 
 use crate::scene::error::SceneError;
 use crate::scene::model::{PartGeometry, Scene};
