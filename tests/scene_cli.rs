@@ -27,10 +27,8 @@ fn data(name: &str) -> String {
         .to_string()
 }
 
-#[test]
-fn synth_annotate_export() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = |n: &str| dir.path().join(n).to_string_lossy().to_string();
+/// The hammer_nail recording of seed 4 at `path`.
+fn synth_hammer(path: &str) {
     ok(&copac(&[
         "scene",
         "synth",
@@ -38,8 +36,15 @@ fn synth_annotate_export() {
         "--seed",
         "4",
         "-o",
-        &p("s.mcap"),
+        path,
     ]));
+}
+
+#[test]
+fn synth_annotate_export() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).to_string_lossy().to_string();
+    synth_hammer(&p("s.mcap"));
     let inspect = ok(&copac(&["scene", "inspect", &p("s.mcap")]));
     assert!(
         inspect.contains("hammer.handle")
@@ -383,15 +388,7 @@ fn plan_draws_the_grasp_on_its_part() {
     let p = |n: &str| dir.path().join(n).to_string_lossy().to_string();
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let example = |n: &str| root.join("examples").join(n).to_string_lossy().to_string();
-    ok(&copac(&[
-        "scene",
-        "synth",
-        "hammer_nail",
-        "--seed",
-        "4",
-        "-o",
-        &p("s.mcap"),
-    ]));
+    synth_hammer(&p("s.mcap"));
     ok(&copac(&[
         &example("hammer_nail.copa"),
         "--scene",
