@@ -1,8 +1,9 @@
 //! MCAP input and output: ROS 2 (CDR) and Foxglove (JSON) codecs, the
-//! recording reader, and the transform tree.
+//! recording reader, image decoding, and the transform tree.
 
 pub mod cdr;
 pub mod foxglove;
+pub mod images;
 pub mod messages;
 pub mod reader;
 pub mod ros2;
