@@ -176,33 +176,17 @@ fn measured_pixels(
     };
     let ok: Vec<bool> = (0..n).map(|i| measured(i) && !on_arm(i)).collect();
     let holes = (0..n).map(|i| !measured(i) && !on_arm(i)).collect();
-    let sparse = ok
-        .iter()
-        .enumerate()
-        .filter(|&(i, k)| *k && (i % w) % 4 == 0 && (i / w) % 4 == 0)
-        .map(|(i, _)| {
-            let (x, y) = (i % w, i / w);
+    let h = n / w.max(1);
+    let sparse = (0..h)
+        .step_by(4)
+        .flat_map(|y| (0..w).step_by(4).map(move |x| (x, y)))
+        .filter(|&(x, y)| ok[y * w + x])
+        .map(|(x, y)| {
             v.camera
-                .back_project(x as f64 + 0.5, y as f64 + 0.5, depth.data[i] as f64)
+                .back_project(x as f64 + 0.5, y as f64 + 0.5, depth.data[y * w + x] as f64)
         })
         .collect();
     (ok, holes, sparse)
-}
-
-/// Pixel `i` of a row-major image `w` wide and its 8 neighbours (`i` not
-/// on the border).
-fn neighbourhood(i: usize, w: usize) -> [usize; 9] {
-    [
-        i - w - 1,
-        i - w,
-        i - w + 1,
-        i - 1,
-        i,
-        i + 1,
-        i + w - 1,
-        i + w,
-        i + w + 1,
-    ]
 }
 
 /// Pixels caught between the two sides of a depth edge ("flying pixels"):
@@ -218,23 +202,39 @@ pub fn flying_pixels(depth: &[f32], w: usize, jump: f64) -> Vec<bool> {
     if jump <= 0.0 || w < 3 || h < 3 {
         return out;
     }
+    // "Some neighbour nearer than z − t" is "the nearest measured
+    // neighbour is": a 3×3 min and max of the measured depths, taken
+    // separably (rows, then columns). The centre may join them, as it is
+    // neither nearer nor farther than itself.
+    let measured = |d: f32| d.is_finite() && d > 0.0;
+    let mut row_min = vec![f32::INFINITY; n];
+    let mut row_max = vec![f32::NEG_INFINITY; n];
+    for y in 0..h {
+        let r = y * w;
+        let lo: Vec<f32> = depth[r..r + w]
+            .iter()
+            .map(|&d| if measured(d) { d } else { f32::INFINITY })
+            .collect();
+        let hi: Vec<f32> = depth[r..r + w]
+            .iter()
+            .map(|&d| if measured(d) { d } else { f32::NEG_INFINITY })
+            .collect();
+        for x in 1..w - 1 {
+            row_min[r + x] = lo[x - 1].min(lo[x]).min(lo[x + 1]);
+            row_max[r + x] = hi[x - 1].max(hi[x]).max(hi[x + 1]);
+        }
+    }
     for y in 1..h - 1 {
         for x in 1..w - 1 {
             let i = y * w + x;
             let z = depth[i];
-            if !(z.is_finite() && z > 0.0) {
+            if !measured(z) {
                 continue;
             }
             let t = jump as f32 * z;
-            let (mut nearer, mut farther) = (false, false);
-            for j in neighbourhood(i, w).into_iter().filter(|&j| j != i) {
-                let d = depth[j];
-                if d.is_finite() && d > 0.0 {
-                    nearer |= d < z - t;
-                    farther |= d > z + t;
-                }
-            }
-            out[i] = nearer && farther;
+            let nearest = row_min[i - w].min(row_min[i]).min(row_min[i + w]);
+            let farthest = row_max[i - w].max(row_max[i]).max(row_max[i + w]);
+            out[i] = nearest < z - t && farthest > z + t;
         }
     }
     out
@@ -259,14 +259,18 @@ impl ViewFrame {
     ) -> ViewFrame {
         let c = &v.camera;
         let (w, h) = (c.width as usize, c.height as usize);
-        let points = (0..w * h)
-            .map(|i| {
+        // Per column and row, the ray's slope (one division, not one per pixel).
+        let slope_x: Vec<f64> = (0..w).map(|x| (x as f64 + 0.5 - c.cx) / c.fx).collect();
+        let slope_y: Vec<f64> = (0..h).map(|y| (y as f64 + 0.5 - c.cy) / c.fy).collect();
+        let points = (0..h)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .map(|(x, y)| {
+                let i = y * w + x;
                 if !valid[i] {
                     return Point3::new(f64::NAN, f64::NAN, f64::NAN);
                 }
                 let z = depth[i] as f64;
-                let (x, y) = ((i % w) as f64 + 0.5, (i / w) as f64 + 0.5);
-                table_from_camera * Point3::new((x - c.cx) / c.fx * z, (y - c.cy) / c.fy * z, z)
+                table_from_camera * Point3::new(slope_x[x] * z, slope_y[y] * z, z)
             })
             .collect();
         // Without colour every pixel is mid grey: only geometry splits.
@@ -292,8 +296,9 @@ impl ViewFrame {
     /// Every other row and column's valid pixels within `band` of the
     /// plane, for the table map (a quarter is plenty for its statistics).
     fn band_pixels(&self, band: f64) -> impl Iterator<Item = TablePixel> + '_ {
-        (0..self.points.len())
-            .filter(move |&i| (i % self.width) % 2 == 0 && (i / self.width) % 2 == 0)
+        (0..self.height)
+            .step_by(2)
+            .flat_map(move |y| (0..self.width).step_by(2).map(move |x| y * self.width + x))
             .filter(move |&i| self.valid[i] && self.points[i].z.abs() < band)
             .map(|i| TablePixel {
                 x: self.points[i].x,
@@ -360,19 +365,118 @@ fn kept_pixels(frame: &ViewFrame, map: Option<&TableMap>, opts: &SegmentOptions)
     if opts.vote_sigmas <= 0.0 && opts.vote_height <= 0.0 {
         return keep;
     }
+    let high = box_count(&class.iter().map(|&c| (c != BELOW) as u8).collect::<Vec<_>>(), w);
+    let measured = box_count(&frame.valid.iter().map(|&v| v as u8).collect::<Vec<_>>(), w);
     for y in 1..h.saturating_sub(1) {
         for x in 1..w - 1 {
             let i = y * w + x;
-            if !frame.valid[i] || keep[i] {
+            if !frame.valid[i] || keep[i] || 2 * high[i] <= measured[i] {
                 continue;
             }
-            let (mut high, mut measured) = (0, 0);
-            for j in neighbourhood(i, w) {
-                measured += frame.valid[j] as u32;
-                high += (class[j] != BELOW) as u32;
-            }
-            keep[i] = 2 * high > measured && on_extent(&frame.points[i]) && distinct(i) >= 0.5;
+            keep[i] = on_extent(&frame.points[i]) && distinct(i) >= 0.5;
         }
     }
     keep
+}
+
+/// Sum of `ones` (0 or 1 per pixel) over each interior pixel's 3×3
+/// neighbourhood in a row-major image `w` wide, rows then columns (the
+/// border stays 0).
+fn box_count(ones: &[u8], w: usize) -> Vec<u8> {
+    let n = ones.len();
+    let h = n / w.max(1);
+    let mut out = vec![0u8; n];
+    if w < 3 || h < 3 {
+        return out;
+    }
+    let mut rows = vec![0u8; n];
+    for r in (0..h).map(|y| y * w) {
+        for x in 1..w - 1 {
+            rows[r + x] = ones[r + x - 1] + ones[r + x] + ones[r + x + 1];
+        }
+    }
+    for i in w..n - w {
+        out[i] = rows[i - w] + rows[i] + rows[i + w];
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::perception::rng::Rng;
+
+    /// Depth with steps, holes (0, NaN, ∞) and noise: every case of the
+    /// neighbourhood tests.
+    fn rough_depth(rng: &mut Rng, w: usize, h: usize) -> Vec<f32> {
+        (0..w * h)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                let u = rng.range(0.0, 1.0);
+                if u < 0.05 {
+                    [0.0, f32::NAN, f32::INFINITY, -1.0][(u * 80.0) as usize % 4]
+                } else {
+                    let step = if (x / 7 + y / 5) % 3 == 0 { 0.3 } else { 0.0 };
+                    (0.7 + step + 0.01 * rng.normal()) as f32
+                }
+            })
+            .collect()
+    }
+
+    /// The direct form: every pixel asks its 8 neighbours.
+    fn flying_direct(depth: &[f32], w: usize, jump: f64) -> Vec<bool> {
+        let h = depth.len() / w;
+        let mut out = vec![false; depth.len()];
+        for y in 1..h - 1 {
+            for x in 1..w - 1 {
+                let i = y * w + x;
+                let z = depth[i];
+                if !(z.is_finite() && z > 0.0) {
+                    continue;
+                }
+                let t = jump as f32 * z;
+                let (mut nearer, mut farther) = (false, false);
+                for j in [i - w - 1, i - w, i - w + 1, i - 1, i + 1, i + w - 1, i + w, i + w + 1] {
+                    let d = depth[j];
+                    if d.is_finite() && d > 0.0 {
+                        nearer |= d < z - t;
+                        farther |= d > z + t;
+                    }
+                }
+                out[i] = nearer && farther;
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn flying_pixels_by_min_and_max_agree_with_asking_every_neighbour() {
+        let mut rng = Rng::new(7);
+        for (w, h, jump) in [(64, 48, 0.012), (3, 3, 0.012), (17, 5, 0.2), (40, 30, 0.0005)] {
+            let depth = rough_depth(&mut rng, w, h);
+            let fast = flying_pixels(&depth, w, jump);
+            assert_eq!(fast, flying_direct(&depth, w, jump), "{w}×{h}, jump {jump}");
+            if w > 3 {
+                assert!(fast.iter().any(|&f| f), "{w}×{h}: the steps make flying pixels");
+            }
+        }
+    }
+
+    #[test]
+    fn box_count_is_the_3x3_sum() {
+        let mut rng = Rng::new(8);
+        for (w, h) in [(31, 23), (3, 3), (3, 8), (2, 5)] {
+            let ones: Vec<u8> = (0..w * h).map(|_| (rng.range(0.0, 1.0) < 0.4) as u8).collect();
+            let counts = box_count(&ones, w);
+            for y in 1..h.saturating_sub(1) {
+                for x in 1..w.saturating_sub(1) {
+                    let direct: u8 = (y - 1..=y + 1)
+                        .flat_map(|b| (x - 1..=x + 1).map(move |a| (a, b)))
+                        .map(|(a, b)| ones[b * w + a])
+                        .sum();
+                    assert_eq!(counts[y * w + x], direct, "{w}×{h} at ({x}, {y})");
+                }
+            }
+        }
+    }
 }

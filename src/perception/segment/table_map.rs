@@ -64,16 +64,19 @@ struct Grid {
 }
 
 impl Grid {
+    // Cell coordinates are truncated, not floored: the same for the
+    // non-negative ones kept (a cast saturates, NaN casts to 0), and no
+    // call into libm's `floor` per pixel.
     fn cell_of(&self, x: f64, y: f64) -> Option<usize> {
-        let i = ((x - self.x0) / self.cell).floor();
-        let j = ((y - self.y0) / self.cell).floor();
+        let i = (x - self.x0) / self.cell;
+        let j = (y - self.y0) / self.cell;
         (i >= 0.0 && j >= 0.0 && (i as usize) < self.nx && (j as usize) < self.ny)
             .then(|| j as usize * self.nx + i as usize)
     }
     /// The cell of (x, y), or the nearest edge cell when it is outside.
     fn nearest_cell(&self, x: f64, y: f64) -> usize {
-        let i = (((x - self.x0) / self.cell).floor().max(0.0) as usize).min(self.nx - 1);
-        let j = (((y - self.y0) / self.cell).floor().max(0.0) as usize).min(self.ny - 1);
+        let i = (((x - self.x0) / self.cell) as usize).min(self.nx - 1);
+        let j = (((y - self.y0) / self.cell) as usize).min(self.ny - 1);
         j * self.nx + i
     }
     fn centre(&self, c: usize) -> (f64, f64) {
@@ -180,18 +183,19 @@ impl TableMap {
             noise_scale: 1.0,
         };
         // Noise relative to the model, from residuals to the local height.
-        let ratios: Vec<f64> = pixels
+        let residuals: Vec<(f64, f64)> = pixels
             .iter()
-            .map(|p| (p.height - map.height_at(p.x, p.y)).abs() / sigma(p.depth))
+            .map(|p| ((p.height - map.height_at(p.x, p.y)).abs(), sigma(p.depth)))
             .collect();
+        let ratios: Vec<f64> = residuals.iter().map(|(r, s)| r / s).collect();
         map.noise_scale = (median(ratios) / 0.6745).clamp(1.0, 4.0);
         // Colour from the pixels that are surely table (within 2σ).
         let mut sums: Vec<([f64; 2], usize)> = vec![([0.0; 2], 0); n];
         let sure: Vec<&TablePixel> = pixels
             .iter()
-            .filter(|p| {
-                (p.height - map.height_at(p.x, p.y)).abs() < 2.0 * map.noise_scale * sigma(p.depth)
-            })
+            .zip(&residuals)
+            .filter(|(_, (r, s))| *r < 2.0 * map.noise_scale * s)
+            .map(|(p, _)| p)
             .collect();
         for p in &sure {
             if let Some(c) = map.grid.cell_of(p.x, p.y) {
@@ -245,7 +249,8 @@ impl TableMap {
         let g = &self.grid;
         let fx = ((x - g.x0) / g.cell - 0.5).clamp(0.0, (g.nx - 1) as f64);
         let fy = ((y - g.y0) / g.cell - 0.5).clamp(0.0, (g.ny - 1) as f64);
-        let (i, j) = (fx.floor() as usize, fy.floor() as usize);
+        // fx, fy ≥ 0 (or NaN): truncating is flooring.
+        let (i, j) = (fx as usize, fy as usize);
         let (i1, j1) = ((i + 1).min(g.nx - 1), (j + 1).min(g.ny - 1));
         let (tx, ty) = (fx - i as f64, fy - j as f64);
         let h = |a: usize, b: usize| self.height[b * g.nx + a];
@@ -411,6 +416,40 @@ mod tests {
                 }
             })
             .collect()
+    }
+
+    #[test]
+    fn truncated_cell_coordinates_are_the_floored_ones() {
+        let g = Grid {
+            x0: -0.31,
+            y0: 0.07,
+            cell: 0.06,
+            nx: 9,
+            ny: 5,
+        };
+        let floored_cell = |x: f64, y: f64| {
+            let i = ((x - g.x0) / g.cell).floor();
+            let j = ((y - g.y0) / g.cell).floor();
+            (i >= 0.0 && j >= 0.0 && (i as usize) < g.nx && (j as usize) < g.ny)
+                .then(|| j as usize * g.nx + i as usize)
+        };
+        let floored_nearest = |x: f64, y: f64| {
+            let i = (((x - g.x0) / g.cell).floor().max(0.0) as usize).min(g.nx - 1);
+            let j = (((y - g.y0) / g.cell).floor().max(0.0) as usize).min(g.ny - 1);
+            j * g.nx + i
+        };
+        let mut rng = Rng::new(4);
+        let mut values: Vec<f64> = (0..2000).map(|_| rng.range(-1.0, 1.0)).collect();
+        values.extend([f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -0.0, 0.0, g.x0, g.y0, 1e300]);
+        values.extend((0..12).map(|k| g.x0 + k as f64 * g.cell));
+        values.extend((0..12).map(|k| g.y0 + k as f64 * g.cell));
+        for (k, &x) in values.iter().enumerate() {
+            let y = values[(k * 7 + 3) % values.len()];
+            for (x, y) in [(x, y), (x, x), (y, y)] {
+                assert_eq!(g.cell_of(x, y), floored_cell(x, y), "({x}, {y})");
+                assert_eq!(g.nearest_cell(x, y), floored_nearest(x, y), "({x}, {y})");
+            }
+        }
     }
 
     #[test]

@@ -77,17 +77,20 @@ impl VoxelGrid {
     ) -> (VoxelGrid, Vec<u32>) {
         let key = |p: &Point3<f64>| {
             [
-                (p.x / size).floor() as i32,
-                (p.y / size).floor() as i32,
-                (p.z / size).floor() as i32,
+                floor_i32(p.x / size),
+                floor_i32(p.y / size),
+                floor_i32(p.z / size),
             ]
         };
-        let mut order: Vec<([i32; 3], u32)> = inputs
+        // By key, then input: one integer each, so the sort compares
+        // integers, not arrays.
+        let mut packed: Vec<u128> = inputs
             .iter()
             .enumerate()
-            .map(|(i, s)| (key(&s.position), i as u32))
+            .map(|(i, s)| pack(key(&s.position), i as u32))
             .collect();
-        order.sort_unstable();
+        packed.sort_unstable();
+        let order: Vec<([i32; 3], u32)> = packed.into_iter().map(unpack).collect();
         let mut of_input = vec![NO_VOXEL; inputs.len()];
         let mut keys = Vec::new();
         let mut sums = Vec::new();
@@ -127,7 +130,7 @@ impl VoxelGrid {
             }
             i = j;
         }
-        let index: HashMap<[i32; 3], u32> = keys
+        let index: HashMap<[i32; 3], u32, BuildKeyHasher> = keys
             .iter()
             .enumerate()
             .map(|(i, k)| (*k, i as u32))
@@ -187,6 +190,65 @@ impl VoxelGrid {
     /// The occupied voxels adjacent to voxel `v`.
     pub fn neighbours(&self, v: usize) -> &[u32] {
         &self.neighbours[self.starts[v] as usize..self.starts[v + 1] as usize]
+    }
+}
+
+/// `v.floor() as i32` without a call into libm (a cast truncates towards
+/// zero, saturates, and takes NaN to 0, as the floored cast does).
+fn floor_i32(v: f64) -> i32 {
+    let t = v as i32;
+    if (t as f64) > v {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
+}
+
+/// A voxel key and an input index as one integer whose order is theirs
+/// (key coordinates by lexicographic order, then the index): flipping the
+/// sign bit maps i32 order onto u32 order.
+fn pack(key: [i32; 3], input: u32) -> u128 {
+    let u = |c: i32| (c as u32 ^ 0x8000_0000) as u128;
+    u(key[0]) << 96 | u(key[1]) << 64 | u(key[2]) << 32 | input as u128
+}
+
+fn unpack(p: u128) -> ([i32; 3], u32) {
+    let c = |shift: u32| ((p >> shift) as u32 ^ 0x8000_0000) as i32;
+    ([c(96), c(64), c(32)], p as u32)
+}
+
+/// Hashes voxel keys with a multiply per word: std's SipHash, built
+/// against adversarial keys, took a quarter of the voxel stage.
+#[derive(Clone, Copy, Default)]
+struct BuildKeyHasher;
+
+impl std::hash::BuildHasher for BuildKeyHasher {
+    type Hasher = KeyHasher;
+    fn build_hasher(&self) -> KeyHasher {
+        KeyHasher(0)
+    }
+}
+
+struct KeyHasher(u64);
+
+impl std::hash::Hasher for KeyHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(4) {
+            let mut word = [0u8; 4];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.write_u32(u32::from_le_bytes(word));
+        }
+    }
+    fn write_u32(&mut self, v: u32) {
+        self.0 = (self.0.rotate_left(23) ^ v as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    }
+    fn write_usize(&mut self, v: usize) {
+        self.write_u32(v as u32);
+    }
+    fn finish(&self) -> u64 {
+        // Mix the high bits down: the table indexes by the low ones.
+        let h = self.0 ^ (self.0 >> 29);
+        h.wrapping_mul(0xbf58_476d_1ce4_e5b9) ^ (h >> 32)
     }
 }
 
@@ -279,6 +341,38 @@ mod tests {
         }
         // An interior voxel of an 8 × 8 layer has 8 neighbours.
         assert_eq!(grid.neighbours(9).len(), 8);
+    }
+
+    #[test]
+    fn the_fast_floor_and_the_packed_order_are_the_plain_ones() {
+        let mut values = vec![
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -0.0,
+            0.0,
+            -1.0,
+            -0.5,
+            2147483647.5,
+            -2147483648.5,
+            3e9,
+            -3e9,
+        ];
+        values.extend((0..400).map(|k| (k as f64 - 200.0) * 0.37));
+        for &v in &values {
+            assert_eq!(floor_i32(v), v.floor() as i32, "{v}");
+        }
+        let keys: Vec<([i32; 3], u32)> = (0..300)
+            .map(|k: i32| {
+                let c = |m: i32| [i32::MIN, -3, -1, 0, 1, 2, i32::MAX][((k * m) % 7) as usize];
+                ([c(3), c(5), c(11)], (k * 7919 % 300) as u32)
+            })
+            .collect();
+        let mut plain = keys.clone();
+        plain.sort_unstable();
+        let mut packed: Vec<u128> = keys.iter().map(|&(k, i)| pack(k, i)).collect();
+        packed.sort_unstable();
+        assert_eq!(packed.into_iter().map(unpack).collect::<Vec<_>>(), plain);
     }
 
     #[test]
