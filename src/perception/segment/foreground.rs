@@ -97,13 +97,13 @@ pub fn foreground_and_map(
     let frames: Vec<Option<ViewFrame>> = obs
         .views
         .par_iter()
-        .enumerate()
-        .map(|(vi, v)| {
+        .zip(valid)
+        .map(|(v, valid)| {
             let depth = v.depth.as_ref()?;
             Some(ViewFrame::new(
                 v,
                 &depth.data,
-                &valid[vi],
+                valid,
                 &(table_from_base * v.camera.base_from_camera),
             ))
         })
@@ -137,7 +137,7 @@ pub fn foreground_and_map(
                         pixel: i as u32,
                         input: VoxelInput {
                             position: p,
-                            rgb: frame.rgb[i],
+                            rgb: frame.rgb(i),
                             to_camera: (eye - p).normalize(),
                         },
                     }
@@ -207,56 +207,75 @@ pub fn flying_pixels(depth: &[f32], w: usize, jump: f64) -> Vec<bool> {
     // separably (rows, then columns). The centre may join them, as it is
     // neither nearer nor farther than itself.
     let measured = |d: f32| d.is_finite() && d > 0.0;
-    let mut row_min = vec![f32::INFINITY; n];
-    let mut row_max = vec![f32::NEG_INFINITY; n];
-    for y in 0..h {
-        let r = y * w;
-        let lo: Vec<f32> = depth[r..r + w]
-            .iter()
-            .map(|&d| if measured(d) { d } else { f32::INFINITY })
-            .collect();
-        let hi: Vec<f32> = depth[r..r + w]
-            .iter()
-            .map(|&d| if measured(d) { d } else { f32::NEG_INFINITY })
-            .collect();
-        for x in 1..w - 1 {
-            row_min[r + x] = lo[x - 1].min(lo[x]).min(lo[x + 1]);
-            row_max[r + x] = hi[x - 1].max(hi[x]).max(hi[x + 1]);
-        }
-    }
+    // Unmeasured depths become ±∞ so they never win; with no NaN left,
+    // `<` is min and `>` is max, and the passes vectorise.
+    let lo: Vec<f32> = depth.iter().map(|&d| if measured(d) { d } else { f32::INFINITY }).collect();
+    let hi: Vec<f32> = depth.iter().map(|&d| if measured(d) { d } else { f32::NEG_INFINITY }).collect();
+    let min = |a: f32, b: f32| if a < b { a } else { b };
+    let max = |a: f32, b: f32| if a > b { a } else { b };
+    let row_min = rows_of_three(&lo, w, f32::INFINITY, |a, b, c| min(min(a, b), c));
+    let row_max = rows_of_three(&hi, w, f32::NEG_INFINITY, |a, b, c| max(max(a, b), c));
+    let nearest = columns_of_three(&row_min, w, f32::INFINITY, |a, b, c| min(min(a, b), c));
+    let farthest = columns_of_three(&row_max, w, f32::NEG_INFINITY, |a, b, c| max(max(a, b), c));
+    let jump = jump as f32;
     for y in 1..h - 1 {
+        let r = y * w;
         for x in 1..w - 1 {
-            let i = y * w + x;
-            let z = depth[i];
-            if !measured(z) {
-                continue;
-            }
-            let t = jump as f32 * z;
-            let nearest = row_min[i - w].min(row_min[i]).min(row_min[i + w]);
-            let farthest = row_max[i - w].max(row_max[i]).max(row_max[i + w]);
-            out[i] = nearest < z - t && farthest > z + t;
+            let (z, i) = (depth[r + x], r + x);
+            let t = jump * z;
+            out[i] = measured(z) && nearest[i] < z - t && farthest[i] > z + t;
         }
     }
     out
 }
 
-/// One view's pixels in the table frame (no depth: NaN), with colours.
-pub struct ViewFrame {
+/// `f` of each pixel's left neighbour, itself and its right neighbour, in
+/// a row-major image `w` wide (`edge` in the first and last column).
+fn rows_of_three<T: Copy>(v: &[T], w: usize, edge: T, f: impl Fn(T, T, T) -> T) -> Vec<T> {
+    let mut out = vec![edge; v.len()];
+    for (o, r) in out.chunks_exact_mut(w).zip(v.chunks_exact(w)) {
+        let (left, mid, right) = (&r[..w - 2], &r[1..w - 1], &r[2..]);
+        for (((o, &a), &b), &c) in o[1..w - 1].iter_mut().zip(left).zip(mid).zip(right) {
+            *o = f(a, b, c);
+        }
+    }
+    out
+}
+
+/// `f` of each pixel's upper neighbour, itself and its lower neighbour
+/// (`edge` in the first and last row).
+fn columns_of_three<T: Copy>(v: &[T], w: usize, edge: T, f: impl Fn(T, T, T) -> T) -> Vec<T> {
+    let n = v.len();
+    let mut out = vec![edge; n];
+    if n < 3 * w {
+        return out;
+    }
+    let (up, mid, down) = (&v[..n - 2 * w], &v[w..n - w], &v[2 * w..]);
+    for (((o, &a), &b), &c) in out[w..n - w].iter_mut().zip(up).zip(mid).zip(down) {
+        *o = f(a, b, c);
+    }
+    out
+}
+
+/// One view's pixels in the table frame (no depth: NaN), with its depth
+/// and colour images.
+pub struct ViewFrame<'a> {
     width: usize,
     height: usize,
     points: Vec<Point3<f64>>,
-    depth: Vec<f64>,
-    rgb: Vec<[f32; 3]>,
+    depth: &'a [f32],
+    /// RGB bytes, row-major.
+    rgb: Option<&'a [u8]>,
     valid: Vec<bool>,
 }
 
-impl ViewFrame {
+impl<'a> ViewFrame<'a> {
     fn new(
-        v: &crate::sensor::observation::CameraView,
-        depth: &[f32],
-        valid: &[bool],
+        v: &'a CameraView,
+        depth: &'a [f32],
+        valid: Vec<bool>,
         table_from_camera: &Isometry3<f64>,
-    ) -> ViewFrame {
+    ) -> ViewFrame<'a> {
         let c = &v.camera;
         let (w, h) = (c.width as usize, c.height as usize);
         // Per column and row, the ray's slope (one division, not one per pixel).
@@ -273,23 +292,27 @@ impl ViewFrame {
                 table_from_camera * Point3::new(slope_x[x] * z, slope_y[y] * z, z)
             })
             .collect();
-        // Without colour every pixel is mid grey: only geometry splits.
-        let rgb = (0..w * h)
-            .map(|i| match &v.rgb {
-                Some(rgb) => {
-                    let p = &rgb.data[3 * i..3 * i + 3];
-                    [p[0], p[1], p[2]].map(|b| b as f32 / 255.0)
-                }
-                None => [0.5; 3],
-            })
-            .collect();
         ViewFrame {
             width: w,
             height: h,
             points,
-            depth: depth.iter().map(|&d| d as f64).collect(),
-            rgb,
-            valid: valid.to_vec(),
+            depth,
+            rgb: v.rgb.as_ref().map(|c| c.data.as_slice()),
+            valid,
+        }
+    }
+
+    /// Depth of pixel `i`, m.
+    fn depth(&self, i: usize) -> f64 {
+        self.depth[i] as f64
+    }
+
+    /// Colour of pixel `i`, each channel in [0, 1]; without a colour image
+    /// every pixel is mid grey (only geometry splits).
+    fn rgb(&self, i: usize) -> [f32; 3] {
+        match self.rgb {
+            Some(rgb) => [rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2]].map(|b| b as f32 / 255.0),
+            None => [0.5; 3],
         }
     }
 
@@ -304,8 +327,8 @@ impl ViewFrame {
                 x: self.points[i].x,
                 y: self.points[i].y,
                 height: self.points[i].z,
-                chroma: chromaticity(self.rgb[i]),
-                depth: self.depth[i],
+                chroma: chromaticity(self.rgb(i)),
+                depth: self.depth(i),
             })
     }
 }
@@ -337,7 +360,7 @@ fn kept_pixels(frame: &ViewFrame, map: Option<&TableMap>, opts: &SegmentOptions)
     let distinct = |i: usize| {
         let p = &frame.points[i];
         map.map_or(1.0, |m| {
-            m.colour_distance(p.x, p.y, chromaticity(frame.rgb[i]), COLOUR_FLOOR)
+            m.colour_distance(p.x, p.y, chromaticity(frame.rgb(i)), COLOUR_FLOOR)
         })
     };
     let on_extent = |p: &Point3<f64>| map.is_none_or(|m| m.contains(p.x, p.y, EXTENT_MARGIN));
@@ -349,9 +372,14 @@ fn kept_pixels(frame: &ViewFrame, map: Option<&TableMap>, opts: &SegmentOptions)
         if p.z > opts.max_height {
             continue;
         }
-        let height = p.z - map.map_or(0.0, |m| m.height_at(p.x, p.y));
-        let sigma = scale * depth_sigma(frame.depth[i]);
+        let sigma = scale * depth_sigma(frame.depth(i));
         let low = opts.vote_height.max(opts.vote_sigmas * sigma);
+        // Most of the table is surely this low over the lowest of the map:
+        // no need to ask the map where.
+        if map.is_some_and(|m| m.surely_not_higher(p.z, low)) {
+            continue;
+        }
+        let height = p.z - map.map_or(0.0, |m| m.height_at(p.x, p.y));
         if height <= low || !on_extent(p) {
             continue;
         }
@@ -383,20 +411,14 @@ fn kept_pixels(frame: &ViewFrame, map: Option<&TableMap>, opts: &SegmentOptions)
 /// neighbourhood in a row-major image `w` wide, rows then columns (the
 /// border stays 0).
 fn box_count(ones: &[u8], w: usize) -> Vec<u8> {
-    let n = ones.len();
-    let h = n / w.max(1);
-    let mut out = vec![0u8; n];
-    if w < 3 || h < 3 {
-        return out;
+    if w < 3 || ones.len() < 3 * w {
+        return vec![0; ones.len()];
     }
-    let mut rows = vec![0u8; n];
-    for r in (0..h).map(|y| y * w) {
-        for x in 1..w - 1 {
-            rows[r + x] = ones[r + x - 1] + ones[r + x] + ones[r + x + 1];
-        }
-    }
-    for i in w..n - w {
-        out[i] = rows[i - w] + rows[i] + rows[i + w];
+    let rows = rows_of_three(ones, w, 0, |a, b, c| a + b + c);
+    let mut out = columns_of_three(&rows, w, 0, |a, b, c| a + b + c);
+    for r in out.chunks_exact_mut(w) {
+        r[0] = 0;
+        r[w - 1] = 0;
     }
     out
 }
@@ -416,7 +438,8 @@ mod tests {
                 if u < 0.05 {
                     [0.0, f32::NAN, f32::INFINITY, -1.0][(u * 80.0) as usize % 4]
                 } else {
-                    let step = if (x / 7 + y / 5) % 3 == 0 { 0.3 } else { 0.0 };
+                    // Three levels: where they meet, a pixel has both.
+                    let step = 0.3 * ((x / 7 + y / 5) % 3) as f64;
                     (0.7 + step + 0.01 * rng.normal()) as f32
                 }
             })
@@ -456,7 +479,7 @@ mod tests {
             let depth = rough_depth(&mut rng, w, h);
             let fast = flying_pixels(&depth, w, jump);
             assert_eq!(fast, flying_direct(&depth, w, jump), "{w}×{h}, jump {jump}");
-            if w > 3 {
+            if w >= 40 {
                 assert!(fast.iter().any(|&f| f), "{w}×{h}: the steps make flying pixels");
             }
         }

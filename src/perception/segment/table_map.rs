@@ -106,6 +106,8 @@ pub struct TableMap {
     grid: Grid,
     /// Table height per map cell, m.
     height: Vec<f64>,
+    /// The lowest of `height`, m.
+    lowest: f64,
     /// Mean chromaticity and its spread (RMS distance) per map cell.
     chroma: Vec<([f64; 2], f64)>,
     /// Depth error relative to the D435 model (≥ 1).
@@ -178,6 +180,7 @@ impl TableMap {
         let mut map = TableMap {
             hull,
             grid,
+            lowest: height.iter().copied().fold(f64::INFINITY, f64::min),
             height,
             chroma: Vec::new(),
             noise_scale: 1.0,
@@ -256,6 +259,15 @@ impl TableMap {
         let h = |a: usize, b: usize| self.height[b * g.nx + a];
         (1.0 - ty) * ((1.0 - tx) * h(i, j) + tx * h(i1, j))
             + ty * ((1.0 - tx) * h(i, j1) + tx * h(i1, j1))
+    }
+
+    /// True when a point at height `z` is surely not higher than `low`
+    /// over the table anywhere: [`TableMap::height_at`] interpolates between
+    /// cells, so it is never lower than the lowest cell, up to rounding
+    /// (heights are centimetres, the error a few 1e-18 m; the margin is
+    /// 1e-9 m). Spares most table pixels the interpolation.
+    pub fn surely_not_higher(&self, z: f64, low: f64) -> bool {
+        z - self.lowest + 1e-9 <= low
     }
 
     /// How far the colour `chroma` at (x, y) is from the table's there, in
@@ -481,6 +493,32 @@ mod tests {
         }
         // σ = 2 mm against a model of 1 mm.
         assert!((map.noise_scale - 2.0).abs() < 0.3, "{}", map.noise_scale);
+    }
+
+    #[test]
+    fn no_height_is_below_the_lowest_and_the_foregrounds_shortcut_is_safe() {
+        let mut rng = Rng::new(5);
+        // A tilted, bowed table: its cells differ by centimetres.
+        let mut px = flat(&mut rng, (0.0, 1.0), (-0.4, 0.4), 30000, 0.02);
+        for p in &mut px {
+            p.height += 0.01 * p.y;
+        }
+        let map = TableMap::learn(&px, |_| 0.002).unwrap();
+        assert!(map.lowest < map.height_at(1.0, 0.4) - 0.01);
+        let mut shortcuts = 0;
+        for _ in 0..200_000 {
+            let (x, y) = (rng.range(-0.3, 1.3), rng.range(-0.7, 0.7));
+            let h = map.height_at(x, y);
+            assert!(h >= map.lowest - 1e-15, "({x}, {y}): {h} < {}", map.lowest);
+            // Right at the margin: the lowest cells, points just above.
+            let z = map.lowest + rng.range(0.0, 0.004);
+            let low = rng.range(0.0, 0.004);
+            if map.surely_not_higher(z, low) {
+                shortcuts += 1;
+                assert!(z - h <= low, "({x}, {y}, {z}): {} > {low}", z - h);
+            }
+        }
+        assert!(shortcuts > 10_000, "{shortcuts}");
     }
 
     #[test]
