@@ -9,7 +9,7 @@
 //! measured in the table frame (origin on the plane, z along its normal),
 //! which is also the frame of the voxel grid.
 
-use super::table_map::{chromaticity, TableMap, TablePixel};
+use super::table_map::{chromaticity, Extent, TableMap, TablePixel};
 use super::voxels::VoxelInput;
 use super::SegmentOptions;
 use crate::perception::{self, arm::Capsule, PerceptionOptions};
@@ -109,12 +109,12 @@ pub fn foreground_and_map(
         })
         .collect();
     let band = perception.table_threshold;
-    let on_band: Vec<TablePixel> = frames
-        .iter()
-        .flatten()
-        .flat_map(|f| f.band_pixels(band))
-        .collect();
+    let mut on_band: Vec<TablePixel> = Vec::new();
+    for f in frames.iter().flatten() {
+        f.band_pixels(band, &mut on_band);
+    }
     let map = TableMap::learn(&on_band, depth_sigma);
+    let extent = map.as_ref().map(|m| m.extent(EXTENT_MARGIN));
     let samples: Vec<Sample> = obs
         .views
         .par_iter()
@@ -126,7 +126,7 @@ pub fn foreground_and_map(
                     .translation
                     .vector,
             );
-            kept_pixels(frame, map.as_ref(), opts)
+            kept_pixels(frame, map.as_ref(), extent.as_ref(), opts)
                 .into_iter()
                 .enumerate()
                 .filter(|&(_, k)| k)
@@ -170,12 +170,14 @@ fn measured_pixels(
     let w = v.camera.width as usize;
     let on_arm = |i: usize| arm.is_some_and(|m| m[i]);
     let flying = flying_pixels(&depth.data, w, opts.flying_jump);
-    let measured = |i: usize| {
-        let d = depth.data[i];
-        d.is_finite() && d > 0.0 && !flying[i]
-    };
-    let ok: Vec<bool> = (0..n).map(|i| measured(i) && !on_arm(i)).collect();
-    let holes = (0..n).map(|i| !measured(i) && !on_arm(i)).collect();
+    let measured: Vec<bool> = depth
+        .data
+        .iter()
+        .zip(&flying)
+        .map(|(&d, &flying)| d.is_finite() && d > 0.0 && !flying)
+        .collect();
+    let ok: Vec<bool> = (0..n).map(|i| measured[i] && !on_arm(i)).collect();
+    let holes = (0..n).map(|i| !measured[i] && !on_arm(i)).collect();
     let h = n / w.max(1);
     let sparse = (0..h)
         .step_by(4)
@@ -281,17 +283,17 @@ impl<'a> ViewFrame<'a> {
         // Per column and row, the ray's slope (one division, not one per pixel).
         let slope_x: Vec<f64> = (0..w).map(|x| (x as f64 + 0.5 - c.cx) / c.fx).collect();
         let slope_y: Vec<f64> = (0..h).map(|y| (y as f64 + 0.5 - c.cy) / c.fy).collect();
-        let points = (0..h)
-            .flat_map(|y| (0..w).map(move |x| (x, y)))
-            .map(|(x, y)| {
-                let i = y * w + x;
-                if !valid[i] {
+        let mut points = Vec::with_capacity(w * h);
+        for (y, &slope_y) in slope_y.iter().enumerate() {
+            let r = y * w;
+            points.extend(slope_x.iter().enumerate().map(|(x, &slope_x)| {
+                if !valid[r + x] {
                     return Point3::new(f64::NAN, f64::NAN, f64::NAN);
                 }
-                let z = depth[i] as f64;
-                table_from_camera * Point3::new(slope_x[x] * z, slope_y[y] * z, z)
-            })
-            .collect();
+                let z = depth[r + x] as f64;
+                table_from_camera * Point3::new(slope_x * z, slope_y * z, z)
+            }));
+        }
         ViewFrame {
             width: w,
             height: h,
@@ -318,18 +320,21 @@ impl<'a> ViewFrame<'a> {
 
     /// Every other row and column's valid pixels within `band` of the
     /// plane, for the table map (a quarter is plenty for its statistics).
-    fn band_pixels(&self, band: f64) -> impl Iterator<Item = TablePixel> + '_ {
-        (0..self.height)
-            .step_by(2)
-            .flat_map(move |y| (0..self.width).step_by(2).map(move |x| y * self.width + x))
-            .filter(move |&i| self.valid[i] && self.points[i].z.abs() < band)
-            .map(|i| TablePixel {
-                x: self.points[i].x,
-                y: self.points[i].y,
-                height: self.points[i].z,
-                chroma: chromaticity(self.rgb(i)),
-                depth: self.depth(i),
-            })
+    fn band_pixels(&self, band: f64, out: &mut Vec<TablePixel>) {
+        for r in (0..self.height).step_by(2).map(|y| y * self.width) {
+            for i in (r..r + self.width).step_by(2) {
+                let p = &self.points[i];
+                if self.valid[i] && p.z.abs() < band {
+                    out.push(TablePixel {
+                        x: p.x,
+                        y: p.y,
+                        height: p.z,
+                        chroma: chromaticity(self.rgb(i)),
+                        depth: self.depth(i),
+                    });
+                }
+            }
+        }
     }
 }
 
@@ -352,7 +357,12 @@ const EXTENT_MARGIN: f64 = 0.02;
 ///   not quite the table's: a majority vote is a median, whose noise is far
 ///   lower than one pixel's, so thin objects lying flat (blades, piles)
 ///   are not lost; a blob of table noise has the table's colour.
-fn kept_pixels(frame: &ViewFrame, map: Option<&TableMap>, opts: &SegmentOptions) -> Vec<bool> {
+fn kept_pixels(
+    frame: &ViewFrame,
+    map: Option<&TableMap>,
+    extent: Option<&Extent>,
+    opts: &SegmentOptions,
+) -> Vec<bool> {
     let (w, h) = (frame.width, frame.height);
     let scale = map.map_or(1.0, |m| m.noise_scale);
     let mut class = vec![BELOW; w * h];
@@ -363,7 +373,7 @@ fn kept_pixels(frame: &ViewFrame, map: Option<&TableMap>, opts: &SegmentOptions)
             m.colour_distance(p.x, p.y, chromaticity(frame.rgb(i)), COLOUR_FLOOR)
         })
     };
-    let on_extent = |p: &Point3<f64>| map.is_none_or(|m| m.contains(p.x, p.y, EXTENT_MARGIN));
+    let on_extent = |p: &Point3<f64>| extent.is_none_or(|e| e.contains(p.x, p.y));
     for i in 0..w * h {
         if !frame.valid[i] {
             continue;

@@ -247,13 +247,63 @@ impl TableMap {
             .all(|(a, n)| n.0 * (x - a.0) + n.1 * (y - a.1) >= -margin)
     }
 
+    /// [`TableMap::contains`] with `margin`, answered by a lookup grid.
+    pub fn extent(&self, margin: f64) -> Extent<'_> {
+        let inf = f64::INFINITY;
+        let (mut lo, mut hi) = ((inf, inf), (-inf, -inf));
+        for (a, _) in &self.hull {
+            lo = (lo.0.min(a.0), lo.1.min(a.1));
+            hi = (hi.0.max(a.0), hi.1.max(a.1));
+        }
+        let pad = margin.max(0.0) + EXTENT_LOOKUP_CELL;
+        let grid = Grid {
+            x0: lo.0 - pad,
+            y0: lo.1 - pad,
+            cell: EXTENT_LOOKUP_CELL,
+            nx: ((hi.0 - lo.0 + 2.0 * pad) / EXTENT_LOOKUP_CELL).ceil() as usize,
+            ny: ((hi.1 - lo.1 + 2.0 * pad) / EXTENT_LOOKUP_CELL).ceil() as usize,
+        };
+        // A cell is wholly inside when every corner is inside every edge's
+        // half-plane (they are convex) with room to spare, wholly outside
+        // when all its corners are outside one edge; the room (1e-9 m)
+        // dwarfs the rounding of the test (1e-15 m).
+        const ROOM: f64 = 1e-9;
+        let class = (0..grid.nx * grid.ny)
+            .map(|c| {
+                let (x, y) = grid.centre(c);
+                let h = grid.cell / 2.0;
+                let corners = [(x - h, y - h), (x + h, y - h), (x - h, y + h), (x + h, y + h)];
+                let mut inside = true;
+                for (a, n) in &self.hull {
+                    let side = corners.map(|(x, y)| n.0 * (x - a.0) + n.1 * (y - a.1));
+                    if side.iter().all(|&s| s < -margin - ROOM) {
+                        return CellSide::Outside;
+                    }
+                    inside &= side.iter().all(|&s| s >= -margin + ROOM);
+                }
+                if inside {
+                    CellSide::Inside
+                } else {
+                    CellSide::Edge
+                }
+            })
+            .collect();
+        Extent {
+            map: self,
+            margin,
+            grid,
+            class,
+        }
+    }
+
     /// The table's local height at (x, y), m, bilinear between cell centres.
     pub fn height_at(&self, x: f64, y: f64) -> f64 {
         let g = &self.grid;
         let fx = ((x - g.x0) / g.cell - 0.5).clamp(0.0, (g.nx - 1) as f64);
         let fy = ((y - g.y0) / g.cell - 0.5).clamp(0.0, (g.ny - 1) as f64);
-        // fx, fy ≥ 0 (or NaN): truncating is flooring.
-        let (i, j) = (fx as usize, fy as usize);
+        // 0 ≤ fx, fy < nx, ny (or NaN, cast to 0): truncating is flooring,
+        // and an i32 cast is one instruction where a usize one is several.
+        let (i, j) = (fx as i32 as usize, fy as i32 as usize);
         let (i1, j1) = ((i + 1).min(g.nx - 1), (j + 1).min(g.ny - 1));
         let (tx, ty) = (fx - i as f64, fy - j as f64);
         let h = |a: usize, b: usize| self.height[b * g.nx + a];
@@ -276,6 +326,37 @@ impl TableMap {
         let (mean, spread) = self.chroma[self.grid.nearest_cell(x, y)];
         let (a, b) = (chroma[0] - mean[0], chroma[1] - mean[1]);
         (a * a + b * b).sqrt() / (3.0 * spread).max(floor)
+    }
+}
+
+/// Edge of a cell of [`Extent`]'s lookup grid, m.
+const EXTENT_LOOKUP_CELL: f64 = 0.04;
+
+#[derive(Clone, Copy, PartialEq)]
+enum CellSide {
+    Inside,
+    Outside,
+    /// The hull crosses the cell: ask it.
+    Edge,
+}
+
+/// The table's extent within a margin ([`TableMap::extent`]): the same
+/// answers as [`TableMap::contains`], most of them from a lookup grid.
+pub struct Extent<'a> {
+    map: &'a TableMap,
+    margin: f64,
+    grid: Grid,
+    class: Vec<CellSide>,
+}
+
+impl Extent<'_> {
+    /// True when (x, y) lies on the table's extent, within the margin.
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        match self.grid.cell_of(x, y).map(|c| self.class[c]) {
+            Some(CellSide::Inside) => true,
+            Some(CellSide::Outside) => false,
+            _ => self.map.contains(x, y, self.margin),
+        }
     }
 }
 
@@ -475,6 +556,35 @@ mod tests {
         assert!(map.contains(0.21, 0.39, 0.0));
         assert!(!map.contains(1.7, 0.0, 0.02));
         assert!(!map.contains(0.6, 0.5, 0.02));
+    }
+
+    #[test]
+    fn the_extent_lookup_answers_as_the_hull_does() {
+        let mut rng = Rng::new(6);
+        let mut px = flat(&mut rng, (0.2, 1.0), (-0.4, 0.4), 20000, 0.0);
+        // A round corner, so the hull has many edges.
+        px.retain(|p| (p.x - 0.2).hypot(p.y - 0.4) > 0.3 || p.x > 0.2 && p.y < 0.1);
+        let map = TableMap::learn(&px, |_| 0.002).unwrap();
+        assert!(map.hull.len() > 5, "{}", map.hull.len());
+        for margin in [0.02, 0.0, 0.3] {
+            let extent = map.extent(margin);
+            let (mut inside, mut outside) = (0, 0);
+            for k in 0..100_000 {
+                // Half of them within a millimetre of a hull corner.
+                let (x, y) = if k % 2 == 0 {
+                    (rng.range(-0.6, 1.8), rng.range(-1.0, 1.0))
+                } else {
+                    let (a, _) = map.hull[k / 2 % map.hull.len()];
+                    (a.0 + rng.range(-1e-3, 1e-3), a.1 + rng.range(-1e-3, 1e-3))
+                };
+                let truth = map.contains(x, y, margin);
+                assert_eq!(extent.contains(x, y), truth, "({x}, {y}), margin {margin}");
+                inside += truth as usize;
+                outside += !truth as usize;
+            }
+            assert!(inside > 10_000 && outside > 10_000, "{inside} {outside}");
+            assert!(!extent.contains(f64::NAN, 0.0) && !map.contains(f64::NAN, 0.0, margin));
+        }
     }
 
     #[test]
