@@ -19,6 +19,7 @@
 
 use crate::perception::parts::quantile;
 use crate::perception::rect::convex_hull;
+use rayon::prelude::*;
 
 /// Edge of an extent cell, m.
 const EXTENT_CELL: f64 = 0.02;
@@ -117,14 +118,14 @@ pub struct TableMap {
 impl TableMap {
     /// Learns the map from the pixels within the band of the plane. None
     /// when there are too few to say anything (then the plane is all).
-    pub fn learn(pixels: &[TablePixel], sigma: impl Fn(f64) -> f64) -> Option<TableMap> {
+    pub fn learn(pixels: &[TablePixel], sigma: impl Fn(f64) -> f64 + Sync) -> Option<TableMap> {
         if pixels.len() < 100 {
             return None;
         }
         let median = |mut v: Vec<f64>| quantile(&mut v, 0.5);
-        let (mx, my) = (
-            median(pixels.iter().map(|p| p.x).collect()),
-            median(pixels.iter().map(|p| p.y).collect()),
+        let (mx, my) = rayon::join(
+            || median(pixels.iter().map(|p| p.x).collect()),
+            || median(pixels.iter().map(|p| p.y).collect()),
         );
         let within = |p: &&TablePixel| {
             (p.x - mx).abs() < MAX_HALF_WIDTH && (p.y - my).abs() < MAX_HALF_WIDTH
@@ -141,7 +142,13 @@ impl TableMap {
             nx: ((hi.0 - lo.0) / cell).ceil() as usize + 2,
             ny: ((hi.1 - lo.1) / cell).ceil() as usize + 2,
         };
-        let corners = extent_hull(pixels, &grid_over(EXTENT_CELL))?;
+        let grid = grid_over(MAP_CELL);
+        // Extent and heights are independent: one thread each.
+        let (corners, height) = rayon::join(
+            || extent_hull(pixels, &grid_over(EXTENT_CELL)),
+            || cell_heights(pixels, &grid),
+        );
+        let corners = corners?;
         let hull = (0..corners.len())
             .map(|k| {
                 let (a, b) = (corners[k], corners[(k + 1) % corners.len()]);
@@ -151,32 +158,7 @@ impl TableMap {
                 (a, (-ey / len, ex / len))
             })
             .collect();
-        let grid = grid_over(MAP_CELL);
         let n = grid.nx * grid.ny;
-        let mut heights: Vec<Vec<f64>> = vec![Vec::new(); n];
-        for p in pixels {
-            if let Some(c) = grid.cell_of(p.x, p.y) {
-                heights[c].push(p.height);
-            }
-        }
-        let mut height: Vec<Option<f64>> = heights
-            .iter_mut()
-            .map(|h| {
-                (h.len() >= MIN_MAP_PIXELS).then(|| {
-                    let k = ((h.len() - 1) as f64 * HEIGHT_QUANTILE) as usize;
-                    h.select_nth_unstable_by(k, f64::total_cmp);
-                    h[k]
-                })
-            })
-            .collect();
-        fill(&grid, &mut height, |a, b| a + b, |s, k| s / k as f64);
-        let height: Vec<f64> = smooth(
-            &grid,
-            &height
-                .into_iter()
-                .map(|h| h.unwrap_or(0.0))
-                .collect::<Vec<_>>(),
-        );
         let mut map = TableMap {
             hull,
             grid,
@@ -187,7 +169,7 @@ impl TableMap {
         };
         // Noise relative to the model, from residuals to the local height.
         let residuals: Vec<(f64, f64)> = pixels
-            .iter()
+            .par_iter()
             .map(|p| ((p.height - map.height_at(p.x, p.y)).abs(), sigma(p.depth)))
             .collect();
         let ratios: Vec<f64> = residuals.iter().map(|(r, s)| r / s).collect();
@@ -303,9 +285,10 @@ impl TableMap {
         let fy = ((y - g.y0) / g.cell - 0.5).clamp(0.0, (g.ny - 1) as f64);
         // 0 ≤ fx, fy < nx, ny (or NaN, cast to 0): truncating is flooring,
         // and an i32 cast is one instruction where a usize one is several.
-        let (i, j) = (fx as i32 as usize, fy as i32 as usize);
-        let (i1, j1) = ((i + 1).min(g.nx - 1), (j + 1).min(g.ny - 1));
+        let (i, j) = (fx as i32, fy as i32);
         let (tx, ty) = (fx - i as f64, fy - j as f64);
+        let (i, j) = (i as usize, j as usize);
+        let (i1, j1) = ((i + 1).min(g.nx - 1), (j + 1).min(g.ny - 1));
         let h = |a: usize, b: usize| self.height[b * g.nx + a];
         (1.0 - ty) * ((1.0 - tx) * h(i, j) + tx * h(i1, j))
             + ty * ((1.0 - tx) * h(i, j1) + tx * h(i1, j1))
@@ -358,6 +341,30 @@ impl Extent<'_> {
             _ => self.map.contains(x, y, self.margin),
         }
     }
+}
+
+/// The table height of every cell of `grid`: a low quantile of its band
+/// pixels, empty cells filled from their neighbours, then smoothed.
+fn cell_heights(pixels: &[TablePixel], grid: &Grid) -> Vec<f64> {
+    let mut heights: Vec<Vec<f64>> = vec![Vec::new(); grid.nx * grid.ny];
+    for p in pixels {
+        if let Some(c) = grid.cell_of(p.x, p.y) {
+            heights[c].push(p.height);
+        }
+    }
+    let mut height: Vec<Option<f64>> = heights
+        .iter_mut()
+        .map(|h| {
+            (h.len() >= MIN_MAP_PIXELS).then(|| {
+                let k = ((h.len() - 1) as f64 * HEIGHT_QUANTILE) as usize;
+                h.select_nth_unstable_by(k, f64::total_cmp);
+                h[k]
+            })
+        })
+        .collect();
+    fill(grid, &mut height, |a, b| a + b, |s, k| s / k as f64);
+    let filled: Vec<f64> = height.into_iter().map(|h| h.unwrap_or(0.0)).collect();
+    smooth(grid, &filled)
 }
 
 /// Fills empty cells from their filled neighbours, wave by wave.
@@ -427,7 +434,7 @@ fn extent_hull(pixels: &[TablePixel], grid: &Grid) -> Option<Vec<(f64, f64)>> {
         let mut v: Vec<f64> = pixels.iter().map(|p| p.chroma[k]).collect();
         quantile(&mut v, 0.5)
     };
-    let centre = [median(0), median(1)];
+    let centre: [f64; 2] = rayon::join(|| median(0), || median(1)).into();
     let mut spread: Vec<f64> = pixels
         .iter()
         .map(|p| ((p.chroma[0] - centre[0]).powi(2) + (p.chroma[1] - centre[1]).powi(2)).sqrt())
@@ -562,10 +569,10 @@ mod tests {
     fn the_extent_lookup_answers_as_the_hull_does() {
         let mut rng = Rng::new(6);
         let mut px = flat(&mut rng, (0.2, 1.0), (-0.4, 0.4), 20000, 0.0);
-        // A round corner, so the hull has many edges.
-        px.retain(|p| (p.x - 0.2).hypot(p.y - 0.4) > 0.3 || p.x > 0.2 && p.y < 0.1);
+        // A round table, so the hull has many edges.
+        px.retain(|p| (p.x - 0.6).hypot(p.y) < 0.4);
         let map = TableMap::learn(&px, |_| 0.002).unwrap();
-        assert!(map.hull.len() > 5, "{}", map.hull.len());
+        assert!(map.hull.len() > 8, "{}", map.hull.len());
         for margin in [0.02, 0.0, 0.3] {
             let extent = map.extent(margin);
             let (mut inside, mut outside) = (0, 0);

@@ -10,6 +10,7 @@
 //! compressed adjacency list so the clustering stages never hash.
 
 use nalgebra::{Matrix3, Point3, SymmetricEigen, Vector3};
+use rayon::prelude::*;
 use std::collections::HashMap;
 
 /// Marks a sample whose voxel was dropped (too few points).
@@ -89,7 +90,7 @@ impl VoxelGrid {
             .enumerate()
             .map(|(i, s)| pack(key(&s.position), i as u32))
             .collect();
-        packed.sort_unstable();
+        packed.par_sort_unstable();
         let order: Vec<([i32; 3], u32)> = packed.into_iter().map(unpack).collect();
         let mut of_input = vec![NO_VOXEL; inputs.len()];
         let mut keys = Vec::new();
@@ -135,55 +136,69 @@ impl VoxelGrid {
             .enumerate()
             .map(|(i, k)| (*k, i as u32))
             .collect();
-        let mut starts = Vec::with_capacity(keys.len() + 1);
-        let mut neighbours = Vec::new();
-        for k in &keys {
-            starts.push(neighbours.len() as u32);
-            for dx in -1..=1 {
-                for dy in -1..=1 {
-                    for dz in -1..=1 {
-                        if (dx, dy, dz) == (0, 0, 0) {
-                            continue;
-                        }
-                        if let Some(&n) = index.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) {
-                            neighbours.push(n);
+        // Each voxel's neighbours and normal are its own: in parallel.
+        let found: Vec<([u32; 26], u8)> = keys
+            .par_iter()
+            .map(|k| {
+                let mut found = ([0u32; 26], 0u8);
+                for dx in -1..=1 {
+                    for dy in -1..=1 {
+                        for dz in -1..=1 {
+                            if (dx, dy, dz) == (0, 0, 0) {
+                                continue;
+                            }
+                            if let Some(&n) = index.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) {
+                                found.0[found.1 as usize] = n;
+                                found.1 += 1;
+                            }
                         }
                     }
                 }
-            }
+                found
+            })
+            .collect();
+        let mut starts = Vec::with_capacity(keys.len() + 1);
+        let mut neighbours = Vec::new();
+        for (list, len) in &found {
+            starts.push(neighbours.len() as u32);
+            neighbours.extend_from_slice(&list[..*len as usize]);
         }
         starts.push(neighbours.len() as u32);
         let mut grid = VoxelGrid {
             size,
-            voxels: Vec::with_capacity(keys.len()),
+            voxels: Vec::new(),
             starts,
             neighbours,
         };
-        for (v, s) in sums.iter().enumerate() {
-            let mut hood = *s;
-            let mean_rgb = |x: &Sums| x.rgb.map(|c| c / x.n);
-            for &n in grid.neighbours(v) {
-                let o = &sums[n as usize];
-                let (chroma, brightness) = rgb_difference(&mean_rgb(s), &mean_rgb(o));
-                if chroma > colour_limit.0 || brightness > colour_limit.1 {
-                    continue;
+        grid.voxels = (0..sums.len())
+            .into_par_iter()
+            .map(|v| {
+                let s = &sums[v];
+                let mut hood = *s;
+                let mean_rgb = |x: &Sums| x.rgb.map(|c| c / x.n);
+                for &n in grid.neighbours(v) {
+                    let o = &sums[n as usize];
+                    let (chroma, brightness) = rgb_difference(&mean_rgb(s), &mean_rgb(o));
+                    if chroma > colour_limit.0 || brightness > colour_limit.1 {
+                        continue;
+                    }
+                    hood.n += o.n;
+                    hood.p += o.p;
+                    hood.pp += o.pp;
                 }
-                hood.n += o.n;
-                hood.p += o.p;
-                hood.pp += o.pp;
-            }
-            let (normal, curvature) = normal_of(&hood, &s.view);
-            grid.voxels.push(Voxel {
-                count: s.n as u32,
-                centroid: Point3::from(s.p / s.n),
-                rgb: s.rgb.map(|c| c / s.n),
-                normal,
-                curvature,
-                colour_spread: (s.chroma_sq / s.n - (s.chroma / s.n).norm_squared())
-                    .max(0.0)
-                    .sqrt(),
-            });
-        }
+                let (normal, curvature) = normal_of(&hood, &s.view);
+                Voxel {
+                    count: s.n as u32,
+                    centroid: Point3::from(s.p / s.n),
+                    rgb: s.rgb.map(|c| c / s.n),
+                    normal,
+                    curvature,
+                    colour_spread: (s.chroma_sq / s.n - (s.chroma / s.n).norm_squared())
+                        .max(0.0)
+                        .sqrt(),
+                }
+            })
+            .collect();
         (grid, of_input)
     }
 
@@ -371,7 +386,7 @@ mod tests {
         let mut plain = keys.clone();
         plain.sort_unstable();
         let mut packed: Vec<u128> = keys.iter().map(|&(k, i)| pack(k, i)).collect();
-        packed.sort_unstable();
+        packed.par_sort_unstable();
         assert_eq!(packed.into_iter().map(unpack).collect::<Vec<_>>(), plain);
     }
 
