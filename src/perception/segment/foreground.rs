@@ -420,7 +420,7 @@ fn kept_pixels(
 /// Sum of `ones` (0 or 1 per pixel) over each interior pixel's 3×3
 /// neighbourhood in a row-major image `w` wide, rows then columns (the
 /// border stays 0).
-fn box_count(ones: &[u8], w: usize) -> Vec<u8> {
+pub(super) fn box_count(ones: &[u8], w: usize) -> Vec<u8> {
     if w < 3 || ones.len() < 3 * w {
         return vec![0; ones.len()];
     }

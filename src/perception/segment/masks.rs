@@ -139,10 +139,20 @@ pub fn paint(
 fn fill_holes(img: &mut LabelImage, hole: &[bool]) {
     let (w, h) = (img.width as i64, img.height as i64);
     let before = img.data.clone();
+    // Labelled pixels per 3×3 neighbourhood: a hole with none stays a
+    // hole, and most holes lie on the table, far from every mask.
+    let labelled_near = super::foreground::box_count(
+        &before.iter().map(|&l| (l != 0) as u8).collect::<Vec<_>>(),
+        w as usize,
+    );
     for y in 0..h {
+        let inner_row = y > 0 && y < h - 1;
         for x in 0..w {
             let i = (y * w + x) as usize;
             if !hole[i] || before[i] != 0 {
+                continue;
+            }
+            if inner_row && x > 0 && x < w - 1 && labelled_near[i] == 0 {
                 continue;
             }
             let mut votes: [(u16, u8); 8] = [(0, 0); 8];
@@ -233,5 +243,70 @@ mod tests {
         fill_holes(&mut img, &hole);
         assert_eq!(img.data[6], 4);
         assert_eq!(img.data[9], 0);
+    }
+
+    /// The plain pass: every hole asks its neighbours.
+    fn fill_holes_direct(img: &mut LabelImage, hole: &[bool]) {
+        let (w, h) = (img.width as i64, img.height as i64);
+        let before = img.data.clone();
+        for i in 0..(w * h) as usize {
+            if !hole[i] || before[i] != 0 {
+                continue;
+            }
+            let (x, y) = (i as i64 % w, i as i64 / w);
+            let mut votes: Vec<(u16, u8)> = Vec::new();
+            let (mut labelled, mut background) = (0, 0);
+            for (dx, dy) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx >= w || ny >= h {
+                    continue;
+                }
+                let j = (ny * w + nx) as usize;
+                match before[j] {
+                    0 if !hole[j] => background += 1,
+                    0 => {}
+                    l => {
+                        labelled += 1;
+                        match votes.iter_mut().find(|v| v.0 == l) {
+                            Some(v) => v.1 += 1,
+                            None => votes.push((l, 1)),
+                        }
+                    }
+                }
+            }
+            if labelled > background {
+                if let Some(best) = votes.iter().max_by_key(|v| (v.1, std::cmp::Reverse(v.0))) {
+                    img.data[i] = best.0;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn filling_skips_only_holes_without_a_labelled_neighbour() {
+        let mut rng = crate::perception::rng::Rng::new(9);
+        for (w, h) in [(40u32, 30u32), (1, 7), (2, 2), (3, 3)] {
+            let n = (w * h) as usize;
+            let mut img = LabelImage::new(w, h);
+            for (k, l) in img.data.iter_mut().enumerate() {
+                // Blocks of labels, with background between them.
+                let (x, y) = (k % w as usize, k / w as usize);
+                if (x / 6 + y / 5) % 3 == 0 {
+                    *l = 1 + ((x / 6) % 3) as u16;
+                }
+            }
+            let hole: Vec<bool> = (0..n).map(|_| rng.range(0.0, 1.0) < 0.3).collect();
+            for (k, l) in img.data.iter_mut().enumerate() {
+                if hole[k] {
+                    *l = 0;
+                }
+            }
+            let mut direct = img.clone();
+            for _ in 0..3 {
+                fill_holes(&mut img, &hole);
+                fill_holes_direct(&mut direct, &hole);
+                assert_eq!(img.data, direct.data, "{w}×{h}");
+            }
+        }
     }
 }
