@@ -9,7 +9,8 @@
 //! measured in the table frame (origin on the plane, z along its normal),
 //! which is also the frame of the voxel grid.
 
-use super::table_map::{chromaticity, Extent, TableMap, TablePixel};
+use super::extent::Extent;
+use super::table_map::{chromaticity, TableMap, TablePixel};
 use super::voxels::VoxelInput;
 use super::SegmentOptions;
 use crate::perception::{self, arm::Capsule, PerceptionOptions};
@@ -114,7 +115,7 @@ pub fn foreground_and_map(
         f.band_pixels(band, &mut on_band);
     }
     let map = TableMap::learn(&on_band, depth_sigma);
-    let extent = map.as_ref().map(|m| m.extent(EXTENT_MARGIN));
+    let extent = map.as_ref().map(|m| Extent::new(m, EXTENT_MARGIN));
     let samples: Vec<Sample> = obs
         .views
         .par_iter()
@@ -384,12 +385,11 @@ fn kept_pixels(
         }
         let sigma = scale * depth_sigma(frame.depth(i));
         let low = opts.vote_height.max(opts.vote_sigmas * sigma);
-        // Most of the table is surely this low over the lowest of the map:
-        // no need to ask the map where.
-        if map.is_some_and(|m| m.surely_not_higher(p.z, low)) {
-            continue;
-        }
-        let height = p.z - map.map_or(0.0, |m| m.height_at(p.x, p.y));
+        let height = match map.map(|m| m.height_over(p, low)) {
+            Some(None) => continue,
+            Some(Some(height)) => height,
+            None => p.z,
+        };
         if height <= low || !on_extent(p) {
             continue;
         }

@@ -23,6 +23,7 @@
 
 pub mod bars;
 pub mod disjoint;
+pub mod extent;
 pub mod foreground;
 pub mod grounded;
 mod joins;

@@ -19,6 +19,7 @@
 
 use crate::perception::parts::quantile;
 use crate::perception::rect::convex_hull;
+use nalgebra::Point3;
 use rayon::prelude::*;
 
 /// Edge of an extent cell, m.
@@ -56,23 +57,33 @@ pub fn chromaticity(rgb: [f32; 3]) -> [f64; 2] {
 
 /// A regular grid over the map's bounds.
 #[derive(Clone, Debug)]
-struct Grid {
-    x0: f64,
-    y0: f64,
-    cell: f64,
-    nx: usize,
-    ny: usize,
+pub(super) struct Grid {
+    pub(super) x0: f64,
+    pub(super) y0: f64,
+    pub(super) cell: f64,
+    pub(super) nx: usize,
+    pub(super) ny: usize,
 }
 
 impl Grid {
     // Cell coordinates are truncated, not floored: the same for the
     // non-negative ones kept (a cast saturates, NaN casts to 0), and no
     // call into libm's `floor` per pixel.
-    fn cell_of(&self, x: f64, y: f64) -> Option<usize> {
+    pub(super) fn cell_of(&self, x: f64, y: f64) -> Option<usize> {
         let i = (x - self.x0) / self.cell;
         let j = (y - self.y0) / self.cell;
         (i >= 0.0 && j >= 0.0 && (i as usize) < self.nx && (j as usize) < self.ny)
             .then(|| j as usize * self.nx + i as usize)
+    }
+    /// (x, y) in cells from the grid's corner.
+    pub(super) fn coords(&self, x: f64, y: f64) -> (f64, f64) {
+        ((x - self.x0) / self.cell, (y - self.y0) / self.cell)
+    }
+    /// The cell at finite grid coordinates, or the nearest edge cell.
+    fn clamped_cell(&self, u: f64, v: f64) -> usize {
+        let i = (u.max(0.0) as i32 as usize).min(self.nx - 1);
+        let j = (v.max(0.0) as i32 as usize).min(self.ny - 1);
+        j * self.nx + i
     }
     /// The cell of (x, y), or the nearest edge cell when it is outside.
     fn nearest_cell(&self, x: f64, y: f64) -> usize {
@@ -80,7 +91,7 @@ impl Grid {
         let j = (((y - self.y0) / self.cell) as usize).min(self.ny - 1);
         j * self.nx + i
     }
-    fn centre(&self, c: usize) -> (f64, f64) {
+    pub(super) fn centre(&self, c: usize) -> (f64, f64) {
         (
             self.x0 + ((c % self.nx) as f64 + 0.5) * self.cell,
             self.y0 + ((c / self.nx) as f64 + 0.5) * self.cell,
@@ -107,8 +118,10 @@ pub struct TableMap {
     grid: Grid,
     /// Table height per map cell, m.
     height: Vec<f64>,
-    /// The lowest of `height`, m.
+    /// The lowest of `height`, m, over all cells and per cell over its
+    /// 3×3 neighbourhood.
     lowest: f64,
+    lowest_near: Vec<f64>,
     /// Mean chromaticity and its spread (RMS distance) per map cell.
     chroma: Vec<([f64; 2], f64)>,
     /// Depth error relative to the D435 model (≥ 1).
@@ -159,10 +172,14 @@ impl TableMap {
             })
             .collect();
         let n = grid.nx * grid.ny;
+        let lowest_near = (0..n)
+            .map(|c| grid.neighbours(c).fold(height[c], |m, d| m.min(height[d])))
+            .collect();
         let mut map = TableMap {
             hull,
             grid,
             lowest: height.iter().copied().fold(f64::INFINITY, f64::min),
+            lowest_near,
             height,
             chroma: Vec::new(),
             noise_scale: 1.0,
@@ -222,6 +239,11 @@ impl TableMap {
         Some(map)
     }
 
+    /// Edges of the extent's hull: a point on each and its inward normal.
+    pub(super) fn hull(&self) -> &[((f64, f64), (f64, f64))] {
+        &self.hull
+    }
+
     /// True when (x, y) lies on the table's extent, within `margin` m.
     pub fn contains(&self, x: f64, y: f64, margin: f64) -> bool {
         self.hull
@@ -229,60 +251,17 @@ impl TableMap {
             .all(|(a, n)| n.0 * (x - a.0) + n.1 * (y - a.1) >= -margin)
     }
 
-    /// [`TableMap::contains`] with `margin`, answered by a lookup grid.
-    pub fn extent(&self, margin: f64) -> Extent<'_> {
-        let inf = f64::INFINITY;
-        let (mut lo, mut hi) = ((inf, inf), (-inf, -inf));
-        for (a, _) in &self.hull {
-            lo = (lo.0.min(a.0), lo.1.min(a.1));
-            hi = (hi.0.max(a.0), hi.1.max(a.1));
-        }
-        let pad = margin.max(0.0) + EXTENT_LOOKUP_CELL;
-        let grid = Grid {
-            x0: lo.0 - pad,
-            y0: lo.1 - pad,
-            cell: EXTENT_LOOKUP_CELL,
-            nx: ((hi.0 - lo.0 + 2.0 * pad) / EXTENT_LOOKUP_CELL).ceil() as usize,
-            ny: ((hi.1 - lo.1 + 2.0 * pad) / EXTENT_LOOKUP_CELL).ceil() as usize,
-        };
-        // A cell is wholly inside when every corner is inside every edge's
-        // half-plane (they are convex) with room to spare, wholly outside
-        // when all its corners are outside one edge; the room (1e-9 m)
-        // dwarfs the rounding of the test (1e-15 m).
-        const ROOM: f64 = 1e-9;
-        let class = (0..grid.nx * grid.ny)
-            .map(|c| {
-                let (x, y) = grid.centre(c);
-                let h = grid.cell / 2.0;
-                let corners = [(x - h, y - h), (x + h, y - h), (x - h, y + h), (x + h, y + h)];
-                let mut inside = true;
-                for (a, n) in &self.hull {
-                    let side = corners.map(|(x, y)| n.0 * (x - a.0) + n.1 * (y - a.1));
-                    if side.iter().all(|&s| s < -margin - ROOM) {
-                        return CellSide::Outside;
-                    }
-                    inside &= side.iter().all(|&s| s >= -margin + ROOM);
-                }
-                if inside {
-                    CellSide::Inside
-                } else {
-                    CellSide::Edge
-                }
-            })
-            .collect();
-        Extent {
-            map: self,
-            margin,
-            grid,
-            class,
-        }
-    }
-
     /// The table's local height at (x, y), m, bilinear between cell centres.
     pub fn height_at(&self, x: f64, y: f64) -> f64 {
+        let (u, v) = self.grid.coords(x, y);
+        self.height_at_coords(u, v)
+    }
+
+    /// [`TableMap::height_at`] at grid coordinates ([`Grid::coords`]).
+    fn height_at_coords(&self, u: f64, v: f64) -> f64 {
         let g = &self.grid;
-        let fx = ((x - g.x0) / g.cell - 0.5).clamp(0.0, (g.nx - 1) as f64);
-        let fy = ((y - g.y0) / g.cell - 0.5).clamp(0.0, (g.ny - 1) as f64);
+        let fx = (u - 0.5).clamp(0.0, (g.nx - 1) as f64);
+        let fy = (v - 0.5).clamp(0.0, (g.ny - 1) as f64);
         // 0 ≤ fx, fy < nx, ny (or NaN, cast to 0): truncating is flooring,
         // and an i32 cast is one instruction where a usize one is several.
         let (i, j) = (fx as i32, fy as i32);
@@ -294,13 +273,22 @@ impl TableMap {
             + ty * ((1.0 - tx) * h(i, j1) + tx * h(i1, j1))
     }
 
-    /// True when a point at height `z` is surely not higher than `low`
-    /// over the table anywhere: [`TableMap::height_at`] interpolates between
-    /// cells, so it is never lower than the lowest cell, up to rounding
+    /// The height of `p` over the table, `p.z − height_at(p.x, p.y)`, or
+    /// None when it is surely not higher than `low`: the interpolation
+    /// never goes below the lowest cell of the map, nor below the lowest
+    /// of the 3×3 cells around the one (x, y) falls in, up to rounding
     /// (heights are centimetres, the error a few 1e-18 m; the margin is
     /// 1e-9 m). Spares most table pixels the interpolation.
-    pub fn surely_not_higher(&self, z: f64, low: f64) -> bool {
-        z - self.lowest + 1e-9 <= low
+    pub fn height_over(&self, p: &Point3<f64>, low: f64) -> Option<f64> {
+        const ROOM: f64 = 1e-9;
+        if p.z - self.lowest + ROOM <= low {
+            return None;
+        }
+        let (u, v) = self.grid.coords(p.x, p.y);
+        if u.is_finite() && v.is_finite() && p.z - self.lowest_near[self.grid.clamped_cell(u, v)] + ROOM <= low {
+            return None;
+        }
+        Some(p.z - self.height_at_coords(u, v))
     }
 
     /// How far the colour `chroma` at (x, y) is from the table's there, in
@@ -309,37 +297,6 @@ impl TableMap {
         let (mean, spread) = self.chroma[self.grid.nearest_cell(x, y)];
         let (a, b) = (chroma[0] - mean[0], chroma[1] - mean[1]);
         (a * a + b * b).sqrt() / (3.0 * spread).max(floor)
-    }
-}
-
-/// Edge of a cell of [`Extent`]'s lookup grid, m.
-const EXTENT_LOOKUP_CELL: f64 = 0.04;
-
-#[derive(Clone, Copy, PartialEq)]
-enum CellSide {
-    Inside,
-    Outside,
-    /// The hull crosses the cell: ask it.
-    Edge,
-}
-
-/// The table's extent within a margin ([`TableMap::extent`]): the same
-/// answers as [`TableMap::contains`], most of them from a lookup grid.
-pub struct Extent<'a> {
-    map: &'a TableMap,
-    margin: f64,
-    grid: Grid,
-    class: Vec<CellSide>,
-}
-
-impl Extent<'_> {
-    /// True when (x, y) lies on the table's extent, within the margin.
-    pub fn contains(&self, x: f64, y: f64) -> bool {
-        match self.grid.cell_of(x, y).map(|c| self.class[c]) {
-            Some(CellSide::Inside) => true,
-            Some(CellSide::Outside) => false,
-            _ => self.map.contains(x, y, self.margin),
-        }
     }
 }
 
@@ -566,35 +523,6 @@ mod tests {
     }
 
     #[test]
-    fn the_extent_lookup_answers_as_the_hull_does() {
-        let mut rng = Rng::new(6);
-        let mut px = flat(&mut rng, (0.2, 1.0), (-0.4, 0.4), 20000, 0.0);
-        // A round table, so the hull has many edges.
-        px.retain(|p| (p.x - 0.6).hypot(p.y) < 0.4);
-        let map = TableMap::learn(&px, |_| 0.002).unwrap();
-        assert!(map.hull.len() > 8, "{}", map.hull.len());
-        for margin in [0.02, 0.0, 0.3] {
-            let extent = map.extent(margin);
-            let (mut inside, mut outside) = (0, 0);
-            for k in 0..100_000 {
-                // Half of them within a millimetre of a hull corner.
-                let (x, y) = if k % 2 == 0 {
-                    (rng.range(-0.6, 1.8), rng.range(-1.0, 1.0))
-                } else {
-                    let (a, _) = map.hull[k / 2 % map.hull.len()];
-                    (a.0 + rng.range(-1e-3, 1e-3), a.1 + rng.range(-1e-3, 1e-3))
-                };
-                let truth = map.contains(x, y, margin);
-                assert_eq!(extent.contains(x, y), truth, "({x}, {y}), margin {margin}");
-                inside += truth as usize;
-                outside += !truth as usize;
-            }
-            assert!(inside > 10_000 && outside > 10_000, "{inside} {outside}");
-            assert!(!extent.contains(f64::NAN, 0.0) && !map.contains(f64::NAN, 0.0, margin));
-        }
-    }
-
-    #[test]
     fn a_bowed_table_is_followed_and_its_noise_measured() {
         let mut rng = Rng::new(2);
         // 8 mm of bow over 1 m: a plane would call the edges objects.
@@ -613,7 +541,7 @@ mod tests {
     }
 
     #[test]
-    fn no_height_is_below_the_lowest_and_the_foregrounds_shortcut_is_safe() {
+    fn the_height_over_the_table_is_skipped_only_where_surely_low() {
         let mut rng = Rng::new(5);
         // A tilted, bowed table: its cells differ by centimetres.
         let mut px = flat(&mut rng, (0.0, 1.0), (-0.4, 0.4), 30000, 0.02);
@@ -622,20 +550,22 @@ mod tests {
         }
         let map = TableMap::learn(&px, |_| 0.002).unwrap();
         assert!(map.lowest < map.height_at(1.0, 0.4) - 0.01);
-        let mut shortcuts = 0;
+        let mut skipped = 0;
         for _ in 0..200_000 {
             let (x, y) = (rng.range(-0.3, 1.3), rng.range(-0.7, 0.7));
             let h = map.height_at(x, y);
-            assert!(h >= map.lowest - 1e-15, "({x}, {y}): {h} < {}", map.lowest);
-            // Right at the margin: the lowest cells, points just above.
-            let z = map.lowest + rng.range(0.0, 0.004);
+            // Right at the margin: points a few millimetres off the table.
+            let p = Point3::new(x, y, h + rng.range(-0.004, 0.004));
             let low = rng.range(0.0, 0.004);
-            if map.surely_not_higher(z, low) {
-                shortcuts += 1;
-                assert!(z - h <= low, "({x}, {y}, {z}): {} > {low}", z - h);
+            match map.height_over(&p, low) {
+                None => {
+                    skipped += 1;
+                    assert!(p.z - h <= low, "{p:?}: {} > {low}", p.z - h);
+                }
+                Some(over) => assert_eq!(over.to_bits(), (p.z - h).to_bits(), "{p:?}"),
             }
         }
-        assert!(shortcuts > 10_000, "{shortcuts}");
+        assert!(skipped > 50_000, "{skipped}");
     }
 
     #[test]
