@@ -51,7 +51,12 @@ impl<'a> Extent<'a> {
             .map(|c| {
                 let (x, y) = grid.centre(c);
                 let h = grid.cell / 2.0;
-                let corners = [(x - h, y - h), (x + h, y - h), (x - h, y + h), (x + h, y + h)];
+                let corners = [
+                    (x - h, y - h),
+                    (x + h, y - h),
+                    (x - h, y + h),
+                    (x + h, y + h),
+                ];
                 let mut inside = true;
                 for (a, n) in map.hull() {
                     let side = corners.map(|(x, y)| n.0 * (x - a.0) + n.1 * (y - a.1));

@@ -212,8 +212,14 @@ pub fn flying_pixels(depth: &[f32], w: usize, jump: f64) -> Vec<bool> {
     let measured = |d: f32| d.is_finite() && d > 0.0;
     // Unmeasured depths become ±∞ so they never win; with no NaN left,
     // `<` is min and `>` is max, and the passes vectorise.
-    let lo: Vec<f32> = depth.iter().map(|&d| if measured(d) { d } else { f32::INFINITY }).collect();
-    let hi: Vec<f32> = depth.iter().map(|&d| if measured(d) { d } else { f32::NEG_INFINITY }).collect();
+    let lo: Vec<f32> = depth
+        .iter()
+        .map(|&d| if measured(d) { d } else { f32::INFINITY })
+        .collect();
+    let hi: Vec<f32> = depth
+        .iter()
+        .map(|&d| if measured(d) { d } else { f32::NEG_INFINITY })
+        .collect();
     let min = |a: f32, b: f32| if a < b { a } else { b };
     let max = |a: f32, b: f32| if a > b { a } else { b };
     let row_min = rows_of_three(&lo, w, f32::INFINITY, |a, b, c| min(min(a, b), c));
@@ -403,7 +409,13 @@ fn kept_pixels(
     if opts.vote_sigmas <= 0.0 && opts.vote_height <= 0.0 {
         return keep;
     }
-    let high = box_count(&class.iter().map(|&c| (c != BELOW) as u8).collect::<Vec<_>>(), w);
+    let high = box_count(
+        &class
+            .iter()
+            .map(|&c| (c != BELOW) as u8)
+            .collect::<Vec<_>>(),
+        w,
+    );
     let measured = box_count(&frame.valid.iter().map(|&v| v as u8).collect::<Vec<_>>(), w);
     for y in 1..h.saturating_sub(1) {
         for x in 1..w - 1 {
@@ -469,7 +481,16 @@ mod tests {
                 }
                 let t = jump as f32 * z;
                 let (mut nearer, mut farther) = (false, false);
-                for j in [i - w - 1, i - w, i - w + 1, i - 1, i + 1, i + w - 1, i + w, i + w + 1] {
+                for j in [
+                    i - w - 1,
+                    i - w,
+                    i - w + 1,
+                    i - 1,
+                    i + 1,
+                    i + w - 1,
+                    i + w,
+                    i + w + 1,
+                ] {
                     let d = depth[j];
                     if d.is_finite() && d > 0.0 {
                         nearer |= d < z - t;
@@ -485,12 +506,20 @@ mod tests {
     #[test]
     fn flying_pixels_by_min_and_max_agree_with_asking_every_neighbour() {
         let mut rng = Rng::new(7);
-        for (w, h, jump) in [(64, 48, 0.012), (3, 3, 0.012), (17, 5, 0.2), (40, 30, 0.0005)] {
+        for (w, h, jump) in [
+            (64, 48, 0.012),
+            (3, 3, 0.012),
+            (17, 5, 0.2),
+            (40, 30, 0.0005),
+        ] {
             let depth = rough_depth(&mut rng, w, h);
             let fast = flying_pixels(&depth, w, jump);
             assert_eq!(fast, flying_direct(&depth, w, jump), "{w}×{h}, jump {jump}");
             if w >= 40 {
-                assert!(fast.iter().any(|&f| f), "{w}×{h}: the steps make flying pixels");
+                assert!(
+                    fast.iter().any(|&f| f),
+                    "{w}×{h}: the steps make flying pixels"
+                );
             }
         }
     }
@@ -499,7 +528,9 @@ mod tests {
     fn box_count_is_the_3x3_sum() {
         let mut rng = Rng::new(8);
         for (w, h) in [(31, 23), (3, 3), (3, 8), (2, 5)] {
-            let ones: Vec<u8> = (0..w * h).map(|_| (rng.range(0.0, 1.0) < 0.4) as u8).collect();
+            let ones: Vec<u8> = (0..w * h)
+                .map(|_| (rng.range(0.0, 1.0) < 0.4) as u8)
+                .collect();
             let counts = box_count(&ones, w);
             for y in 1..h.saturating_sub(1) {
                 for x in 1..w.saturating_sub(1) {

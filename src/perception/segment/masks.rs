@@ -256,7 +256,16 @@ mod tests {
             let (x, y) = (i as i64 % w, i as i64 / w);
             let mut votes: Vec<(u16, u8)> = Vec::new();
             let (mut labelled, mut background) = (0, 0);
-            for (dx, dy) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
+            for (dx, dy) in [
+                (-1, -1),
+                (0, -1),
+                (1, -1),
+                (-1, 0),
+                (1, 0),
+                (-1, 1),
+                (0, 1),
+                (1, 1),
+            ] {
                 let (nx, ny) = (x + dx, y + dy);
                 if nx < 0 || ny < 0 || nx >= w || ny >= h {
                     continue;

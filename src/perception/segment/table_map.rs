@@ -285,7 +285,10 @@ impl TableMap {
             return None;
         }
         let (u, v) = self.grid.coords(p.x, p.y);
-        if u.is_finite() && v.is_finite() && p.z - self.lowest_near[self.grid.clamped_cell(u, v)] + ROOM <= low {
+        if u.is_finite()
+            && v.is_finite()
+            && p.z - self.lowest_near[self.grid.clamped_cell(u, v)] + ROOM <= low
+        {
             return None;
         }
         Some(p.z - self.height_at_coords(u, v))
@@ -497,7 +500,16 @@ mod tests {
         };
         let mut rng = Rng::new(4);
         let mut values: Vec<f64> = (0..2000).map(|_| rng.range(-1.0, 1.0)).collect();
-        values.extend([f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -0.0, 0.0, g.x0, g.y0, 1e300]);
+        values.extend([
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -0.0,
+            0.0,
+            g.x0,
+            g.y0,
+            1e300,
+        ]);
         values.extend((0..12).map(|k| g.x0 + k as f64 * g.cell));
         values.extend((0..12).map(|k| g.y0 + k as f64 * g.cell));
         for (k, &x) in values.iter().enumerate() {
