@@ -9,6 +9,7 @@
 //! measured in the table frame (origin on the plane, z along its normal),
 //! which is also the frame of the voxel grid.
 
+use super::extent::Extent;
 use super::table_map::{chromaticity, TableMap, TablePixel};
 use super::voxels::VoxelInput;
 use super::SegmentOptions;
@@ -97,24 +98,24 @@ pub fn foreground_and_map(
     let frames: Vec<Option<ViewFrame>> = obs
         .views
         .par_iter()
-        .enumerate()
-        .map(|(vi, v)| {
+        .zip(valid)
+        .map(|(v, valid)| {
             let depth = v.depth.as_ref()?;
             Some(ViewFrame::new(
                 v,
                 &depth.data,
-                &valid[vi],
+                valid,
                 &(table_from_base * v.camera.base_from_camera),
             ))
         })
         .collect();
     let band = perception.table_threshold;
-    let on_band: Vec<TablePixel> = frames
-        .iter()
-        .flatten()
-        .flat_map(|f| f.band_pixels(band))
-        .collect();
+    let mut on_band: Vec<TablePixel> = Vec::new();
+    for f in frames.iter().flatten() {
+        f.band_pixels(band, &mut on_band);
+    }
     let map = TableMap::learn(&on_band, depth_sigma);
+    let extent = map.as_ref().map(|m| Extent::new(m, EXTENT_MARGIN));
     let samples: Vec<Sample> = obs
         .views
         .par_iter()
@@ -126,7 +127,7 @@ pub fn foreground_and_map(
                     .translation
                     .vector,
             );
-            kept_pixels(frame, map.as_ref(), opts)
+            kept_pixels(frame, map.as_ref(), extent.as_ref(), opts)
                 .into_iter()
                 .enumerate()
                 .filter(|&(_, k)| k)
@@ -137,7 +138,7 @@ pub fn foreground_and_map(
                         pixel: i as u32,
                         input: VoxelInput {
                             position: p,
-                            rgb: frame.rgb[i],
+                            rgb: frame.rgb(i),
                             to_camera: (eye - p).normalize(),
                         },
                     }
@@ -170,39 +171,25 @@ fn measured_pixels(
     let w = v.camera.width as usize;
     let on_arm = |i: usize| arm.is_some_and(|m| m[i]);
     let flying = flying_pixels(&depth.data, w, opts.flying_jump);
-    let measured = |i: usize| {
-        let d = depth.data[i];
-        d.is_finite() && d > 0.0 && !flying[i]
-    };
-    let ok: Vec<bool> = (0..n).map(|i| measured(i) && !on_arm(i)).collect();
-    let holes = (0..n).map(|i| !measured(i) && !on_arm(i)).collect();
-    let sparse = ok
+    let measured: Vec<bool> = depth
+        .data
         .iter()
-        .enumerate()
-        .filter(|&(i, k)| *k && (i % w) % 4 == 0 && (i / w) % 4 == 0)
-        .map(|(i, _)| {
-            let (x, y) = (i % w, i / w);
+        .zip(&flying)
+        .map(|(&d, &flying)| d.is_finite() && d > 0.0 && !flying)
+        .collect();
+    let ok: Vec<bool> = (0..n).map(|i| measured[i] && !on_arm(i)).collect();
+    let holes = (0..n).map(|i| !measured[i] && !on_arm(i)).collect();
+    let h = n / w.max(1);
+    let sparse = (0..h)
+        .step_by(4)
+        .flat_map(|y| (0..w).step_by(4).map(move |x| (x, y)))
+        .filter(|&(x, y)| ok[y * w + x])
+        .map(|(x, y)| {
             v.camera
-                .back_project(x as f64 + 0.5, y as f64 + 0.5, depth.data[i] as f64)
+                .back_project(x as f64 + 0.5, y as f64 + 0.5, depth.data[y * w + x] as f64)
         })
         .collect();
     (ok, holes, sparse)
-}
-
-/// Pixel `i` of a row-major image `w` wide and its 8 neighbours (`i` not
-/// on the border).
-fn neighbourhood(i: usize, w: usize) -> [usize; 9] {
-    [
-        i - w - 1,
-        i - w,
-        i - w + 1,
-        i - 1,
-        i,
-        i + 1,
-        i + w - 1,
-        i + w,
-        i + w + 1,
-    ]
 }
 
 /// Pixels caught between the two sides of a depth edge ("flying pixels"):
@@ -218,90 +205,143 @@ pub fn flying_pixels(depth: &[f32], w: usize, jump: f64) -> Vec<bool> {
     if jump <= 0.0 || w < 3 || h < 3 {
         return out;
     }
+    // "Some neighbour nearer than z − t" is "the nearest measured
+    // neighbour is": a 3×3 min and max of the measured depths, taken
+    // separably (rows, then columns). The centre may join them, as it is
+    // neither nearer nor farther than itself.
+    let measured = |d: f32| d.is_finite() && d > 0.0;
+    // Unmeasured depths become ±∞ so they never win; with no NaN left,
+    // `<` is min and `>` is max, and the passes vectorise.
+    let lo: Vec<f32> = depth
+        .iter()
+        .map(|&d| if measured(d) { d } else { f32::INFINITY })
+        .collect();
+    let hi: Vec<f32> = depth
+        .iter()
+        .map(|&d| if measured(d) { d } else { f32::NEG_INFINITY })
+        .collect();
+    let min = |a: f32, b: f32| if a < b { a } else { b };
+    let max = |a: f32, b: f32| if a > b { a } else { b };
+    let row_min = rows_of_three(&lo, w, f32::INFINITY, |a, b, c| min(min(a, b), c));
+    let row_max = rows_of_three(&hi, w, f32::NEG_INFINITY, |a, b, c| max(max(a, b), c));
+    let nearest = columns_of_three(&row_min, w, f32::INFINITY, |a, b, c| min(min(a, b), c));
+    let farthest = columns_of_three(&row_max, w, f32::NEG_INFINITY, |a, b, c| max(max(a, b), c));
+    let jump = jump as f32;
     for y in 1..h - 1 {
+        let r = y * w;
         for x in 1..w - 1 {
-            let i = y * w + x;
-            let z = depth[i];
-            if !(z.is_finite() && z > 0.0) {
-                continue;
-            }
-            let t = jump as f32 * z;
-            let (mut nearer, mut farther) = (false, false);
-            for j in neighbourhood(i, w).into_iter().filter(|&j| j != i) {
-                let d = depth[j];
-                if d.is_finite() && d > 0.0 {
-                    nearer |= d < z - t;
-                    farther |= d > z + t;
-                }
-            }
-            out[i] = nearer && farther;
+            let (z, i) = (depth[r + x], r + x);
+            let t = jump * z;
+            out[i] = measured(z) && nearest[i] < z - t && farthest[i] > z + t;
         }
     }
     out
 }
 
-/// One view's pixels in the table frame (no depth: NaN), with colours.
-pub struct ViewFrame {
+/// `f` of each pixel's left neighbour, itself and its right neighbour, in
+/// a row-major image `w` wide (`edge` in the first and last column).
+fn rows_of_three<T: Copy>(v: &[T], w: usize, edge: T, f: impl Fn(T, T, T) -> T) -> Vec<T> {
+    let mut out = vec![edge; v.len()];
+    for (o, r) in out.chunks_exact_mut(w).zip(v.chunks_exact(w)) {
+        let (left, mid, right) = (&r[..w - 2], &r[1..w - 1], &r[2..]);
+        for (((o, &a), &b), &c) in o[1..w - 1].iter_mut().zip(left).zip(mid).zip(right) {
+            *o = f(a, b, c);
+        }
+    }
+    out
+}
+
+/// `f` of each pixel's upper neighbour, itself and its lower neighbour
+/// (`edge` in the first and last row).
+fn columns_of_three<T: Copy>(v: &[T], w: usize, edge: T, f: impl Fn(T, T, T) -> T) -> Vec<T> {
+    let n = v.len();
+    let mut out = vec![edge; n];
+    if n < 3 * w {
+        return out;
+    }
+    let (up, mid, down) = (&v[..n - 2 * w], &v[w..n - w], &v[2 * w..]);
+    for (((o, &a), &b), &c) in out[w..n - w].iter_mut().zip(up).zip(mid).zip(down) {
+        *o = f(a, b, c);
+    }
+    out
+}
+
+/// One view's pixels in the table frame (no depth: NaN), with its depth
+/// and colour images.
+pub struct ViewFrame<'a> {
     width: usize,
     height: usize,
     points: Vec<Point3<f64>>,
-    depth: Vec<f64>,
-    rgb: Vec<[f32; 3]>,
+    depth: &'a [f32],
+    /// RGB bytes, row-major.
+    rgb: Option<&'a [u8]>,
     valid: Vec<bool>,
 }
 
-impl ViewFrame {
+impl<'a> ViewFrame<'a> {
     fn new(
-        v: &crate::sensor::observation::CameraView,
-        depth: &[f32],
-        valid: &[bool],
+        v: &'a CameraView,
+        depth: &'a [f32],
+        valid: Vec<bool>,
         table_from_camera: &Isometry3<f64>,
-    ) -> ViewFrame {
+    ) -> ViewFrame<'a> {
         let c = &v.camera;
         let (w, h) = (c.width as usize, c.height as usize);
-        let points = (0..w * h)
-            .map(|i| {
-                if !valid[i] {
+        // Per column and row, the ray's slope (one division, not one per pixel).
+        let slope_x: Vec<f64> = (0..w).map(|x| (x as f64 + 0.5 - c.cx) / c.fx).collect();
+        let slope_y: Vec<f64> = (0..h).map(|y| (y as f64 + 0.5 - c.cy) / c.fy).collect();
+        let mut points = Vec::with_capacity(w * h);
+        for (y, &slope_y) in slope_y.iter().enumerate() {
+            let r = y * w;
+            points.extend(slope_x.iter().enumerate().map(|(x, &slope_x)| {
+                if !valid[r + x] {
                     return Point3::new(f64::NAN, f64::NAN, f64::NAN);
                 }
-                let z = depth[i] as f64;
-                let (x, y) = ((i % w) as f64 + 0.5, (i / w) as f64 + 0.5);
-                table_from_camera * Point3::new((x - c.cx) / c.fx * z, (y - c.cy) / c.fy * z, z)
-            })
-            .collect();
-        // Without colour every pixel is mid grey: only geometry splits.
-        let rgb = (0..w * h)
-            .map(|i| match &v.rgb {
-                Some(rgb) => {
-                    let p = &rgb.data[3 * i..3 * i + 3];
-                    [p[0], p[1], p[2]].map(|b| b as f32 / 255.0)
-                }
-                None => [0.5; 3],
-            })
-            .collect();
+                let z = depth[r + x] as f64;
+                table_from_camera * Point3::new(slope_x * z, slope_y * z, z)
+            }));
+        }
         ViewFrame {
             width: w,
             height: h,
             points,
-            depth: depth.iter().map(|&d| d as f64).collect(),
-            rgb,
-            valid: valid.to_vec(),
+            depth,
+            rgb: v.rgb.as_ref().map(|c| c.data.as_slice()),
+            valid,
+        }
+    }
+
+    /// Depth of pixel `i`, m.
+    fn depth(&self, i: usize) -> f64 {
+        self.depth[i] as f64
+    }
+
+    /// Colour of pixel `i`, each channel in [0, 1]; without a colour image
+    /// every pixel is mid grey (only geometry splits).
+    fn rgb(&self, i: usize) -> [f32; 3] {
+        match self.rgb {
+            Some(rgb) => [rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2]].map(|b| b as f32 / 255.0),
+            None => [0.5; 3],
         }
     }
 
     /// Every other row and column's valid pixels within `band` of the
     /// plane, for the table map (a quarter is plenty for its statistics).
-    fn band_pixels(&self, band: f64) -> impl Iterator<Item = TablePixel> + '_ {
-        (0..self.points.len())
-            .filter(move |&i| (i % self.width) % 2 == 0 && (i / self.width) % 2 == 0)
-            .filter(move |&i| self.valid[i] && self.points[i].z.abs() < band)
-            .map(|i| TablePixel {
-                x: self.points[i].x,
-                y: self.points[i].y,
-                height: self.points[i].z,
-                chroma: chromaticity(self.rgb[i]),
-                depth: self.depth[i],
-            })
+    fn band_pixels(&self, band: f64, out: &mut Vec<TablePixel>) {
+        for r in (0..self.height).step_by(2).map(|y| y * self.width) {
+            for i in (r..r + self.width).step_by(2) {
+                let p = &self.points[i];
+                if self.valid[i] && p.z.abs() < band {
+                    out.push(TablePixel {
+                        x: p.x,
+                        y: p.y,
+                        height: p.z,
+                        chroma: chromaticity(self.rgb(i)),
+                        depth: self.depth(i),
+                    });
+                }
+            }
+        }
     }
 }
 
@@ -324,7 +364,12 @@ const EXTENT_MARGIN: f64 = 0.02;
 ///   not quite the table's: a majority vote is a median, whose noise is far
 ///   lower than one pixel's, so thin objects lying flat (blades, piles)
 ///   are not lost; a blob of table noise has the table's colour.
-fn kept_pixels(frame: &ViewFrame, map: Option<&TableMap>, opts: &SegmentOptions) -> Vec<bool> {
+fn kept_pixels(
+    frame: &ViewFrame,
+    map: Option<&TableMap>,
+    extent: Option<&Extent>,
+    opts: &SegmentOptions,
+) -> Vec<bool> {
     let (w, h) = (frame.width, frame.height);
     let scale = map.map_or(1.0, |m| m.noise_scale);
     let mut class = vec![BELOW; w * h];
@@ -332,10 +377,10 @@ fn kept_pixels(frame: &ViewFrame, map: Option<&TableMap>, opts: &SegmentOptions)
     let distinct = |i: usize| {
         let p = &frame.points[i];
         map.map_or(1.0, |m| {
-            m.colour_distance(p.x, p.y, chromaticity(frame.rgb[i]), COLOUR_FLOOR)
+            m.colour_distance(p.x, p.y, chromaticity(frame.rgb(i)), COLOUR_FLOOR)
         })
     };
-    let on_extent = |p: &Point3<f64>| map.is_none_or(|m| m.contains(p.x, p.y, EXTENT_MARGIN));
+    let on_extent = |p: &Point3<f64>| extent.is_none_or(|e| e.contains(p.x, p.y));
     for i in 0..w * h {
         if !frame.valid[i] {
             continue;
@@ -344,9 +389,13 @@ fn kept_pixels(frame: &ViewFrame, map: Option<&TableMap>, opts: &SegmentOptions)
         if p.z > opts.max_height {
             continue;
         }
-        let height = p.z - map.map_or(0.0, |m| m.height_at(p.x, p.y));
-        let sigma = scale * depth_sigma(frame.depth[i]);
+        let sigma = scale * depth_sigma(frame.depth(i));
         let low = opts.vote_height.max(opts.vote_sigmas * sigma);
+        let height = match map.map(|m| m.height_over(p, low)) {
+            Some(None) => continue,
+            Some(Some(height)) => height,
+            None => p.z,
+        };
         if height <= low || !on_extent(p) {
             continue;
         }
@@ -360,19 +409,138 @@ fn kept_pixels(frame: &ViewFrame, map: Option<&TableMap>, opts: &SegmentOptions)
     if opts.vote_sigmas <= 0.0 && opts.vote_height <= 0.0 {
         return keep;
     }
+    let high = box_count(
+        &class
+            .iter()
+            .map(|&c| (c != BELOW) as u8)
+            .collect::<Vec<_>>(),
+        w,
+    );
+    let measured = box_count(&frame.valid.iter().map(|&v| v as u8).collect::<Vec<_>>(), w);
     for y in 1..h.saturating_sub(1) {
         for x in 1..w - 1 {
             let i = y * w + x;
-            if !frame.valid[i] || keep[i] {
+            if !frame.valid[i] || keep[i] || 2 * high[i] <= measured[i] {
                 continue;
             }
-            let (mut high, mut measured) = (0, 0);
-            for j in neighbourhood(i, w) {
-                measured += frame.valid[j] as u32;
-                high += (class[j] != BELOW) as u32;
-            }
-            keep[i] = 2 * high > measured && on_extent(&frame.points[i]) && distinct(i) >= 0.5;
+            keep[i] = on_extent(&frame.points[i]) && distinct(i) >= 0.5;
         }
     }
     keep
+}
+
+/// Sum of `ones` (0 or 1 per pixel) over each interior pixel's 3×3
+/// neighbourhood in a row-major image `w` wide, rows then columns (the
+/// border stays 0).
+pub(super) fn box_count(ones: &[u8], w: usize) -> Vec<u8> {
+    if w < 3 || ones.len() < 3 * w {
+        return vec![0; ones.len()];
+    }
+    let rows = rows_of_three(ones, w, 0, |a, b, c| a + b + c);
+    let mut out = columns_of_three(&rows, w, 0, |a, b, c| a + b + c);
+    for r in out.chunks_exact_mut(w) {
+        r[0] = 0;
+        r[w - 1] = 0;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::perception::rng::Rng;
+
+    /// Depth with steps, holes (0, NaN, ∞) and noise: every case of the
+    /// neighbourhood tests.
+    fn rough_depth(rng: &mut Rng, w: usize, h: usize) -> Vec<f32> {
+        (0..w * h)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                let u = rng.range(0.0, 1.0);
+                if u < 0.05 {
+                    [0.0, f32::NAN, f32::INFINITY, -1.0][(u * 80.0) as usize % 4]
+                } else {
+                    // Three levels: where they meet, a pixel has both.
+                    let step = 0.3 * ((x / 7 + y / 5) % 3) as f64;
+                    (0.7 + step + 0.01 * rng.normal()) as f32
+                }
+            })
+            .collect()
+    }
+
+    /// The direct form: every pixel asks its 8 neighbours.
+    fn flying_direct(depth: &[f32], w: usize, jump: f64) -> Vec<bool> {
+        let h = depth.len() / w;
+        let mut out = vec![false; depth.len()];
+        for y in 1..h - 1 {
+            for x in 1..w - 1 {
+                let i = y * w + x;
+                let z = depth[i];
+                if !(z.is_finite() && z > 0.0) {
+                    continue;
+                }
+                let t = jump as f32 * z;
+                let (mut nearer, mut farther) = (false, false);
+                for j in [
+                    i - w - 1,
+                    i - w,
+                    i - w + 1,
+                    i - 1,
+                    i + 1,
+                    i + w - 1,
+                    i + w,
+                    i + w + 1,
+                ] {
+                    let d = depth[j];
+                    if d.is_finite() && d > 0.0 {
+                        nearer |= d < z - t;
+                        farther |= d > z + t;
+                    }
+                }
+                out[i] = nearer && farther;
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn flying_pixels_by_min_and_max_agree_with_asking_every_neighbour() {
+        let mut rng = Rng::new(7);
+        for (w, h, jump) in [
+            (64, 48, 0.012),
+            (3, 3, 0.012),
+            (17, 5, 0.2),
+            (40, 30, 0.0005),
+        ] {
+            let depth = rough_depth(&mut rng, w, h);
+            let fast = flying_pixels(&depth, w, jump);
+            assert_eq!(fast, flying_direct(&depth, w, jump), "{w}×{h}, jump {jump}");
+            if w >= 40 {
+                assert!(
+                    fast.iter().any(|&f| f),
+                    "{w}×{h}: the steps make flying pixels"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn box_count_is_the_3x3_sum() {
+        let mut rng = Rng::new(8);
+        for (w, h) in [(31, 23), (3, 3), (3, 8), (2, 5)] {
+            let ones: Vec<u8> = (0..w * h)
+                .map(|_| (rng.range(0.0, 1.0) < 0.4) as u8)
+                .collect();
+            let counts = box_count(&ones, w);
+            for y in 1..h.saturating_sub(1) {
+                for x in 1..w.saturating_sub(1) {
+                    let direct: u8 = (y - 1..=y + 1)
+                        .flat_map(|b| (x - 1..=x + 1).map(move |a| (a, b)))
+                        .map(|(a, b)| ones[b * w + a])
+                        .sum();
+                    assert_eq!(counts[y * w + x], direct, "{w}×{h} at ({x}, {y})");
+                }
+            }
+        }
+    }
 }

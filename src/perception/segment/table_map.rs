@@ -19,6 +19,8 @@
 
 use crate::perception::parts::quantile;
 use crate::perception::rect::convex_hull;
+use nalgebra::Point3;
+use rayon::prelude::*;
 
 /// Edge of an extent cell, m.
 const EXTENT_CELL: f64 = 0.02;
@@ -55,28 +57,41 @@ pub fn chromaticity(rgb: [f32; 3]) -> [f64; 2] {
 
 /// A regular grid over the map's bounds.
 #[derive(Clone, Debug)]
-struct Grid {
-    x0: f64,
-    y0: f64,
-    cell: f64,
-    nx: usize,
-    ny: usize,
+pub(super) struct Grid {
+    pub(super) x0: f64,
+    pub(super) y0: f64,
+    pub(super) cell: f64,
+    pub(super) nx: usize,
+    pub(super) ny: usize,
 }
 
 impl Grid {
-    fn cell_of(&self, x: f64, y: f64) -> Option<usize> {
-        let i = ((x - self.x0) / self.cell).floor();
-        let j = ((y - self.y0) / self.cell).floor();
+    // Cell coordinates are truncated, not floored: the same for the
+    // non-negative ones kept (a cast saturates, NaN casts to 0), and no
+    // call into libm's `floor` per pixel.
+    pub(super) fn cell_of(&self, x: f64, y: f64) -> Option<usize> {
+        let i = (x - self.x0) / self.cell;
+        let j = (y - self.y0) / self.cell;
         (i >= 0.0 && j >= 0.0 && (i as usize) < self.nx && (j as usize) < self.ny)
             .then(|| j as usize * self.nx + i as usize)
     }
-    /// The cell of (x, y), or the nearest edge cell when it is outside.
-    fn nearest_cell(&self, x: f64, y: f64) -> usize {
-        let i = (((x - self.x0) / self.cell).floor().max(0.0) as usize).min(self.nx - 1);
-        let j = (((y - self.y0) / self.cell).floor().max(0.0) as usize).min(self.ny - 1);
+    /// (x, y) in cells from the grid's corner.
+    pub(super) fn coords(&self, x: f64, y: f64) -> (f64, f64) {
+        ((x - self.x0) / self.cell, (y - self.y0) / self.cell)
+    }
+    /// The cell at finite grid coordinates, or the nearest edge cell.
+    fn clamped_cell(&self, u: f64, v: f64) -> usize {
+        let i = (u.max(0.0) as i32 as usize).min(self.nx - 1);
+        let j = (v.max(0.0) as i32 as usize).min(self.ny - 1);
         j * self.nx + i
     }
-    fn centre(&self, c: usize) -> (f64, f64) {
+    /// The cell of (x, y), or the nearest edge cell when it is outside.
+    fn nearest_cell(&self, x: f64, y: f64) -> usize {
+        let i = (((x - self.x0) / self.cell) as usize).min(self.nx - 1);
+        let j = (((y - self.y0) / self.cell) as usize).min(self.ny - 1);
+        j * self.nx + i
+    }
+    pub(super) fn centre(&self, c: usize) -> (f64, f64) {
         (
             self.x0 + ((c % self.nx) as f64 + 0.5) * self.cell,
             self.y0 + ((c / self.nx) as f64 + 0.5) * self.cell,
@@ -103,6 +118,10 @@ pub struct TableMap {
     grid: Grid,
     /// Table height per map cell, m.
     height: Vec<f64>,
+    /// The lowest of `height`, m, over all cells and per cell over its
+    /// 3×3 neighbourhood.
+    lowest: f64,
+    lowest_near: Vec<f64>,
     /// Mean chromaticity and its spread (RMS distance) per map cell.
     chroma: Vec<([f64; 2], f64)>,
     /// Depth error relative to the D435 model (≥ 1).
@@ -112,14 +131,14 @@ pub struct TableMap {
 impl TableMap {
     /// Learns the map from the pixels within the band of the plane. None
     /// when there are too few to say anything (then the plane is all).
-    pub fn learn(pixels: &[TablePixel], sigma: impl Fn(f64) -> f64) -> Option<TableMap> {
+    pub fn learn(pixels: &[TablePixel], sigma: impl Fn(f64) -> f64 + Sync) -> Option<TableMap> {
         if pixels.len() < 100 {
             return None;
         }
         let median = |mut v: Vec<f64>| quantile(&mut v, 0.5);
-        let (mx, my) = (
-            median(pixels.iter().map(|p| p.x).collect()),
-            median(pixels.iter().map(|p| p.y).collect()),
+        let (mx, my) = rayon::join(
+            || median(pixels.iter().map(|p| p.x).collect()),
+            || median(pixels.iter().map(|p| p.y).collect()),
         );
         let within = |p: &&TablePixel| {
             (p.x - mx).abs() < MAX_HALF_WIDTH && (p.y - my).abs() < MAX_HALF_WIDTH
@@ -136,7 +155,13 @@ impl TableMap {
             nx: ((hi.0 - lo.0) / cell).ceil() as usize + 2,
             ny: ((hi.1 - lo.1) / cell).ceil() as usize + 2,
         };
-        let corners = extent_hull(pixels, &grid_over(EXTENT_CELL))?;
+        let grid = grid_over(MAP_CELL);
+        // Extent and heights are independent: one thread each.
+        let (corners, height) = rayon::join(
+            || extent_hull(pixels, &grid_over(EXTENT_CELL)),
+            || cell_heights(pixels, &grid),
+        );
+        let corners = corners?;
         let hull = (0..corners.len())
             .map(|k| {
                 let (a, b) = (corners[k], corners[(k + 1) % corners.len()]);
@@ -146,52 +171,33 @@ impl TableMap {
                 (a, (-ey / len, ex / len))
             })
             .collect();
-        let grid = grid_over(MAP_CELL);
         let n = grid.nx * grid.ny;
-        let mut heights: Vec<Vec<f64>> = vec![Vec::new(); n];
-        for p in pixels {
-            if let Some(c) = grid.cell_of(p.x, p.y) {
-                heights[c].push(p.height);
-            }
-        }
-        let mut height: Vec<Option<f64>> = heights
-            .iter_mut()
-            .map(|h| {
-                (h.len() >= MIN_MAP_PIXELS).then(|| {
-                    let k = ((h.len() - 1) as f64 * HEIGHT_QUANTILE) as usize;
-                    h.select_nth_unstable_by(k, f64::total_cmp);
-                    h[k]
-                })
-            })
+        let lowest_near = (0..n)
+            .map(|c| grid.neighbours(c).fold(height[c], |m, d| m.min(height[d])))
             .collect();
-        fill(&grid, &mut height, |a, b| a + b, |s, k| s / k as f64);
-        let height: Vec<f64> = smooth(
-            &grid,
-            &height
-                .into_iter()
-                .map(|h| h.unwrap_or(0.0))
-                .collect::<Vec<_>>(),
-        );
         let mut map = TableMap {
             hull,
             grid,
+            lowest: height.iter().copied().fold(f64::INFINITY, f64::min),
+            lowest_near,
             height,
             chroma: Vec::new(),
             noise_scale: 1.0,
         };
         // Noise relative to the model, from residuals to the local height.
-        let ratios: Vec<f64> = pixels
-            .iter()
-            .map(|p| (p.height - map.height_at(p.x, p.y)).abs() / sigma(p.depth))
+        let residuals: Vec<(f64, f64)> = pixels
+            .par_iter()
+            .map(|p| ((p.height - map.height_at(p.x, p.y)).abs(), sigma(p.depth)))
             .collect();
+        let ratios: Vec<f64> = residuals.iter().map(|(r, s)| r / s).collect();
         map.noise_scale = (median(ratios) / 0.6745).clamp(1.0, 4.0);
         // Colour from the pixels that are surely table (within 2σ).
         let mut sums: Vec<([f64; 2], usize)> = vec![([0.0; 2], 0); n];
         let sure: Vec<&TablePixel> = pixels
             .iter()
-            .filter(|p| {
-                (p.height - map.height_at(p.x, p.y)).abs() < 2.0 * map.noise_scale * sigma(p.depth)
-            })
+            .zip(&residuals)
+            .filter(|(_, (r, s))| *r < 2.0 * map.noise_scale * s)
+            .map(|(p, _)| p)
             .collect();
         for p in &sure {
             if let Some(c) = map.grid.cell_of(p.x, p.y) {
@@ -233,6 +239,11 @@ impl TableMap {
         Some(map)
     }
 
+    /// Edges of the extent's hull: a point on each and its inward normal.
+    pub(super) fn hull(&self) -> &[((f64, f64), (f64, f64))] {
+        &self.hull
+    }
+
     /// True when (x, y) lies on the table's extent, within `margin` m.
     pub fn contains(&self, x: f64, y: f64, margin: f64) -> bool {
         self.hull
@@ -242,15 +253,45 @@ impl TableMap {
 
     /// The table's local height at (x, y), m, bilinear between cell centres.
     pub fn height_at(&self, x: f64, y: f64) -> f64 {
+        let (u, v) = self.grid.coords(x, y);
+        self.height_at_coords(u, v)
+    }
+
+    /// [`TableMap::height_at`] at grid coordinates ([`Grid::coords`]).
+    fn height_at_coords(&self, u: f64, v: f64) -> f64 {
         let g = &self.grid;
-        let fx = ((x - g.x0) / g.cell - 0.5).clamp(0.0, (g.nx - 1) as f64);
-        let fy = ((y - g.y0) / g.cell - 0.5).clamp(0.0, (g.ny - 1) as f64);
-        let (i, j) = (fx.floor() as usize, fy.floor() as usize);
-        let (i1, j1) = ((i + 1).min(g.nx - 1), (j + 1).min(g.ny - 1));
+        let fx = (u - 0.5).clamp(0.0, (g.nx - 1) as f64);
+        let fy = (v - 0.5).clamp(0.0, (g.ny - 1) as f64);
+        // 0 ≤ fx, fy < nx, ny (or NaN, cast to 0): truncating is flooring,
+        // and an i32 cast is one instruction where a usize one is several.
+        let (i, j) = (fx as i32, fy as i32);
         let (tx, ty) = (fx - i as f64, fy - j as f64);
+        let (i, j) = (i as usize, j as usize);
+        let (i1, j1) = ((i + 1).min(g.nx - 1), (j + 1).min(g.ny - 1));
         let h = |a: usize, b: usize| self.height[b * g.nx + a];
         (1.0 - ty) * ((1.0 - tx) * h(i, j) + tx * h(i1, j))
             + ty * ((1.0 - tx) * h(i, j1) + tx * h(i1, j1))
+    }
+
+    /// The height of `p` over the table, `p.z − height_at(p.x, p.y)`, or
+    /// None when it is surely not higher than `low`: the interpolation
+    /// never goes below the lowest cell of the map, nor below the lowest
+    /// of the 3×3 cells around the one (x, y) falls in, up to rounding
+    /// (heights are centimetres, the error a few 1e-18 m; the margin is
+    /// 1e-9 m). Spares most table pixels the interpolation.
+    pub fn height_over(&self, p: &Point3<f64>, low: f64) -> Option<f64> {
+        const ROOM: f64 = 1e-9;
+        if p.z - self.lowest + ROOM <= low {
+            return None;
+        }
+        let (u, v) = self.grid.coords(p.x, p.y);
+        if u.is_finite()
+            && v.is_finite()
+            && p.z - self.lowest_near[self.grid.clamped_cell(u, v)] + ROOM <= low
+        {
+            return None;
+        }
+        Some(p.z - self.height_at_coords(u, v))
     }
 
     /// How far the colour `chroma` at (x, y) is from the table's there, in
@@ -260,6 +301,30 @@ impl TableMap {
         let (a, b) = (chroma[0] - mean[0], chroma[1] - mean[1]);
         (a * a + b * b).sqrt() / (3.0 * spread).max(floor)
     }
+}
+
+/// The table height of every cell of `grid`: a low quantile of its band
+/// pixels, empty cells filled from their neighbours, then smoothed.
+fn cell_heights(pixels: &[TablePixel], grid: &Grid) -> Vec<f64> {
+    let mut heights: Vec<Vec<f64>> = vec![Vec::new(); grid.nx * grid.ny];
+    for p in pixels {
+        if let Some(c) = grid.cell_of(p.x, p.y) {
+            heights[c].push(p.height);
+        }
+    }
+    let mut height: Vec<Option<f64>> = heights
+        .iter_mut()
+        .map(|h| {
+            (h.len() >= MIN_MAP_PIXELS).then(|| {
+                let k = ((h.len() - 1) as f64 * HEIGHT_QUANTILE) as usize;
+                h.select_nth_unstable_by(k, f64::total_cmp);
+                h[k]
+            })
+        })
+        .collect();
+    fill(grid, &mut height, |a, b| a + b, |s, k| s / k as f64);
+    let filled: Vec<f64> = height.into_iter().map(|h| h.unwrap_or(0.0)).collect();
+    smooth(grid, &filled)
 }
 
 /// Fills empty cells from their filled neighbours, wave by wave.
@@ -329,7 +394,7 @@ fn extent_hull(pixels: &[TablePixel], grid: &Grid) -> Option<Vec<(f64, f64)>> {
         let mut v: Vec<f64> = pixels.iter().map(|p| p.chroma[k]).collect();
         quantile(&mut v, 0.5)
     };
-    let centre = [median(0), median(1)];
+    let centre: [f64; 2] = rayon::join(|| median(0), || median(1)).into();
     let mut spread: Vec<f64> = pixels
         .iter()
         .map(|p| ((p.chroma[0] - centre[0]).powi(2) + (p.chroma[1] - centre[1]).powi(2)).sqrt())
@@ -414,6 +479,49 @@ mod tests {
     }
 
     #[test]
+    fn truncated_cell_coordinates_are_the_floored_ones() {
+        let g = Grid {
+            x0: -0.31,
+            y0: 0.07,
+            cell: 0.06,
+            nx: 9,
+            ny: 5,
+        };
+        let floored_cell = |x: f64, y: f64| {
+            let i = ((x - g.x0) / g.cell).floor();
+            let j = ((y - g.y0) / g.cell).floor();
+            (i >= 0.0 && j >= 0.0 && (i as usize) < g.nx && (j as usize) < g.ny)
+                .then(|| j as usize * g.nx + i as usize)
+        };
+        let floored_nearest = |x: f64, y: f64| {
+            let i = (((x - g.x0) / g.cell).floor().max(0.0) as usize).min(g.nx - 1);
+            let j = (((y - g.y0) / g.cell).floor().max(0.0) as usize).min(g.ny - 1);
+            j * g.nx + i
+        };
+        let mut rng = Rng::new(4);
+        let mut values: Vec<f64> = (0..2000).map(|_| rng.range(-1.0, 1.0)).collect();
+        values.extend([
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -0.0,
+            0.0,
+            g.x0,
+            g.y0,
+            1e300,
+        ]);
+        values.extend((0..12).map(|k| g.x0 + k as f64 * g.cell));
+        values.extend((0..12).map(|k| g.y0 + k as f64 * g.cell));
+        for (k, &x) in values.iter().enumerate() {
+            let y = values[(k * 7 + 3) % values.len()];
+            for (x, y) in [(x, y), (x, x), (y, y)] {
+                assert_eq!(g.cell_of(x, y), floored_cell(x, y), "({x}, {y})");
+                assert_eq!(g.nearest_cell(x, y), floored_nearest(x, y), "({x}, {y})");
+            }
+        }
+    }
+
+    #[test]
     fn the_extent_is_the_largest_patch_and_a_far_patch_is_outside() {
         let mut rng = Rng::new(1);
         let mut px = flat(&mut rng, (0.2, 1.0), (-0.4, 0.4), 20000, 0.0);
@@ -442,6 +550,34 @@ mod tests {
         }
         // σ = 2 mm against a model of 1 mm.
         assert!((map.noise_scale - 2.0).abs() < 0.3, "{}", map.noise_scale);
+    }
+
+    #[test]
+    fn the_height_over_the_table_is_skipped_only_where_surely_low() {
+        let mut rng = Rng::new(5);
+        // A tilted, bowed table: its cells differ by centimetres.
+        let mut px = flat(&mut rng, (0.0, 1.0), (-0.4, 0.4), 30000, 0.02);
+        for p in &mut px {
+            p.height += 0.01 * p.y;
+        }
+        let map = TableMap::learn(&px, |_| 0.002).unwrap();
+        assert!(map.lowest < map.height_at(1.0, 0.4) - 0.01);
+        let mut skipped = 0;
+        for _ in 0..200_000 {
+            let (x, y) = (rng.range(-0.3, 1.3), rng.range(-0.7, 0.7));
+            let h = map.height_at(x, y);
+            // Right at the margin: points a few millimetres off the table.
+            let p = Point3::new(x, y, h + rng.range(-0.004, 0.004));
+            let low = rng.range(0.0, 0.004);
+            match map.height_over(&p, low) {
+                None => {
+                    skipped += 1;
+                    assert!(p.z - h <= low, "{p:?}: {} > {low}", p.z - h);
+                }
+                Some(over) => assert_eq!(over.to_bits(), (p.z - h).to_bits(), "{p:?}"),
+            }
+        }
+        assert!(skipped > 50_000, "{skipped}");
     }
 
     #[test]
