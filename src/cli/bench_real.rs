@@ -83,12 +83,14 @@ pub fn run(a: BenchRealArgs) -> CliResult {
     std::fs::create_dir_all(&out)
         .map_err(|e| CliError::input(format!("error: cannot create {}: {e}", out.display())))?;
     println!(
-        "{:<10} {:>6} {:>6} {:>10} {:>7} {:>9} {:>10}",
-        "frame", "drawn", "found", "predicted", "merges", "spurious", "segment"
+        "{:<10} {:>6} {:>6} {:>10} {:>7} {:>9} {:>10} {:>13}",
+        "frame", "drawn", "found", "predicted", "merges", "spurious", "segment", "parts/object"
     );
+    println!("{:>78}", "median max");
     let (mut drawn, mut found, mut merges, mut spurious) = (0, 0, 0, 0);
     let mut times = Vec::new();
     let mut notes = Vec::new();
+    let mut all_parts = Vec::new();
     for frame in &folder.frames {
         let r = real::run_frame(&folder, frame, &opts)
             .map_err(|e| CliError::input(format!("error: frame {}: {e}", frame.name)))?;
@@ -112,15 +114,35 @@ pub fn run(a: BenchRealArgs) -> CliResult {
         found += s.found.len();
         merges += s.merges.len();
         spurious += s.spurious.len();
+        // Parts of each found object, as a person would count them.
+        let parts_of = |object: &str| {
+            let table = &r.segmented.table.objects;
+            table
+                .iter()
+                .find(|o| o.name == object)
+                .map_or(0, |o| o.parts.len())
+        };
+        let mut counts: Vec<usize> = s.found.iter().map(|(_, p, _)| parts_of(p)).collect();
+        let listed: Vec<String> = s
+            .found
+            .iter()
+            .zip(&counts)
+            .map(|((d, _, _), n)| format!("{d} {n}"))
+            .collect();
+        notes.push(format!("  {}: parts of found objects: {}", r.name, listed.join(", ")));
+        all_parts.extend(&counts);
+        counts.sort_unstable();
         println!(
-            "{:<10} {:>6} {:>6} {:>10} {:>7} {:>9} {:>7.1} ms",
+            "{:<10} {:>6} {:>6} {:>10} {:>7} {:>9} {:>7.1} ms {:>6} {:>5}",
             r.name,
             s.drawn,
             s.found.len(),
             s.predicted,
             s.merges.len(),
             s.spurious.len(),
-            ms
+            ms,
+            counts.get(counts.len() / 2).map_or("-".into(), |c| c.to_string()),
+            counts.last().map_or("-".into(), |c| c.to_string()),
         );
         for (p, held) in &s.merges {
             notes.push(format!("  {}: {p} merges {}", r.name, held.join(" + ")));
@@ -134,6 +156,14 @@ pub fn run(a: BenchRealArgs) -> CliResult {
     }
     times.sort_by(f64::total_cmp);
     let median = times.get(times.len() / 2).copied().unwrap_or(0.0);
+    all_parts.sort_unstable();
+    if let (Some(mid), Some(max)) = (all_parts.get(all_parts.len() / 2), all_parts.last()) {
+        println!(
+            "parts per found object: median {mid}, max {max}, mean {:.1} over {} objects",
+            all_parts.iter().sum::<usize>() as f64 / all_parts.len() as f64,
+            all_parts.len()
+        );
+    }
     if drawn > 0 {
         println!(
             "total: {found}/{drawn} drawn objects found ({:.0}%), {merges} merge(s), {spurious} spurious object(s); segmentation median {median:.1} ms, max {:.1} ms per frame",

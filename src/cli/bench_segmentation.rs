@@ -84,6 +84,17 @@ fn run_one(
     })
 }
 
+/// Why a part missed: split over several proposals, merged with a
+/// neighbour, or both (the best proposal covers little and holds more).
+fn miss_kind(m: &score::Match) -> &'static str {
+    match (m.covered < 0.75, m.inside < 0.75) {
+        (true, true) => "split and merged",
+        (true, false) => "split",
+        (false, true) => "merged",
+        (false, false) => "shifted",
+    }
+}
+
 fn median(values: &[f64]) -> f64 {
     distribution(values).map_or(0.0, |d| d[1])
 }
@@ -108,18 +119,36 @@ fn row(label: &str, trials: &[&Trial]) {
         .collect();
     let good = objects.iter().filter(|&&i| i >= OBJECT_IOU).count();
     let matched = parts.iter().filter(|&&i| i >= PART_IOU).count();
+    // Parts of the objects that were found: the part stage judged apart
+    // from the object stage's misses.
+    let (mut inside, mut inside_matched) = (0, 0);
+    for t in trials {
+        for m in &t.score.parts {
+            let found = t
+                .score
+                .objects
+                .iter()
+                .any(|o| o.object == m.object && o.iou >= OBJECT_IOU);
+            if found {
+                inside += 1;
+                inside_matched += (m.iou >= PART_IOU) as usize;
+            }
+        }
+    }
     let time: Vec<f64> = trials
         .iter()
         .map(|t| t.stages.iter().map(|s| s.1).sum::<f64>())
         .collect();
     println!(
-        "{label:<15} {:>4} {:>7} {:>6.3}  {:>4} {:>7} {:>6.3}  {:>8.1} ms",
+        "{label:<15} {:>4} {:>7} {:>6.3}  {:>4} {:>7} {:>6.3}  {:>4} {:>7}  {:>8.1} ms",
         objects.len(),
         percent(good, objects.len()),
         median(&objects),
         parts.len(),
         percent(matched, parts.len()),
         median(&parts),
+        inside,
+        percent(inside_matched, inside),
         median(&time) * 1e3
     );
 }
@@ -143,9 +172,12 @@ pub fn run(args: BenchSegmentationArgs) -> CliResult {
     }
     println!("depth model: {}", args.cases.depth_noise().name());
     println!(
-        "objects: n, share with IoU ≥ {OBJECT_IOU}, median IoU; parts: n, share matched with IoU ≥ {PART_IOU}, median best IoU; segmentation time median"
+        "objects: n, share with IoU ≥ {OBJECT_IOU}, median IoU; parts: n, share matched with IoU ≥ {PART_IOU}, median best IoU; parts of the objects found (object IoU ≥ {OBJECT_IOU}): n, share matched; segmentation time median"
     );
-    println!("task               n  IoU≥0.8 median     n  matched median      time");
+    println!(
+        "task               n  IoU≥0.8 median     n  matched median  in found objects      time"
+    );
+    println!("                                                          n  matched");
     for task in &tasks {
         let mine: Vec<&Trial> = trials.iter().filter(|t| &t.task == task).collect();
         row(task, &mine);
@@ -187,8 +219,15 @@ pub fn run(args: BenchSegmentationArgs) -> CliResult {
         }
         for m in t.score.parts.iter().filter(|m| m.iou < PART_IOU) {
             println!(
-                "part unmatched: {} seed {}: {} ({} px) best IoU {:.3}",
-                t.task, t.seed, m.name, m.pixels, m.iou
+                "part unmatched: {} seed {}: {} ({} px) best IoU {:.3}, covers {:.0}% of it, {:.0}% of it inside ({})",
+                t.task,
+                t.seed,
+                m.name,
+                m.pixels,
+                m.iou,
+                100.0 * m.covered,
+                100.0 * m.inside,
+                miss_kind(m)
             );
         }
         for name in &t.score.unscored {

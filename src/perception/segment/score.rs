@@ -17,11 +17,19 @@ use std::collections::HashMap;
 pub struct Match {
     /// `object` or `object.part` in the ground truth.
     pub name: String,
+    /// The ground-truth object (`object`, for a part too).
+    pub object: String,
     pub pixels: usize,
     /// Intersection over union with the best proposal, 0 if none overlaps.
     pub iou: f64,
     /// The best proposal's label (a part label for a part), if any overlaps.
     pub best: Option<u16>,
+    /// Share of the ground-truth mask the best proposal covers: low when
+    /// the truth is split over several proposals.
+    pub covered: f64,
+    /// Share of the best proposal that lies inside the ground-truth mask:
+    /// low when the proposal also holds a neighbour (a merge).
+    pub inside: f64,
 }
 
 /// Every scored object and part.
@@ -63,8 +71,9 @@ impl Overlap {
         o
     }
 
-    /// IoU of the union of `truth` labels with the union of `found` labels.
-    fn iou(&self, truth: &[u16], found: &[u16]) -> f64 {
+    /// Pixels of the union of `truth` labels, of the union of `found`
+    /// labels, and of their intersection.
+    fn sizes(&self, truth: &[u16], found: &[u16]) -> (usize, usize, usize) {
         let size = |m: &HashMap<u16, usize>, ids: &[u16]| {
             ids.iter().filter_map(|i| m.get(i)).sum::<usize>()
         };
@@ -74,11 +83,49 @@ impl Overlap {
                 inter += self.pairs.get(&(a, b)).copied().unwrap_or(0);
             }
         }
-        let union = size(&self.truth, truth) + size(&self.found, found) - inter;
+        (size(&self.truth, truth), size(&self.found, found), inter)
+    }
+
+    /// IoU of the union of `truth` labels with the union of `found` labels.
+    fn iou(&self, truth: &[u16], found: &[u16]) -> f64 {
+        let (t, f, inter) = self.sizes(truth, found);
+        let union = t + f - inter;
         if union == 0 {
             0.0
         } else {
             inter as f64 / union as f64
+        }
+    }
+
+    /// A [`Match`] of `truth` with its best proposal `best` (label ids).
+    fn matched(&self, (object, part): (&str, Option<&str>), truth: &[u16], best: Option<&[u16]>) -> Match {
+        let name = match part {
+            Some(p) => format!("{object}.{p}"),
+            None => object.to_string(),
+        };
+        let object = object.to_string();
+        let (t, _, _) = self.sizes(truth, &[]);
+        let Some(found) = best else {
+            return Match {
+                name,
+                object,
+                pixels: t,
+                iou: 0.0,
+                best: None,
+                covered: 0.0,
+                inside: 0.0,
+            };
+        };
+        let (_, f, inter) = self.sizes(truth, found);
+        let share = |k: usize, n: usize| if n == 0 { 0.0 } else { k as f64 / n as f64 };
+        Match {
+            name,
+            object,
+            pixels: t,
+            iou: self.iou(truth, found),
+            best: found.first().copied(),
+            covered: share(inter, t),
+            inside: share(inter, f),
         }
     }
 }
@@ -139,29 +186,26 @@ pub fn score(
             out.unscored.push(name);
             continue;
         }
-        let (iou, best) = best_of(proposals.iter().map(|(_, f)| (overlap.iou(&ids, f), f[0])));
-        out.objects.push(Match {
-            name,
-            pixels: px,
-            iou,
-            best,
-        });
+        let (_, best) = best_of(
+            proposals
+                .iter()
+                .enumerate()
+                .map(|(k, (_, f))| (overlap.iou(&ids, f), k as u16)),
+        );
+        let best = best.map(|k| proposals[k as usize].1.as_slice());
+        out.objects.push(overlap.matched((&name, None), &ids, best));
     }
     for e in truth.entries.iter() {
         let Some(part) = &e.part else { continue };
-        let name = format!("{}.{part}", e.object);
         let px = pixels(&[e.id]);
         if px < min_pixels {
-            out.unscored.push(name);
+            out.unscored.push(format!("{}.{part}", e.object));
             continue;
         }
-        let (iou, best) = best_of(part_ids.iter().map(|&f| (overlap.iou(&[e.id], &[f]), f)));
-        out.parts.push(Match {
-            name,
-            pixels: px,
-            iou,
-            best,
-        });
+        let (_, best) = best_of(part_ids.iter().map(|&f| (overlap.iou(&[e.id], &[f]), f)));
+        let best = best.map(|f| [f]);
+        let best = best.as_ref().map(|b| b.as_slice());
+        out.parts.push(overlap.matched((&e.object, Some(part)), &[e.id], best));
     }
     out
 }
@@ -199,6 +243,9 @@ mod tests {
         assert!((s.parts[0].iou - 1.0 / 5.0).abs() < 1e-12);
         assert!((s.parts[1].iou - 2.0 / 4.0).abs() < 1e-12);
         assert_eq!(s.parts[1].best, Some(7));
+        // Part y: the proposal covers both its pixels, half of it is y.
+        assert_eq!((s.parts[1].covered, s.parts[1].inside), (1.0, 0.5));
+        assert_eq!((s.objects[0].covered, s.objects[0].inside), (0.75, 0.75));
         let s = score(&[&t], &truth, &[&f], &found, 3);
         assert_eq!(s.unscored, vec!["a.x".to_string(), "a.y".to_string()]);
     }
