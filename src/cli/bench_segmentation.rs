@@ -84,9 +84,12 @@ fn run_one(
     })
 }
 
-/// Why a part missed: split over several proposals, merged with a
-/// neighbour, or both (the best proposal covers little and holds more).
+/// Why a part missed: mostly unlabelled (lost), split over several
+/// proposals, merged with a neighbour, or both.
 fn miss_kind(m: &score::Match) -> &'static str {
+    if m.labelled < 0.75 && m.covered > 0.75 * m.labelled {
+        return "lost";
+    }
     match (m.covered < 0.75, m.inside < 0.75) {
         (true, true) => "split and merged",
         (true, false) => "split",
@@ -219,7 +222,7 @@ pub fn run(args: BenchSegmentationArgs) -> CliResult {
         }
         for m in t.score.parts.iter().filter(|m| m.iou < PART_IOU) {
             println!(
-                "part unmatched: {} seed {}: {} ({} px) best IoU {:.3}, covers {:.0}% of it, {:.0}% of it inside ({})",
+                "part unmatched: {} seed {}: {} ({} px) best IoU {:.3}, covers {:.0}% of it, {:.0}% of it inside, {:.0}% of it labelled ({})",
                 t.task,
                 t.seed,
                 m.name,
@@ -227,6 +230,7 @@ pub fn run(args: BenchSegmentationArgs) -> CliResult {
                 m.iou,
                 100.0 * m.covered,
                 100.0 * m.inside,
+                100.0 * m.labelled,
                 miss_kind(m)
             );
         }

@@ -1,16 +1,21 @@
-//! Bars split lengthwise: two strips of one rod joined back into one part.
+//! Bars cut into pieces: the pieces of one rod joined back into one part.
 //!
 //! Region growing links a rod's curved voxels with a bounded normal turn
 //! and brightness change, so a bar of small radius (a drawer's handle) can
 //! fall apart along its own axis: its lit top and its shaded front become
-//! two strips lying side by side. Two regions of one object and one
-//! chromaticity (shading changes brightness only) are one bar when both are
-//! elongated (aspect above `thin_aspect`), their axes are parallel (within
-//! `bar_angle`), they lie side by side (each covers at least `bar_overlap`
-//! of the shorter one's length along the axis) and together they are still
-//! a thin limb: elongated and no wider than the disc of the thin-limb rule
-//! (2 · `thin_radius`). Two limbs end to end, or a limb next to a face, stay
-//! apart.
+//! two strips lying side by side; blob-shaped depth error cuts it across
+//! as well. Two touching regions of one object and one chromaticity are
+//! one bar when together they are still a thin limb (elongated, aspect
+//! above `thin_aspect`, and no wider than the disc of the thin-limb rule,
+//! 2 · `thin_radius`) and either
+//! - each is that narrow and they share a brightness too (pieces end to
+//!   end; a lit and a shaded half of a rod stay two parts), or
+//! - both are elongated, their axes parallel (within `bar_angle`) and they
+//!   lie side by side (each covers at least `bar_overlap` of the shorter
+//!   one's length along the axis); brightness is not compared, as shading
+//!   changes it.
+//!
+//! A limb next to a face stays apart: together they are too wide.
 
 use super::disjoint::DisjointSets;
 use super::objects::{region_members, NO_OBJECT};
@@ -69,18 +74,34 @@ fn span(
         })
 }
 
-/// True when the regions `a` and `b` (voxel lists) are two strips of one bar.
+/// Width across the main axis: a uniform strip of width w spreads w / √12.
+fn width(s: &Shape) -> f64 {
+    s.sigma[1] * 12f64.sqrt()
+}
+
+/// True when the regions `a` and `b` (voxel lists) are two pieces of one
+/// bar: strips side by side, or pieces end to end of one brightness.
 fn one_bar(grid: &VoxelGrid, a: &[usize], b: &[usize], opts: &SegmentOptions) -> bool {
     let (Some(sa), Some(sb)) = (shape(grid, a), shape(grid, b)) else {
         return false;
     };
-    // Brightness is not compared: shading darkens the strip facing away
-    // from the light, the material's chromaticity stays.
-    let (chroma, _) = rgb_difference(&sa.rgb, &sb.rgb);
+    let (chroma, brightness) = rgb_difference(&sa.rgb, &sb.rgb);
+    let both: Vec<usize> = a.iter().chain(b).copied().collect();
+    let narrow = |s: &Shape| width(s) <= 2.0 * opts.thin_radius;
+    let limb = shape(grid, &both).is_some_and(|s| aspect(&s) > opts.thin_aspect && narrow(&s));
+    if chroma > opts.part_chroma || !limb {
+        return false;
+    }
+    // End to end: depth noise cuts a rod across as well; a lit and a
+    // shaded half differ in brightness and stay apart.
+    if brightness <= opts.part_brightness && narrow(&sa) && narrow(&sb) {
+        return true;
+    }
+    // Side by side, brightness not compared: shading darkens the strip
+    // facing away from the light, the material's chromaticity stays.
     if aspect(&sa) <= opts.thin_aspect
         || aspect(&sb) <= opts.thin_aspect
         || sa.axis.dot(&sb.axis).abs() < opts.bar_angle.cos()
-        || chroma > opts.part_chroma
     {
         return false;
     }
@@ -90,14 +111,7 @@ fn one_bar(grid: &VoxelGrid, a: &[usize], b: &[usize], opts: &SegmentOptions) ->
     );
     let overlap = ia.1.min(ib.1) - ia.0.max(ib.0);
     let shorter = (ia.1 - ia.0).min(ib.1 - ib.0);
-    if shorter <= 0.0 || overlap < opts.bar_overlap * shorter {
-        return false;
-    }
-    let both: Vec<usize> = a.iter().chain(b).copied().collect();
-    // A uniform strip of width w spreads w / √12 across.
-    shape(grid, &both).is_some_and(|s| {
-        aspect(&s) > opts.thin_aspect && s.sigma[1] * 12f64.sqrt() <= 2.0 * opts.thin_radius
-    })
+    shorter > 0.0 && overlap >= opts.bar_overlap * shorter
 }
 
 /// Joins the lengthwise strips of bars among the regions of `region` (ids

@@ -22,6 +22,7 @@
 //! [`score`] compares proposals with ground truth for the benchmark only.
 
 pub mod bars;
+pub mod boundaries;
 pub mod disjoint;
 pub mod foreground;
 pub mod grounded;
@@ -117,6 +118,17 @@ pub struct SegmentOptions {
     pub grow_waves: usize,
     /// Regions with fewer voxels merge into a neighbour.
     pub min_part_voxels: usize,
+    /// Join touching regions across boundaries that are no real edge
+    /// ([`boundaries`]).
+    pub merge_boundaries: bool,
+    /// Radius of the one-sided normal fit along a boundary, m.
+    pub boundary_support: f64,
+    /// Median normal turn across a boundary under which it is no crease, rad.
+    pub boundary_angle: f64,
+    /// A boundary is a step when its median offset off the tangent planes
+    /// exceeds this many RMS residuals of the one-sided fits (or
+    /// `step_offset`, if larger).
+    pub boundary_noise_sigmas: f64,
     /// Merge planar regions of one object, colour and plane.
     pub merge_coplanar: bool,
     /// Largest angle between the normals of coplanar regions, rad.
@@ -176,6 +188,10 @@ impl Default for SegmentOptions {
             concave_angle: 25f64.to_radians(),
             grow_waves: 1000,
             min_part_voxels: 8,
+            merge_boundaries: true,
+            boundary_support: 0.010,
+            boundary_angle: 30f64.to_radians(),
+            boundary_noise_sigmas: 2.0,
             merge_coplanar: true,
             coplanar_angle: 10f64.to_radians(),
             coplanar_distance: 0.004,
@@ -213,6 +229,7 @@ impl SegmentOptions {
             "split_touching" => return Ok(self.split_touching = flag(value)?),
             "merge_coplanar" => return Ok(self.merge_coplanar = flag(value)?),
             "merge_bars" => return Ok(self.merge_bars = flag(value)?),
+            "merge_boundaries" => return Ok(self.merge_boundaries = flag(value)?),
             _ => {}
         }
         let v: f64 = value
@@ -252,6 +269,9 @@ impl SegmentOptions {
             "concave_angle_deg" => self.concave_angle = v.to_radians(),
             "grow_waves" => self.grow_waves = count,
             "min_part_voxels" => self.min_part_voxels = count,
+            "boundary_support_mm" => self.boundary_support = v / 1000.0,
+            "boundary_angle_deg" => self.boundary_angle = v.to_radians(),
+            "boundary_noise_sigmas" => self.boundary_noise_sigmas = v,
             "coplanar_angle_deg" => self.coplanar_angle = v.to_radians(),
             "coplanar_distance_mm" => self.coplanar_distance = v / 1000.0,
             "thin_radius_mm" => self.thin_radius = v / 1000.0,
@@ -262,7 +282,7 @@ impl SegmentOptions {
             "min_part_pixels" => self.min_part_pixels = count,
             "fill_passes" => self.fill_passes = count,
             _ => return Err(format!(
-                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, flying_jump, flat_height_mm, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, standing_height_mm, standing_crease_share, concave_tolerance, object_gap_mm, fragment_area_cm2, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_voxels, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
+                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, flying_jump, flat_height_mm, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, standing_height_mm, standing_crease_share, concave_tolerance, object_gap_mm, fragment_area_cm2, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_voxels, merge_boundaries, boundary_support_mm, boundary_angle_deg, boundary_noise_sigmas, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
             )),
         }
         Ok(())

@@ -135,6 +135,9 @@ pub fn grow_parts(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) ->
     }
     let (mut region, count) = sets.components();
     absorb_small(grid, object_of, &mut region, count, opts.min_part_voxels);
+    if opts.merge_boundaries {
+        super::boundaries::merge_weak_boundaries(grid, object_of, &mut region, count, opts);
+    }
     if opts.merge_coplanar {
         merge_coplanar(grid, object_of, &mut region, count, opts);
     }

@@ -30,6 +30,9 @@ pub struct Match {
     /// Share of the best proposal that lies inside the ground-truth mask:
     /// low when the proposal also holds a neighbour (a merge).
     pub inside: f64,
+    /// Share of the ground-truth mask that carries any proposal label:
+    /// low when the segmenter dropped most of it (holes, lost pieces).
+    pub labelled: f64,
 }
 
 /// Every scored object and part.
@@ -105,6 +108,14 @@ impl Overlap {
         };
         let object = object.to_string();
         let (t, _, _) = self.sizes(truth, &[]);
+        let any: usize = self
+            .pairs
+            .iter()
+            .filter(|((a, _), _)| truth.contains(a))
+            .map(|(_, n)| n)
+            .sum();
+        let share = |k: usize, n: usize| if n == 0 { 0.0 } else { k as f64 / n as f64 };
+        let labelled = share(any, t);
         let Some(found) = best else {
             return Match {
                 name,
@@ -114,10 +125,10 @@ impl Overlap {
                 best: None,
                 covered: 0.0,
                 inside: 0.0,
+                labelled,
             };
         };
         let (_, f, inter) = self.sizes(truth, found);
-        let share = |k: usize, n: usize| if n == 0 { 0.0 } else { k as f64 / n as f64 };
         Match {
             name,
             object,
@@ -126,6 +137,7 @@ impl Overlap {
             best: found.first().copied(),
             covered: share(inter, t),
             inside: share(inter, f),
+            labelled,
         }
     }
 }

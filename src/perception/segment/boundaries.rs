@@ -1,0 +1,240 @@
+//! Over-split parts joined again where their boundary is no real edge.
+//!
+//! Region growing judges one pair of neighbouring voxels at a time, so
+//! blob-shaped depth error (a real camera's, 5–20 px across) tilts single
+//! normals past `smooth_angle` and cuts a smooth face into pieces. Here a
+//! boundary is judged as a whole, on normals that do not straddle it:
+//!
+//! - each voxel on a boundary gets a *one-sided* normal, fitted to the
+//!   voxels of its own region within `boundary_support` (a crease is not
+//!   blurred, as the grid's normals blur it over their 3×3×3 fit, and the
+//!   larger support averages the noise down);
+//! - two touching regions of one object are one part when the median turn
+//!   of those normals across their contacts is under `boundary_angle`, the
+//!   median step off the tangent planes is under `step_offset` or
+//!   `boundary_noise_sigmas` times the local fit residual, if larger, under
+//!   half the contacts fold in concavely by more than `concave_angle`, and
+//!   the voxels along each side agree in colour (`part_chroma`,
+//!   `part_brightness`), averaged so colour noise cannot cut either.
+//!
+//! The weakest boundaries go first, each region joins at most once per
+//! pass, and the normals are fitted again before the next pass, so a
+//! sliver along a crease cannot chain the faces on either side.
+
+use super::disjoint::DisjointSets;
+use super::objects::NO_OBJECT;
+use super::voxels::{is_concave, rgb_difference, Voxel, VoxelGrid};
+use super::SegmentOptions;
+use crate::perception::plane::principal_axes;
+use nalgebra::{Point3, Vector3};
+use std::collections::BTreeMap;
+
+/// Passes of merging; each re-fits the normals along the new boundaries.
+const PASSES: usize = 6;
+/// A one-sided fit needs this many voxels; fewer keep the grid's normal.
+const MIN_SUPPORT: usize = 5;
+
+/// A voxel's normal fitted on its own side of a boundary.
+#[derive(Clone, Copy)]
+struct Side {
+    normal: Vector3<f64>,
+    /// RMS distance of the support's voxels from the fitted plane, m.
+    residual: f64,
+}
+
+/// The support of voxel `a`: voxels of its region within `rings` steps.
+fn support(
+    grid: &VoxelGrid,
+    region: &[u32],
+    a: usize,
+    rings: usize,
+    seen: &mut [u32],
+    stamp: u32,
+) -> Vec<usize> {
+    let mut out = vec![a];
+    seen[a] = stamp;
+    let mut start = 0;
+    for _ in 0..rings {
+        let end = out.len();
+        for k in start..end {
+            for &b in grid.neighbours(out[k]) {
+                let b = b as usize;
+                if seen[b] != stamp && region[b] == region[a] {
+                    seen[b] = stamp;
+                    out.push(b);
+                }
+            }
+        }
+        start = end;
+    }
+    out
+}
+
+/// The plane through `members`, its normal turned like voxel `a`'s; the
+/// grid's own normal when the support is too small or a line (a rim one
+/// voxel wide spans no plane).
+fn one_sided(grid: &VoxelGrid, a: usize, members: &[usize]) -> Side {
+    let own = Side {
+        normal: grid.voxels[a].normal,
+        residual: 0.0,
+    };
+    if members.len() < MIN_SUPPORT {
+        return own;
+    }
+    let points: Vec<Point3<f64>> = members.iter().map(|&b| grid.voxels[b].centroid).collect();
+    let idx: Vec<usize> = (0..points.len()).collect();
+    let Some((_, e)) = principal_axes(&points, &idx) else {
+        return own;
+    };
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&i, &j| e.eigenvalues[i].total_cmp(&e.eigenvalues[j]));
+    let (low, mid) = (
+        e.eigenvalues[order[0]].max(0.0),
+        e.eigenvalues[order[1]].max(0.0),
+    );
+    // Across a line the spread is no wider than the noise along it.
+    if mid < 4.0 * low || mid.sqrt() < 0.25 * grid.size {
+        return own;
+    }
+    let mut normal: Vector3<f64> = e.eigenvectors.column(order[0]).into_owned();
+    if normal.dot(&grid.voxels[a].normal) < 0.0 {
+        normal = -normal;
+    }
+    Side {
+        normal,
+        residual: low.sqrt(),
+    }
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    values[values.len() / 2]
+}
+
+/// Mean colour of some voxels.
+fn mean_rgb(grid: &VoxelGrid, voxels: &[usize]) -> [f64; 3] {
+    let mut rgb = [0.0; 3];
+    for &a in voxels {
+        for (acc, c) in rgb.iter_mut().zip(grid.voxels[a].rgb) {
+            *acc += c / voxels.len() as f64;
+        }
+    }
+    rgb
+}
+
+/// How strong the boundary of contacts `pairs` is: `None` when it is a
+/// real edge (crease, step, concave fold or colour change), else the
+/// median normal turn (rad) to order the merges by.
+fn weak_boundary(
+    grid: &VoxelGrid,
+    sides: &BTreeMap<usize, Side>,
+    pairs: &[(usize, usize)],
+    opts: &SegmentOptions,
+) -> Option<f64> {
+    let v = &grid.voxels;
+    let (mut turns, mut steps, mut residuals) = (Vec::new(), Vec::new(), Vec::new());
+    let mut concave = 0;
+    for &(a, b) in pairs {
+        let (sa, sb) = (sides[&a], sides[&b]);
+        let turn = sa.normal.dot(&sb.normal).clamp(-1.0, 1.0).acos();
+        let d = v[b].centroid - v[a].centroid;
+        steps.push(sa.normal.dot(&d).abs().max(sb.normal.dot(&d).abs()));
+        residuals.push(sa.residual.max(sb.residual));
+        let folds = turn > opts.concave_angle
+            && is_concave(
+                &Voxel {
+                    normal: sa.normal,
+                    ..v[a].clone()
+                },
+                &Voxel {
+                    normal: sb.normal,
+                    ..v[b].clone()
+                },
+                opts.concave_tolerance,
+            );
+        concave += folds as usize;
+        turns.push(turn);
+    }
+    let turn = median(&mut turns);
+    let step_limit = opts
+        .step_offset
+        .max(opts.boundary_noise_sigmas * median(&mut residuals));
+    let ours: Vec<usize> = pairs.iter().map(|p| p.0).collect();
+    let theirs: Vec<usize> = pairs.iter().map(|p| p.1).collect();
+    let (chroma, brightness) = rgb_difference(&mean_rgb(grid, &ours), &mean_rgb(grid, &theirs));
+    if std::env::var("COPAC_DEBUG_PARTS").is_ok() {
+        let c = |xs: &[usize]| xs.iter().map(|&a| v[a].centroid.coords).sum::<Vector3<f64>>() / xs.len() as f64;
+        eprintln!("pair n={} at {:.3?} turn={:.1} step={:.4} lim={:.4} concave={} chroma={:.3} bright={:.3}", pairs.len(), c(&ours).as_slice(), turn.to_degrees(), median(&mut steps.clone()), step_limit, concave, chroma, brightness);
+    }
+    let weak = turn < opts.boundary_angle
+        && median(&mut steps) < step_limit
+        && 2 * concave < pairs.len()
+        && chroma <= opts.part_chroma
+        && brightness <= opts.part_brightness;
+    weak.then_some(turn)
+}
+
+/// Joins touching regions of one object across weak boundaries; region
+/// ids stay below `count`.
+pub fn merge_weak_boundaries(
+    grid: &VoxelGrid,
+    object_of: &[u32],
+    region: &mut [u32],
+    count: usize,
+    opts: &SegmentOptions,
+) {
+    let rings = (opts.boundary_support / grid.size).round() as usize;
+    let mut seen = vec![0u32; region.len()];
+    let mut stamp = 0u32;
+    for _ in 0..PASSES {
+        // Contacts between regions, each pair of voxels once.
+        let mut contacts: BTreeMap<(u32, u32), Vec<(usize, usize)>> = BTreeMap::new();
+        for a in (0..region.len()).filter(|&a| object_of[a] != NO_OBJECT) {
+            for &b in grid.neighbours(a) {
+                let b = b as usize;
+                let (ra, rb) = (region[a], region[b]);
+                if ra < rb && object_of[b] == object_of[a] {
+                    contacts.entry((ra, rb)).or_default().push((a, b));
+                }
+            }
+        }
+        let mut sides: BTreeMap<usize, Side> = BTreeMap::new();
+        for &(a, b) in contacts.values().flatten() {
+            for x in [a, b] {
+                if let std::collections::btree_map::Entry::Vacant(slot) = sides.entry(x) {
+                    stamp += 1;
+                    let m = support(grid, region, x, rings, &mut seen, stamp);
+                    slot.insert(one_sided(grid, x, &m));
+                }
+            }
+        }
+        let mut weak: Vec<(f64, u32, u32)> = contacts
+            .iter()
+            .filter(|(_, pairs)| pairs.len() >= 2)
+            .filter_map(|(&(p, q), pairs)| {
+                weak_boundary(grid, &sides, pairs, opts).map(|t| (t, p, q))
+            })
+            .collect();
+        weak.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+        let mut sets = DisjointSets::new(count);
+        let mut joined = vec![false; count];
+        let mut any = false;
+        for (_, p, q) in weak {
+            if joined[p as usize] || joined[q as usize] {
+                continue;
+            }
+            joined[p as usize] = true;
+            joined[q as usize] = true;
+            sets.union(p, q);
+            any = true;
+        }
+        if !any {
+            break;
+        }
+        for r in region.iter_mut() {
+            if (*r as usize) < count {
+                *r = sets.find(*r);
+            }
+        }
+    }
+}
