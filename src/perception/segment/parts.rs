@@ -207,8 +207,8 @@ struct RegionPlane {
 }
 
 /// 5. Unions regions of one object that lie in one plane (normals within
-/// `coplanar_angle`, each centroid within `coplanar_distance` of the other's
-/// plane, both thinner than that) and share a colour.
+/// `coplanar_angle`, centroids within `coplanar_distance` of each other
+/// along the mean normal, both thinner than that) and share a colour.
 fn merge_coplanar(
     grid: &VoxelGrid,
     object_of: &[u32],
@@ -240,6 +240,11 @@ fn merge_coplanar(
             })
         })
         .collect();
+    if std::env::var("COPAC_DEBUG_PARTS").is_ok() {
+        for (r, p) in planes.iter().enumerate() {
+            if let Some(p) = p { if members[r].len() >= opts.min_part_voxels { eprintln!("region {} n={} at {:.3?} thick {:.4}", r, members[r].len(), p.centroid.coords.as_slice(), p.thickness); } }
+        }
+    }
     let flat: Vec<usize> = (0..count)
         .filter(|&r| {
             planes[r].as_ref().is_some_and(|p| {
@@ -255,10 +260,16 @@ fn merge_coplanar(
             };
             let (chroma, brightness) = rgb_difference(&a.rgb, &b.rgb);
             let offset = b.centroid - a.centroid;
+            if std::env::var("COPAC_DEBUG_PARTS").is_ok() && a.object == b.object && chroma <= opts.part_chroma {
+                eprintln!("coplanar? {} {} at {:.3?} thick {:.4} {:.4} angle {:.1} off {:.4} {:.4} bright {:.3}", members[r].len(), members[q].len(), a.centroid.coords.as_slice(), a.thickness, b.thickness, a.normal.dot(&b.normal).abs().acos().to_degrees(), a.normal.dot(&offset).abs(), b.normal.dot(&offset).abs(), brightness);
+            }
+            // The offset along the mean normal: each region's own plane
+            // tilts by a few degrees under depth noise, which two lenses
+            // 7 cm apart turn into a false step.
+            let mean = (a.normal + a.normal.dot(&b.normal).signum() * b.normal).normalize();
             if a.object == b.object
                 && a.normal.dot(&b.normal).abs() > opts.coplanar_angle.cos()
-                && a.normal.dot(&offset).abs() < opts.coplanar_distance
-                && b.normal.dot(&offset).abs() < opts.coplanar_distance
+                && mean.dot(&offset).abs() < opts.coplanar_distance
                 && chroma <= opts.part_chroma
                 && brightness <= opts.part_brightness
             {
