@@ -15,7 +15,10 @@
 //!   `boundary_noise_sigmas` times the local fit residual, if larger, under
 //!   half the contacts fold in concavely by more than `concave_angle`, and
 //!   the voxels along each side agree in colour (`part_chroma`,
-//!   `part_brightness`), averaged so colour noise cannot cut either.
+//!   `part_brightness`), averaged so colour noise cannot cut either;
+//! - the colour test is waived when one of the two holds less surface than
+//!   `texture_area`: a patch of print or texture on a smooth face (a can's
+//!   label) is no part of its own.
 //!
 //! The weakest boundaries go first, each region joins at most once per
 //! pass, and the normals are fitted again before the next pass, so a
@@ -123,12 +126,13 @@ fn mean_rgb(grid: &VoxelGrid, voxels: &[usize]) -> [f64; 3] {
 }
 
 /// How strong the boundary of contacts `pairs` is: `None` when it is a
-/// real edge (crease, step, concave fold or colour change), else the
-/// median normal turn (rad) to order the merges by.
+/// real edge (crease, step, concave fold, or a colour change unless
+/// `texture`), else the median normal turn (rad) to order the merges by.
 fn weak_boundary(
     grid: &VoxelGrid,
     sides: &BTreeMap<usize, Side>,
     pairs: &[(usize, usize)],
+    texture: bool,
     opts: &SegmentOptions,
 ) -> Option<f64> {
     let v = &grid.voxels;
@@ -162,15 +166,10 @@ fn weak_boundary(
     let ours: Vec<usize> = pairs.iter().map(|p| p.0).collect();
     let theirs: Vec<usize> = pairs.iter().map(|p| p.1).collect();
     let (chroma, brightness) = rgb_difference(&mean_rgb(grid, &ours), &mean_rgb(grid, &theirs));
-    if std::env::var("COPAC_DEBUG_PARTS").is_ok() {
-        let c = |xs: &[usize]| xs.iter().map(|&a| v[a].centroid.coords).sum::<Vector3<f64>>() / xs.len() as f64;
-        eprintln!("pair n={} at {:.3?} turn={:.1} step={:.4} lim={:.4} concave={} chroma={:.3} bright={:.3}", pairs.len(), c(&ours).as_slice(), turn.to_degrees(), median(&mut steps.clone()), step_limit, concave, chroma, brightness);
-    }
     let weak = turn < opts.boundary_angle
         && median(&mut steps) < step_limit
         && 2 * concave < pairs.len()
-        && chroma <= opts.part_chroma
-        && brightness <= opts.part_brightness;
+        && (texture || (chroma <= opts.part_chroma && brightness <= opts.part_brightness));
     weak.then_some(turn)
 }
 
@@ -184,6 +183,7 @@ pub fn merge_weak_boundaries(
     opts: &SegmentOptions,
 ) {
     let rings = (opts.boundary_support / grid.size).round() as usize;
+    let texture = SegmentOptions::voxels_for_area(opts.texture_area, grid.size);
     let mut seen = vec![0u32; region.len()];
     let mut stamp = 0u32;
     for _ in 0..PASSES {
@@ -208,11 +208,16 @@ pub fn merge_weak_boundaries(
                 }
             }
         }
+        let mut size = vec![0usize; count];
+        for (a, &r) in region.iter().enumerate() {
+            size[r as usize] += (object_of[a] != NO_OBJECT) as usize;
+        }
         let mut weak: Vec<(f64, u32, u32)> = contacts
             .iter()
             .filter(|(_, pairs)| pairs.len() >= 2)
             .filter_map(|(&(p, q), pairs)| {
-                weak_boundary(grid, &sides, pairs, opts).map(|t| (t, p, q))
+                let small = size[p as usize].min(size[q as usize]) < texture;
+                weak_boundary(grid, &sides, pairs, small, opts).map(|t| (t, p, q))
             })
             .collect();
         weak.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));

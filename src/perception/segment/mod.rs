@@ -116,8 +116,13 @@ pub struct SegmentOptions {
     pub concave_angle: f64,
     /// Waves of growth from flat seeds into curved voxels.
     pub grow_waves: usize,
-    /// Regions with fewer voxels merge into a neighbour.
-    pub min_part_voxels: usize,
+    /// Regions with less surface merge into a neighbour, m²
+    /// (`min_part_area_cm2`; a surface voxel holds about one voxel face).
+    pub min_part_area: f64,
+    /// Regions with less surface than this join a neighbour across a
+    /// colour change when the boundary is no crease, step or concave fold
+    /// (print and texture on one face), m² (`texture_area_cm2`).
+    pub texture_area: f64,
     /// Join touching regions across boundaries that are no real edge
     /// ([`boundaries`]).
     pub merge_boundaries: bool,
@@ -187,10 +192,11 @@ impl Default for SegmentOptions {
             curved_angle: 30f64.to_radians(),
             concave_angle: 25f64.to_radians(),
             grow_waves: 1000,
-            min_part_voxels: 8,
+            min_part_area: 2e-4,
+            texture_area: 15e-4,
             merge_boundaries: true,
             boundary_support: 0.010,
-            boundary_angle: 30f64.to_radians(),
+            boundary_angle: 40f64.to_radians(),
             boundary_noise_sigmas: 2.0,
             merge_coplanar: true,
             coplanar_angle: 10f64.to_radians(),
@@ -211,6 +217,16 @@ impl SegmentOptions {
     /// Largest (chromaticity, |ln brightness ratio|) difference inside a part.
     pub fn colour_limit(&self) -> (f64, f64) {
         (self.part_chroma, self.part_brightness)
+    }
+
+    /// Voxels of `voxel` edge that hold `area` of surface (at least one).
+    pub fn voxels_for_area(area: f64, voxel: f64) -> usize {
+        ((area / (voxel * voxel)).round() as usize).max(1)
+    }
+
+    /// Smallest part region in voxels of `voxel` edge.
+    pub fn min_part_voxels(&self, voxel: f64) -> usize {
+        Self::voxels_for_area(self.min_part_area, voxel)
     }
 
     /// Sets one threshold from `NAME=VALUE` text, the unit in the name
@@ -268,7 +284,8 @@ impl SegmentOptions {
             "curved_angle_deg" => self.curved_angle = v.to_radians(),
             "concave_angle_deg" => self.concave_angle = v.to_radians(),
             "grow_waves" => self.grow_waves = count,
-            "min_part_voxels" => self.min_part_voxels = count,
+            "min_part_area_cm2" => self.min_part_area = v / 1e4,
+            "texture_area_cm2" => self.texture_area = v / 1e4,
             "boundary_support_mm" => self.boundary_support = v / 1000.0,
             "boundary_angle_deg" => self.boundary_angle = v.to_radians(),
             "boundary_noise_sigmas" => self.boundary_noise_sigmas = v,
@@ -282,7 +299,7 @@ impl SegmentOptions {
             "min_part_pixels" => self.min_part_pixels = count,
             "fill_passes" => self.fill_passes = count,
             _ => return Err(format!(
-                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, flying_jump, flat_height_mm, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, standing_height_mm, standing_crease_share, concave_tolerance, object_gap_mm, fragment_area_cm2, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_voxels, merge_boundaries, boundary_support_mm, boundary_angle_deg, boundary_noise_sigmas, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
+                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, flying_jump, flat_height_mm, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, standing_height_mm, standing_crease_share, concave_tolerance, object_gap_mm, fragment_area_cm2, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_area_cm2, texture_area_cm2, merge_boundaries, boundary_support_mm, boundary_angle_deg, boundary_noise_sigmas, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
             )),
         }
         Ok(())

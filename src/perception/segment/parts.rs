@@ -15,7 +15,7 @@
 //! Steps 1–3 join neighbours only when each lies within `step_offset` of
 //! the other's tangent plane, so a step between parallel faces stays a
 //! boundary.
-//! 4. Regions under `min_part_voxels` merge into the neighbour region they
+//! 4. Regions under `min_part_area` merge into the neighbour region they
 //!    share most voxel contacts with, within the same object.
 //! 5. Planar regions of one object, colour and plane merge into one
 //!    surface even when apart (two lenses, the loops of scissors).
@@ -134,7 +134,7 @@ pub fn grow_parts(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) ->
         }
     }
     let (mut region, count) = sets.components();
-    absorb_small(grid, object_of, &mut region, count, opts.min_part_voxels);
+    absorb_small(grid, object_of, &mut region, count, opts.min_part_voxels(grid.size));
     if opts.merge_boundaries {
         super::boundaries::merge_weak_boundaries(grid, object_of, &mut region, count, opts);
     }
@@ -240,15 +240,10 @@ fn merge_coplanar(
             })
         })
         .collect();
-    if std::env::var("COPAC_DEBUG_PARTS").is_ok() {
-        for (r, p) in planes.iter().enumerate() {
-            if let Some(p) = p { if members[r].len() >= opts.min_part_voxels { eprintln!("region {} n={} at {:.3?} thick {:.4}", r, members[r].len(), p.centroid.coords.as_slice(), p.thickness); } }
-        }
-    }
     let flat: Vec<usize> = (0..count)
         .filter(|&r| {
             planes[r].as_ref().is_some_and(|p| {
-                p.thickness < opts.coplanar_distance && members[r].len() >= opts.min_part_voxels
+                p.thickness < opts.coplanar_distance && members[r].len() >= opts.min_part_voxels(grid.size)
             })
         })
         .collect();
@@ -260,9 +255,6 @@ fn merge_coplanar(
             };
             let (chroma, brightness) = rgb_difference(&a.rgb, &b.rgb);
             let offset = b.centroid - a.centroid;
-            if std::env::var("COPAC_DEBUG_PARTS").is_ok() && a.object == b.object && chroma <= opts.part_chroma {
-                eprintln!("coplanar? {} {} at {:.3?} thick {:.4} {:.4} angle {:.1} off {:.4} {:.4} bright {:.3}", members[r].len(), members[q].len(), a.centroid.coords.as_slice(), a.thickness, b.thickness, a.normal.dot(&b.normal).abs().acos().to_degrees(), a.normal.dot(&offset).abs(), b.normal.dot(&offset).abs(), brightness);
-            }
             // The offset along the mean normal: each region's own plane
             // tilts by a few degrees under depth noise, which two lenses
             // 7 cm apart turn into a false step.

@@ -7,7 +7,7 @@
 //! a disc of radius `thin_radius`: what the opening removes is narrower
 //! than the disc. A removed piece becomes a part of its own when it is
 //! long (aspect of its footprint above `thin_aspect`), holds at least
-//! `min_part_voxels`, and touches the opened core along a short stretch
+//! `min_part_area`, and touches the opened core along a short stretch
 //! only, so the fringe an opening shaves off a round face stays put.
 
 use super::disjoint::DisjointSets;
@@ -79,7 +79,7 @@ pub fn split_thin(
     let mut next = count as u32;
     for m in members
         .iter()
-        .filter(|m| m.len() >= 3 * opts.min_part_voxels)
+        .filter(|m| m.len() >= 3 * opts.min_part_voxels(grid.size))
     {
         for limb in limbs(grid, m, radius, opts) {
             for a in limb {
@@ -163,7 +163,7 @@ fn limbs(grid: &VoxelGrid, m: &[usize], radius: i64, opts: &SegmentOptions) -> V
         }
     }
     let core_voxels = cell_of.iter().filter(|&&c| core.cells[c]).count();
-    if core_voxels < opts.min_part_voxels {
+    if core_voxels < opts.min_part_voxels(grid.size) {
         return Vec::new();
     }
     let mut pieces: std::collections::BTreeMap<u32, Vec<usize>> = Default::default();
@@ -174,7 +174,7 @@ fn limbs(grid: &VoxelGrid, m: &[usize], radius: i64, opts: &SegmentOptions) -> V
     }
     let mut out = Vec::new();
     for (root, ks) in pieces {
-        if ks.len() < opts.min_part_voxels {
+        if ks.len() < opts.min_part_voxels(grid.size) {
             continue;
         }
         // Cells of the piece, and those of them next to the core.
