@@ -28,8 +28,7 @@ use super::disjoint::DisjointSets;
 use super::objects::NO_OBJECT;
 use super::voxels::{is_concave, rgb_difference, Voxel, VoxelGrid};
 use super::SegmentOptions;
-use crate::perception::plane::principal_axes;
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use std::collections::BTreeMap;
 
 /// Passes of merging; each re-fits the normals along the new boundaries.
@@ -45,16 +44,17 @@ struct Side {
     residual: f64,
 }
 
-/// The support of voxel `a`: voxels of its region within `rings` steps.
+/// The support of voxel `a` into `out`: voxels of its region within
+/// `rings` steps (`seen` marks visits with `stamp`).
 fn support(
     grid: &VoxelGrid,
     region: &[u32],
-    a: usize,
-    rings: usize,
-    seen: &mut [u32],
-    stamp: u32,
-) -> Vec<usize> {
-    let mut out = vec![a];
+    (a, rings): (usize, usize),
+    (seen, stamp): (&mut [u32], u32),
+    out: &mut Vec<usize>,
+) {
+    out.clear();
+    out.push(a);
     seen[a] = stamp;
     let mut start = 0;
     for _ in 0..rings {
@@ -70,7 +70,6 @@ fn support(
         }
         start = end;
     }
-    out
 }
 
 /// The plane through `members`, its normal turned like voxel `a`'s; the
@@ -84,11 +83,15 @@ fn one_sided(grid: &VoxelGrid, a: usize, members: &[usize]) -> Side {
     if members.len() < MIN_SUPPORT {
         return own;
     }
-    let points: Vec<Point3<f64>> = members.iter().map(|&b| grid.voxels[b].centroid).collect();
-    let idx: Vec<usize> = (0..points.len()).collect();
-    let Some((_, e)) = principal_axes(&points, &idx) else {
-        return own;
-    };
+    let (mut sum, mut outer) = (Vector3::zeros(), Matrix3::zeros());
+    for &b in members {
+        let c = grid.voxels[b].centroid.coords - grid.voxels[a].centroid.coords;
+        sum += c;
+        outer += c * c.transpose();
+    }
+    let n = members.len() as f64;
+    let mean = sum / n;
+    let e = SymmetricEigen::new(outer / n - mean * mean.transpose());
     let mut order = [0usize, 1, 2];
     order.sort_by(|&i, &j| e.eigenvalues[i].total_cmp(&e.eigenvalues[j]));
     let (low, mid) = (
@@ -130,7 +133,7 @@ fn mean_rgb(grid: &VoxelGrid, voxels: &[usize]) -> [f64; 3] {
 /// `texture`), else the median normal turn (rad) to order the merges by.
 fn weak_boundary(
     grid: &VoxelGrid,
-    sides: &BTreeMap<usize, Side>,
+    sides: &[Option<Side>],
     pairs: &[(usize, usize)],
     texture: bool,
     opts: &SegmentOptions,
@@ -139,7 +142,9 @@ fn weak_boundary(
     let (mut turns, mut steps, mut residuals) = (Vec::new(), Vec::new(), Vec::new());
     let mut concave = 0;
     for &(a, b) in pairs {
-        let (sa, sb) = (sides[&a], sides[&b]);
+        let (Some(sa), Some(sb)) = (sides[a], sides[b]) else {
+            continue;
+        };
         let turn = sa.normal.dot(&sb.normal).clamp(-1.0, 1.0).acos();
         let d = v[b].centroid - v[a].centroid;
         steps.push(sa.normal.dot(&d).abs().max(sb.normal.dot(&d).abs()));
@@ -186,6 +191,9 @@ pub fn merge_weak_boundaries(
     let texture = SegmentOptions::voxels_for_area(opts.texture_area, grid.size);
     let mut seen = vec![0u32; region.len()];
     let mut stamp = 0u32;
+    let mut buffer = Vec::new();
+    // One-sided normals stay valid until their region joins another.
+    let mut sides: Vec<Option<Side>> = vec![None; region.len()];
     for _ in 0..PASSES {
         // Contacts between regions, each pair of voxels once.
         let mut contacts: BTreeMap<(u32, u32), Vec<(usize, usize)>> = BTreeMap::new();
@@ -198,13 +206,12 @@ pub fn merge_weak_boundaries(
                 }
             }
         }
-        let mut sides: BTreeMap<usize, Side> = BTreeMap::new();
         for &(a, b) in contacts.values().flatten() {
             for x in [a, b] {
-                if let std::collections::btree_map::Entry::Vacant(slot) = sides.entry(x) {
+                if sides[x].is_none() {
                     stamp += 1;
-                    let m = support(grid, region, x, rings, &mut seen, stamp);
-                    slot.insert(one_sided(grid, x, &m));
+                    support(grid, region, (x, rings), (&mut seen, stamp), &mut buffer);
+                    sides[x] = Some(one_sided(grid, x, &buffer));
                 }
             }
         }
@@ -236,8 +243,9 @@ pub fn merge_weak_boundaries(
         if !any {
             break;
         }
-        for r in region.iter_mut() {
-            if (*r as usize) < count {
+        for (a, r) in region.iter_mut().enumerate() {
+            if (*r as usize) < count && joined[*r as usize] {
+                sides[a] = None;
                 *r = sets.find(*r);
             }
         }
