@@ -18,7 +18,11 @@
 //!   `part_brightness`), averaged so colour noise cannot cut either;
 //! - the colour test is waived when one of the two holds less surface than
 //!   `texture_area` and under a quarter of the other's: a patch of print
-//!   or texture on a smooth face (a can's label) is no part of its own.
+//!   or texture on a smooth face (a can's label) is no part of its own,
+//!   unless it is a line one voxel wide (a thin rod of another colour);
+//! - a line one voxel wide whose support spans no plane (a sliver along a
+//!   crease, its normals blurred half-way round) may turn by 1.5 times
+//!   `boundary_angle` and is not tested for a step.
 //!
 //! The weakest boundaries go first, each region joins at most once per
 //! pass, and the normals are fitted again before the next pass, so a
@@ -195,7 +199,8 @@ fn weak_boundary(
     let weak = turn < limit
         && (sliver || median(&mut steps) < step_limit)
         && 2 * concave < pairs.len()
-        && (texture || (chroma <= opts.part_chroma && brightness <= opts.part_brightness));
+        && ((texture && !sliver)
+            || (chroma <= opts.part_chroma && brightness <= opts.part_brightness));
     weak.then_some(turn)
 }
 
