@@ -17,7 +17,7 @@
 //!   the voxels along each side agree in colour (`part_chroma`,
 //!   `part_brightness`), averaged so colour noise cannot cut either;
 //! - the colour test is waived when one of the two holds less surface than
-//!   `texture_area` and under a quarter of the other's: a patch of print
+//!   `texture_area` and at most half the other's: a patch of print
 //!   or texture on a smooth face (a can's label) is no part of its own,
 //!   unless it is a line one voxel wide (a thin rod of another colour);
 //! - a line one voxel wide whose support spans no plane (a sliver along a
@@ -41,7 +41,7 @@ const PASSES: usize = 6;
 const MIN_SUPPORT: usize = 5;
 /// A patch of texture is at most this share of the face it lies on
 /// (inverse): two halves of a rod, lit and shaded, are no print.
-const TEXTURE_SHARE: usize = 4;
+const TEXTURE_SHARE: usize = 2;
 /// A sliver one voxel wide may turn this many times `boundary_angle`
 /// against a face: a crease's blur splits its turn in two.
 const SLIVER_TURN: f64 = 1.5;

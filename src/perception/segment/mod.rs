@@ -11,8 +11,9 @@
 //! 3. [`objects`]: Euclidean clustering, split where colour and normal say
 //!    two objects touch.
 //! 4. [`parts`]: region growing on normals and colour inside each object,
-//!    split at concavities and steps; [`thin`] splits off long thin limbs
-//!    (the aspect rule), [`bars`] joins a bar's lengthwise strips again.
+//!    split at concavities and steps; [`boundaries`] joins regions again
+//!    across boundaries that are no real edge, [`thin`] splits off long
+//!    thin limbs (the aspect rule), [`bars`] joins a bar's pieces again.
 //! 5. [`masks`]: label images per camera and the label table, numbered
 //!    Set-of-Mark style (largest first): `object1`, `object1.part2`, ….
 //!

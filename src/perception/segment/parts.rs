@@ -16,11 +16,12 @@
 //! the other's tangent plane, so a step between parallel faces stays a
 //! boundary.
 //! 4. Regions under `min_part_area` merge into the neighbour region they
-//!    share most voxel contacts with, within the same object.
+//!    share most voxel contacts with, within the same object; then regions
+//!    join across boundaries that are no real edge ([`super::boundaries`]).
 //! 5. Planar regions of one object, colour and plane merge into one
 //!    surface even when apart (two lenses, the loops of scissors).
 //! 6. Thin limbs split off as parts of their own ([`super::thin`]).
-//! 7. Two strips of one bar, side by side, join again ([`super::bars`]):
+//! 7. Pieces of one bar join again ([`super::bars`]):
 //!    `curved_angle` is low enough to stop at a convex crease (a box's
 //!    edge, a hammer head's end face: 90° blurred over two voxels), so a
 //!    rod thinner than a voxel's reach can break along its length.
