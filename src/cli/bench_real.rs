@@ -129,7 +129,11 @@ pub fn run(a: BenchRealArgs) -> CliResult {
             .zip(&counts)
             .map(|((d, _, _), n)| format!("{d} {n}"))
             .collect();
-        notes.push(format!("  {}: parts of found objects: {}", r.name, listed.join(", ")));
+        notes.push(format!(
+            "  {}: parts of found objects: {}",
+            r.name,
+            listed.join(", ")
+        ));
         all_parts.extend(&counts);
         counts.sort_unstable();
         println!(
@@ -141,7 +145,9 @@ pub fn run(a: BenchRealArgs) -> CliResult {
             s.merges.len(),
             s.spurious.len(),
             ms,
-            counts.get(counts.len() / 2).map_or("-".into(), |c| c.to_string()),
+            counts
+                .get(counts.len() / 2)
+                .map_or("-".into(), |c| c.to_string()),
             counts.last().map_or("-".into(), |c| c.to_string()),
         );
         for (p, held) in &s.merges {

@@ -125,7 +125,9 @@ pub fn merge_bars(
     opts: &SegmentOptions,
 ) {
     let mut members = region_members(object_of, region, count);
-    let big = |r: u32, members: &[Vec<usize>]| members[r as usize].len() >= opts.min_part_voxels(grid.size);
+    let big = |r: u32, members: &[Vec<usize>]| {
+        members[r as usize].len() >= opts.min_part_voxels(grid.size)
+    };
     let mut contacts: BTreeMap<(u32, u32), usize> = BTreeMap::new();
     for a in (0..region.len()).filter(|&a| object_of[a] != NO_OBJECT) {
         for &b in grid.neighbours(a) {

@@ -298,7 +298,9 @@ mod tests {
         ];
         let smooth: f64 = waves
             .iter()
-            .map(|(d, l, phase)| (d.normalize().dot(&p.coords) * std::f64::consts::TAU / l + phase).sin())
+            .map(|(d, l, phase)| {
+                (d.normalize().dot(&p.coords) * std::f64::consts::TAU / l + phase).sin()
+            })
             .sum();
         let grain = ((k as f64 * 12.9898).sin() * 43758.5453).fract() - 0.5;
         sigma * (smooth / 1.5f64.sqrt() + 0.3 * grain)
@@ -341,7 +343,11 @@ mod tests {
                 sample(Point3::new(x, j as f64 * 0.001, sz), Vector3::z(), &mut pts);
             }
             for j in 0..steps(sz) {
-                sample(Point3::new(x, 0.0, j as f64 * 0.001), -Vector3::y(), &mut pts);
+                sample(
+                    Point3::new(x, 0.0, j as f64 * 0.001),
+                    -Vector3::y(),
+                    &mut pts,
+                );
             }
         }
         for j in 1..=steps(sy) {
@@ -352,7 +358,10 @@ mod tests {
         }
         let (objects, merged, of_input) = regions(&pts, &SegmentOptions::default());
         let parts = merged.object_of_region.len();
-        assert!(objects == 1 && (3..=4).contains(&parts), "{objects} objects, {parts} parts");
+        assert!(
+            objects == 1 && (3..=4).contains(&parts),
+            "{objects} objects, {parts} parts"
+        );
         let at = |p: [f64; 3]| {
             let i = pts
                 .iter()
@@ -360,14 +369,22 @@ mod tests {
                 .unwrap();
             merged.of_voxel[of_input[i] as usize]
         };
-        let (top, front, side) = (at([0.06, 0.04, sz]), at([0.06, 0.0, 0.03]), at([0.0, 0.04, 0.03]));
+        let (top, front, side) = (
+            at([0.06, 0.04, sz]),
+            at([0.06, 0.0, 0.03]),
+            at([0.0, 0.04, 0.03]),
+        );
         assert!(top != front && front != side && top != side);
         // The faces' centres are most of the box.
         let face = |r: u32| merged.of_voxel.iter().filter(|&&x| x == r).count();
         let voxels = merged.of_voxel.len();
         assert!(face(top) + face(front) + face(side) > voxels * 9 / 10);
         let (_, split, _) = regions(&pts, &without_merging());
-        assert!(split.object_of_region.len() > parts, "{} vs {parts}", split.object_of_region.len());
+        assert!(
+            split.object_of_region.len() > parts,
+            "{} vs {parts}",
+            split.object_of_region.len()
+        );
     }
 
     /// A mug of one colour, 4 cm in radius, with a C-shaped handle (a half

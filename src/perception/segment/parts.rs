@@ -135,7 +135,13 @@ pub fn grow_parts(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) ->
         }
     }
     let (mut region, count) = sets.components();
-    absorb_small(grid, object_of, &mut region, count, opts.min_part_voxels(grid.size));
+    absorb_small(
+        grid,
+        object_of,
+        &mut region,
+        count,
+        opts.min_part_voxels(grid.size),
+    );
     if opts.merge_boundaries {
         super::boundaries::merge_weak_boundaries(grid, object_of, &mut region, count, opts);
     }
@@ -244,7 +250,8 @@ fn merge_coplanar(
     let flat: Vec<usize> = (0..count)
         .filter(|&r| {
             planes[r].as_ref().is_some_and(|p| {
-                p.thickness < opts.coplanar_distance && members[r].len() >= opts.min_part_voxels(grid.size)
+                p.thickness < opts.coplanar_distance
+                    && members[r].len() >= opts.min_part_voxels(grid.size)
             })
         })
         .collect();

@@ -101,7 +101,12 @@ impl Overlap {
     }
 
     /// A [`Match`] of `truth` with its best proposal `best` (label ids).
-    fn matched(&self, (object, part): (&str, Option<&str>), truth: &[u16], best: Option<&[u16]>) -> Match {
+    fn matched(
+        &self,
+        (object, part): (&str, Option<&str>),
+        truth: &[u16],
+        best: Option<&[u16]>,
+    ) -> Match {
         let name = match part {
             Some(p) => format!("{object}.{p}"),
             None => object.to_string(),
@@ -217,7 +222,8 @@ pub fn score(
         let (_, best) = best_of(part_ids.iter().map(|&f| (overlap.iou(&[e.id], &[f]), f)));
         let best = best.map(|f| [f]);
         let best = best.as_ref().map(|b| b.as_slice());
-        out.parts.push(overlap.matched((&e.object, Some(part)), &[e.id], best));
+        out.parts
+            .push(overlap.matched((&e.object, Some(part)), &[e.id], best));
     }
     out
 }
