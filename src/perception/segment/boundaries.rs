@@ -220,60 +220,64 @@ pub fn merge_weak_boundaries(
     let mut buffer = Vec::new();
     // One-sided normals stay valid until their region joins another.
     let mut sides: Vec<Option<Side>> = vec![None; region.len()];
-    for _ in 0..PASSES {
-        // Contacts between regions, each pair of voxels once.
-        let mut contacts: BTreeMap<(u32, u32), Vec<(usize, usize)>> = BTreeMap::new();
-        for a in (0..region.len()).filter(|&a| object_of[a] != NO_OBJECT) {
-            for &b in grid.neighbours(a) {
-                let b = b as usize;
-                let (ra, rb) = (region[a], region[b]);
-                if ra < rb && object_of[b] == object_of[a] {
-                    contacts.entry((ra, rb)).or_default().push((a, b));
+    // Pieces of one colour join first, so a patch of print is judged by
+    // its whole size, not by the pieces the noise cut it into.
+    for print in [false, true] {
+        for _ in 0..PASSES {
+            // Contacts between regions, each pair of voxels once.
+            let mut contacts: BTreeMap<(u32, u32), Vec<(usize, usize)>> = BTreeMap::new();
+            for a in (0..region.len()).filter(|&a| object_of[a] != NO_OBJECT) {
+                for &b in grid.neighbours(a) {
+                    let b = b as usize;
+                    let (ra, rb) = (region[a], region[b]);
+                    if ra < rb && object_of[b] == object_of[a] {
+                        contacts.entry((ra, rb)).or_default().push((a, b));
+                    }
                 }
             }
-        }
-        for &(a, b) in contacts.values().flatten() {
-            for x in [a, b] {
-                if sides[x].is_none() {
-                    stamp += 1;
-                    support(grid, region, (x, rings), (&mut seen, stamp), &mut buffer);
-                    sides[x] = Some(one_sided(grid, x, &buffer));
+            for &(a, b) in contacts.values().flatten() {
+                for x in [a, b] {
+                    if sides[x].is_none() {
+                        stamp += 1;
+                        support(grid, region, (x, rings), (&mut seen, stamp), &mut buffer);
+                        sides[x] = Some(one_sided(grid, x, &buffer));
+                    }
                 }
             }
-        }
-        let mut size = vec![0usize; count];
-        for (a, &r) in region.iter().enumerate() {
-            size[r as usize] += (object_of[a] != NO_OBJECT) as usize;
-        }
-        let mut weak: Vec<(f64, u32, u32)> = contacts
-            .iter()
-            .filter(|(_, pairs)| pairs.len() >= 2)
-            .filter_map(|(&(p, q), pairs)| {
-                let (a, b) = (size[p as usize], size[q as usize]);
-                let small = a.min(b) < texture && a.min(b) * TEXTURE_SHARE <= a.max(b);
-                weak_boundary(grid, &sides, pairs, small, opts).map(|t| (t, p, q))
-            })
-            .collect();
-        weak.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
-        let mut sets = DisjointSets::new(count);
-        let mut joined = vec![false; count];
-        let mut any = false;
-        for (_, p, q) in weak {
-            if joined[p as usize] || joined[q as usize] {
-                continue;
+            let mut size = vec![0usize; count];
+            for (a, &r) in region.iter().enumerate() {
+                size[r as usize] += (object_of[a] != NO_OBJECT) as usize;
             }
-            joined[p as usize] = true;
-            joined[q as usize] = true;
-            sets.union(p, q);
-            any = true;
-        }
-        if !any {
-            break;
-        }
-        for (a, r) in region.iter_mut().enumerate() {
-            if (*r as usize) < count && joined[*r as usize] {
-                sides[a] = None;
-                *r = sets.find(*r);
+            let mut weak: Vec<(f64, u32, u32)> = contacts
+                .iter()
+                .filter(|(_, pairs)| pairs.len() >= 2)
+                .filter_map(|(&(p, q), pairs)| {
+                    let (a, b) = (size[p as usize], size[q as usize]);
+                    let small = print && a.min(b) < texture && a.min(b) * TEXTURE_SHARE <= a.max(b);
+                    weak_boundary(grid, &sides, pairs, small, opts).map(|t| (t, p, q))
+                })
+                .collect();
+            weak.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+            let mut sets = DisjointSets::new(count);
+            let mut joined = vec![false; count];
+            let mut any = false;
+            for (_, p, q) in weak {
+                if joined[p as usize] || joined[q as usize] {
+                    continue;
+                }
+                joined[p as usize] = true;
+                joined[q as usize] = true;
+                sets.union(p, q);
+                any = true;
+            }
+            if !any {
+                break;
+            }
+            for (a, r) in region.iter_mut().enumerate() {
+                if (*r as usize) < count && joined[*r as usize] {
+                    sides[a] = None;
+                    *r = sets.find(*r);
+                }
             }
         }
     }
