@@ -257,8 +257,10 @@ fn inspect_unlabelled_recording_lists_marks() {
         "{text}"
     );
     assert!(
+        // Mark #1 is a part of some object (parts of near-equal area, a
+        // box's faces, may be numbered in another order than marked).
         text.lines()
-            .any(|l| l.trim_start().starts_with("#1 object") && l.contains(".part1 ")),
+            .any(|l| l.trim_start().starts_with("#1 object") && l.contains(".part")),
         "{text}"
     );
     // No ground-truth name leaks into the geometric scene.
@@ -333,7 +335,8 @@ fn geometric_segmentation_meets_per_task_iou_floors() {
             .filter_map(|w| w.strip_suffix('%'))
             .map(|w| w.parse().unwrap())
             .collect();
-        assert_eq!(shares.len(), 2, "{row}");
+        // Objects, parts, parts of the objects found.
+        assert_eq!(shares.len(), 3, "{row}");
         assert!(shares[0] >= objects, "objects with IoU ≥ 0.8: {row}");
         assert!(shares[1] >= parts, "parts matched with IoU ≥ 0.6: {row}");
     }

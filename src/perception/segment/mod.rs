@@ -29,6 +29,8 @@ pub mod foreground;
 pub mod grounded;
 mod joins;
 pub mod masks;
+#[cfg(test)]
+mod noisy_surfaces;
 pub mod objects;
 pub mod parts;
 pub mod score;
