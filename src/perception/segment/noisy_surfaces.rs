@@ -155,23 +155,36 @@ fn a_noisy_mugs_handle_stays_its_own_part() {
 }
 
 /// A patch of print (2.5 × 2.5 cm) on a smooth face joins the face; a
-/// patch of 8 × 2.5 cm, beyond `texture_area`, stays a part.
+/// patch of 6 × 5 cm, beyond `texture_area`, stays a part of its own.
 #[test]
 fn print_on_a_face_is_no_part_of_its_own() {
-    let plate = |patch: f64| {
+    let plate = |(w, h): (f64, f64)| {
         let mut pts = Vec::new();
         for i in 0..=120 {
             for j in 0..=80 {
                 let p = Point3::new(i as f64 * 0.001, j as f64 * 0.001, 0.03);
                 sample(p, Vector3::z(), &mut pts);
-                if p.x > 0.04 && p.x < 0.04 + patch && p.y > 0.02 && p.y < 0.045 {
+                if p.x > 0.03 && p.x < 0.03 + w && p.y > 0.02 && p.y < 0.02 + h {
                     pts.last_mut().unwrap().rgb = [0.2, 0.3, 0.8];
                 }
             }
         }
-        let (_, r, _) = regions(&pts, &SegmentOptions::default());
-        r.object_of_region.len()
+        let (_, r, of_input) = regions(&pts, &SegmentOptions::default());
+        let at = |x: f64, y: f64| {
+            let i = pts
+                .iter()
+                .position(|s| (s.position.x - x).abs() < 6e-4 && (s.position.y - y).abs() < 6e-4)
+                .unwrap();
+            r.of_voxel[of_input[i] as usize]
+        };
+        (
+            r.object_of_region.len(),
+            at(0.03 + w / 2.0, 0.02 + h / 2.0) == at(0.11, 0.075),
+        )
     };
-    assert_eq!(plate(0.025), 1);
-    assert_eq!(plate(0.08), 2);
+    // The patch joins the face (a fringe of mixed colour may stay apart).
+    let (parts, same) = plate((0.025, 0.025));
+    assert!(parts <= 2 && same, "{parts} parts");
+    let (parts, same) = plate((0.06, 0.05));
+    assert!(parts >= 2 && !same, "{parts} parts");
 }
