@@ -26,7 +26,9 @@
 //!
 //! The weakest boundaries go first, each region joins at most once per
 //! pass, and the normals are fitted again before the next pass, so a
-//! sliver along a crease cannot chain the faces on either side.
+//! sliver along a crease cannot chain the faces on either side. Joins
+//! within one colour run to the end first, and print patches are judged
+//! after, by their whole size rather than the pieces noise cut them into.
 
 use super::disjoint::DisjointSets;
 use super::objects::NO_OBJECT;
