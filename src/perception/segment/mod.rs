@@ -11,8 +11,9 @@
 //! 3. [`objects`]: Euclidean clustering, split where colour and normal say
 //!    two objects touch.
 //! 4. [`parts`]: region growing on normals and colour inside each object,
-//!    split at concavities and steps; [`thin`] splits off long thin limbs
-//!    (the aspect rule), [`bars`] joins a bar's lengthwise strips again.
+//!    split at concavities and steps; [`boundaries`] joins regions again
+//!    across boundaries that are no real edge, [`thin`] splits off long
+//!    thin limbs (the aspect rule), [`bars`] joins a bar's pieces again.
 //! 5. [`masks`]: label images per camera and the label table, numbered
 //!    Set-of-Mark style (largest first): `object1`, `object1.part2`, ….
 //!
@@ -22,12 +23,15 @@
 //! [`score`] compares proposals with ground truth for the benchmark only.
 
 pub mod bars;
+pub mod boundaries;
 pub mod disjoint;
 pub mod extent;
 pub mod foreground;
 pub mod grounded;
 mod joins;
 pub mod masks;
+#[cfg(test)]
+mod noisy_surfaces;
 pub mod objects;
 pub mod parts;
 pub mod score;
@@ -116,8 +120,24 @@ pub struct SegmentOptions {
     pub concave_angle: f64,
     /// Waves of growth from flat seeds into curved voxels.
     pub grow_waves: usize,
-    /// Regions with fewer voxels merge into a neighbour.
-    pub min_part_voxels: usize,
+    /// Regions with less surface merge into a neighbour, m²
+    /// (`min_part_area_cm2`; a surface voxel holds about one voxel face).
+    pub min_part_area: f64,
+    /// Regions with less surface than this join a neighbour across a
+    /// colour change when the boundary is no crease, step or concave fold
+    /// (print and texture on one face), m² (`texture_area_cm2`).
+    pub texture_area: f64,
+    /// Join touching regions across boundaries that are no real edge
+    /// ([`boundaries`]).
+    pub merge_boundaries: bool,
+    /// Radius of the one-sided normal fit along a boundary, m.
+    pub boundary_support: f64,
+    /// Median normal turn across a boundary under which it is no crease, rad.
+    pub boundary_angle: f64,
+    /// A boundary is a step when its median offset off the tangent planes
+    /// exceeds this many RMS residuals of the one-sided fits (or
+    /// `step_offset`, if larger).
+    pub boundary_noise_sigmas: f64,
     /// Merge planar regions of one object, colour and plane.
     pub merge_coplanar: bool,
     /// Largest angle between the normals of coplanar regions, rad.
@@ -176,7 +196,12 @@ impl Default for SegmentOptions {
             curved_angle: 30f64.to_radians(),
             concave_angle: 25f64.to_radians(),
             grow_waves: 1000,
-            min_part_voxels: 8,
+            min_part_area: 2e-4,
+            texture_area: 15e-4,
+            merge_boundaries: true,
+            boundary_support: 0.010,
+            boundary_angle: 40f64.to_radians(),
+            boundary_noise_sigmas: 2.0,
             merge_coplanar: true,
             coplanar_angle: 10f64.to_radians(),
             coplanar_distance: 0.004,
@@ -198,6 +223,16 @@ impl SegmentOptions {
         (self.part_chroma, self.part_brightness)
     }
 
+    /// Voxels of `voxel` edge that hold `area` of surface (at least one).
+    pub fn voxels_for_area(area: f64, voxel: f64) -> usize {
+        ((area / (voxel * voxel)).round() as usize).max(1)
+    }
+
+    /// Smallest part region in voxels of `voxel` edge.
+    pub fn min_part_voxels(&self, voxel: f64) -> usize {
+        Self::voxels_for_area(self.min_part_area, voxel)
+    }
+
     /// Sets one threshold from `NAME=VALUE` text, the unit in the name
     /// (`voxel_mm=4`, `smooth_angle_deg=25`, `split_touching=false`).
     pub fn set(&mut self, assignment: &str) -> Result<(), String> {
@@ -214,6 +249,7 @@ impl SegmentOptions {
             "split_touching" => return Ok(self.split_touching = flag(value)?),
             "merge_coplanar" => return Ok(self.merge_coplanar = flag(value)?),
             "merge_bars" => return Ok(self.merge_bars = flag(value)?),
+            "merge_boundaries" => return Ok(self.merge_boundaries = flag(value)?),
             _ => {}
         }
         let v: f64 = value
@@ -252,7 +288,11 @@ impl SegmentOptions {
             "curved_angle_deg" => self.curved_angle = v.to_radians(),
             "concave_angle_deg" => self.concave_angle = v.to_radians(),
             "grow_waves" => self.grow_waves = count,
-            "min_part_voxels" => self.min_part_voxels = count,
+            "min_part_area_cm2" => self.min_part_area = v / 1e4,
+            "texture_area_cm2" => self.texture_area = v / 1e4,
+            "boundary_support_mm" => self.boundary_support = v / 1000.0,
+            "boundary_angle_deg" => self.boundary_angle = v.to_radians(),
+            "boundary_noise_sigmas" => self.boundary_noise_sigmas = v,
             "coplanar_angle_deg" => self.coplanar_angle = v.to_radians(),
             "coplanar_distance_mm" => self.coplanar_distance = v / 1000.0,
             "thin_radius_mm" => self.thin_radius = v / 1000.0,
@@ -263,7 +303,7 @@ impl SegmentOptions {
             "min_part_pixels" => self.min_part_pixels = count,
             "fill_passes" => self.fill_passes = count,
             _ => return Err(format!(
-                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, flying_jump, flat_height_mm, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, standing_height_mm, standing_crease_share, concave_tolerance, object_gap_mm, fragment_area_cm2, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_voxels, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
+                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, flying_jump, flat_height_mm, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, standing_height_mm, standing_crease_share, concave_tolerance, object_gap_mm, fragment_area_cm2, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_area_cm2, texture_area_cm2, merge_boundaries, boundary_support_mm, boundary_angle_deg, boundary_noise_sigmas, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
             )),
         }
         Ok(())

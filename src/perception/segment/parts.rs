@@ -15,12 +15,13 @@
 //! Steps 1–3 join neighbours only when each lies within `step_offset` of
 //! the other's tangent plane, so a step between parallel faces stays a
 //! boundary.
-//! 4. Regions under `min_part_voxels` merge into the neighbour region they
-//!    share most voxel contacts with, within the same object.
+//! 4. Regions under `min_part_area` merge into the neighbour region they
+//!    share most voxel contacts with, within the same object; then regions
+//!    join across boundaries that are no real edge ([`super::boundaries`]).
 //! 5. Planar regions of one object, colour and plane merge into one
 //!    surface even when apart (two lenses, the loops of scissors).
 //! 6. Thin limbs split off as parts of their own ([`super::thin`]).
-//! 7. Two strips of one bar, side by side, join again ([`super::bars`]):
+//! 7. Pieces of one bar join again ([`super::bars`]):
 //!    `curved_angle` is low enough to stop at a convex crease (a box's
 //!    edge, a hammer head's end face: 90° blurred over two voxels), so a
 //!    rod thinner than a voxel's reach can break along its length.
@@ -134,7 +135,16 @@ pub fn grow_parts(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) ->
         }
     }
     let (mut region, count) = sets.components();
-    absorb_small(grid, object_of, &mut region, count, opts.min_part_voxels);
+    absorb_small(
+        grid,
+        object_of,
+        &mut region,
+        count,
+        opts.min_part_voxels(grid.size),
+    );
+    if opts.merge_boundaries {
+        super::boundaries::merge_weak_boundaries(grid, object_of, &mut region, count, opts);
+    }
     if opts.merge_coplanar {
         merge_coplanar(grid, object_of, &mut region, count, opts);
     }
@@ -204,8 +214,8 @@ struct RegionPlane {
 }
 
 /// 5. Unions regions of one object that lie in one plane (normals within
-/// `coplanar_angle`, each centroid within `coplanar_distance` of the other's
-/// plane, both thinner than that) and share a colour.
+/// `coplanar_angle`, centroids within `coplanar_distance` of each other
+/// along the mean normal, both thinner than that) and share a colour.
 fn merge_coplanar(
     grid: &VoxelGrid,
     object_of: &[u32],
@@ -240,7 +250,8 @@ fn merge_coplanar(
     let flat: Vec<usize> = (0..count)
         .filter(|&r| {
             planes[r].as_ref().is_some_and(|p| {
-                p.thickness < opts.coplanar_distance && members[r].len() >= opts.min_part_voxels
+                p.thickness < opts.coplanar_distance
+                    && members[r].len() >= opts.min_part_voxels(grid.size)
             })
         })
         .collect();
@@ -252,10 +263,13 @@ fn merge_coplanar(
             };
             let (chroma, brightness) = rgb_difference(&a.rgb, &b.rgb);
             let offset = b.centroid - a.centroid;
+            // The offset along the mean normal: each region's own plane
+            // tilts by a few degrees under depth noise, which two lenses
+            // 7 cm apart turn into a false step.
+            let mean = (a.normal + a.normal.dot(&b.normal).signum() * b.normal).normalize();
             if a.object == b.object
                 && a.normal.dot(&b.normal).abs() > opts.coplanar_angle.cos()
-                && a.normal.dot(&offset).abs() < opts.coplanar_distance
-                && b.normal.dot(&offset).abs() < opts.coplanar_distance
+                && mean.dot(&offset).abs() < opts.coplanar_distance
                 && chroma <= opts.part_chroma
                 && brightness <= opts.part_brightness
             {
