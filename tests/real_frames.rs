@@ -73,10 +73,13 @@ fn the_three_real_frame_programs_plan() {
     let Some(dir) = frames() else { return };
     let tmp = tempfile::tempdir().unwrap();
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    for (program, frame) in [
-        ("marker_into_mug", "000007"),
-        ("mug_into_bowl", "000000"),
-        ("cup_onto_can", "000004"),
+    // The part each program's grasp mark names today, checked by eye on
+    // the grasp picture: a segmenter change that renumbers the marks must
+    // fail here, not plan a grasp on another object.
+    for (program, frame, grasped) in [
+        ("marker_into_mug", "000007", "object4.part1"),
+        ("mug_into_bowl", "000000", "object7.part3"),
+        ("cup_onto_can", "000004", "object2.part1"),
     ] {
         let p = |s: &str| {
             dir.join(format!("{frame}-{s}.png"))
@@ -120,6 +123,10 @@ fn the_three_real_frame_programs_plan() {
                 && text.contains("collision-free"),
             "{program} on {frame}: {text}\n{}",
             String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            text.contains(&format!("grasp {grasped}\n")),
+            "{program} on {frame} should grasp {grasped}: {text}"
         );
         let drawn = image::open(&picture).expect("the grasp picture");
         assert_eq!((drawn.width(), drawn.height()), (640, 480));
