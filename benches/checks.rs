@@ -15,13 +15,7 @@ use std::hint::black_box;
 fn configurations(robot: &Robot, n: usize) -> Vec<Vec<f64>> {
     let mut rng = Rng::new(3);
     (0..n)
-        .map(|_| {
-            robot
-                .limits()
-                .iter()
-                .map(|l| rng.range(l.lower, l.upper))
-                .collect()
-        })
+        .map(|_| robot.random_configuration(&mut rng))
         .collect()
 }
 

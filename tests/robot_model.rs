@@ -75,11 +75,7 @@ fn round_trips(robot: &Robot, count: usize) -> usize {
     let seed = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
     let mut ok = 0;
     for _ in 0..count {
-        let q: Vec<f64> = robot
-            .limits()
-            .iter()
-            .map(|l| rng.range(l.lower, l.upper))
-            .collect();
+        let q = robot.random_configuration(&mut rng);
         let target = robot.fk_tcp(&q);
         if let Ok(sol) = robot.ik_tcp(&target, &seed) {
             let (dp, dr) = pose_error(&target, &robot.fk_tcp(&sol));
@@ -214,11 +210,7 @@ fn sphere_model_is_conservative() {
     let mut rng = Rng::new(3);
     let (mut free_fast, mut free_exact) = (0, 0);
     for _ in 0..2000 {
-        let q: Vec<f64> = robot
-            .limits()
-            .iter()
-            .map(|l| rng.range(l.lower, l.upper))
-            .collect();
+        let q = robot.random_configuration(&mut rng);
         let f = fast.is_free(&q);
         let e = exact.is_free(&q);
         assert!(

@@ -435,11 +435,7 @@ pub fn start_configuration(robot: &Robot, scene: &Scene) -> Result<Vec<f64>, Job
     let mut rng = crate::robot::rng::Rng::new(0x5eed);
     let mut best: Option<(f64, Vec<f64>)> = None;
     for _ in 0..64 {
-        let seed: Vec<f64> = robot
-            .limits()
-            .iter()
-            .map(|l| rng.range(l.lower, l.upper))
-            .collect();
+        let seed = robot.random_configuration(&mut rng);
         if let Ok(q) = robot.ik_tcp(&scene.robot.tcp, &seed) {
             let d: f64 = q.iter().zip(&ready).map(|(a, b)| (a - b).powi(2)).sum();
             if checker.is_free(&q) && best.as_ref().is_none_or(|(bd, _)| d < *bd) {

@@ -103,12 +103,11 @@ fn free_ik(
     checker: &mut Checker,
     rng: &mut Rng,
 ) -> Option<Vec<f64>> {
-    let limits = robot.limits().to_vec();
     for attempt in 0..8 {
         let seed: Vec<f64> = if attempt == 0 {
             READY.to_vec()
         } else {
-            limits.iter().map(|l| rng.range(l.lower, l.upper)).collect()
+            robot.random_configuration(rng)
         };
         if let Ok(q) = robot.ik_tcp(tcp, &seed) {
             if checker.is_free(&q) && exact.is_free(&q) {

@@ -473,11 +473,7 @@ pub(crate) fn free_goal(
     let mut rng = Rng::new(options.rrt.seed ^ (i as u64 + 1));
     let mut best: Option<(f64, Vec<f64>)> = None;
     for _ in 0..options.ik_attempts {
-        let seed: Vec<f64> = robot
-            .limits()
-            .iter()
-            .map(|l| rng.range(l.lower, l.upper))
-            .collect();
+        let seed = robot.random_configuration(&mut rng);
         if let Ok(sol) = robot.ik_tcp(&wp.tcp, &seed) {
             if checker.is_free(&sol) {
                 let d = super::edge::distance(&sol, q);

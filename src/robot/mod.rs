@@ -132,6 +132,15 @@ impl Robot {
         &self.limits
     }
 
+    /// A configuration drawn uniformly within the joint limits, one draw
+    /// of `rng` per joint in chain order.
+    pub fn random_configuration(&self, rng: &mut rng::Rng) -> Vec<f64> {
+        self.limits
+            .iter()
+            .map(|l| rng.range(l.lower, l.upper))
+            .collect()
+    }
+
     /// The root and TCP link names.
     pub fn base_and_tip(&self) -> (&str, &str) {
         (&self.base_link, &self.tip_link)

@@ -539,13 +539,7 @@ mod tests {
         let mut lanes = Vec::new();
         for _ in 0..500 {
             let configs: Vec<f64> = (0..LANES)
-                .flat_map(|_| {
-                    robot
-                        .limits()
-                        .iter()
-                        .map(|l| rng.range(l.lower, l.upper))
-                        .collect::<Vec<_>>()
-                })
+                .flat_map(|_| robot.random_configuration(&mut rng))
                 .collect();
             to_lanes(&configs, robot.dof(), &mut lanes).unwrap();
             forward_kinematics(&model.joints, &lanes, &mut scratch.rot, &mut scratch.trans);
