@@ -10,6 +10,7 @@
 //! which is also the frame of the voxel grid.
 
 use super::extent::Extent;
+use super::halo;
 use super::table_map::{chromaticity, TableMap, TablePixel};
 use super::voxels::VoxelInput;
 use super::SegmentOptions;
@@ -373,6 +374,9 @@ fn kept_pixels(
     let (w, h) = (frame.width, frame.height);
     let scale = map.map_or(1.0, |m| m.noise_scale);
     let mut class = vec![BELOW; w * h];
+    // Pixels at the table's height on its extent: the brightness halos
+    // are judged by.
+    let mut table = vec![false; w * h];
     // Colour is asked only of the pixels whose height leaves it open.
     let distinct = |i: usize| {
         let p = &frame.points[i];
@@ -392,11 +396,15 @@ fn kept_pixels(
         let sigma = scale * depth_sigma(frame.depth(i));
         let low = opts.vote_height.max(opts.vote_sigmas * sigma);
         let height = match map.map(|m| m.height_over(p, low)) {
-            Some(None) => continue,
+            Some(None) => {
+                table[i] = on_extent(p);
+                continue;
+            }
             Some(Some(height)) => height,
             None => p.z,
         };
         if height <= low || !on_extent(p) {
+            table[i] = height <= low && on_extent(p);
             continue;
         }
         class[i] = if height > opts.min_height.max(opts.noise_sigmas * sigma) || distinct(i) > 1.0 {
@@ -406,9 +414,53 @@ fn kept_pixels(
         };
     }
     let mut keep: Vec<bool> = class.iter().map(|&c| c == ABOVE).collect();
-    if opts.vote_sigmas <= 0.0 && opts.vote_height <= 0.0 {
-        return keep;
+    if opts.vote_sigmas > 0.0 || opts.vote_height > 0.0 {
+        vote(frame, &class, &mut keep, |i| {
+            on_extent(&frame.points[i]) && distinct(i) >= 0.5
+        });
     }
+    if opts.halo_pixels > 0 && frame.rgb.is_some() {
+        drop_halos(frame, &table, &mut keep, distinct, opts);
+    }
+    keep
+}
+
+/// Drops the kept pixels of the table's colour and brightness next to what
+/// is not kept ([`halo`]); `table` marks the pixels on the table, whose
+/// brightness is the reference.
+fn drop_halos(
+    frame: &ViewFrame,
+    table: &[bool],
+    keep: &mut [bool],
+    colour_distance: impl Fn(usize) -> f64,
+    opts: &SegmentOptions,
+) {
+    let brightness = |i: usize| {
+        let c = frame.rgb(i);
+        (c[0] + c[1] + c[2]) as f64 / 3.0
+    };
+    let Some(reference) = halo::TableBrightness::of(
+        (0..table.len())
+            .step_by(7)
+            .filter(|&i| table[i] && !keep[i])
+            .map(brightness),
+    ) else {
+        return;
+    };
+    let table_like: Vec<bool> = (0..keep.len())
+        .map(|i| {
+            keep[i]
+                && colour_distance(i) < opts.halo_colour
+                && reference.alike(brightness(i), opts.halo_sigmas, opts.halo_brightness_floor)
+        })
+        .collect();
+    halo::drop_halos(frame.width, &table_like, &frame.valid, keep, opts.halo_pixels);
+}
+
+/// Keeps the pixels not kept yet whose 3×3 neighbourhood is mostly higher
+/// than the vote height (`class` not [`BELOW`]) and that pass `also`.
+fn vote(frame: &ViewFrame, class: &[u8], keep: &mut [bool], also: impl Fn(usize) -> bool) {
+    let (w, h) = (frame.width, frame.height);
     let high = box_count(
         &class
             .iter()
@@ -423,10 +475,9 @@ fn kept_pixels(
             if !frame.valid[i] || keep[i] || 2 * high[i] <= measured[i] {
                 continue;
             }
-            keep[i] = on_extent(&frame.points[i]) && distinct(i) >= 0.5;
+            keep[i] = also(i);
         }
     }
-    keep
 }
 
 /// Sum of `ones` (0 or 1 per pixel) over each interior pixel's 3×3

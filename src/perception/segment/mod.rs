@@ -28,6 +28,7 @@ pub mod disjoint;
 pub mod extent;
 pub mod foreground;
 pub mod grounded;
+pub mod halo;
 mod joins;
 pub mod masks;
 #[cfg(test)]
@@ -71,6 +72,18 @@ pub struct SegmentOptions {
     /// local height is lower than this is table (depth noise, a rim, a
     /// stereo halo beside a tall object), m.
     pub flat_height: f64,
+    /// Depth halos ([`halo`]): the table grows into what stands on it for
+    /// at most this many pixels while it keeps its colour (0: off).
+    pub halo_pixels: usize,
+    /// A halo pixel's chromaticity lies within this share of the table
+    /// map's colour tolerance there (1: what counts as the table's colour).
+    pub halo_colour: f64,
+    /// A halo pixel's brightness lies within this many robust spreads of
+    /// the table's (`halo_brightness_floor` at least).
+    pub halo_sigmas: f64,
+    /// Smallest |ln brightness ratio| to the table's median that a halo
+    /// pixel may have whatever the table's spread.
+    pub halo_brightness_floor: f64,
     /// Split touching objects at colour + normal + concave boundaries.
     pub split_touching: bool,
     /// Chromaticity distance that counts as a colour change between objects.
@@ -175,6 +188,10 @@ impl Default for SegmentOptions {
             max_height: 0.6,
             flying_jump: 0.012,
             flat_height: 0.012,
+            halo_pixels: 16,
+            halo_colour: 0.5,
+            halo_sigmas: 3.0,
+            halo_brightness_floor: 0.15,
             split_touching: true,
             object_chroma: 0.1,
             object_brightness: 0.5,
@@ -268,6 +285,10 @@ impl SegmentOptions {
             "flat_height_mm" => self.flat_height = v / 1000.0,
             "vote_height_mm" => self.vote_height = v / 1000.0,
             "vote_sigmas" => self.vote_sigmas = v,
+            "halo_pixels" => self.halo_pixels = count,
+            "halo_colour" => self.halo_colour = v,
+            "halo_sigmas" => self.halo_sigmas = v,
+            "halo_brightness_floor" => self.halo_brightness_floor = v,
             "object_chroma" => self.object_chroma = v,
             "object_brightness" => self.object_brightness = v,
             "object_split_angle_deg" => self.object_split_angle = v.to_radians(),
@@ -303,7 +324,7 @@ impl SegmentOptions {
             "min_part_pixels" => self.min_part_pixels = count,
             "fill_passes" => self.fill_passes = count,
             _ => return Err(format!(
-                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, flying_jump, flat_height_mm, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, standing_height_mm, standing_crease_share, concave_tolerance, object_gap_mm, fragment_area_cm2, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_area_cm2, texture_area_cm2, merge_boundaries, boundary_support_mm, boundary_angle_deg, boundary_noise_sigmas, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
+                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, flying_jump, flat_height_mm, halo_pixels, halo_colour, halo_sigmas, halo_brightness_floor, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, standing_height_mm, standing_crease_share, concave_tolerance, object_gap_mm, fragment_area_cm2, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_area_cm2, texture_area_cm2, merge_boundaries, boundary_support_mm, boundary_angle_deg, boundary_noise_sigmas, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
             )),
         }
         Ok(())
