@@ -73,7 +73,8 @@ pub struct SegmentOptions {
     /// stereo halo beside a tall object), m.
     pub flat_height: f64,
     /// Depth halos ([`halo`]): the table grows into what stands on it for
-    /// at most this many pixels while it keeps its colour (0: off).
+    /// at most this many pixels while it keeps its colour (0, the default:
+    /// off; 16 suits the real frames of `bench real`).
     pub halo_pixels: usize,
     /// A halo pixel's chromaticity lies within this share of the table
     /// map's colour tolerance there (1: what counts as the table's colour).
@@ -188,7 +189,7 @@ impl Default for SegmentOptions {
             max_height: 0.6,
             flying_jump: 0.012,
             flat_height: 0.012,
-            halo_pixels: 16,
+            halo_pixels: 0,
             halo_colour: 0.5,
             halo_sigmas: 3.0,
             halo_brightness_floor: 0.15,
