@@ -36,6 +36,12 @@ const HEIGHT_QUANTILE: f64 = 0.4;
 /// Smallest chromaticity distance from the table's median colour that
 /// excludes an extent cell.
 const EXTENT_CHROMA: f64 = 0.04;
+/// Highest residual over the local height, in σ, of a pixel whose colour
+/// the table's colour is learned from: one σ keeps eight in ten table
+/// pixels and about one in ten of a blade lying 2.5σ high (half a σ
+/// would keep fewer still, but then the colour halo a real camera smears
+/// beside an object stops counting as table and glues objects).
+const SURE_ABOVE: f64 = 1.0;
 /// Largest half-width of the map, m (a table is not larger).
 const MAX_HALF_WIDTH: f64 = 3.0;
 
@@ -132,6 +138,16 @@ impl TableMap {
     /// Learns the map from the pixels within the band of the plane. None
     /// when there are too few to say anything (then the plane is all).
     pub fn learn(pixels: &[TablePixel], sigma: impl Fn(f64) -> f64 + Sync) -> Option<TableMap> {
+        Self::learn_with(pixels, sigma, SURE_ABOVE)
+    }
+
+    /// [`TableMap::learn`], the table's colour learned from the pixels at
+    /// most `sure_above`·σ over the local height.
+    fn learn_with(
+        pixels: &[TablePixel],
+        sigma: impl Fn(f64) -> f64 + Sync,
+        sure_above: f64,
+    ) -> Option<TableMap> {
         if pixels.len() < 100 {
             return None;
         }
@@ -187,16 +203,23 @@ impl TableMap {
         // Noise relative to the model, from residuals to the local height.
         let residuals: Vec<(f64, f64)> = pixels
             .par_iter()
-            .map(|p| ((p.height - map.height_at(p.x, p.y)).abs(), sigma(p.depth)))
+            .map(|p| (p.height - map.height_at(p.x, p.y), sigma(p.depth)))
             .collect();
-        let ratios: Vec<f64> = residuals.iter().map(|(r, s)| r / s).collect();
+        let ratios: Vec<f64> = residuals.iter().map(|(r, s)| r.abs() / s).collect();
         map.noise_scale = (median(ratios) / 0.6745).clamp(1.0, 4.0);
-        // Colour from the pixels that are surely table (within 2σ).
+        // Colour from the pixels that are surely table: within 2σ below
+        // and `sure_above`·σ above the local height. A thin object lying
+        // flat (a blade 6 mm high, 2–3σ at a metre) is inside the band;
+        // taken in, it would shift the cell's colour towards its own and
+        // widen the spread until it looked like table itself.
         let mut sums: Vec<([f64; 2], usize)> = vec![([0.0; 2], 0); n];
         let sure: Vec<&TablePixel> = pixels
             .iter()
             .zip(&residuals)
-            .filter(|(_, (r, s))| *r < 2.0 * map.noise_scale * s)
+            .filter(|(_, (r, s))| {
+                let sigma = map.noise_scale * s;
+                *r > -2.0 * sigma && *r < sure_above * sigma
+            })
             .map(|(p, _)| p)
             .collect();
         for p in &sure {
@@ -578,6 +601,43 @@ mod tests {
             }
         }
         assert!(skipped > 50_000, "{skipped}");
+    }
+
+    /// A steel blade 6 mm high and 2.4 cm wide lying flat along a row of
+    /// cells, 3σ of depth noise over the table: inside the band, so the
+    /// table's colour would be learned from it too if every pixel within
+    /// 2σ of the local height counted, and the blade would look like table.
+    #[test]
+    fn a_thin_blade_lying_flat_does_not_teach_the_table_its_colour() {
+        let mut rng = Rng::new(6);
+        let mut px = flat(&mut rng, (0.0, 1.0), (-0.4, 0.4), 60000, 0.0);
+        // Cells run from the lowest y minus one cell: the blade lies along
+        // the middle of the row of cells from −0.04 to 0.02 m.
+        let (y0, y1) = (-0.022, 0.002);
+        px.retain(|p| p.y < y0 || p.y > y1);
+        let blade = [0.33, 0.33];
+        for _ in 0..1800 {
+            px.push(TablePixel {
+                x: rng.range(0.2, 0.8),
+                y: rng.range(y0, y1),
+                height: 0.006 + 0.002 * rng.normal(),
+                chroma: [blade[0] + 0.005 * rng.normal(), blade[1]],
+                depth: 0.7,
+            });
+        }
+        let at_blade = |sure_above: f64| {
+            let map = TableMap::learn_with(&px, |_| 0.002, sure_above).unwrap();
+            let mut d: Vec<f64> = (0..20)
+                .map(|k| map.colour_distance(0.25 + 0.025 * k as f64, -0.01, blade, 0.03))
+                .collect();
+            d.sort_by(f64::total_cmp);
+            (d[d.len() / 2], map.colour_distance(0.5, -0.01, [0.4, 0.33], 0.03))
+        };
+        let (blade_now, table_now) = at_blade(SURE_ABOVE);
+        assert!(blade_now > 1.0, "the blade reads as table: {blade_now}");
+        assert!(table_now < 0.5, "the table reads as another colour: {table_now}");
+        let (blade_before, _) = at_blade(2.0);
+        assert!(blade_before < 1.0, "2σ above: the blade reads as table ({blade_before})");
     }
 
     #[test]
