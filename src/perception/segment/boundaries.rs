@@ -134,7 +134,7 @@ fn median(values: &mut [f64]) -> f64 {
 }
 
 /// Mean colour of some voxels.
-pub(super) fn mean_rgb(grid: &VoxelGrid, voxels: &[usize]) -> [f64; 3] {
+fn mean_rgb(grid: &VoxelGrid, voxels: &[usize]) -> [f64; 3] {
     let mut rgb = [0.0; 3];
     for &a in voxels {
         for (acc, c) in rgb.iter_mut().zip(grid.voxels[a].rgb) {

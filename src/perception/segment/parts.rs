@@ -26,7 +26,6 @@
 //!    edge, a hammer head's end face: 90° blurred over two voxels), so a
 //!    rod thinner than a voxel's reach can break along its length.
 
-use super::boundaries::mean_rgb;
 use super::disjoint::DisjointSets;
 use super::objects::{region_members, NO_OBJECT};
 use super::voxels::{
@@ -136,7 +135,13 @@ pub fn grow_parts(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) ->
         }
     }
     let (mut region, count) = sets.components();
-    absorb_small(grid, object_of, &mut region, count, opts);
+    absorb_small(
+        grid,
+        object_of,
+        &mut region,
+        count,
+        opts.min_part_voxels(grid.size),
+    );
     if opts.merge_boundaries {
         super::boundaries::merge_weak_boundaries(grid, object_of, &mut region, count, opts);
     }
@@ -150,20 +155,15 @@ pub fn grow_parts(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) ->
     compact(object_of, region)
 }
 
-/// 4. Merges every region smaller than `min_part_area` into the neighbour
-/// region of its object it touches most, smallest regions first; into one
-/// of its own colour if it touches any. A face cut into crumbs by depth
-/// noise (a brush's bristles seen edge-on) would otherwise feed them to a
-/// part of another colour it happens to touch more (the handle beside it),
-/// and each crumb eaten makes that part touch the next one more.
+/// 4. Merges every region smaller than `min_voxels` into the neighbour
+/// region of its object it touches most, smallest regions first.
 fn absorb_small(
     grid: &VoxelGrid,
     object_of: &[u32],
     region: &mut [u32],
     count: usize,
-    opts: &SegmentOptions,
+    min_voxels: usize,
 ) {
-    let min_voxels = opts.min_part_voxels(grid.size);
     let mut size = vec![0usize; count];
     for (a, &r) in region.iter().enumerate() {
         if object_of[a] != NO_OBJECT {
@@ -171,13 +171,6 @@ fn absorb_small(
         }
     }
     let mut members = region_members(object_of, region, count);
-    // Each region's colour before any merge: a crumb takes its target's
-    // colour only in name, the target's own voxels dominate it.
-    let rgb: Vec<[f64; 3]> = members.iter().map(|m| mean_rgb(grid, m)).collect();
-    let same_colour = |p: usize, q: usize| {
-        let (chroma, brightness) = rgb_difference(&rgb[p], &rgb[q]);
-        chroma <= opts.part_chroma && brightness <= opts.part_brightness
-    };
     let mut small: Vec<usize> = (0..count)
         .filter(|&r| size[r] > 0 && size[r] < min_voxels)
         .collect();
@@ -197,7 +190,7 @@ fn absorb_small(
         }
         let Some((&target, _)) = contacts
             .iter()
-            .max_by_key(|(q, c)| (same_colour(r, **q as usize), **c, std::cmp::Reverse(**q)))
+            .max_by_key(|(r, c)| (**c, std::cmp::Reverse(**r)))
         else {
             continue;
         };
@@ -399,58 +392,6 @@ mod tests {
             VoxelGrid::build(pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
         let (objects, n) = cluster_objects(&grid, opts);
         (n, grow_parts(&grid, &objects, opts), of_input)
-    }
-
-    /// A flat plate one voxel thick in three regions: `a` (yellow,
-    /// x < 50 mm), a crumb `s` (yellow, the two voxels at x 50–55 mm,
-    /// y < 10 mm) and `q` (purple, the rest), which wraps round the crumb
-    /// and touches it more than `a` does.
-    #[test]
-    fn a_crumb_joins_the_neighbour_of_its_own_colour() {
-        const YELLOW: [f32; 3] = [0.9, 0.8, 0.3];
-        const PURPLE: [f32; 3] = [0.3, 0.2, 0.6];
-        let mut pts = Vec::new();
-        for i in 0..100 {
-            for j in 0..30 {
-                let (x, y) = (i as f64 * 0.001 + 0.0005, j as f64 * 0.001 + 0.0005);
-                let yellow = x < 0.05 || (x < 0.055 && y < 0.01);
-                pts.push(VoxelInput {
-                    position: Point3::new(x, y, 0.0),
-                    rgb: if yellow { YELLOW } else { PURPLE },
-                    to_camera: Vector3::z(),
-                });
-            }
-        }
-        let opts = SegmentOptions::default();
-        let (grid, _) =
-            VoxelGrid::build(&pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
-        let region_at = |x: f64, y: f64| -> u32 {
-            if x < 0.05 {
-                0
-            } else if x < 0.055 && y < 0.01 {
-                1
-            } else {
-                2
-            }
-        };
-        let mut region: Vec<u32> = grid
-            .voxels
-            .iter()
-            .map(|v| region_at(v.centroid.x, v.centroid.y))
-            .collect();
-        let crumb: Vec<usize> = (0..region.len()).filter(|&a| region[a] == 1).collect();
-        assert_eq!(crumb.len(), 2);
-        let touching = |r: u32, region: &[u32]| -> usize {
-            crumb
-                .iter()
-                .flat_map(|&a| grid.neighbours(a))
-                .filter(|&&b| region[b as usize] == r)
-                .count()
-        };
-        assert!(touching(2, &region) > touching(0, &region));
-        let object_of = vec![0u32; region.len()];
-        absorb_small(&grid, &object_of, &mut region, 3, &opts);
-        assert!(crumb.iter().all(|&a| region[a] == 0), "{region:?}");
     }
 
     const LIT: [f32; 3] = [0.5, 0.5, 0.56];
