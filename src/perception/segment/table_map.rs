@@ -13,7 +13,9 @@
 //!   smoothed, so a bow or a tilt of the fit is not read as an object;
 //! - **colour**: per cell, the mean chromaticity of the table and its spread
 //!   (wood grain), so "a flat patch at table height with the table's
-//!   colour is table";
+//!   colour is table"; learned from the pixels no higher than 1σ over the
+//!   local height, so a blade lying flat inside the band does not make its
+//!   own colour the table's;
 //! - **noise**: the scale of the depth error relative to the D435 model,
 //!   measured on the table's own residuals (a robust MAD estimate).
 
@@ -39,8 +41,8 @@ const EXTENT_CHROMA: f64 = 0.04;
 /// Highest residual over the local height, in σ, of a pixel whose colour
 /// the table's colour is learned from: one σ keeps eight in ten table
 /// pixels and about one in ten of a blade lying 2.5σ high (half a σ
-/// would keep fewer still, but then the colour halo a real camera smears
-/// beside an object stops counting as table and glues objects).
+/// kept fewer still, but cost the real frames of `copac bench real` one
+/// more merge and one more spurious object).
 const SURE_ABOVE: f64 = 1.0;
 /// Largest half-width of the map, m (a table is not larger).
 const MAX_HALF_WIDTH: f64 = 3.0;
@@ -631,13 +633,22 @@ mod tests {
                 .map(|k| map.colour_distance(0.25 + 0.025 * k as f64, -0.01, blade, 0.03))
                 .collect();
             d.sort_by(f64::total_cmp);
-            (d[d.len() / 2], map.colour_distance(0.5, -0.01, [0.4, 0.33], 0.03))
+            (
+                d[d.len() / 2],
+                map.colour_distance(0.5, -0.01, [0.4, 0.33], 0.03),
+            )
         };
         let (blade_now, table_now) = at_blade(SURE_ABOVE);
         assert!(blade_now > 1.0, "the blade reads as table: {blade_now}");
-        assert!(table_now < 0.5, "the table reads as another colour: {table_now}");
+        assert!(
+            table_now < 0.5,
+            "the table reads as another colour: {table_now}"
+        );
         let (blade_before, _) = at_blade(2.0);
-        assert!(blade_before < 1.0, "2σ above: the blade reads as table ({blade_before})");
+        assert!(
+            blade_before < 1.0,
+            "2σ above: the blade reads as table ({blade_before})"
+        );
     }
 
     #[test]
