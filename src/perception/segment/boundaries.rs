@@ -35,6 +35,7 @@ use super::objects::NO_OBJECT;
 use super::voxels::{is_concave, rgb_difference, Voxel, VoxelGrid};
 use super::SegmentOptions;
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+use rayon::prelude::*;
 use std::collections::BTreeMap;
 
 /// Passes of merging; each re-fits the normals along the new boundaries.
@@ -206,6 +207,96 @@ fn weak_boundary(
     weak.then_some(turn)
 }
 
+/// Contacts between regions of one object, each pair of voxels once, by
+/// (lower, higher) region id; within a pair in voxel order.
+type Contacts = BTreeMap<(u32, u32), Vec<(usize, usize)>>;
+
+fn contacts_between_regions(grid: &VoxelGrid, object_of: &[u32], region: &[u32]) -> Contacts {
+    let mut contacts = Contacts::new();
+    for a in (0..region.len()).filter(|&a| object_of[a] != NO_OBJECT) {
+        for &b in grid.neighbours(a) {
+            let b = b as usize;
+            let (ra, rb) = (region[a], region[b]);
+            if ra < rb && object_of[b] == object_of[a] {
+                contacts.entry((ra, rb)).or_default().push((a, b));
+            }
+        }
+    }
+    contacts
+}
+
+/// Fits the one-sided normal of every voxel on a boundary that has none.
+/// Each fit depends only on the regions, not on the order of the fits, so
+/// they run in parallel, a chunk per thread, each with its own marks.
+fn fit_missing_sides(
+    grid: &VoxelGrid,
+    region: &[u32],
+    rings: usize,
+    contacts: &Contacts,
+    sides: &mut [Option<Side>],
+) {
+    let mut wanted: Vec<usize> = contacts
+        .values()
+        .flatten()
+        .flat_map(|&(a, b)| [a, b])
+        .filter(|&x| sides[x].is_none())
+        .collect();
+    wanted.sort_unstable();
+    wanted.dedup();
+    // Two chunks per thread even out the chunks' uneven supports.
+    let chunk = wanted
+        .len()
+        .div_ceil(2 * rayon::current_num_threads())
+        .max(1);
+    let fitted: Vec<Vec<Side>> = wanted
+        .par_chunks(chunk)
+        .map(|xs| {
+            let mut seen = vec![0u32; region.len()];
+            let mut buffer = Vec::new();
+            xs.iter()
+                .zip(1u32..)
+                .map(|(&x, stamp)| {
+                    support(grid, region, (x, rings), (&mut seen, stamp), &mut buffer);
+                    one_sided(grid, x, &buffer)
+                })
+                .collect()
+        })
+        .collect();
+    for (&x, side) in wanted.iter().zip(fitted.into_iter().flatten()) {
+        sides[x] = Some(side);
+    }
+}
+
+/// Forgets the one-sided normals that joining regions `p` and `q` (their
+/// contacts `pairs`) changes, before the regions are relabelled. A
+/// voxel's support walks `rings` steps inside its region, so its fit can
+/// see the other region only if it lies within `rings − 1` steps of a
+/// contact; every other fit of either region stays exactly as it was.
+fn forget_sides_near(
+    grid: &VoxelGrid,
+    region: &[u32],
+    (pairs, rings): (&[(usize, usize)], usize),
+    (seen, stamp): (&mut [u32], &mut u32),
+    buffer: &mut Vec<usize>,
+    sides: &mut [Option<Side>],
+) {
+    for &(a, b) in pairs {
+        for x in [a, b] {
+            *stamp += 1;
+            support(
+                grid,
+                region,
+                (x, rings.saturating_sub(1)),
+                (seen, *stamp),
+                buffer,
+            );
+            for &y in buffer.iter() {
+                sides[y] = None;
+            }
+        }
+    }
+}
+
 /// Joins touching regions of one object across weak boundaries; region
 /// ids stay below `count`.
 pub fn merge_weak_boundaries(
@@ -220,38 +311,20 @@ pub fn merge_weak_boundaries(
     let mut seen = vec![0u32; region.len()];
     let mut stamp = 0u32;
     let mut buffer = Vec::new();
-    // One-sided normals stay valid until their region joins another.
+    // One-sided normals stay valid until a join reaches their support.
     let mut sides: Vec<Option<Side>> = vec![None; region.len()];
     // Pieces of one colour join first, so a patch of print is judged by
     // its whole size, not by the pieces the noise cut it into.
     for print in [false, true] {
         for _ in 0..PASSES {
-            // Contacts between regions, each pair of voxels once.
-            let mut contacts: BTreeMap<(u32, u32), Vec<(usize, usize)>> = BTreeMap::new();
-            for a in (0..region.len()).filter(|&a| object_of[a] != NO_OBJECT) {
-                for &b in grid.neighbours(a) {
-                    let b = b as usize;
-                    let (ra, rb) = (region[a], region[b]);
-                    if ra < rb && object_of[b] == object_of[a] {
-                        contacts.entry((ra, rb)).or_default().push((a, b));
-                    }
-                }
-            }
-            for &(a, b) in contacts.values().flatten() {
-                for x in [a, b] {
-                    if sides[x].is_none() {
-                        stamp += 1;
-                        support(grid, region, (x, rings), (&mut seen, stamp), &mut buffer);
-                        sides[x] = Some(one_sided(grid, x, &buffer));
-                    }
-                }
-            }
+            let contacts = contacts_between_regions(grid, object_of, region);
+            fit_missing_sides(grid, region, rings, &contacts, &mut sides);
             let mut size = vec![0usize; count];
             for (a, &r) in region.iter().enumerate() {
                 size[r as usize] += (object_of[a] != NO_OBJECT) as usize;
             }
             let mut weak: Vec<(f64, u32, u32)> = contacts
-                .iter()
+                .par_iter()
                 .filter(|(_, pairs)| pairs.len() >= 2)
                 .filter_map(|(&(p, q), pairs)| {
                     let (a, b) = (size[p as usize], size[q as usize]);
@@ -270,17 +343,154 @@ pub fn merge_weak_boundaries(
                 joined[p as usize] = true;
                 joined[q as usize] = true;
                 sets.union(p, q);
+                forget_sides_near(
+                    grid,
+                    region,
+                    (&contacts[&(p, q)], rings),
+                    (&mut seen, &mut stamp),
+                    &mut buffer,
+                    &mut sides,
+                );
                 any = true;
             }
             if !any {
                 break;
             }
-            for (a, r) in region.iter_mut().enumerate() {
+            for r in region.iter_mut() {
                 if (*r as usize) < count && joined[*r as usize] {
-                    sides[a] = None;
                     *r = sets.find(*r);
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::noisy_surfaces::box_plate_and_can;
+    use super::super::objects::cluster_objects;
+    use super::super::parts::grown_regions;
+    use super::*;
+
+    /// The direct form: every join forgets the normals of both regions
+    /// and the fits run one after another.
+    fn merge_direct(
+        grid: &VoxelGrid,
+        object_of: &[u32],
+        region: &mut [u32],
+        count: usize,
+        opts: &SegmentOptions,
+    ) -> usize {
+        let mut joining_passes = 0;
+        let rings = (opts.boundary_support / grid.size).round() as usize;
+        let texture = SegmentOptions::voxels_for_area(opts.texture_area, grid.size);
+        let mut seen = vec![0u32; region.len()];
+        let mut stamp = 0u32;
+        let mut buffer = Vec::new();
+        // One-sided normals stay valid until their region joins another.
+        let mut sides: Vec<Option<Side>> = vec![None; region.len()];
+        // Pieces of one colour join first, so a patch of print is judged by
+        // its whole size, not by the pieces the noise cut it into.
+        for print in [false, true] {
+            for _ in 0..PASSES {
+                // Contacts between regions, each pair of voxels once.
+                let mut contacts: BTreeMap<(u32, u32), Vec<(usize, usize)>> = BTreeMap::new();
+                for a in (0..region.len()).filter(|&a| object_of[a] != NO_OBJECT) {
+                    for &b in grid.neighbours(a) {
+                        let b = b as usize;
+                        let (ra, rb) = (region[a], region[b]);
+                        if ra < rb && object_of[b] == object_of[a] {
+                            contacts.entry((ra, rb)).or_default().push((a, b));
+                        }
+                    }
+                }
+                for &(a, b) in contacts.values().flatten() {
+                    for x in [a, b] {
+                        if sides[x].is_none() {
+                            stamp += 1;
+                            support(grid, region, (x, rings), (&mut seen, stamp), &mut buffer);
+                            sides[x] = Some(one_sided(grid, x, &buffer));
+                        }
+                    }
+                }
+                let mut size = vec![0usize; count];
+                for (a, &r) in region.iter().enumerate() {
+                    size[r as usize] += (object_of[a] != NO_OBJECT) as usize;
+                }
+                let mut weak: Vec<(f64, u32, u32)> = contacts
+                    .iter()
+                    .filter(|(_, pairs)| pairs.len() >= 2)
+                    .filter_map(|(&(p, q), pairs)| {
+                        let (a, b) = (size[p as usize], size[q as usize]);
+                        let small =
+                            print && a.min(b) < texture && a.min(b) * TEXTURE_SHARE <= a.max(b);
+                        weak_boundary(grid, &sides, pairs, small, opts).map(|t| (t, p, q))
+                    })
+                    .collect();
+                weak.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+                let mut sets = DisjointSets::new(count);
+                let mut joined = vec![false; count];
+                let mut any = false;
+                for (_, p, q) in weak {
+                    if joined[p as usize] || joined[q as usize] {
+                        continue;
+                    }
+                    joined[p as usize] = true;
+                    joined[q as usize] = true;
+                    sets.union(p, q);
+                    any = true;
+                }
+                if !any {
+                    break;
+                }
+                joining_passes += 1;
+                for (a, r) in region.iter_mut().enumerate() {
+                    if (*r as usize) < count && joined[*r as usize] {
+                        sides[a] = None;
+                        *r = sets.find(*r);
+                    }
+                }
+            }
+        }
+        joining_passes
+    }
+
+    #[test]
+    fn forgetting_only_the_fits_a_join_reaches_merges_as_refitting_all() {
+        let pts = box_plate_and_can();
+        let mut most_passes = 0;
+        for (voxel, support, smooth_deg) in [
+            (0.005, 0.010, 15.0),
+            (0.005, 0.010, 6.0),
+            (0.004, 0.012, 8.0),
+            (0.005, 0.005, 6.0),
+            (0.006, 0.0, 10.0),
+        ] {
+            let opts = SegmentOptions {
+                voxel,
+                boundary_support: support,
+                smooth_angle: f64::to_radians(smooth_deg),
+                ..SegmentOptions::default()
+            };
+            let (grid, _) =
+                VoxelGrid::build(&pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
+            let (objects, n) = cluster_objects(&grid, &opts);
+            assert!(n >= 2, "{n} objects");
+            let (before, count) = grown_regions(&grid, &objects, &opts);
+            let mut direct = before.clone();
+            let passes = merge_direct(&grid, &objects, &mut direct, count, &opts);
+            let mut fast = before.clone();
+            merge_weak_boundaries(&grid, &objects, &mut fast, count, &opts);
+            assert_eq!(
+                fast, direct,
+                "voxel {voxel} m, support {support} m, {smooth_deg}°"
+            );
+            most_passes = most_passes.max(passes);
+        }
+        // Joins happened, and normals kept from one pass served the next.
+        assert!(
+            most_passes >= 3,
+            "at most {most_passes} passes joined regions"
+        );
     }
 }

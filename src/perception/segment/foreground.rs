@@ -111,10 +111,16 @@ pub fn foreground_and_map(
         })
         .collect();
     let band = perception.table_threshold;
-    let mut on_band: Vec<TablePixel> = Vec::new();
-    for f in frames.iter().flatten() {
-        f.band_pixels(band, &mut on_band);
-    }
+    let per_view_band: Vec<Vec<TablePixel>> = frames
+        .par_iter()
+        .flatten()
+        .map(|f| {
+            let mut band_pixels = Vec::new();
+            f.band_pixels(band, &mut band_pixels);
+            band_pixels
+        })
+        .collect();
+    let on_band: Vec<TablePixel> = per_view_band.concat();
     let map = TableMap::learn(&on_band, depth_sigma);
     let extent = map.as_ref().map(|m| Extent::new(m, EXTENT_MARGIN));
     let samples: Vec<Sample> = obs
@@ -208,35 +214,72 @@ pub fn flying_pixels(depth: &[f32], w: usize, jump: f64) -> Vec<bool> {
     }
     // "Some neighbour nearer than z − t" is "the nearest measured
     // neighbour is": a 3×3 min and max of the measured depths, taken
-    // separably (rows, then columns). The centre may join them, as it is
-    // neither nearer nor farther than itself.
+    // separably (rows, then columns, the columns fused into the test).
+    // The centre may join them, as it is neither nearer nor farther than
+    // itself.
     let measured = |d: f32| d.is_finite() && d > 0.0;
-    // Unmeasured depths become ±∞ so they never win; with no NaN left,
-    // `<` is min and `>` is max, and the passes vectorise.
-    let lo: Vec<f32> = depth
-        .iter()
-        .map(|&d| if measured(d) { d } else { f32::INFINITY })
-        .collect();
-    let hi: Vec<f32> = depth
-        .iter()
-        .map(|&d| if measured(d) { d } else { f32::NEG_INFINITY })
-        .collect();
-    let min = |a: f32, b: f32| if a < b { a } else { b };
-    let max = |a: f32, b: f32| if a > b { a } else { b };
-    let row_min = rows_of_three(&lo, w, f32::INFINITY, |a, b, c| min(min(a, b), c));
-    let row_max = rows_of_three(&hi, w, f32::NEG_INFINITY, |a, b, c| max(max(a, b), c));
-    let nearest = columns_of_three(&row_min, w, f32::INFINITY, |a, b, c| min(min(a, b), c));
-    let farthest = columns_of_three(&row_max, w, f32::NEG_INFINITY, |a, b, c| max(max(a, b), c));
+    let (row_min, row_max) = row_extremes(depth, w);
     let jump = jump as f32;
     for y in 1..h - 1 {
         let r = y * w;
+        let (min_up, min_mid, min_down) = three_rows(&row_min, r, w);
+        let (max_up, max_mid, max_down) = three_rows(&row_max, r, w);
+        let (z_row, out_row) = (&depth[r..r + w], &mut out[r..r + w]);
         for x in 1..w - 1 {
-            let (z, i) = (depth[r + x], r + x);
+            let z = z_row[x];
+            let nearest = least(least(min_up[x], min_mid[x]), min_down[x]);
+            let farthest = greatest(greatest(max_up[x], max_mid[x]), max_down[x]);
             let t = jump * z;
-            out[i] = measured(z) && nearest[i] < z - t && farthest[i] > z + t;
+            out_row[x] = measured(z) && nearest < z - t && farthest > z + t;
         }
     }
     out
+}
+
+/// The row above the one starting at `r`, that row, and the row below.
+fn three_rows(v: &[f32], r: usize, w: usize) -> (&[f32], &[f32], &[f32]) {
+    (&v[r - w..r], &v[r..r + w], &v[r + w..r + 2 * w])
+}
+
+fn least(a: f32, b: f32) -> f32 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+fn greatest(a: f32, b: f32) -> f32 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// Per pixel, the least and the greatest measured depth of it and its
+/// left and right neighbours (±∞ where none is measured, and in the first
+/// and last column). Unmeasured depths become ±∞ so they never win; with
+/// no NaN left, `<` is min and `>` is max (in any order), and the pass
+/// vectorises.
+fn row_extremes(depth: &[f32], w: usize) -> (Vec<f32>, Vec<f32>) {
+    let measured = |d: f32| d.is_finite() && d > 0.0;
+    let lo = |d: f32| if measured(d) { d } else { f32::INFINITY };
+    let hi = |d: f32| if measured(d) { d } else { f32::NEG_INFINITY };
+    let mut row_min = vec![f32::INFINITY; depth.len()];
+    let mut row_max = vec![f32::NEG_INFINITY; depth.len()];
+    let rows = row_min
+        .chunks_exact_mut(w)
+        .zip(row_max.chunks_exact_mut(w))
+        .zip(depth.chunks_exact(w));
+    for ((mins, maxs), d) in rows {
+        let inner = mins[1..w - 1].iter_mut().zip(&mut maxs[1..w - 1]);
+        for ((lo_out, hi_out), win) in inner.zip(d.windows(3)) {
+            *lo_out = least(least(lo(win[0]), lo(win[1])), lo(win[2]));
+            *hi_out = greatest(greatest(hi(win[0]), hi(win[1])), hi(win[2]));
+        }
+    }
+    (row_min, row_max)
 }
 
 /// `f` of each pixel's left neighbour, itself and its right neighbour, in

@@ -15,6 +15,7 @@ use super::parts::{Regions, NO_PART};
 use super::voxels::NO_VOXEL;
 use crate::sensor::camera::LabelImage;
 use crate::sensor::segmentation::{ObjectLabel, PartLabel, SegmentationTable, FORMAT};
+use rayon::prelude::*;
 
 /// Pixel counts of one region per view.
 fn region_areas(
@@ -126,11 +127,12 @@ pub fn paint(
             images[s.view as usize].data[s.pixel as usize] = label_of_region[r as usize];
         }
     }
-    for (img, hole) in images.iter_mut().zip(holes) {
+    // Each image fills its own holes: one thread each.
+    images.par_iter_mut().zip(holes).for_each(|(img, hole)| {
         for _ in 0..fill_passes {
             fill_holes(img, hole);
         }
-    }
+    });
     images
 }
 

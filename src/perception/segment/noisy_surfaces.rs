@@ -188,3 +188,53 @@ fn print_on_a_face_is_no_part_of_its_own() {
     let (parts, same) = plate((0.06, 0.05));
     assert!(parts >= 2 && !same, "{parts} parts");
 }
+
+/// Noisy surfaces for the old-against-new tests of the part stage: a
+/// box seen from a corner with print on its top, a plate beside it with
+/// a patch of another colour, and a can (a half cylinder) standing apart.
+pub(super) fn box_plate_and_can() -> Vec<VoxelInput> {
+    let mut pts = Vec::new();
+    let sz = 0.06;
+    let print = |p: &Point3<f64>| p.z > sz - 0.001 && (0.03..0.055).contains(&p.x) && p.y < 0.03;
+    for i in 0..=120 {
+        let x = i as f64 * 0.001;
+        for j in 0..=80 {
+            sample(Point3::new(x, j as f64 * 0.001, sz), Vector3::z(), &mut pts);
+        }
+        for j in 0..60 {
+            sample(
+                Point3::new(x, 0.0, j as f64 * 0.001),
+                -Vector3::y(),
+                &mut pts,
+            );
+        }
+    }
+    for j in 1..=80 {
+        for h in 0..60 {
+            let p = Point3::new(0.0, j as f64 * 0.001, h as f64 * 0.001);
+            sample(p, -Vector3::x(), &mut pts);
+        }
+    }
+    for i in 0..=100 {
+        for j in 0..=70 {
+            let p = Point3::new(0.2 + i as f64 * 0.001, j as f64 * 0.001, 0.02);
+            sample(p, Vector3::z(), &mut pts);
+            if (0.23..0.26).contains(&p.x) && (0.02..0.045).contains(&p.y) {
+                pts.last_mut().unwrap().rgb = [0.2, 0.3, 0.8];
+            }
+        }
+    }
+    let r = 0.035;
+    for a in 0..=(std::f64::consts::PI * r / 0.001) as usize {
+        let phi = std::f64::consts::FRAC_PI_2 + a as f64 * 0.001 / r;
+        let n = Vector3::new(phi.cos(), phi.sin(), 0.0);
+        for h in 0..80 {
+            let p = Point3::new(0.1, 0.2, h as f64 * 0.001) + n * r;
+            sample(p, n, &mut pts);
+        }
+    }
+    for s in pts.iter_mut().filter(|s| print(&s.position)) {
+        s.rgb = [0.7, 0.2, 0.2];
+    }
+    pts
+}

@@ -60,6 +60,28 @@ fn same_colour(a: &Voxel, b: &Voxel, opts: &SegmentOptions) -> bool {
 
 /// Grows the part regions of every object.
 pub fn grow_parts(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) -> Regions {
+    let (mut region, count) = grown_regions(grid, object_of, opts);
+    if opts.merge_boundaries {
+        super::boundaries::merge_weak_boundaries(grid, object_of, &mut region, count, opts);
+    }
+    if opts.merge_coplanar {
+        merge_coplanar(grid, object_of, &mut region, count, opts);
+    }
+    let count = super::thin::split_thin(grid, object_of, &mut region, count, opts);
+    if opts.merge_bars {
+        super::bars::merge_bars(grid, object_of, &mut region, count, opts);
+    }
+    compact(object_of, region)
+}
+
+/// Steps 1–4: the grown regions, small ones absorbed, before any join
+/// across boundaries. Returns each voxel's region (every id below the
+/// count, voxels outside objects alone in theirs) and the count.
+pub(super) fn grown_regions(
+    grid: &VoxelGrid,
+    object_of: &[u32],
+    opts: &SegmentOptions,
+) -> (Vec<u32>, usize) {
     let n = grid.voxels.len();
     let v = &grid.voxels;
     let smooth = opts.smooth_angle;
@@ -90,34 +112,7 @@ pub fn grow_parts(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) ->
     let mut assigned: Vec<bool> = (0..n)
         .map(|a| flat[a] && object_of[a] != NO_OBJECT)
         .collect();
-    for _ in 0..opts.grow_waves {
-        let mut joins = Vec::new();
-        for a in (0..n).filter(|&a| !assigned[a] && object_of[a] != NO_OBJECT) {
-            let best = grid
-                .neighbours(a)
-                .iter()
-                .map(|&b| b as usize)
-                .filter(|&b| {
-                    assigned[b]
-                        && same_object(a, b)
-                        && same_colour(&v[a], &v[b], opts)
-                        && in_plane(&v[a], &v[b], opts)
-                })
-                .map(|b| (normal_angle(&v[a], &v[b]), b))
-                .filter(|(angle, _)| *angle < smooth)
-                .min_by(|x, y| x.0.total_cmp(&y.0));
-            if let Some((_, b)) = best {
-                joins.push((a, b));
-            }
-        }
-        if joins.is_empty() {
-            break;
-        }
-        for (a, b) in joins {
-            sets.union(a as u32, b as u32);
-            assigned[a] = true;
-        }
-    }
+    grow_in_waves(grid, object_of, &mut assigned, &mut sets, opts);
     // 3. The rest links among itself.
     let curved = opts.curved_angle;
     let concave = opts.concave_angle;
@@ -142,17 +137,79 @@ pub fn grow_parts(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) ->
         count,
         opts.min_part_voxels(grid.size),
     );
-    if opts.merge_boundaries {
-        super::boundaries::merge_weak_boundaries(grid, object_of, &mut region, count, opts);
+    (region, count)
+}
+
+/// The best assigned neighbour a curved voxel `a` may join (same object
+/// and colour, in plane, the least normal turn under `smooth_angle`).
+fn best_assigned(
+    grid: &VoxelGrid,
+    object_of: &[u32],
+    assigned: &[bool],
+    a: usize,
+    opts: &SegmentOptions,
+) -> Option<usize> {
+    let v = &grid.voxels;
+    grid.neighbours(a)
+        .iter()
+        .map(|&b| b as usize)
+        .filter(|&b| {
+            assigned[b]
+                && object_of[a] != NO_OBJECT
+                && object_of[a] == object_of[b]
+                && same_colour(&v[a], &v[b], opts)
+                && in_plane(&v[a], &v[b], opts)
+        })
+        .map(|b| (normal_angle(&v[a], &v[b]), b))
+        .filter(|(angle, _)| *angle < opts.smooth_angle)
+        .min_by(|x, y| x.0.total_cmp(&y.0))
+        .map(|(_, b)| b)
+}
+
+/// 2. Growth: in each wave every waiting voxel of an object joins its
+/// [`best_assigned`] neighbour, and is assigned from the next wave on.
+/// The first wave asks every waiting voxel, in index order; a later one
+/// only those next to a voxel the last wave assigned, as the others'
+/// answer (none) cannot have changed.
+fn grow_in_waves(
+    grid: &VoxelGrid,
+    object_of: &[u32],
+    assigned: &mut [bool],
+    sets: &mut DisjointSets,
+    opts: &SegmentOptions,
+) {
+    let n = grid.voxels.len();
+    let mut asked: Vec<usize> = (0..n)
+        .filter(|&a| !assigned[a] && object_of[a] != NO_OBJECT)
+        .collect();
+    let mut queued = vec![false; n];
+    for _ in 0..opts.grow_waves {
+        let joins: Vec<(usize, usize)> = asked
+            .iter()
+            .filter_map(|&a| Some((a, best_assigned(grid, object_of, assigned, a, opts)?)))
+            .collect();
+        if joins.is_empty() {
+            break;
+        }
+        for &(a, b) in &joins {
+            sets.union(a as u32, b as u32);
+            assigned[a] = true;
+        }
+        asked.clear();
+        for &(a, _) in &joins {
+            for &b in grid.neighbours(a) {
+                let b = b as usize;
+                if !assigned[b] && object_of[b] != NO_OBJECT && !queued[b] {
+                    queued[b] = true;
+                    asked.push(b);
+                }
+            }
+        }
+        asked.sort_unstable();
+        for &b in &asked {
+            queued[b] = false;
+        }
     }
-    if opts.merge_coplanar {
-        merge_coplanar(grid, object_of, &mut region, count, opts);
-    }
-    let count = super::thin::split_thin(grid, object_of, &mut region, count, opts);
-    if opts.merge_bars {
-        super::bars::merge_bars(grid, object_of, &mut region, count, opts);
-    }
-    compact(object_of, region)
 }
 
 /// 4. Merges every region smaller than `min_voxels` into the neighbour
@@ -431,5 +488,75 @@ mod tests {
             r.of_voxel[of_input[i] as usize]
         };
         assert_ne!(at(-0.05), at(0.05));
+    }
+
+    /// The direct form of step 2: every wave asks every waiting voxel.
+    fn grow_in_waves_direct(
+        grid: &VoxelGrid,
+        object_of: &[u32],
+        assigned: &mut [bool],
+        sets: &mut DisjointSets,
+        opts: &SegmentOptions,
+    ) -> usize {
+        let n = grid.voxels.len();
+        let mut waves = 0;
+        for _ in 0..opts.grow_waves {
+            let mut joins = Vec::new();
+            for a in (0..n).filter(|&a| !assigned[a] && object_of[a] != NO_OBJECT) {
+                if let Some(b) = best_assigned(grid, object_of, assigned, a, opts) {
+                    joins.push((a, b));
+                }
+            }
+            if joins.is_empty() {
+                break;
+            }
+            waves += 1;
+            for (a, b) in joins {
+                sets.union(a as u32, b as u32);
+                assigned[a] = true;
+            }
+        }
+        waves
+    }
+
+    #[test]
+    fn growth_asking_only_next_to_the_last_wave_grows_as_asking_all() {
+        // Noisy faces with creases and a can, and a shaded rod: curved
+        // voxels that join over many waves, and some that never join.
+        let mut pts = super::super::noisy_surfaces::box_plate_and_can();
+        let shade = |n: &Vector3<f64>, _: f64| if n.z > 0.7 { LIT } else { SHADED };
+        rod(0.008, 0.1, (0.3, 0.42), 2.4, shade, &mut pts);
+        let mut most_waves = 0;
+        for flat_curvature in [0.0075, 0.003, 0.015] {
+            let opts = SegmentOptions {
+                flat_curvature,
+                ..SegmentOptions::default()
+            };
+            let (grid, _) =
+                VoxelGrid::build(&pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
+            let (objects, _) = cluster_objects(&grid, &opts);
+            let start: Vec<bool> = grid
+                .voxels
+                .iter()
+                .zip(&objects)
+                .map(|(x, &o)| x.curvature < flat_curvature && o != NO_OBJECT)
+                .collect();
+            let n = grid.voxels.len();
+            let (mut fast, mut direct) = (start.clone(), start.clone());
+            let (mut fast_sets, mut direct_sets) = (DisjointSets::new(n), DisjointSets::new(n));
+            grow_in_waves(&grid, &objects, &mut fast, &mut fast_sets, &opts);
+            let waves = grow_in_waves_direct(&grid, &objects, &mut direct, &mut direct_sets, &opts);
+            assert_eq!(fast, direct, "flat_curvature {flat_curvature}");
+            assert_eq!(fast_sets.components(), direct_sets.components());
+            let left = (0..n)
+                .filter(|&a| !direct[a] && objects[a] != NO_OBJECT)
+                .count();
+            assert!(
+                left > 0,
+                "flat_curvature {flat_curvature}: every voxel grew"
+            );
+            most_waves = most_waves.max(waves);
+        }
+        assert!(most_waves >= 3, "at most {most_waves} waves");
     }
 }

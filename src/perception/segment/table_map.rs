@@ -78,8 +78,11 @@ impl Grid {
     // non-negative ones kept (a cast saturates, NaN casts to 0), and no
     // call into libm's `floor` per pixel.
     pub(super) fn cell_of(&self, x: f64, y: f64) -> Option<usize> {
-        let i = (x - self.x0) / self.cell;
-        let j = (y - self.y0) / self.cell;
+        let (i, j) = self.coords(x, y);
+        self.cell_at(i, j)
+    }
+    /// The cell at grid coordinates ([`Grid::coords`]), if inside.
+    fn cell_at(&self, i: f64, j: f64) -> Option<usize> {
         (i >= 0.0 && j >= 0.0 && (i as usize) < self.nx && (j as usize) < self.ny)
             .then(|| j as usize * self.nx + i as usize)
     }
@@ -174,10 +177,13 @@ impl TableMap {
             ny: ((hi.1 - lo.1) / cell).ceil() as usize + 2,
         };
         let grid = grid_over(MAP_CELL);
+        // Every pixel's map coordinates, once: the heights, the residuals
+        // and the colours all ask for them (two divisions each).
+        let coords: Vec<(f64, f64)> = pixels.par_iter().map(|p| grid.coords(p.x, p.y)).collect();
         // Extent and heights are independent: one thread each.
         let (corners, height) = rayon::join(
             || extent_hull(pixels, &grid_over(EXTENT_CELL)),
-            || cell_heights(pixels, &grid),
+            || cell_heights(pixels, &coords, &grid),
         );
         let corners = corners?;
         let hull = (0..corners.len())
@@ -205,7 +211,8 @@ impl TableMap {
         // Noise relative to the model, from residuals to the local height.
         let residuals: Vec<(f64, f64)> = pixels
             .par_iter()
-            .map(|p| (p.height - map.height_at(p.x, p.y), sigma(p.depth)))
+            .zip(&coords)
+            .map(|(p, &(u, v))| (p.height - map.height_at_coords(u, v), sigma(p.depth)))
             .collect();
         let ratios: Vec<f64> = residuals.iter().map(|(r, s)| r.abs() / s).collect();
         map.noise_scale = (median(ratios) / 0.6745).clamp(1.0, 4.0);
@@ -215,17 +222,18 @@ impl TableMap {
         // taken in, it would shift the cell's colour towards its own and
         // widen the spread until it looked like table itself.
         let mut sums: Vec<([f64; 2], usize)> = vec![([0.0; 2], 0); n];
-        let sure: Vec<&TablePixel> = pixels
+        let sure: Vec<(&TablePixel, Option<usize>)> = pixels
             .iter()
+            .zip(&coords)
             .zip(&residuals)
             .filter(|(_, (r, s))| {
                 let sigma = map.noise_scale * s;
                 *r > -2.0 * sigma && *r < sure_above * sigma
             })
-            .map(|(p, _)| p)
+            .map(|((p, &(u, v)), _)| (p, map.grid.cell_at(u, v)))
             .collect();
-        for p in &sure {
-            if let Some(c) = map.grid.cell_of(p.x, p.y) {
+        for &(p, cell) in &sure {
+            if let Some(c) = cell {
                 sums[c].0[0] += p.chroma[0];
                 sums[c].0[1] += p.chroma[1];
                 sums[c].1 += 1;
@@ -236,8 +244,8 @@ impl TableMap {
             .map(|(s, k)| (*k >= MIN_MAP_PIXELS).then(|| [s[0] / *k as f64, s[1] / *k as f64]))
             .collect();
         let mut spread_sum = vec![(0.0, 0usize); n];
-        for p in &sure {
-            if let Some(c) = map.grid.cell_of(p.x, p.y) {
+        for &(p, cell) in &sure {
+            if let Some(c) = cell {
                 if let Some(m) = mean[c] {
                     let (a, b) = (p.chroma[0] - m[0], p.chroma[1] - m[1]);
                     spread_sum[c].0 += a * a + b * b;
@@ -328,12 +336,12 @@ impl TableMap {
     }
 }
 
-/// The table height of every cell of `grid`: a low quantile of its band
-/// pixels, empty cells filled from their neighbours, then smoothed.
-fn cell_heights(pixels: &[TablePixel], grid: &Grid) -> Vec<f64> {
+/// The table height of every cell of `grid` (`coords`: each pixel's grid
+/// coordinates): a low quantile of its band pixels, empty cells filled from their neighbours, then smoothed.
+fn cell_heights(pixels: &[TablePixel], coords: &[(f64, f64)], grid: &Grid) -> Vec<f64> {
     let mut heights: Vec<Vec<f64>> = vec![Vec::new(); grid.nx * grid.ny];
-    for p in pixels {
-        if let Some(c) = grid.cell_of(p.x, p.y) {
+    for (p, &(u, v)) in pixels.iter().zip(coords) {
+        if let Some(c) = grid.cell_at(u, v) {
             heights[c].push(p.height);
         }
     }

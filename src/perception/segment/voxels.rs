@@ -92,9 +92,8 @@ impl VoxelGrid {
             .collect();
         packed.par_sort_unstable();
         let order: Vec<([i32; 3], u32)> = packed.into_iter().map(unpack).collect();
-        let mut of_input = vec![NO_VOXEL; inputs.len()];
-        let mut keys = Vec::new();
-        let mut sums = Vec::new();
+        // The runs of one key that hold enough points, in key order.
+        let mut runs = Vec::new();
         let mut i = 0;
         while i < order.len() {
             let mut j = i;
@@ -102,34 +101,22 @@ impl VoxelGrid {
                 j += 1;
             }
             if (j - i) as u32 >= min_points {
-                let mut s = Sums {
-                    n: 0.0,
-                    p: Vector3::zeros(),
-                    pp: Matrix3::zeros(),
-                    rgb: [0.0; 3],
-                    chroma: Vector3::zeros(),
-                    chroma_sq: 0.0,
-                    view: Vector3::zeros(),
-                };
-                for &(_, k) in &order[i..j] {
-                    let inp = &inputs[k as usize];
-                    let c = inp.position.coords;
-                    s.n += 1.0;
-                    s.p += c;
-                    s.pp += c * c.transpose();
-                    for (acc, v) in s.rgb.iter_mut().zip(inp.rgb) {
-                        *acc += v as f64;
-                    }
-                    let c = chromaticity(&inp.rgb.map(f64::from));
-                    s.chroma += c;
-                    s.chroma_sq += c.norm_squared();
-                    s.view += inp.to_camera;
-                    of_input[k as usize] = keys.len() as u32;
-                }
-                keys.push(order[i].0);
-                sums.push(s);
+                runs.push(i..j);
             }
             i = j;
+        }
+        // Each voxel sums its own points, in input order: in parallel (the
+        // inputs are read out of order, so the loads' waits overlap too).
+        let sums: Vec<Sums> = runs
+            .par_iter()
+            .map(|run| sums_of(&order[run.clone()], inputs))
+            .collect();
+        let keys: Vec<[i32; 3]> = runs.iter().map(|run| order[run.start].0).collect();
+        let mut of_input = vec![NO_VOXEL; inputs.len()];
+        for (v, run) in runs.iter().enumerate() {
+            for &(_, k) in &order[run.clone()] {
+                of_input[k as usize] = v as u32;
+            }
         }
         let index: HashMap<[i32; 3], u32, BuildKeyHasher> = keys
             .iter()
@@ -206,6 +193,35 @@ impl VoxelGrid {
     pub fn neighbours(&self, v: usize) -> &[u32] {
         &self.neighbours[self.starts[v] as usize..self.starts[v + 1] as usize]
     }
+}
+
+/// The running sums of one voxel's points (`run`: their keys and input
+/// indices, in order).
+fn sums_of(run: &[([i32; 3], u32)], inputs: &[VoxelInput]) -> Sums {
+    let mut s = Sums {
+        n: 0.0,
+        p: Vector3::zeros(),
+        pp: Matrix3::zeros(),
+        rgb: [0.0; 3],
+        chroma: Vector3::zeros(),
+        chroma_sq: 0.0,
+        view: Vector3::zeros(),
+    };
+    for &(_, k) in run {
+        let inp = &inputs[k as usize];
+        let c = inp.position.coords;
+        s.n += 1.0;
+        s.p += c;
+        s.pp += c * c.transpose();
+        for (acc, v) in s.rgb.iter_mut().zip(inp.rgb) {
+            *acc += v as f64;
+        }
+        let c = chromaticity(&inp.rgb.map(f64::from));
+        s.chroma += c;
+        s.chroma_sq += c.norm_squared();
+        s.view += inp.to_camera;
+    }
+    s
 }
 
 /// `v.floor() as i32` without a call into libm (a cast truncates towards
