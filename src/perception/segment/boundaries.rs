@@ -211,18 +211,35 @@ fn weak_boundary(
 /// (lower, higher) region id; within a pair in voxel order.
 type Contacts = BTreeMap<(u32, u32), Vec<(usize, usize)>>;
 
-fn contacts_between_regions(grid: &VoxelGrid, object_of: &[u32], region: &[u32]) -> Contacts {
+/// The contacts between the regions of `candidates` (ascending voxel
+/// indices) and, in the same order, those of them on a boundary. Joins only
+/// remove boundaries, so a pass need look only at the last pass's boundary
+/// voxels: the others contribute no contact.
+fn contacts_between_regions(
+    grid: &VoxelGrid,
+    object_of: &[u32],
+    region: &[u32],
+    candidates: &[usize],
+) -> (Contacts, Vec<usize>) {
     let mut contacts = Contacts::new();
-    for a in (0..region.len()).filter(|&a| object_of[a] != NO_OBJECT) {
+    let mut boundary = Vec::new();
+    for &a in candidates {
+        let mut on_boundary = false;
         for &b in grid.neighbours(a) {
             let b = b as usize;
             let (ra, rb) = (region[a], region[b]);
-            if ra < rb && object_of[b] == object_of[a] {
-                contacts.entry((ra, rb)).or_default().push((a, b));
+            if ra != rb && object_of[b] == object_of[a] {
+                on_boundary = true;
+                if ra < rb {
+                    contacts.entry((ra, rb)).or_default().push((a, b));
+                }
             }
         }
+        if on_boundary {
+            boundary.push(a);
+        }
     }
-    contacts
+    (contacts, boundary)
 }
 
 /// Fits the one-sided normal of every voxel on a boundary that has none.
@@ -315,9 +332,14 @@ pub fn merge_weak_boundaries(
     let mut sides: Vec<Option<Side>> = vec![None; region.len()];
     // Pieces of one colour join first, so a patch of print is judged by
     // its whole size, not by the pieces the noise cut it into.
+    let mut boundary: Vec<usize> = (0..region.len())
+        .filter(|&a| object_of[a] != NO_OBJECT)
+        .collect();
     for print in [false, true] {
         for _ in 0..PASSES {
-            let contacts = contacts_between_regions(grid, object_of, region);
+            let (contacts, on_boundary) =
+                contacts_between_regions(grid, object_of, region, &boundary);
+            boundary = on_boundary;
             fit_missing_sides(grid, region, rings, &contacts, &mut sides);
             let mut size = vec![0usize; count];
             for (a, &r) in region.iter().enumerate() {

@@ -115,7 +115,8 @@ pub fn foreground_and_map(
         .par_iter()
         .flatten()
         .map(|f| {
-            let mut band_pixels = Vec::new();
+            // Room for every pixel read, so the vector never moves.
+            let mut band_pixels = Vec::with_capacity(f.width.div_ceil(2) * f.height.div_ceil(2));
             f.band_pixels(band, &mut band_pixels);
             band_pixels
         })
