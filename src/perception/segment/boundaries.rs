@@ -32,11 +32,11 @@
 
 use super::disjoint::DisjointSets;
 use super::objects::NO_OBJECT;
-use super::voxels::{is_concave, rgb_difference, Voxel, VoxelGrid};
+use super::voxels::{is_concave, rgb_difference, BuildKeyHasher, Voxel, VoxelGrid};
 use super::SegmentOptions;
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use rayon::prelude::*;
-use std::collections::BTreeMap;
+use std::collections::HashMap;
 
 /// Passes of merging; each re-fits the normals along the new boundaries.
 const PASSES: usize = 6;
@@ -129,9 +129,11 @@ fn one_sided(grid: &VoxelGrid, a: usize, members: &[usize]) -> Side {
     }
 }
 
+/// The middle value by `total_cmp` (which orders every bit pattern, so the
+/// element found is the sorted one's bit for bit).
 fn median(values: &mut [f64]) -> f64 {
-    values.sort_by(f64::total_cmp);
-    values[values.len() / 2]
+    let middle = values.len() / 2;
+    *values.select_nth_unstable_by(middle, f64::total_cmp).1
 }
 
 /// Mean colour of some voxels.
@@ -208,8 +210,10 @@ fn weak_boundary(
 }
 
 /// Contacts between regions of one object, each pair of voxels once, by
-/// (lower, higher) region id; within a pair in voxel order.
-type Contacts = BTreeMap<(u32, u32), Vec<(usize, usize)>>;
+/// (lower, higher) region id; within a pair in voxel order. Nothing depends
+/// on the order of the pairs (the joins are sorted by strength and ids),
+/// so a hash map with a multiply per word serves.
+type Contacts = HashMap<(u32, u32), Vec<(usize, usize)>, BuildKeyHasher>;
 
 /// The contacts between the regions of `candidates` (ascending voxel
 /// indices) and, in the same order, those of them on a boundary. Joins only
@@ -221,7 +225,7 @@ fn contacts_between_regions(
     region: &[u32],
     candidates: &[usize],
 ) -> (Contacts, Vec<usize>) {
-    let mut contacts = Contacts::new();
+    let mut contacts = Contacts::default();
     let mut boundary = Vec::new();
     for &a in candidates {
         let mut on_boundary = false;
@@ -393,6 +397,7 @@ mod tests {
     use super::super::objects::cluster_objects;
     use super::super::parts::grown_regions;
     use super::*;
+    use std::collections::BTreeMap;
 
     /// The direct form: every join forgets the normals of both regions
     /// and the fits run one after another.

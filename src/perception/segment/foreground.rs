@@ -395,6 +395,9 @@ const BELOW: u8 = 0;
 const VOTE: u8 = 1;
 const ABOVE: u8 = 2;
 
+/// Rows of pixels one parallel task of [`kept_pixels`] judges.
+const ROWS_PER_TASK: usize = 16;
+
 /// Off the table's extent by more than this, nothing stands on it, m.
 const EXTENT_MARGIN: f64 = 0.02;
 
@@ -429,34 +432,46 @@ fn kept_pixels(
         })
     };
     let on_extent = |p: &Point3<f64>| extent.is_none_or(|e| e.contains(p.x, p.y));
-    for i in 0..w * h {
-        if !frame.valid[i] {
-            continue;
-        }
-        let p = &frame.points[i];
-        if p.z > opts.max_height {
-            continue;
-        }
-        let sigma = scale * depth_sigma(frame.depth(i));
-        let low = opts.vote_height.max(opts.vote_sigmas * sigma);
-        let height = match map.map(|m| m.height_over(p, low)) {
-            Some(None) => {
-                table[i] = on_extent(p);
-                continue;
+    // Each pixel is judged alone: bands of rows in parallel, so one
+    // camera (a real frame) has both cores too.
+    let band = (ROWS_PER_TASK * w).max(1);
+    class
+        .par_chunks_mut(band)
+        .zip(table.par_chunks_mut(band))
+        .enumerate()
+        .for_each(|(b, (classes, tables))| {
+            let pixels = classes.iter_mut().zip(tables.iter_mut());
+            for (k, (class, table)) in pixels.enumerate() {
+                let i = b * band + k;
+                if !frame.valid[i] {
+                    continue;
+                }
+                let p = &frame.points[i];
+                if p.z > opts.max_height {
+                    continue;
+                }
+                let sigma = scale * depth_sigma(frame.depth(i));
+                let low = opts.vote_height.max(opts.vote_sigmas * sigma);
+                let height = match map.map(|m| m.height_over(p, low)) {
+                    Some(None) => {
+                        *table = on_extent(p);
+                        continue;
+                    }
+                    Some(Some(height)) => height,
+                    None => p.z,
+                };
+                if height <= low || !on_extent(p) {
+                    *table = height <= low && on_extent(p);
+                    continue;
+                }
+                let sure = height > opts.min_height.max(opts.noise_sigmas * sigma);
+                *class = if sure || distinct(i) > 1.0 {
+                    ABOVE
+                } else {
+                    VOTE
+                };
             }
-            Some(Some(height)) => height,
-            None => p.z,
-        };
-        if height <= low || !on_extent(p) {
-            table[i] = height <= low && on_extent(p);
-            continue;
-        }
-        class[i] = if height > opts.min_height.max(opts.noise_sigmas * sigma) || distinct(i) > 1.0 {
-            ABOVE
-        } else {
-            VOTE
-        };
-    }
+        });
     let mut keep: Vec<bool> = class.iter().map(|&c| c == ABOVE).collect();
     if opts.vote_sigmas > 0.0 || opts.vote_height > 0.0 {
         vote(frame, &class, &mut keep, |i| {
@@ -498,12 +513,18 @@ fn drop_halos(
                 && reference.alike(brightness(i), opts.halo_sigmas, opts.halo_brightness_floor)
         })
         .collect();
-    halo::drop_halos(frame.width, &table_like, &frame.valid, keep, opts.halo_pixels);
+    halo::drop_halos(
+        frame.width,
+        &table_like,
+        &frame.valid,
+        keep,
+        opts.halo_pixels,
+    );
 }
 
 /// Keeps the pixels not kept yet whose 3×3 neighbourhood is mostly higher
 /// than the vote height (`class` not [`BELOW`]) and that pass `also`.
-fn vote(frame: &ViewFrame, class: &[u8], keep: &mut [bool], also: impl Fn(usize) -> bool) {
+fn vote(frame: &ViewFrame, class: &[u8], keep: &mut [bool], also: impl Fn(usize) -> bool + Sync) {
     let (w, h) = (frame.width, frame.height);
     let high = box_count(
         &class
@@ -513,15 +534,22 @@ fn vote(frame: &ViewFrame, class: &[u8], keep: &mut [bool], also: impl Fn(usize)
         w,
     );
     let measured = box_count(&frame.valid.iter().map(|&v| v as u8).collect::<Vec<_>>(), w);
-    for y in 1..h.saturating_sub(1) {
-        for x in 1..w - 1 {
+    if w < 3 || h < 3 {
+        return;
+    }
+    // Rows in parallel, each pixel judged alone.
+    keep.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        if y == 0 || y == h - 1 {
+            return;
+        }
+        for (x, keep) in row.iter_mut().enumerate().take(w - 1).skip(1) {
             let i = y * w + x;
-            if !frame.valid[i] || keep[i] || 2 * high[i] <= measured[i] {
+            if !frame.valid[i] || *keep || 2 * high[i] <= measured[i] {
                 continue;
             }
-            keep[i] = also(i);
+            *keep = also(i);
         }
-    }
+    });
 }
 
 /// Sum of `ones` (0 or 1 per pixel) over each interior pixel's 3×3

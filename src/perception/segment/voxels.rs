@@ -251,7 +251,7 @@ fn unpack(p: u128) -> ([i32; 3], u32) {
 /// Hashes voxel keys with a multiply per word: std's SipHash, built
 /// against adversarial keys, took a quarter of the voxel stage.
 #[derive(Clone, Copy, Default)]
-struct BuildKeyHasher;
+pub(super) struct BuildKeyHasher;
 
 impl std::hash::BuildHasher for BuildKeyHasher {
     type Hasher = KeyHasher;
@@ -260,7 +260,7 @@ impl std::hash::BuildHasher for BuildKeyHasher {
     }
 }
 
-struct KeyHasher(u64);
+pub(super) struct KeyHasher(u64);
 
 impl std::hash::Hasher for KeyHasher {
     fn write(&mut self, bytes: &[u8]) {
