@@ -393,9 +393,8 @@ pub fn merge_weak_boundaries(
 
 #[cfg(test)]
 mod tests {
-    use super::super::noisy_surfaces::box_plate_and_can;
     use super::super::objects::cluster_objects;
-    use super::super::parts::grown_regions;
+    use super::super::test_surfaces::box_plate_and_can;
     use super::*;
     use std::collections::BTreeMap;
 
@@ -482,6 +481,32 @@ mod tests {
         joining_passes
     }
 
+    /// Regions cut from the objects by a grid of `cell` m: pieces of
+    /// faces that the merge joins again over several passes. Voxels outside
+    /// every object are alone in theirs; every id is below the count.
+    fn blocks(grid: &VoxelGrid, objects: &[u32], cell: f64) -> (Vec<u32>, usize) {
+        let mut ids: BTreeMap<(u32, [i64; 3]), u32> = BTreeMap::new();
+        let mut count = 0u32;
+        let region = grid
+            .voxels
+            .iter()
+            .zip(objects)
+            .map(|(v, &o)| {
+                let key = v.centroid.coords.map(|c| (c / cell).floor() as i64);
+                let key = if o == NO_OBJECT {
+                    (o, [count as i64; 3])
+                } else {
+                    (o, key.into())
+                };
+                *ids.entry(key).or_insert_with(|| {
+                    count += 1;
+                    count - 1
+                })
+            })
+            .collect();
+        (region, count as usize)
+    }
+
     #[test]
     fn forgetting_only_the_fits_a_join_reaches_merges_as_refitting_all() {
         let pts = box_plate_and_can();
@@ -503,7 +528,7 @@ mod tests {
                 VoxelGrid::build(&pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
             let (objects, n) = cluster_objects(&grid, &opts);
             assert!(n >= 2, "{n} objects");
-            let (before, count) = grown_regions(&grid, &objects, &opts);
+            let (before, count) = blocks(&grid, &objects, 0.02);
             let mut direct = before.clone();
             let passes = merge_direct(&grid, &objects, &mut direct, count, &opts);
             let mut fast = before.clone();

@@ -37,6 +37,8 @@ pub mod objects;
 pub mod parts;
 pub mod score;
 pub mod table_map;
+#[cfg(test)]
+mod test_surfaces;
 pub mod thin;
 pub mod voxels;
 

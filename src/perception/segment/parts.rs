@@ -77,7 +77,7 @@ pub fn grow_parts(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) ->
 /// Steps 1–4: the grown regions, small ones absorbed, before any join
 /// across boundaries. Returns each voxel's region (every id below the
 /// count, voxels outside objects alone in theirs) and the count.
-pub(super) fn grown_regions(
+fn grown_regions(
     grid: &VoxelGrid,
     object_of: &[u32],
     opts: &SegmentOptions,
@@ -523,7 +523,7 @@ mod tests {
     fn growth_asking_only_next_to_the_last_wave_grows_as_asking_all() {
         // Noisy faces with creases and a can, and a shaded rod: curved
         // voxels that join over many waves, and some that never join.
-        let mut pts = super::super::noisy_surfaces::box_plate_and_can();
+        let mut pts = super::super::test_surfaces::box_plate_and_can();
         let shade = |n: &Vector3<f64>, _: f64| if n.z > 0.7 { LIT } else { SHADED };
         rod(0.008, 0.1, (0.3, 0.42), 2.4, shade, &mut pts);
         let mut most_waves = 0;

@@ -1,0 +1,85 @@
+//! Generated noisy surfaces for the segmenter's tests (tests only): one
+//! sample with blob-shaped depth error like a real camera's, and a scene
+//! of a box, a plate and a can for the old-against-new tests of the part
+//! stage. It imports only the voxel input, so any stage's tests may use it.
+
+use super::voxels::VoxelInput;
+use nalgebra::{Point3, Vector3};
+
+/// Blob-shaped depth error: three plane waves 6–12 cm long (a
+/// correlation length of about 2 cm, 15–20 px at 0.8 m) plus a little
+/// grain, RMS about `sigma` (m), as measured on real frames (issue 20).
+fn noise(p: &Point3<f64>, sigma: f64, k: usize) -> f64 {
+    let waves = [
+        (Vector3::new(0.8, 0.6, 0.3), 0.06, 0.3),
+        (Vector3::new(-0.3, 0.9, 0.5), 0.09, 1.7),
+        (Vector3::new(0.5, -0.2, 0.9), 0.12, 4.1),
+    ];
+    let smooth: f64 = waves
+        .iter()
+        .map(|(d, l, phase)| {
+            (d.normalize().dot(&p.coords) * std::f64::consts::TAU / l + phase).sin()
+        })
+        .sum();
+    let grain = ((k as f64 * 12.9898).sin() * 43758.5453).fract() - 0.5;
+    sigma * (smooth / 1.5f64.sqrt() + 0.3 * grain)
+}
+
+pub(super) fn sample(p: Point3<f64>, n: Vector3<f64>, out: &mut Vec<VoxelInput>) {
+    let k = out.len();
+    out.push(VoxelInput {
+        position: p + n * noise(&p, 0.002, k),
+        rgb: [0.6, 0.5, 0.4],
+        to_camera: Vector3::new(-0.5, -0.5, 0.7).normalize(),
+    });
+}
+
+/// Noisy surfaces for the old-against-new tests of the part stage: a
+/// box seen from a corner with print on its top, a plate beside it with
+/// a patch of another colour, and a can (a half cylinder) standing apart.
+pub(super) fn box_plate_and_can() -> Vec<VoxelInput> {
+    let mut pts = Vec::new();
+    let sz = 0.06;
+    let print = |p: &Point3<f64>| p.z > sz - 0.001 && (0.03..0.055).contains(&p.x) && p.y < 0.03;
+    for i in 0..=120 {
+        let x = i as f64 * 0.001;
+        for j in 0..=80 {
+            sample(Point3::new(x, j as f64 * 0.001, sz), Vector3::z(), &mut pts);
+        }
+        for j in 0..60 {
+            sample(
+                Point3::new(x, 0.0, j as f64 * 0.001),
+                -Vector3::y(),
+                &mut pts,
+            );
+        }
+    }
+    for j in 1..=80 {
+        for h in 0..60 {
+            let p = Point3::new(0.0, j as f64 * 0.001, h as f64 * 0.001);
+            sample(p, -Vector3::x(), &mut pts);
+        }
+    }
+    for i in 0..=100 {
+        for j in 0..=70 {
+            let p = Point3::new(0.2 + i as f64 * 0.001, j as f64 * 0.001, 0.02);
+            sample(p, Vector3::z(), &mut pts);
+            if (0.23..0.26).contains(&p.x) && (0.02..0.045).contains(&p.y) {
+                pts.last_mut().unwrap().rgb = [0.2, 0.3, 0.8];
+            }
+        }
+    }
+    let r = 0.035;
+    for a in 0..=(std::f64::consts::PI * r / 0.001) as usize {
+        let phi = std::f64::consts::FRAC_PI_2 + a as f64 * 0.001 / r;
+        let n = Vector3::new(phi.cos(), phi.sin(), 0.0);
+        for h in 0..80 {
+            let p = Point3::new(0.1, 0.2, h as f64 * 0.001) + n * r;
+            sample(p, n, &mut pts);
+        }
+    }
+    for s in pts.iter_mut().filter(|s| print(&s.position)) {
+        s.rgb = [0.7, 0.2, 0.2];
+    }
+    pts
+}
