@@ -242,6 +242,7 @@ fn three_rows(v: &[f32], r: usize, w: usize) -> (&[f32], &[f32], &[f32]) {
     (&v[r - w..r], &v[r..r + w], &v[r + w..r + 2 * w])
 }
 
+/// The lesser of two depths that are never NaN.
 fn least(a: f32, b: f32) -> f32 {
     if a < b {
         a
@@ -250,6 +251,7 @@ fn least(a: f32, b: f32) -> f32 {
     }
 }
 
+/// The greater of two depths that are never NaN.
 fn greatest(a: f32, b: f32) -> f32 {
     if a > b {
         a
