@@ -32,10 +32,11 @@
 
 use super::disjoint::DisjointSets;
 use super::objects::NO_OBJECT;
-use super::voxels::{is_concave, rgb_difference, Voxel, VoxelGrid};
+use super::voxels::{is_concave, rgb_difference, BuildKeyHasher, Voxel, VoxelGrid};
 use super::SegmentOptions;
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
-use std::collections::BTreeMap;
+use rayon::prelude::*;
+use std::collections::HashMap;
 
 /// Passes of merging; each re-fits the normals along the new boundaries.
 const PASSES: usize = 6;
@@ -128,9 +129,11 @@ fn one_sided(grid: &VoxelGrid, a: usize, members: &[usize]) -> Side {
     }
 }
 
+/// The middle value by `total_cmp` (which orders every bit pattern, so the
+/// element found is the sorted one's bit for bit).
 fn median(values: &mut [f64]) -> f64 {
-    values.sort_by(f64::total_cmp);
-    values[values.len() / 2]
+    let middle = values.len() / 2;
+    *values.select_nth_unstable_by(middle, f64::total_cmp).1
 }
 
 /// Mean colour of some voxels.
@@ -206,6 +209,115 @@ fn weak_boundary(
     weak.then_some(turn)
 }
 
+/// Contacts between regions of one object, each pair of voxels once, by
+/// (lower, higher) region id; within a pair in voxel order. Nothing depends
+/// on the order of the pairs (the joins are sorted by strength and ids),
+/// so a hash map with a multiply per word serves.
+type Contacts = HashMap<(u32, u32), Vec<(usize, usize)>, BuildKeyHasher>;
+
+/// The contacts between the regions of `candidates` (ascending voxel
+/// indices) and, in the same order, those of them on a boundary. Joins only
+/// remove boundaries, so a pass need look only at the last pass's boundary
+/// voxels: the others contribute no contact.
+fn contacts_between_regions(
+    grid: &VoxelGrid,
+    object_of: &[u32],
+    region: &[u32],
+    candidates: &[usize],
+) -> (Contacts, Vec<usize>) {
+    let mut contacts = Contacts::default();
+    let mut boundary = Vec::new();
+    for &a in candidates {
+        let mut on_boundary = false;
+        for &b in grid.neighbours(a) {
+            let b = b as usize;
+            let (ra, rb) = (region[a], region[b]);
+            if ra != rb && object_of[b] == object_of[a] {
+                on_boundary = true;
+                if ra < rb {
+                    contacts.entry((ra, rb)).or_default().push((a, b));
+                }
+            }
+        }
+        if on_boundary {
+            boundary.push(a);
+        }
+    }
+    (contacts, boundary)
+}
+
+/// Fits the one-sided normal of every voxel on a boundary that has none.
+/// Each fit depends only on the regions, not on the order of the fits, so
+/// they run in parallel, a chunk per thread, each with its own marks.
+fn fit_missing_sides(
+    grid: &VoxelGrid,
+    region: &[u32],
+    rings: usize,
+    contacts: &Contacts,
+    sides: &mut [Option<Side>],
+) {
+    let mut wanted: Vec<usize> = contacts
+        .values()
+        .flatten()
+        .flat_map(|&(a, b)| [a, b])
+        .filter(|&x| sides[x].is_none())
+        .collect();
+    wanted.sort_unstable();
+    wanted.dedup();
+    // Two chunks per thread even out the chunks' uneven supports.
+    let chunk = wanted
+        .len()
+        .div_ceil(2 * rayon::current_num_threads())
+        .max(1);
+    let fitted: Vec<Vec<Side>> = wanted
+        .par_chunks(chunk)
+        .map(|xs| {
+            let mut seen = vec![0u32; region.len()];
+            let mut buffer = Vec::new();
+            xs.iter()
+                .zip(1u32..)
+                .map(|(&x, stamp)| {
+                    support(grid, region, (x, rings), (&mut seen, stamp), &mut buffer);
+                    one_sided(grid, x, &buffer)
+                })
+                .collect()
+        })
+        .collect();
+    for (&x, side) in wanted.iter().zip(fitted.into_iter().flatten()) {
+        sides[x] = Some(side);
+    }
+}
+
+/// Forgets the one-sided normals that joining regions `p` and `q` (their
+/// contacts `pairs`) changes, before the regions are relabelled. A
+/// voxel's support walks `rings` steps inside its region, so its fit can
+/// see the other region only if it lies within `rings − 1` steps of a
+/// contact; every other fit of either region stays exactly as it was.
+fn forget_sides_near(
+    grid: &VoxelGrid,
+    region: &[u32],
+    (pairs, rings): (&[(usize, usize)], usize),
+    (seen, stamp): (&mut [u32], &mut u32),
+    buffer: &mut Vec<usize>,
+    sides: &mut [Option<Side>],
+) {
+    for &(a, b) in pairs {
+        for x in [a, b] {
+            *stamp += 1;
+            support(
+                grid,
+                region,
+                (x, rings.saturating_sub(1)),
+                (seen, *stamp),
+                buffer,
+            );
+            for &y in buffer.iter() {
+                sides[y] = None;
+            }
+        }
+    }
+}
+
 /// Joins touching regions of one object across weak boundaries; region
 /// ids stay below `count`.
 pub fn merge_weak_boundaries(
@@ -220,38 +332,25 @@ pub fn merge_weak_boundaries(
     let mut seen = vec![0u32; region.len()];
     let mut stamp = 0u32;
     let mut buffer = Vec::new();
-    // One-sided normals stay valid until their region joins another.
+    // One-sided normals stay valid until a join reaches their support.
     let mut sides: Vec<Option<Side>> = vec![None; region.len()];
     // Pieces of one colour join first, so a patch of print is judged by
     // its whole size, not by the pieces the noise cut it into.
+    let mut boundary: Vec<usize> = (0..region.len())
+        .filter(|&a| object_of[a] != NO_OBJECT)
+        .collect();
     for print in [false, true] {
         for _ in 0..PASSES {
-            // Contacts between regions, each pair of voxels once.
-            let mut contacts: BTreeMap<(u32, u32), Vec<(usize, usize)>> = BTreeMap::new();
-            for a in (0..region.len()).filter(|&a| object_of[a] != NO_OBJECT) {
-                for &b in grid.neighbours(a) {
-                    let b = b as usize;
-                    let (ra, rb) = (region[a], region[b]);
-                    if ra < rb && object_of[b] == object_of[a] {
-                        contacts.entry((ra, rb)).or_default().push((a, b));
-                    }
-                }
-            }
-            for &(a, b) in contacts.values().flatten() {
-                for x in [a, b] {
-                    if sides[x].is_none() {
-                        stamp += 1;
-                        support(grid, region, (x, rings), (&mut seen, stamp), &mut buffer);
-                        sides[x] = Some(one_sided(grid, x, &buffer));
-                    }
-                }
-            }
+            let (contacts, on_boundary) =
+                contacts_between_regions(grid, object_of, region, &boundary);
+            boundary = on_boundary;
+            fit_missing_sides(grid, region, rings, &contacts, &mut sides);
             let mut size = vec![0usize; count];
             for (a, &r) in region.iter().enumerate() {
                 size[r as usize] += (object_of[a] != NO_OBJECT) as usize;
             }
             let mut weak: Vec<(f64, u32, u32)> = contacts
-                .iter()
+                .par_iter()
                 .filter(|(_, pairs)| pairs.len() >= 2)
                 .filter_map(|(&(p, q), pairs)| {
                     let (a, b) = (size[p as usize], size[q as usize]);
@@ -270,17 +369,180 @@ pub fn merge_weak_boundaries(
                 joined[p as usize] = true;
                 joined[q as usize] = true;
                 sets.union(p, q);
+                forget_sides_near(
+                    grid,
+                    region,
+                    (&contacts[&(p, q)], rings),
+                    (&mut seen, &mut stamp),
+                    &mut buffer,
+                    &mut sides,
+                );
                 any = true;
             }
             if !any {
                 break;
             }
-            for (a, r) in region.iter_mut().enumerate() {
+            for r in region.iter_mut() {
                 if (*r as usize) < count && joined[*r as usize] {
-                    sides[a] = None;
                     *r = sets.find(*r);
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::objects::cluster_objects;
+    use super::super::test_surfaces::box_plate_and_can;
+    use super::*;
+    use std::collections::BTreeMap;
+
+    /// The direct form: every join forgets the normals of both regions
+    /// and the fits run one after another.
+    fn merge_direct(
+        grid: &VoxelGrid,
+        object_of: &[u32],
+        region: &mut [u32],
+        count: usize,
+        opts: &SegmentOptions,
+    ) -> usize {
+        let mut joining_passes = 0;
+        let rings = (opts.boundary_support / grid.size).round() as usize;
+        let texture = SegmentOptions::voxels_for_area(opts.texture_area, grid.size);
+        let mut seen = vec![0u32; region.len()];
+        let mut stamp = 0u32;
+        let mut buffer = Vec::new();
+        // One-sided normals stay valid until their region joins another.
+        let mut sides: Vec<Option<Side>> = vec![None; region.len()];
+        // Pieces of one colour join first, so a patch of print is judged by
+        // its whole size, not by the pieces the noise cut it into.
+        for print in [false, true] {
+            for _ in 0..PASSES {
+                // Contacts between regions, each pair of voxels once.
+                let mut contacts: BTreeMap<(u32, u32), Vec<(usize, usize)>> = BTreeMap::new();
+                for a in (0..region.len()).filter(|&a| object_of[a] != NO_OBJECT) {
+                    for &b in grid.neighbours(a) {
+                        let b = b as usize;
+                        let (ra, rb) = (region[a], region[b]);
+                        if ra < rb && object_of[b] == object_of[a] {
+                            contacts.entry((ra, rb)).or_default().push((a, b));
+                        }
+                    }
+                }
+                for &(a, b) in contacts.values().flatten() {
+                    for x in [a, b] {
+                        if sides[x].is_none() {
+                            stamp += 1;
+                            support(grid, region, (x, rings), (&mut seen, stamp), &mut buffer);
+                            sides[x] = Some(one_sided(grid, x, &buffer));
+                        }
+                    }
+                }
+                let mut size = vec![0usize; count];
+                for (a, &r) in region.iter().enumerate() {
+                    size[r as usize] += (object_of[a] != NO_OBJECT) as usize;
+                }
+                let mut weak: Vec<(f64, u32, u32)> = contacts
+                    .iter()
+                    .filter(|(_, pairs)| pairs.len() >= 2)
+                    .filter_map(|(&(p, q), pairs)| {
+                        let (a, b) = (size[p as usize], size[q as usize]);
+                        let small =
+                            print && a.min(b) < texture && a.min(b) * TEXTURE_SHARE <= a.max(b);
+                        weak_boundary(grid, &sides, pairs, small, opts).map(|t| (t, p, q))
+                    })
+                    .collect();
+                weak.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+                let mut sets = DisjointSets::new(count);
+                let mut joined = vec![false; count];
+                let mut any = false;
+                for (_, p, q) in weak {
+                    if joined[p as usize] || joined[q as usize] {
+                        continue;
+                    }
+                    joined[p as usize] = true;
+                    joined[q as usize] = true;
+                    sets.union(p, q);
+                    any = true;
+                }
+                if !any {
+                    break;
+                }
+                joining_passes += 1;
+                for (a, r) in region.iter_mut().enumerate() {
+                    if (*r as usize) < count && joined[*r as usize] {
+                        sides[a] = None;
+                        *r = sets.find(*r);
+                    }
+                }
+            }
+        }
+        joining_passes
+    }
+
+    /// Regions cut from the objects by a grid of `cell` m: pieces of
+    /// faces that the merge joins again over several passes. Voxels outside
+    /// every object are alone in theirs; every id is below the count.
+    fn blocks(grid: &VoxelGrid, objects: &[u32], cell: f64) -> (Vec<u32>, usize) {
+        let mut ids: BTreeMap<(u32, [i64; 3]), u32> = BTreeMap::new();
+        let mut count = 0u32;
+        let region = grid
+            .voxels
+            .iter()
+            .zip(objects)
+            .map(|(v, &o)| {
+                let key = v.centroid.coords.map(|c| (c / cell).floor() as i64);
+                let key = if o == NO_OBJECT {
+                    (o, [count as i64; 3])
+                } else {
+                    (o, key.into())
+                };
+                *ids.entry(key).or_insert_with(|| {
+                    count += 1;
+                    count - 1
+                })
+            })
+            .collect();
+        (region, count as usize)
+    }
+
+    #[test]
+    fn forgetting_only_the_fits_a_join_reaches_merges_as_refitting_all() {
+        let pts = box_plate_and_can();
+        let mut most_passes = 0;
+        for (voxel, support, smooth_deg) in [
+            (0.005, 0.010, 15.0),
+            (0.005, 0.010, 6.0),
+            (0.004, 0.012, 8.0),
+            (0.005, 0.005, 6.0),
+            (0.006, 0.0, 10.0),
+        ] {
+            let opts = SegmentOptions {
+                voxel,
+                boundary_support: support,
+                smooth_angle: f64::to_radians(smooth_deg),
+                ..SegmentOptions::default()
+            };
+            let (grid, _) =
+                VoxelGrid::build(&pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
+            let (objects, n) = cluster_objects(&grid, &opts);
+            assert!(n >= 2, "{n} objects");
+            let (before, count) = blocks(&grid, &objects, 0.02);
+            let mut direct = before.clone();
+            let passes = merge_direct(&grid, &objects, &mut direct, count, &opts);
+            let mut fast = before.clone();
+            merge_weak_boundaries(&grid, &objects, &mut fast, count, &opts);
+            assert_eq!(
+                fast, direct,
+                "voxel {voxel} m, support {support} m, {smooth_deg}°"
+            );
+            most_passes = most_passes.max(passes);
+        }
+        // Joins happened, and normals kept from one pass served the next.
+        assert!(
+            most_passes >= 3,
+            "at most {most_passes} passes joined regions"
+        );
     }
 }

@@ -111,10 +111,17 @@ pub fn foreground_and_map(
         })
         .collect();
     let band = perception.table_threshold;
-    let mut on_band: Vec<TablePixel> = Vec::new();
-    for f in frames.iter().flatten() {
-        f.band_pixels(band, &mut on_band);
-    }
+    let per_view_band: Vec<Vec<TablePixel>> = frames
+        .par_iter()
+        .flatten()
+        .map(|f| {
+            // Room for every pixel read, so the vector never moves.
+            let mut band_pixels = Vec::with_capacity(f.width.div_ceil(2) * f.height.div_ceil(2));
+            f.band_pixels(band, &mut band_pixels);
+            band_pixels
+        })
+        .collect();
+    let on_band: Vec<TablePixel> = per_view_band.concat();
     let map = TableMap::learn(&on_band, depth_sigma);
     let extent = map.as_ref().map(|m| Extent::new(m, EXTENT_MARGIN));
     let samples: Vec<Sample> = obs
@@ -208,35 +215,74 @@ pub fn flying_pixels(depth: &[f32], w: usize, jump: f64) -> Vec<bool> {
     }
     // "Some neighbour nearer than z − t" is "the nearest measured
     // neighbour is": a 3×3 min and max of the measured depths, taken
-    // separably (rows, then columns). The centre may join them, as it is
-    // neither nearer nor farther than itself.
+    // separably (rows, then columns, the columns fused into the test).
+    // The centre may join them, as it is neither nearer nor farther than
+    // itself.
     let measured = |d: f32| d.is_finite() && d > 0.0;
-    // Unmeasured depths become ±∞ so they never win; with no NaN left,
-    // `<` is min and `>` is max, and the passes vectorise.
-    let lo: Vec<f32> = depth
-        .iter()
-        .map(|&d| if measured(d) { d } else { f32::INFINITY })
-        .collect();
-    let hi: Vec<f32> = depth
-        .iter()
-        .map(|&d| if measured(d) { d } else { f32::NEG_INFINITY })
-        .collect();
-    let min = |a: f32, b: f32| if a < b { a } else { b };
-    let max = |a: f32, b: f32| if a > b { a } else { b };
-    let row_min = rows_of_three(&lo, w, f32::INFINITY, |a, b, c| min(min(a, b), c));
-    let row_max = rows_of_three(&hi, w, f32::NEG_INFINITY, |a, b, c| max(max(a, b), c));
-    let nearest = columns_of_three(&row_min, w, f32::INFINITY, |a, b, c| min(min(a, b), c));
-    let farthest = columns_of_three(&row_max, w, f32::NEG_INFINITY, |a, b, c| max(max(a, b), c));
+    let (row_min, row_max) = row_extremes(depth, w);
     let jump = jump as f32;
     for y in 1..h - 1 {
         let r = y * w;
+        let (min_up, min_mid, min_down) = three_rows(&row_min, r, w);
+        let (max_up, max_mid, max_down) = three_rows(&row_max, r, w);
+        let (z_row, out_row) = (&depth[r..r + w], &mut out[r..r + w]);
         for x in 1..w - 1 {
-            let (z, i) = (depth[r + x], r + x);
+            let z = z_row[x];
+            let nearest = least(least(min_up[x], min_mid[x]), min_down[x]);
+            let farthest = greatest(greatest(max_up[x], max_mid[x]), max_down[x]);
             let t = jump * z;
-            out[i] = measured(z) && nearest[i] < z - t && farthest[i] > z + t;
+            out_row[x] = measured(z) && nearest < z - t && farthest > z + t;
         }
     }
     out
+}
+
+/// The row above the one starting at `r`, that row, and the row below.
+fn three_rows(v: &[f32], r: usize, w: usize) -> (&[f32], &[f32], &[f32]) {
+    (&v[r - w..r], &v[r..r + w], &v[r + w..r + 2 * w])
+}
+
+/// The lesser of two depths that are never NaN.
+fn least(a: f32, b: f32) -> f32 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+/// The greater of two depths that are never NaN.
+fn greatest(a: f32, b: f32) -> f32 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// Per pixel, the least and the greatest measured depth of it and its
+/// left and right neighbours (±∞ where none is measured, and in the first
+/// and last column). Unmeasured depths become ±∞ so they never win; with
+/// no NaN left, `<` is min and `>` is max (in any order), and the pass
+/// vectorises.
+fn row_extremes(depth: &[f32], w: usize) -> (Vec<f32>, Vec<f32>) {
+    let measured = |d: f32| d.is_finite() && d > 0.0;
+    let lo = |d: f32| if measured(d) { d } else { f32::INFINITY };
+    let hi = |d: f32| if measured(d) { d } else { f32::NEG_INFINITY };
+    let mut row_min = vec![f32::INFINITY; depth.len()];
+    let mut row_max = vec![f32::NEG_INFINITY; depth.len()];
+    let rows = row_min
+        .chunks_exact_mut(w)
+        .zip(row_max.chunks_exact_mut(w))
+        .zip(depth.chunks_exact(w));
+    for ((mins, maxs), d) in rows {
+        let inner = mins[1..w - 1].iter_mut().zip(&mut maxs[1..w - 1]);
+        for ((lo_out, hi_out), win) in inner.zip(d.windows(3)) {
+            *lo_out = least(least(lo(win[0]), lo(win[1])), lo(win[2]));
+            *hi_out = greatest(greatest(hi(win[0]), hi(win[1])), hi(win[2]));
+        }
+    }
+    (row_min, row_max)
 }
 
 /// `f` of each pixel's left neighbour, itself and its right neighbour, in
@@ -351,6 +397,9 @@ const BELOW: u8 = 0;
 const VOTE: u8 = 1;
 const ABOVE: u8 = 2;
 
+/// Rows of pixels one parallel task of [`kept_pixels`] judges.
+const ROWS_PER_TASK: usize = 16;
+
 /// Off the table's extent by more than this, nothing stands on it, m.
 const EXTENT_MARGIN: f64 = 0.02;
 
@@ -385,34 +434,46 @@ fn kept_pixels(
         })
     };
     let on_extent = |p: &Point3<f64>| extent.is_none_or(|e| e.contains(p.x, p.y));
-    for i in 0..w * h {
-        if !frame.valid[i] {
-            continue;
-        }
-        let p = &frame.points[i];
-        if p.z > opts.max_height {
-            continue;
-        }
-        let sigma = scale * depth_sigma(frame.depth(i));
-        let low = opts.vote_height.max(opts.vote_sigmas * sigma);
-        let height = match map.map(|m| m.height_over(p, low)) {
-            Some(None) => {
-                table[i] = on_extent(p);
-                continue;
+    // Each pixel is judged alone: bands of rows in parallel, so one
+    // camera (a real frame) has both cores too.
+    let band = (ROWS_PER_TASK * w).max(1);
+    class
+        .par_chunks_mut(band)
+        .zip(table.par_chunks_mut(band))
+        .enumerate()
+        .for_each(|(b, (classes, tables))| {
+            let pixels = classes.iter_mut().zip(tables.iter_mut());
+            for (k, (class, table)) in pixels.enumerate() {
+                let i = b * band + k;
+                if !frame.valid[i] {
+                    continue;
+                }
+                let p = &frame.points[i];
+                if p.z > opts.max_height {
+                    continue;
+                }
+                let sigma = scale * depth_sigma(frame.depth(i));
+                let low = opts.vote_height.max(opts.vote_sigmas * sigma);
+                let height = match map.map(|m| m.height_over(p, low)) {
+                    Some(None) => {
+                        *table = on_extent(p);
+                        continue;
+                    }
+                    Some(Some(height)) => height,
+                    None => p.z,
+                };
+                if height <= low || !on_extent(p) {
+                    *table = height <= low && on_extent(p);
+                    continue;
+                }
+                let sure = height > opts.min_height.max(opts.noise_sigmas * sigma);
+                *class = if sure || distinct(i) > 1.0 {
+                    ABOVE
+                } else {
+                    VOTE
+                };
             }
-            Some(Some(height)) => height,
-            None => p.z,
-        };
-        if height <= low || !on_extent(p) {
-            table[i] = height <= low && on_extent(p);
-            continue;
-        }
-        class[i] = if height > opts.min_height.max(opts.noise_sigmas * sigma) || distinct(i) > 1.0 {
-            ABOVE
-        } else {
-            VOTE
-        };
-    }
+        });
     let mut keep: Vec<bool> = class.iter().map(|&c| c == ABOVE).collect();
     if opts.vote_sigmas > 0.0 || opts.vote_height > 0.0 {
         vote(frame, &class, &mut keep, |i| {
@@ -454,12 +515,18 @@ fn drop_halos(
                 && reference.alike(brightness(i), opts.halo_sigmas, opts.halo_brightness_floor)
         })
         .collect();
-    halo::drop_halos(frame.width, &table_like, &frame.valid, keep, opts.halo_pixels);
+    halo::drop_halos(
+        frame.width,
+        &table_like,
+        &frame.valid,
+        keep,
+        opts.halo_pixels,
+    );
 }
 
 /// Keeps the pixels not kept yet whose 3×3 neighbourhood is mostly higher
 /// than the vote height (`class` not [`BELOW`]) and that pass `also`.
-fn vote(frame: &ViewFrame, class: &[u8], keep: &mut [bool], also: impl Fn(usize) -> bool) {
+fn vote(frame: &ViewFrame, class: &[u8], keep: &mut [bool], also: impl Fn(usize) -> bool + Sync) {
     let (w, h) = (frame.width, frame.height);
     let high = box_count(
         &class
@@ -469,15 +536,22 @@ fn vote(frame: &ViewFrame, class: &[u8], keep: &mut [bool], also: impl Fn(usize)
         w,
     );
     let measured = box_count(&frame.valid.iter().map(|&v| v as u8).collect::<Vec<_>>(), w);
-    for y in 1..h.saturating_sub(1) {
-        for x in 1..w - 1 {
+    if w < 3 || h < 3 {
+        return;
+    }
+    // Rows in parallel, each pixel judged alone.
+    keep.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        if y == 0 || y == h - 1 {
+            return;
+        }
+        for (x, keep) in row.iter_mut().enumerate().take(w - 1).skip(1) {
             let i = y * w + x;
-            if !frame.valid[i] || keep[i] || 2 * high[i] <= measured[i] {
+            if !frame.valid[i] || *keep || 2 * high[i] <= measured[i] {
                 continue;
             }
-            keep[i] = also(i);
+            *keep = also(i);
         }
-    }
+    });
 }
 
 /// Sum of `ones` (0 or 1 per pixel) over each interior pixel's 3×3

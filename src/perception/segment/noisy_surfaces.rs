@@ -4,37 +4,10 @@
 
 use super::objects::cluster_objects;
 use super::parts::{grow_parts, Regions};
+use super::test_surfaces::sample;
 use super::voxels::{VoxelGrid, VoxelInput};
 use super::SegmentOptions;
 use nalgebra::{Point3, Vector3};
-
-/// Blob-shaped depth error: three plane waves 6–12 cm long (a
-/// correlation length of about 2 cm, 15–20 px at 0.8 m) plus a little
-/// grain, RMS about `sigma` (m), as measured on real frames (issue 20).
-fn noise(p: &Point3<f64>, sigma: f64, k: usize) -> f64 {
-    let waves = [
-        (Vector3::new(0.8, 0.6, 0.3), 0.06, 0.3),
-        (Vector3::new(-0.3, 0.9, 0.5), 0.09, 1.7),
-        (Vector3::new(0.5, -0.2, 0.9), 0.12, 4.1),
-    ];
-    let smooth: f64 = waves
-        .iter()
-        .map(|(d, l, phase)| {
-            (d.normalize().dot(&p.coords) * std::f64::consts::TAU / l + phase).sin()
-        })
-        .sum();
-    let grain = ((k as f64 * 12.9898).sin() * 43758.5453).fract() - 0.5;
-    sigma * (smooth / 1.5f64.sqrt() + 0.3 * grain)
-}
-
-fn sample(p: Point3<f64>, n: Vector3<f64>, out: &mut Vec<VoxelInput>) {
-    let k = out.len();
-    out.push(VoxelInput {
-        position: p + n * noise(&p, 0.002, k),
-        rgb: [0.6, 0.5, 0.4],
-        to_camera: Vector3::new(-0.5, -0.5, 0.7).normalize(),
-    });
-}
 
 fn regions(pts: &[VoxelInput], opts: &SegmentOptions) -> (usize, Regions, Vec<u32>) {
     let (grid, of_input) =
