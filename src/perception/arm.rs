@@ -112,13 +112,17 @@ pub fn render_arm_mask(
 
 /// Conservative pixel box of a capsule: the boxes of its two end spheres
 /// (each projects inside a circle of radius f·r/(z − r) around its
-/// center); the whole image when a sphere reaches the camera plane.
+/// center); none when the whole capsule lies behind the camera (no ray
+/// reaches it), the whole image when a sphere reaches the camera plane.
 fn pixel_bounds(camera: &PinholeCamera, cap: &Capsule) -> Option<(usize, usize, usize, usize)> {
     let (a, b, r) = cap;
     let (w, h) = (camera.width as f64, camera.height as f64);
+    let ends = [a, b].map(|c| camera.base_from_camera.inverse_transform_point(c));
+    if ends.iter().all(|pc| pc.z + r < 0.0) {
+        return None;
+    }
     let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
-    for c in [a, b] {
-        let pc = camera.base_from_camera.inverse_transform_point(c);
+    for pc in ends {
         if pc.z - r < 0.01 {
             return Some((0, 0, w as usize, h as usize));
         }
@@ -239,5 +243,30 @@ mod tests {
             m.iter().all(|&b| !b),
             "an object in front of the arm is kept"
         );
+    }
+
+    #[test]
+    fn a_capsule_behind_the_camera_is_not_searched_but_one_through_its_plane_is() {
+        let camera = PinholeCamera {
+            name: "c".into(),
+            width: 40,
+            height: 30,
+            fx: 40.0,
+            fy: 40.0,
+            cx: 20.0,
+            cy: 15.0,
+            base_from_camera: Isometry3::from_parts(Translation3::identity(), Default::default()),
+        };
+        let behind = (
+            Point3::new(-0.2, 0.0, -1.0),
+            Point3::new(0.2, 0.0, -0.5),
+            0.05,
+        );
+        assert_eq!(pixel_bounds(&camera, &behind), None);
+        assert!(render_arm_mask(&camera, &[behind], None).iter().all(|&b| !b));
+        // From behind the camera to 1 m in front of it: seen.
+        let through = (Point3::new(0.0, 0.0, -0.5), Point3::new(0.0, 0.0, 1.0), 0.05);
+        assert_eq!(pixel_bounds(&camera, &through), Some((0, 0, 40, 30)));
+        assert!(render_arm_mask(&camera, &[through], None)[15 * 40 + 20]);
     }
 }
