@@ -217,9 +217,9 @@ mod tests {
         assert!((t - 4.5).abs() < 1e-9, "cap sphere {t}");
     }
 
-    #[test]
-    fn mask_respects_objects_in_front() {
-        let camera = PinholeCamera {
+    /// A 40 × 30 px camera at the origin looking along +z.
+    fn small_camera() -> PinholeCamera {
+        PinholeCamera {
             name: "c".into(),
             width: 40,
             height: 30,
@@ -228,7 +228,12 @@ mod tests {
             cx: 20.0,
             cy: 15.0,
             base_from_camera: Isometry3::from_parts(Translation3::identity(), Default::default()),
-        };
+        }
+    }
+
+    #[test]
+    fn mask_respects_objects_in_front() {
+        let camera = small_camera();
         let cap = (
             Point3::new(-0.2, 0.0, 1.0),
             Point3::new(0.2, 0.0, 1.0),
@@ -247,25 +252,22 @@ mod tests {
 
     #[test]
     fn a_capsule_behind_the_camera_is_not_searched_but_one_through_its_plane_is() {
-        let camera = PinholeCamera {
-            name: "c".into(),
-            width: 40,
-            height: 30,
-            fx: 40.0,
-            fy: 40.0,
-            cx: 20.0,
-            cy: 15.0,
-            base_from_camera: Isometry3::from_parts(Translation3::identity(), Default::default()),
-        };
+        let camera = small_camera();
         let behind = (
             Point3::new(-0.2, 0.0, -1.0),
             Point3::new(0.2, 0.0, -0.5),
             0.05,
         );
         assert_eq!(pixel_bounds(&camera, &behind), None);
-        assert!(render_arm_mask(&camera, &[behind], None).iter().all(|&b| !b));
+        assert!(render_arm_mask(&camera, &[behind], None)
+            .iter()
+            .all(|&b| !b));
         // From behind the camera to 1 m in front of it: seen.
-        let through = (Point3::new(0.0, 0.0, -0.5), Point3::new(0.0, 0.0, 1.0), 0.05);
+        let through = (
+            Point3::new(0.0, 0.0, -0.5),
+            Point3::new(0.0, 0.0, 1.0),
+            0.05,
+        );
         assert_eq!(pixel_bounds(&camera, &through), Some((0, 0, 40, 30)));
         assert!(render_arm_mask(&camera, &[through], None)[15 * 40 + 20]);
     }

@@ -77,11 +77,7 @@ pub fn grow_parts(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) ->
 /// Steps 1–4: the grown regions, small ones absorbed, before any join
 /// across boundaries. Returns each voxel's region (every id below the
 /// count, voxels outside objects alone in theirs) and the count.
-fn grown_regions(
-    grid: &VoxelGrid,
-    object_of: &[u32],
-    opts: &SegmentOptions,
-) -> (Vec<u32>, usize) {
+fn grown_regions(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) -> (Vec<u32>, usize) {
     let n = grid.voxels.len();
     let v = &grid.voxels;
     let smooth = opts.smooth_angle;
