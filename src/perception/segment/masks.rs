@@ -143,7 +143,7 @@ fn fill_holes(img: &mut LabelImage, hole: &[bool]) {
     let before = img.data.clone();
     // Labelled pixels per 3×3 neighbourhood: a hole with none stays a
     // hole, and most holes lie on the table, far from every mask.
-    let labelled_near = super::foreground::box_count(
+    let labelled_near = super::neighbourhood::box_count(
         &before.iter().map(|&l| (l != 0) as u8).collect::<Vec<_>>(),
         w as usize,
     );

@@ -31,6 +31,7 @@ pub mod grounded;
 pub mod halo;
 mod joins;
 pub mod masks;
+pub mod neighbourhood;
 #[cfg(test)]
 mod noisy_surfaces;
 pub mod objects;
