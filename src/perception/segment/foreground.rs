@@ -312,7 +312,8 @@ fn kept_pixels(
     let scale = map.map_or(1.0, |m| m.noise_scale);
     let mut class = vec![BELOW; w * h];
     // Pixels at the table's height on its extent: the brightness halos
-    // are judged by.
+    // are judged by (asked only when halos are dropped).
+    let halos = opts.halo_pixels > 0 && frame.rgb.is_some();
     let mut table = vec![false; w * h];
     // Colour is asked only of the pixels whose height leaves it open.
     let distinct = |i: usize| {
@@ -344,14 +345,17 @@ fn kept_pixels(
                 let low = opts.vote_height.max(opts.vote_sigmas * sigma);
                 let height = match map.map(|m| m.height_over(p, low)) {
                     Some(None) => {
-                        *table = on_extent(p);
+                        *table = halos && on_extent(p);
                         continue;
                     }
                     Some(Some(height)) => height,
                     None => p.z,
                 };
-                if height <= low || !on_extent(p) {
-                    *table = height <= low && on_extent(p);
+                if height <= low {
+                    *table = halos && on_extent(p);
+                    continue;
+                }
+                if !on_extent(p) {
                     continue;
                 }
                 let sure = height > opts.min_height.max(opts.noise_sigmas * sigma);
@@ -368,7 +372,7 @@ fn kept_pixels(
             on_extent(&frame.points[i]) && distinct(i) >= 0.5
         });
     }
-    if opts.halo_pixels > 0 && frame.rgb.is_some() {
+    if halos {
         drop_halos(frame, &table, &mut keep, distinct, opts);
     }
     keep
