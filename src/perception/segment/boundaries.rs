@@ -318,6 +318,45 @@ fn forget_sides_near(
     }
 }
 
+/// Voxels of each region below `count` that belong to an object.
+fn region_sizes(object_of: &[u32], region: &[u32], count: usize) -> Vec<usize> {
+    let mut size = vec![0usize; count];
+    for (a, &r) in region.iter().enumerate() {
+        size[r as usize] += (object_of[a] != NO_OBJECT) as usize;
+    }
+    size
+}
+
+/// True when the smaller of regions `p` and `q` is a patch of print on
+/// the other: under `texture` voxels and at most its `TEXTURE_SHARE`th.
+fn is_print(size: &[usize], (p, q): (u32, u32), texture: usize) -> bool {
+    let (a, b) = (size[p as usize], size[q as usize]);
+    a.min(b) < texture && a.min(b) * TEXTURE_SHARE <= a.max(b)
+}
+
+/// The joins of one pass: the weak boundaries `(turn, p, q)` weakest first
+/// (ties by ids), each region joining at most once. The sets of the
+/// joined regions, which regions joined, and the pairs joined in order.
+fn weakest_joins(
+    mut weak: Vec<(f64, u32, u32)>,
+    count: usize,
+) -> (DisjointSets, Vec<bool>, Vec<(u32, u32)>) {
+    weak.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+    let mut sets = DisjointSets::new(count);
+    let mut joined = vec![false; count];
+    let mut pairs = Vec::new();
+    for (_, p, q) in weak {
+        if joined[p as usize] || joined[q as usize] {
+            continue;
+        }
+        joined[p as usize] = true;
+        joined[q as usize] = true;
+        sets.union(p, q);
+        pairs.push((p, q));
+    }
+    (sets, joined, pairs)
+}
+
 /// Joins touching regions of one object across weak boundaries; region
 /// ids stay below `count`.
 pub fn merge_weak_boundaries(
@@ -345,42 +384,30 @@ pub fn merge_weak_boundaries(
                 contacts_between_regions(grid, object_of, region, &boundary);
             boundary = on_boundary;
             fit_missing_sides(grid, region, rings, &contacts, &mut sides);
-            let mut size = vec![0usize; count];
-            for (a, &r) in region.iter().enumerate() {
-                size[r as usize] += (object_of[a] != NO_OBJECT) as usize;
-            }
-            let mut weak: Vec<(f64, u32, u32)> = contacts
+            let size = region_sizes(object_of, region, count);
+            let weak: Vec<(f64, u32, u32)> = contacts
                 .par_iter()
                 .filter(|(_, pairs)| pairs.len() >= 2)
                 .filter_map(|(&(p, q), pairs)| {
-                    let (a, b) = (size[p as usize], size[q as usize]);
-                    let small = print && a.min(b) < texture && a.min(b) * TEXTURE_SHARE <= a.max(b);
+                    let small = print && is_print(&size, (p, q), texture);
                     weak_boundary(grid, &sides, pairs, small, opts).map(|t| (t, p, q))
                 })
                 .collect();
-            weak.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
-            let mut sets = DisjointSets::new(count);
-            let mut joined = vec![false; count];
-            let mut any = false;
-            for (_, p, q) in weak {
-                if joined[p as usize] || joined[q as usize] {
-                    continue;
-                }
-                joined[p as usize] = true;
-                joined[q as usize] = true;
-                sets.union(p, q);
+            let (mut sets, joined, pairs) = weakest_joins(weak, count);
+            if pairs.is_empty() {
+                break;
+            }
+            // The fits see regions, not the sets, so all joins of a pass
+            // may forget before the relabelling.
+            for pq in &pairs {
                 forget_sides_near(
                     grid,
                     region,
-                    (&contacts[&(p, q)], rings),
+                    (&contacts[pq], rings),
                     (&mut seen, &mut stamp),
                     &mut buffer,
                     &mut sides,
                 );
-                any = true;
-            }
-            if !any {
-                break;
             }
             for r in region.iter_mut() {
                 if (*r as usize) < count && joined[*r as usize] {
@@ -439,34 +466,17 @@ mod tests {
                         }
                     }
                 }
-                let mut size = vec![0usize; count];
-                for (a, &r) in region.iter().enumerate() {
-                    size[r as usize] += (object_of[a] != NO_OBJECT) as usize;
-                }
-                let mut weak: Vec<(f64, u32, u32)> = contacts
+                let size = region_sizes(object_of, region, count);
+                let weak: Vec<(f64, u32, u32)> = contacts
                     .iter()
                     .filter(|(_, pairs)| pairs.len() >= 2)
                     .filter_map(|(&(p, q), pairs)| {
-                        let (a, b) = (size[p as usize], size[q as usize]);
-                        let small =
-                            print && a.min(b) < texture && a.min(b) * TEXTURE_SHARE <= a.max(b);
+                        let small = print && is_print(&size, (p, q), texture);
                         weak_boundary(grid, &sides, pairs, small, opts).map(|t| (t, p, q))
                     })
                     .collect();
-                weak.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
-                let mut sets = DisjointSets::new(count);
-                let mut joined = vec![false; count];
-                let mut any = false;
-                for (_, p, q) in weak {
-                    if joined[p as usize] || joined[q as usize] {
-                        continue;
-                    }
-                    joined[p as usize] = true;
-                    joined[q as usize] = true;
-                    sets.union(p, q);
-                    any = true;
-                }
-                if !any {
+                let (mut sets, joined, pairs) = weakest_joins(weak, count);
+                if pairs.is_empty() {
                     break;
                 }
                 joining_passes += 1;
