@@ -102,7 +102,8 @@ impl Extent {
 
     /// Stands on the table, `standing_height` tall or taller.
     pub(super) fn stands(&self, opts: &SegmentOptions) -> bool {
-        self.on_table(opts) && self.highest >= opts.standing_height
+        (self.on_table(opts) && self.highest >= opts.standing_height)
+            || (opts.tall_span > 0.0 && self.highest - self.lowest >= opts.tall_span)
     }
 }
 

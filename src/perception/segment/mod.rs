@@ -24,6 +24,7 @@
 
 pub mod bars;
 pub mod boundaries;
+pub mod contraction;
 pub mod disjoint;
 pub mod extent;
 pub mod foreground;
@@ -110,6 +111,14 @@ pub struct SegmentOptions {
     pub standing_crease_share: f64,
     /// A face within this angle of vertical can carry another object, rad.
     pub support_angle: f64,
+    /// Weight of an "apart" between touching pieces against their joins,
+    /// per contact: clusters join while their contacts outweigh this many
+    /// times their contacts found apart (0: a third piece touching both
+    /// joins any two pieces; very large: "apart" is never overruled).
+    pub apart_weight: f64,
+    /// A piece this tall from its lowest to its highest voxel stands on the
+    /// table even where its foot is hidden (0: off), m.
+    pub tall_span: f64,
     /// Tolerance of the concavity test (unit-length form).
     pub concave_tolerance: f64,
     /// A fragment closer than this through empty space to another cluster
@@ -205,6 +214,8 @@ impl Default for SegmentOptions {
             support_angle: 45f64.to_radians(),
             standing_height: 0.04,
             standing_crease_share: 0.0,
+            apart_weight: 3.0,
+            tall_span: 0.0,
             concave_tolerance: 0.1,
             object_gap: 0.025,
             fragment_area: 0.002,
@@ -301,6 +312,8 @@ impl SegmentOptions {
             "support_angle_deg" => self.support_angle = v.to_radians(),
             "standing_height_mm" => self.standing_height = v / 1000.0,
             "standing_crease_share" => self.standing_crease_share = v,
+            "apart_weight" => self.apart_weight = v,
+            "tall_span_mm" => self.tall_span = v / 1000.0,
             "concave_tolerance" => self.concave_tolerance = v,
             "object_gap_mm" => self.object_gap = v / 1000.0,
             "fragment_area_cm2" => self.fragment_area = v / 1e4,
@@ -328,7 +341,7 @@ impl SegmentOptions {
             "min_part_pixels" => self.min_part_pixels = count,
             "fill_passes" => self.fill_passes = count,
             _ => return Err(format!(
-                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, flying_jump, flat_height_mm, halo_pixels, halo_colour, halo_sigmas, halo_brightness_floor, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, standing_height_mm, standing_crease_share, concave_tolerance, object_gap_mm, fragment_area_cm2, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_area_cm2, texture_area_cm2, merge_boundaries, boundary_support_mm, boundary_angle_deg, boundary_noise_sigmas, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
+                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, flying_jump, flat_height_mm, halo_pixels, halo_colour, halo_sigmas, halo_brightness_floor, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, standing_height_mm, standing_crease_share, apart_weight, tall_span_mm, concave_tolerance, object_gap_mm, fragment_area_cm2, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_area_cm2, texture_area_cm2, merge_boundaries, boundary_support_mm, boundary_angle_deg, boundary_noise_sigmas, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
             )),
         }
         Ok(())

@@ -17,6 +17,7 @@
 //! neighbouring objects are often closer than that gap. Clusters with
 //! fewer than `min_object_voxels` are depth noise and dropped.
 
+use super::contraction::contract;
 use super::disjoint::DisjointSets;
 use super::joins::{attach_fragments, fragment_voxels, Bridge, Extent};
 use super::voxels::{colour_difference, is_concave, normal_angle, Voxel, VoxelGrid};
@@ -105,6 +106,18 @@ const STANDING_CREASE: f64 = 20.0 * std::f64::consts::PI / 180.0;
 /// piece to be table.
 const TABLE_PIECE_SHARE: f64 = 0.7;
 
+/// The contacts between two touching pieces, the lower-numbered first.
+#[derive(Clone, Copy, Debug, Default)]
+struct Contact {
+    /// Touching voxel pairs.
+    all: usize,
+    /// Pairs where the lower-numbered piece rests on the higher, and back.
+    low_on_high: usize,
+    high_on_low: usize,
+    /// Pairs meeting in a concave crease.
+    creased: usize,
+}
+
 /// What the table says about each voxel (see [`cluster_objects_on`]).
 #[derive(Clone, Copy, Debug)]
 pub struct OverTable {
@@ -158,19 +171,17 @@ pub fn cluster_objects_on(
     let creased = |a: &Voxel, b: &Voxel| {
         normal_angle(a, b) > STANDING_CREASE && is_concave(a, b, opts.concave_tolerance)
     };
-    // Per pair of touching pieces (p < q): contacts, contacts where p rests
-    // on q and where q rests on p, and creased contacts.
-    let mut contacts: HashMap<(u32, u32), (usize, usize, usize, usize)> = HashMap::new();
+    let mut contacts: HashMap<(u32, u32), Contact> = HashMap::new();
     for a in 0..n {
         for &b in grid.neighbours(a) {
             let (pa, pb) = (piece[a], piece[b as usize]);
             if pa < pb && !is_table[pa as usize] && !is_table[pb as usize] {
                 let (va, vb) = (&grid.voxels[a], &grid.voxels[b as usize]);
                 let tally = contacts.entry((pa, pb)).or_default();
-                tally.0 += 1;
-                tally.1 += rests_on(va, vb) as usize;
-                tally.2 += rests_on(vb, va) as usize;
-                tally.3 += creased(va, vb) as usize;
+                tally.all += 1;
+                tally.low_on_high += rests_on(va, vb) as usize;
+                tally.high_on_low += rests_on(vb, va) as usize;
+                tally.creased += creased(va, vb) as usize;
             }
         }
     }
@@ -179,24 +190,36 @@ pub fn cluster_objects_on(
     let mut joined = DisjointSets::new(pieces);
     let mut touching = HashSet::new();
     let mut fragment_links = Vec::new();
+    let mut signed = Vec::new();
     let mut pairs: Vec<_> = contacts.into_iter().collect();
-    pairs.sort_unstable();
-    for ((p, q), (all, p_on_q, q_on_p, crease)) in pairs {
+    pairs.sort_unstable_by_key(|&(key, _)| key);
+    for ((p, q), c) in pairs {
+        let all = c.all;
         let share = |k: usize| k as f64 >= opts.object_split_share * all as f64;
         let apart = opts.split_touching
-            && ((!on_table(p) && share(p_on_q))
-                || (!on_table(q) && share(q_on_p))
+            && ((!on_table(p) && share(c.low_on_high))
+                || (!on_table(q) && share(c.high_on_low))
                 || (standing(p)
                     && standing(q)
-                    && crease as f64 >= opts.standing_crease_share * all as f64));
+                    && c.creased as f64 >= opts.standing_crease_share * all as f64));
         if apart {
             touching.extend([(p, q), (q, p)]);
-        } else if big(p) == big(q) {
-            joined.union(p, q);
-        } else if big(p) {
+        }
+        if big(p) == big(q) {
+            let weight = if apart { -opts.apart_weight } else { 1.0 };
+            signed.push((p, q, weight * all as f64));
+        } else if !apart && big(p) {
             fragment_links.push((q, p, all));
-        } else {
+        } else if !apart {
             fragment_links.push((p, q, all));
+        }
+    }
+    contract(&mut joined, pieces, &signed);
+    // Touching pieces the contraction left apart were split on purpose:
+    // the gap pass must not join them across the air beside the contact.
+    for &(p, q, _) in &signed {
+        if joined.find(p) != joined.find(q) {
+            touching.extend([(p, q), (q, p)]);
         }
     }
     attach_fragments(&mut joined, &extent, fragment_voxels, &fragment_links);
