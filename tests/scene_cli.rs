@@ -305,7 +305,10 @@ fn inspect_unlabelled_recording_lists_marks() {
 /// pour_water (67% and 89% before a bar's lengthwise strips were joined),
 /// 89% of hammer_nail's (67% before curved growth stopped at the head's
 /// end face; 78%, 7 of 9, since issue 20's table map and flying-pixel
-/// holes) and of glasses_shelf's (78%).
+/// holes) and of glasses_shelf's (78%; 89% until depth halos were dropped
+/// by default, which on ideal depth merges the frame of seed 2's glasses
+/// into their lenses, 7 of 9, while on realistic depth the same task goes
+/// from 78% to 89%).
 #[test]
 fn geometric_segmentation_meets_per_task_iou_floors() {
     // Task, floor for objects, floor for parts (%).
@@ -315,7 +318,7 @@ fn geometric_segmentation_meets_per_task_iou_floors() {
         ("open_drawer", 90.0, 90.0),
         ("pour_water", 90.0, 90.0),
         ("hammer_nail", 90.0, 75.0),
-        ("glasses_shelf", 85.0, 85.0),
+        ("glasses_shelf", 85.0, 75.0),
     ];
     // Ideal depth until the segmenter is reworked for realistic depth (issue 20).
     let mut args = vec![

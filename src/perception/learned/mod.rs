@@ -292,7 +292,14 @@ pub fn segment_masks(
     }
     let mut stages = Vec::new();
     let mut clock = Instant::now();
-    let fg = foreground::foreground(obs, capsules, geometric, perception)?;
+    // A model's mask says where its object ends; dropping depth halos is
+    // the geometric segmenter's guess at that, and it eats the border of an
+    // object coloured like the table, so it is left out here.
+    let trusted = SegmentOptions {
+        halo_pixels: 0,
+        ..geometric.clone()
+    };
+    let fg = foreground::foreground(obs, capsules, &trusted, perception)?;
     let arm = crate::perception::arm_masks(obs, capsules);
     stages.push(("foreground", clock.elapsed().as_secs_f64()));
     clock = Instant::now();

@@ -100,7 +100,9 @@ impl Extent {
         self.lowest < opts.support_height
     }
 
-    /// Stands on the table, `standing_height` tall or taller.
+    /// Stands on the table, `standing_height` tall or taller; or spans
+    /// `tall_span` from its lowest to its highest voxel, so it stands on the
+    /// table with its foot hidden behind something nearer the camera.
     pub(super) fn stands(&self, opts: &SegmentOptions) -> bool {
         (self.on_table(opts) && self.highest >= opts.standing_height)
             || (opts.tall_span > 0.0 && self.highest - self.lowest >= opts.tall_span)

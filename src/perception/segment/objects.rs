@@ -7,7 +7,12 @@
 //! on another (most contacts fold inwards with the normals turning by more
 //! than `object_split_angle`, onto a face of the lower piece turned up: a
 //! nail standing on a block) or both stand on the table `standing_height`
-//! tall (a can beside a bowl). A fragment, a piece under `fragment_area` of
+//! tall (a can beside a bowl); a piece `tall_span` tall stands although its
+//! foot is hidden (a bottle behind a mug). Each test signs the pair's
+//! contacts, for or (times `apart_weight`) against, and the pieces join by
+//! greedy additive contraction ([`super::contraction`]): a third piece
+//! touching two pieces kept apart joins them only if its contacts outweigh
+//! theirs. A fragment, a piece under `fragment_area` of
 //! surface, joins only the one large cluster it touches most, so a sliver
 //! of halo or label between two objects glues neither to the other.
 //! Clusters closer than `object_gap` across empty space then join (a
@@ -467,6 +472,35 @@ mod tests {
 
     /// A drawer's steel handle on two posts fixed to its wooden front: the
     /// posts meet the front in concave folds, but rest on nothing.
+    /// A short orange box on the table and, 5 mm beside it, a teal box
+    /// 250 mm tall whose lowest 30 mm are hidden (a bottle behind a mug):
+    /// the objects of the two boxes' first points, with `tall_span` set.
+    fn bottle_behind_mug(tall_span: f64) -> (usize, Vec<u32>) {
+        let mut pts = Vec::new();
+        box_points([0.0, 0.0, 0.0], [0.06, 0.06, 0.09], [0.8, 0.4, 0.2], &mut pts);
+        let bottle = pts.len();
+        box_points([0.065, 0.0, 0.03], [0.125, 0.06, 0.25], [0.1, 0.5, 0.6], &mut pts);
+        let opts = SegmentOptions {
+            tall_span,
+            ..SegmentOptions::default()
+        };
+        let (grid, of_input) =
+            VoxelGrid::build(&pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
+        let (of_voxel, n) = cluster_objects(&grid, &opts);
+        (n, [0, bottle].iter().map(|&i| of_voxel[of_input[i] as usize]).collect())
+    }
+
+    #[test]
+    fn a_tall_piece_stands_on_the_table_although_its_foot_is_hidden() {
+        let (n, of) = bottle_behind_mug(SegmentOptions::default().tall_span);
+        assert_eq!(n, 2);
+        assert_ne!(of[0], of[1]);
+        // Judged by its lowest visible voxel alone, the bottle floats, and
+        // the gap pass joins it to the mug.
+        let (n, of) = bottle_behind_mug(0.0);
+        assert_eq!((n, of[0]), (1, of[1]));
+    }
+
     #[test]
     fn a_handle_fixed_to_a_vertical_front_is_part_of_its_object() {
         let mut pts = Vec::new();
