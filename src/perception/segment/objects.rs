@@ -220,13 +220,6 @@ pub fn cluster_objects_on(
         }
     }
     contract(&mut joined, pieces, &signed);
-    // Touching pieces the contraction left apart were split on purpose:
-    // the gap pass must not join them across the air beside the contact.
-    for &(p, q, _) in &signed {
-        if joined.find(p) != joined.find(q) {
-            touching.extend([(p, q), (q, p)]);
-        }
-    }
     attach_fragments(&mut joined, &extent, fragment_voxels, &fragment_links);
     Bridge::new(
         grid,
