@@ -52,13 +52,13 @@ fn bench_real_finds_at_least_todays_objects() {
         .unwrap()
         .parse()
         .unwrap();
-    assert!(found >= 62, "{text}");
+    assert!(found >= 63, "{text}");
     let merges: usize = total
         .split(", ")
         .find_map(|part| part.strip_suffix(" merge(s)"))
         .and_then(|n| n.trim().parse().ok())
         .expect("a merge count");
-    assert!(merges <= 5, "{text}");
+    assert!(merges <= 4, "{text}");
     for f in [
         "000000-objects.png",
         "000000-parts.png",
@@ -78,7 +78,7 @@ fn the_three_real_frame_programs_plan() {
     // fail here, not plan a grasp on another object.
     for (program, frame, grasped) in [
         ("marker_into_mug", "000007", "object4.part1"),
-        ("mug_into_bowl", "000000", "object7.part3"),
+        ("mug_into_bowl", "000000", "object8.part3"),
         ("cup_onto_can", "000004", "object2.part1"),
     ] {
         let p = |s: &str| {

@@ -56,26 +56,43 @@ fn one_colour(a: &Voxel, b: &Voxel, opts: &SegmentOptions) -> bool {
     chroma <= opts.object_chroma && brightness <= opts.object_brightness
 }
 
-/// Pieces of one colour: voxels linked to touching voxels of their colour;
-/// a voxel holding two materials joins the neighbour closest in colour.
-fn colour_pieces(grid: &VoxelGrid, opts: &SegmentOptions) -> (Vec<u32>, usize) {
+/// Pieces of one colour: voxels linked to touching voxels of their colour.
+/// A voxel unsure of its colour joins only the neighbour closest in colour,
+/// so it can never link two pieces: one holding two materials (its points'
+/// colours spread), or one of the table's colour at the table's height
+/// (lower than `table_level`; `over_table` per voxel, or empty). The
+/// colour camera sees the table at an object's foot where depth sees the
+/// object, and such voxels linked a white bowl to the white label of the
+/// can beside it.
+fn colour_pieces(
+    grid: &VoxelGrid,
+    opts: &SegmentOptions,
+    over_table: &[OverTable],
+) -> (Vec<u32>, usize) {
     let n = grid.voxels.len();
     let v = &grid.voxels;
-    let mixed = |x: &Voxel| x.colour_spread > opts.object_chroma / 2.0;
+    let unsure: Vec<bool> = (0..n)
+        .map(|a| {
+            v[a].colour_spread > opts.object_chroma / 2.0
+                || over_table
+                    .get(a)
+                    .is_some_and(|o| o.table_colour && o.height < opts.table_level)
+        })
+        .collect();
     let mut sets = DisjointSets::new(n);
-    for a in (0..n).filter(|&a| !mixed(&v[a])) {
+    for a in (0..n).filter(|&a| !unsure[a]) {
         for &b in grid.neighbours(a) {
             let b = b as usize;
-            if b > a && !mixed(&v[b]) && one_colour(&v[a], &v[b], opts) {
+            if b > a && !unsure[b] && one_colour(&v[a], &v[b], opts) {
                 sets.union(a as u32, b as u32);
             }
         }
     }
-    for a in (0..n).filter(|&a| mixed(&v[a])) {
+    for a in (0..n).filter(|&a| unsure[a]) {
         let closest = grid
             .neighbours(a)
             .iter()
-            .filter(|&&b| !mixed(&v[b as usize]))
+            .filter(|&&b| !unsure[b as usize])
             .map(|&b| (colour_difference(&v[a], &v[b as usize]).0, b))
             .min_by(|x, y| x.0.total_cmp(&y.0));
         if let Some((_, b)) = closest {
@@ -144,7 +161,7 @@ pub fn cluster_objects_on(
     over_table: &[OverTable],
 ) -> (Vec<u32>, usize) {
     let n = grid.voxels.len();
-    let (piece, pieces) = colour_pieces(grid, opts);
+    let (piece, pieces) = colour_pieces(grid, opts, over_table);
     let mut members: Vec<Vec<OverTable>> = vec![Vec::new(); pieces];
     if !over_table.is_empty() {
         for (a, &p) in piece.iter().enumerate() {
@@ -465,6 +482,40 @@ mod tests {
 
     /// A drawer's steel handle on two posts fixed to its wooden front: the
     /// posts meet the front in concave folds, but rest on nothing.
+    /// Two white boxes 20 mm apart, each 60 mm tall, and between their
+    /// feet a strip of white at the table's height that the table map calls
+    /// the table's colour (the colour camera's blur at an object's foot):
+    /// the number of objects, with `table_level` set.
+    fn white_boxes_over_a_table_coloured_strip(table_level: f64) -> usize {
+        let mut pts = Vec::new();
+        let white = [0.9, 0.9, 0.88];
+        box_points([0.0, 0.0, 0.0], [0.05, 0.05, 0.06], white, &mut pts);
+        box_points([0.07, 0.0, 0.0], [0.12, 0.05, 0.06], white, &mut pts);
+        box_points([0.045, 0.0, 0.0], [0.075, 0.02, 0.001], white, &mut pts);
+        let opts = SegmentOptions {
+            table_level,
+            ..SegmentOptions::default()
+        };
+        let (grid, _) =
+            VoxelGrid::build(&pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
+        let over: Vec<OverTable> = grid
+            .voxels
+            .iter()
+            .map(|v| OverTable {
+                table_colour: v.centroid.x > 0.05 && v.centroid.x < 0.07,
+                height: v.centroid.z,
+            })
+            .collect();
+        cluster_objects_on(&grid, &opts, &over).1
+    }
+
+    #[test]
+    fn voxels_of_the_table_colour_at_its_height_link_no_two_objects() {
+        let level = SegmentOptions::default().table_level;
+        assert_eq!(white_boxes_over_a_table_coloured_strip(level), 2);
+        assert_eq!(white_boxes_over_a_table_coloured_strip(0.0), 1);
+    }
+
     /// A short orange box on the table and, 5 mm beside it, a teal box
     /// 250 mm tall whose lowest 30 mm are hidden (a bottle behind a mug):
     /// the objects of the two boxes' first points, with `tall_span` set.
