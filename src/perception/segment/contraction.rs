@@ -63,7 +63,12 @@ pub fn contract(sets: &mut DisjointSets, n: usize, edges: &[SignedEdge]) {
     for (a, edges) in adjacent.iter().enumerate() {
         for (&b, &(weight, version)) in edges {
             if (a as u32) < b && weight > 0.0 {
-                heap.push(Candidate { weight, a: a as u32, b, version });
+                heap.push(Candidate {
+                    weight,
+                    a: a as u32,
+                    b,
+                    version,
+                });
             }
         }
     }
@@ -91,7 +96,12 @@ pub fn contract(sets: &mut DisjointSets, n: usize, edges: &[SignedEdge]) {
             adjacent[other as usize].insert(root, updated);
             if updated.0 > 0.0 {
                 let (a, b) = (root.min(other), root.max(other));
-                heap.push(Candidate { weight: updated.0, a, b, version: updated.1 });
+                heap.push(Candidate {
+                    weight: updated.0,
+                    a,
+                    b,
+                    version: updated.1,
+                });
             }
         }
     }

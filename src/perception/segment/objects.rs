@@ -481,8 +481,6 @@ mod tests {
         assert_eq!(cluster_objects(&grid, &same).1, 1);
     }
 
-    /// A drawer's steel handle on two posts fixed to its wooden front: the
-    /// posts meet the front in concave folds, but rest on nothing.
     /// Two white boxes 20 mm apart, each 60 mm tall, and between their
     /// feet a strip of white at the table's height that the table map calls
     /// the table's colour (the colour camera's blur at an object's foot):
@@ -522,9 +520,19 @@ mod tests {
     /// the objects of the two boxes' first points, with `tall_span` set.
     fn bottle_behind_mug(tall_span: f64) -> (usize, Vec<u32>) {
         let mut pts = Vec::new();
-        box_points([0.0, 0.0, 0.0], [0.06, 0.06, 0.09], [0.8, 0.4, 0.2], &mut pts);
+        box_points(
+            [0.0, 0.0, 0.0],
+            [0.06, 0.06, 0.09],
+            [0.8, 0.4, 0.2],
+            &mut pts,
+        );
         let bottle = pts.len();
-        box_points([0.065, 0.0, 0.03], [0.125, 0.06, 0.25], [0.1, 0.5, 0.6], &mut pts);
+        box_points(
+            [0.065, 0.0, 0.03],
+            [0.125, 0.06, 0.25],
+            [0.1, 0.5, 0.6],
+            &mut pts,
+        );
         let opts = SegmentOptions {
             tall_span,
             ..SegmentOptions::default()
@@ -532,7 +540,13 @@ mod tests {
         let (grid, of_input) =
             VoxelGrid::build(&pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
         let (of_voxel, n) = cluster_objects(&grid, &opts);
-        (n, [0, bottle].iter().map(|&i| of_voxel[of_input[i] as usize]).collect())
+        (
+            n,
+            [0, bottle]
+                .iter()
+                .map(|&i| of_voxel[of_input[i] as usize])
+                .collect(),
+        )
     }
 
     #[test]
@@ -546,6 +560,8 @@ mod tests {
         assert_eq!((n, of[0]), (1, of[1]));
     }
 
+    /// A drawer's steel handle on two posts fixed to its wooden front: the
+    /// posts meet the front in concave folds, but rest on nothing.
     #[test]
     fn a_handle_fixed_to_a_vertical_front_is_part_of_its_object() {
         let mut pts = Vec::new();
