@@ -400,16 +400,13 @@ fn drop_halos(
     ) else {
         return;
     };
-    let table_like: Vec<bool> = (0..keep.len())
-        .map(|i| {
-            keep[i]
-                && colour_distance(i) < opts.halo_colour
-                && reference.alike(brightness(i), opts.halo_sigmas, opts.halo_brightness_floor)
-        })
-        .collect();
+    let table_like = |i: usize| {
+        colour_distance(i) < opts.halo_colour
+            && reference.alike(brightness(i), opts.halo_sigmas, opts.halo_brightness_floor)
+    };
     halo::drop_halos(
         frame.width,
-        &table_like,
+        table_like,
         &frame.valid,
         keep,
         opts.halo_pixels,

@@ -59,13 +59,13 @@ impl TableBrightness {
 /// Returns how many were dropped.
 pub fn drop_halos(
     w: usize,
-    table_like: &[bool],
+    table_like: impl Fn(usize) -> bool,
     measured: &[bool],
     keep: &mut [bool],
     steps: usize,
 ) -> usize {
     let n = keep.len();
-    if steps == 0 || w == 0 || n != table_like.len() || n != measured.len() {
+    if steps == 0 || w == 0 || n != measured.len() {
         return 0;
     }
     let h = n / w;
@@ -80,11 +80,14 @@ pub fn drop_halos(
         .into_iter()
         .flatten()
     };
-    let grows = |i: usize| keep[i] && table_like[i];
+    // The colour test is asked only of the kept pixels the growth meets,
+    // once each: the growth stops at the first pixel of another colour.
+    let mut judged: Vec<Option<bool>> = vec![None; n];
+    let mut grows = |i: usize| keep[i] && *judged[i].get_or_insert_with(|| table_like(i));
     let mut reached = vec![false; n];
     let mut queue: VecDeque<(usize, usize)> = VecDeque::new();
-    for i in (0..n).filter(|&i| grows(i)) {
-        if neighbours(i).any(|j| measured[j] && !keep[j]) {
+    for i in 0..n {
+        if keep[i] && neighbours(i).any(|j| measured[j] && !keep[j]) && grows(i) {
             reached[i] = true;
             queue.push_back((i, 1));
         }
@@ -128,7 +131,10 @@ mod tests {
         // The colour edge lies 8 px inside the depth edge: a halo.
         let (table_like, mut keep) = scene(28);
         let all = vec![true; 20 * 60];
-        assert_eq!(drop_halos(60, &table_like, &all, &mut keep, 16), 8 * 20);
+        assert_eq!(
+            drop_halos(60, |i| table_like[i], &all, &mut keep, 16),
+            8 * 20
+        );
         assert!((0..20 * 60).all(|i| keep[i] == (i % 60 >= 28)));
     }
 
@@ -137,7 +143,7 @@ mod tests {
         let (table_like, mut keep) = scene(20);
         let all = vec![true; 20 * 60];
         let before = keep.clone();
-        assert_eq!(drop_halos(60, &table_like, &all, &mut keep, 16), 0);
+        assert_eq!(drop_halos(60, |i| table_like[i], &all, &mut keep, 16), 0);
         assert_eq!(keep, before);
     }
 
@@ -145,15 +151,18 @@ mod tests {
     fn an_object_of_the_tables_colour_loses_only_a_border() {
         let (table_like, mut keep) = scene(60);
         let all = vec![true; 20 * 60];
-        assert_eq!(drop_halos(60, &table_like, &all, &mut keep, 12), 12 * 20);
+        assert_eq!(
+            drop_halos(60, |i| table_like[i], &all, &mut keep, 12),
+            12 * 20
+        );
         assert!((0..20 * 60).all(|i| keep[i] == (i % 60 >= 32)));
         // Beside a hole (no depth) instead of the table: nothing.
         let (table_like, mut keep) = scene(60);
         let holes: Vec<bool> = (0..20 * 60).map(|i| i % 60 >= 20).collect();
-        assert_eq!(drop_halos(60, &table_like, &holes, &mut keep, 12), 0);
+        assert_eq!(drop_halos(60, |i| table_like[i], &holes, &mut keep, 12), 0);
         // No steps: nothing.
         let (table_like, mut keep) = scene(60);
-        assert_eq!(drop_halos(60, &table_like, &all, &mut keep, 0), 0);
+        assert_eq!(drop_halos(60, |i| table_like[i], &all, &mut keep, 0), 0);
     }
 
     #[test]
