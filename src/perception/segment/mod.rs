@@ -77,8 +77,7 @@ pub struct SegmentOptions {
     /// stereo halo beside a tall object), m.
     pub flat_height: f64,
     /// Depth halos ([`halo`]): the table grows into what stands on it for
-    /// at most this many pixels while it keeps its colour (0, the default:
-    /// off; 16 suits the real frames of `bench real`).
+    /// at most this many pixels while it keeps its colour (0: off).
     pub halo_pixels: usize,
     /// A halo pixel's chromaticity lies within this share of the table
     /// map's colour tolerance there (1: what counts as the table's colour).

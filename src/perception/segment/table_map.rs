@@ -337,7 +337,8 @@ impl TableMap {
 }
 
 /// The table height of every cell of `grid` (`coords`: each pixel's grid
-/// coordinates): a low quantile of its band pixels, empty cells filled from their neighbours, then smoothed.
+/// coordinates): a low quantile of its band pixels, empty cells filled
+/// from their neighbours, then smoothed.
 fn cell_heights(pixels: &[TablePixel], coords: &[(f64, f64)], grid: &Grid) -> Vec<f64> {
     let mut heights: Vec<Vec<f64>> = vec![Vec::new(); grid.nx * grid.ny];
     for (p, &(u, v)) in pixels.iter().zip(coords) {
