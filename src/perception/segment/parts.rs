@@ -58,6 +58,11 @@ fn same_colour(a: &Voxel, b: &Voxel, opts: &SegmentOptions) -> bool {
     chroma <= opts.part_chroma && brightness <= opts.part_brightness
 }
 
+/// True when voxels `a` and `b` lie in one object.
+fn same_object(object_of: &[u32], a: usize, b: usize) -> bool {
+    object_of[a] != NO_OBJECT && object_of[a] == object_of[b]
+}
+
 /// Grows the part regions of every object.
 pub fn grow_parts(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) -> Regions {
     let (mut region, count) = grown_regions(grid, object_of, opts);
@@ -85,8 +90,6 @@ fn grown_regions(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) -> 
         .iter()
         .map(|x| x.curvature < opts.flat_curvature)
         .collect();
-    let same_object =
-        |a: usize, b: usize| object_of[a] != NO_OBJECT && object_of[a] == object_of[b];
     // 1. Seeds.
     let mut sets = DisjointSets::new(n);
     for a in 0..n {
@@ -95,7 +98,7 @@ fn grown_regions(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) -> 
             if b > a
                 && flat[a]
                 && flat[b]
-                && same_object(a, b)
+                && same_object(object_of, a, b)
                 && same_colour(&v[a], &v[b], opts)
                 && normal_angle(&v[a], &v[b]) < smooth
                 && in_plane(&v[a], &v[b], opts)
@@ -115,7 +118,11 @@ fn grown_regions(grid: &VoxelGrid, object_of: &[u32], opts: &SegmentOptions) -> 
     for a in (0..n).filter(|&a| !assigned[a]) {
         for &b in grid.neighbours(a) {
             let b = b as usize;
-            if b <= a || assigned[b] || !same_object(a, b) || !same_colour(&v[a], &v[b], opts) {
+            if b <= a
+                || assigned[b]
+                || !same_object(object_of, a, b)
+                || !same_colour(&v[a], &v[b], opts)
+            {
                 continue;
             }
             let angle = normal_angle(&v[a], &v[b]);
@@ -151,8 +158,7 @@ fn best_assigned(
         .map(|&b| b as usize)
         .filter(|&b| {
             assigned[b]
-                && object_of[a] != NO_OBJECT
-                && object_of[a] == object_of[b]
+                && same_object(object_of, a, b)
                 && same_colour(&v[a], &v[b], opts)
                 && in_plane(&v[a], &v[b], opts)
         })
