@@ -115,6 +115,8 @@ impl Extent {
 pub(super) struct Bridge<'a> {
     piece: &'a [u32],
     touching: &'a HashSet<(u32, u32)>,
+    /// Pairs of pieces whose clusters never join: one held inside the other.
+    held: &'a [(u32, u32)],
     is_table: &'a [bool],
     joined: &'a mut DisjointSets,
     /// Extent per cluster root, kept up to date as clusters join.
@@ -132,6 +134,7 @@ impl<'a> Bridge<'a> {
         piece: &'a [u32],
         pieces: &[Extent],
         touching: &'a HashSet<(u32, u32)>,
+        held: &'a [(u32, u32)],
         is_table: &'a [bool],
         joined: &'a mut DisjointSets,
         opts: &'a SegmentOptions,
@@ -144,12 +147,22 @@ impl<'a> Bridge<'a> {
         Bridge {
             piece,
             touching,
+            held,
             is_table,
             clusters,
             joined,
             fragment_voxels: fragment_voxels(grid, opts),
             opts,
         }
+    }
+
+    /// True when the clusters of roots `a` and `b` hold one another: one
+    /// holds pieces held inside pieces of the other.
+    fn holds(&mut self, a: u32, b: u32) -> bool {
+        self.held.iter().any(|&(inner, outer)| {
+            let (i, o) = (self.joined.find(inner), self.joined.find(outer));
+            (i, o) == (a, b) || (i, o) == (b, a)
+        })
     }
 
     /// True when the cluster of `root` is an object in its own right.
@@ -159,13 +172,35 @@ impl<'a> Bridge<'a> {
     }
 
     /// Joins clusters with voxel centroids closer than `gap` through empty
-    /// space, not both standing alone. Voxels are bucketed in cells of edge
-    /// `gap`; only pairs of pieces met in one cell or two adjacent cells are
-    /// measured.
+    /// space, not both standing alone, closest pairs of pieces first (so the
+    /// order does not depend on where the voxels lie: a bowl's wall cut by
+    /// a depth hole joins across the hole before a can inside it is weighed
+    /// against the bowl). Voxels are bucketed in cells of edge `gap`; only
+    /// pairs of pieces met in one cell or two adjacent cells are measured.
     pub(super) fn gaps(&mut self, grid: &VoxelGrid, gap: f64) {
         if gap <= 0.0 {
             return;
         }
+        let mut closest = self.closest_pairs(grid, gap);
+        closest.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+        for (_, p, q) in closest {
+            let (rp, rq) = (self.joined.find(p), self.joined.find(q));
+            if rp != rq
+                && !(self.stands_alone(rp) && self.stands_alone(rq))
+                && !self.touching.contains(&(p, q))
+                && !self.holds(rp, rq)
+            {
+                self.joined.union(rp, rq);
+                let root = self.joined.find(rp) as usize;
+                self.clusters[root] = self.clusters[rp as usize].add(self.clusters[rq as usize]);
+            }
+        }
+    }
+
+    /// The closest distance between each pair of pieces `(p, q)`, `p < q`,
+    /// of different clusters and neither of them table, whose voxel
+    /// centroids come closer than `gap`.
+    fn closest_pairs(&mut self, grid: &VoxelGrid, gap: f64) -> Vec<(f64, u32, u32)> {
         let cell = |v: &Voxel| {
             let c = v.centroid;
             [
@@ -174,13 +209,18 @@ impl<'a> Bridge<'a> {
                 (c.z / gap).floor() as i32,
             ]
         };
+        let piece = self.piece;
         let mut cells: HashMap<[i32; 3], Vec<u32>> = HashMap::new();
         for (i, v) in grid.voxels.iter().enumerate() {
-            cells.entry(cell(v)).or_default().push(i as u32);
+            if !self.is_table[piece[i] as usize] {
+                cells.entry(cell(v)).or_default().push(i as u32);
+            }
         }
-        let mut keys: Vec<[i32; 3]> = cells.keys().copied().collect();
-        keys.sort_unstable();
-        for k in &keys {
+        let root: Vec<u32> = (0..self.clusters.len() as u32)
+            .map(|p| self.joined.find(p))
+            .collect();
+        let mut closest: HashMap<(u32, u32), f64> = HashMap::new();
+        for (k, a) in &cells {
             for dx in -1..=1 {
                 for dy in -1..=1 {
                     for dz in -1..=1 {
@@ -189,46 +229,30 @@ impl<'a> Bridge<'a> {
                         if other < *k {
                             continue;
                         }
-                        let (Some(a), Some(b)) = (cells.get(k), cells.get(&other)) else {
+                        let Some(b) = cells.get(&other) else {
                             continue;
                         };
-                        self.join_close(grid, (a, b), gap);
+                        for &u in a {
+                            let pu = piece[u as usize];
+                            for &w in b {
+                                let pw = piece[w as usize];
+                                if root[pu as usize] == root[pw as usize] {
+                                    continue;
+                                }
+                                let d = (grid.voxels[u as usize].centroid
+                                    - grid.voxels[w as usize].centroid)
+                                    .norm();
+                                if d < gap {
+                                    let entry =
+                                        closest.entry((pu.min(pw), pu.max(pw))).or_insert(d);
+                                    *entry = entry.min(d);
+                                }
+                            }
+                        }
                     }
                 }
             }
         }
-    }
-
-    /// Joins the clusters of the voxels in cells `a` and `b` that come
-    /// within `gap` of each other, not both standing alone and not kept
-    /// apart on purpose.
-    fn join_close(&mut self, grid: &VoxelGrid, (a, b): (&Vec<u32>, &Vec<u32>), gap: f64) {
-        let piece = self.piece;
-        let first = self.joined.find(piece[a[0] as usize]);
-        if a.iter()
-            .chain(b)
-            .all(|&v| self.joined.find(piece[v as usize]) == first)
-        {
-            return;
-        }
-        for &u in a {
-            for &w in b {
-                let (pu, pw) = (piece[u as usize], piece[w as usize]);
-                let (ru, rw) = (self.joined.find(pu), self.joined.find(pw));
-                if ru != rw
-                    && !(self.stands_alone(ru) && self.stands_alone(rw))
-                    && !self.is_table[pu as usize]
-                    && !self.is_table[pw as usize]
-                    && !self.touching.contains(&(pu, pw))
-                    && (grid.voxels[u as usize].centroid - grid.voxels[w as usize].centroid).norm()
-                        < gap
-                {
-                    self.joined.union(ru, rw);
-                    let root = self.joined.find(ru) as usize;
-                    self.clusters[root] =
-                        self.clusters[ru as usize].add(self.clusters[rw as usize]);
-                }
-            }
-        }
+        closest.into_iter().map(|((p, q), d)| (d, p, q)).collect()
     }
 }

@@ -30,6 +30,7 @@ pub mod extent;
 pub mod foreground;
 pub mod grounded;
 pub mod halo;
+mod held;
 mod joins;
 pub mod masks;
 pub mod neighbourhood;

@@ -25,6 +25,7 @@
 
 use super::contraction::contract;
 use super::disjoint::DisjointSets;
+use super::held::hold_apart;
 use super::joins::{attach_fragments, fragment_voxels, Bridge, Extent};
 use super::voxels::{colour_difference, is_concave, normal_angle, Voxel, VoxelGrid};
 use super::SegmentOptions;
@@ -238,12 +239,22 @@ pub fn cluster_objects_on(
         }
     }
     contract(&mut joined, pieces, &signed);
+    let voxels: Vec<usize> = extent.iter().map(|e| e.voxels).collect();
+    let held = hold_apart(
+        grid,
+        &piece,
+        &voxels,
+        &mut joined,
+        fragment_voxels,
+        &mut fragment_links,
+    );
     attach_fragments(&mut joined, &extent, fragment_voxels, &fragment_links);
     Bridge::new(
         grid,
         &piece,
         &extent,
         &touching,
+        &held,
         &is_table,
         &mut joined,
         opts,
