@@ -216,8 +216,14 @@ pub fn run(args: BenchSegmentationArgs) -> CliResult {
     for t in &trials {
         for m in t.score.objects.iter().filter(|m| m.iou < OBJECT_IOU) {
             println!(
-                "object below {OBJECT_IOU}: {} seed {}: {} ({} px) IoU {:.3}",
-                t.task, t.seed, m.name, m.pixels, m.iou
+                "object below {OBJECT_IOU}: {} seed {}: {} ({} px) IoU {:.3}, covers {:.0}% of it, {:.0}% of it inside",
+                t.task,
+                t.seed,
+                m.name,
+                m.pixels,
+                m.iou,
+                100.0 * m.covered,
+                100.0 * m.inside
             );
         }
         for m in t.score.parts.iter().filter(|m| m.iou < PART_IOU) {

@@ -15,8 +15,11 @@
 //! touching two pieces kept apart joins them only if its contacts outweigh
 //! theirs. A fragment, a piece under `fragment_area` of
 //! surface, joins only the one large cluster it touches most, so a sliver
-//! of halo or label between two objects glues neither to the other.
-//! Clusters closer than `object_gap` across empty space then join (a
+//! of halo or label between two objects glues neither to the other; a
+//! cluster of fragments standing inside another ([`super::held`]: a
+//! printed can in a bowl) joins it neither by touching nor across a gap.
+//! Clusters closer than `object_gap` across empty space then join, closest
+//! first (a
 //! handle the sensor sees apart from its blade, a rim cut off by a depth
 //! hole), unless they touch somewhere (then the split above was
 //! deliberate) or both stand alone on the table: on a real camera,
