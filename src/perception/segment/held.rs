@@ -227,118 +227,53 @@ pub(super) fn hold_apart(
 
 #[cfg(test)]
 mod tests {
-    use super::super::objects::cluster_objects;
+    use super::super::test_surfaces::{box_front_with_print, can_in_bowl};
     use super::super::voxels::VoxelInput;
-    use super::super::SegmentOptions;
-    use nalgebra::{Point3, Vector3};
+    use super::*;
 
-    /// Points 1 mm apart on a vertical cylinder's wall about (0, 0),
-    /// radius `r`, from `z0` to `z1`, coloured by `rgb(angle, z)`.
-    fn cylinder(
-        r: f64,
-        (z0, z1): (f64, f64),
-        rgb: impl Fn(f64, f64) -> [f32; 3],
-        out: &mut Vec<VoxelInput>,
-    ) {
-        let around = (std::f64::consts::TAU * r / 0.001) as usize;
-        let up = ((z1 - z0) / 0.001) as usize;
-        for i in 0..around {
-            let t = i as f64 / around as f64 * std::f64::consts::TAU;
-            for k in 0..=up {
-                let z = z0 + k as f64 * 0.001;
-                out.push(VoxelInput {
-                    position: Point3::new(r * t.cos(), r * t.sin(), z),
-                    rgb: rgb(t, z),
-                    to_camera: Vector3::new(-0.3, -0.3, 1.0).normalize(),
-                });
-            }
-        }
-    }
-
-    /// Points 1 mm apart on a horizontal disc about (0, 0) at height `z`.
-    fn disc(r: f64, z: f64, rgb: [f32; 3], out: &mut Vec<VoxelInput>) {
-        let n = (r / 0.001) as i64;
-        for i in -n..=n {
-            for k in -n..=n {
-                let (x, y) = (i as f64 * 0.001, k as f64 * 0.001);
-                if x.hypot(y) <= r {
-                    out.push(VoxelInput {
-                        position: Point3::new(x, y, z),
-                        rgb,
-                        to_camera: Vector3::z(),
-                    });
-                }
-            }
-        }
-    }
-
-    /// Colours of a printed can: bands 15 mm high and 60° wide of three
-    /// colours far apart, each band a fragment of its own.
-    fn print(t: f64, z: f64) -> [f32; 3] {
-        let band = (t / (std::f64::consts::PI / 3.0)) as usize + (z / 0.015) as usize;
-        [[0.8, 0.2, 0.2], [0.2, 0.7, 0.2], [0.2, 0.2, 0.8]][band % 3]
-    }
-
-    /// Objects of `pts` under the default options, and the objects of the
-    /// points `at`.
-    fn objects(pts: &[VoxelInput], at: &[usize]) -> (usize, Vec<u32>) {
-        let opts = SegmentOptions::default();
+    /// The voxels of `pts[..split]` and of `pts[split..]` under the
+    /// default grid.
+    fn two_sets(pts: &[VoxelInput], split: usize) -> (VoxelGrid, Vec<usize>, Vec<usize>) {
+        let opts = super::super::SegmentOptions::default();
         let (grid, of_input) =
             VoxelGrid::build(pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
-        let (of_voxel, n) = cluster_objects(&grid, &opts);
-        let of = at.iter().map(|&i| of_voxel[of_input[i] as usize]).collect();
-        (n, of)
-    }
-
-    use super::VoxelGrid;
-
-    #[test]
-    fn a_printed_can_standing_in_a_bowl_is_its_own_object() {
-        let teal = [0.2, 0.55, 0.6];
-        let mut pts = Vec::new();
-        cylinder(0.07, (0.0, 0.09), |_, _| teal, &mut pts);
-        disc(0.07, 0.01, teal, &mut pts);
-        let can = pts.len();
-        cylinder(0.025, (0.012, 0.1), print, &mut pts);
-        // The can's side halfway up (its foot shares voxels with the floor).
-        let (n, of) = objects(&pts, &[0, can + 44]);
-        assert_eq!(n, 2, "the bowl and the can");
-        assert_ne!(of[0], of[1]);
+        let set = |r: std::ops::Range<usize>| {
+            let mut v: Vec<usize> = of_input[r]
+                .iter()
+                .filter(|&&x| x != super::super::voxels::NO_VOXEL)
+                .map(|&x| x as usize)
+                .collect();
+            v.sort_unstable();
+            v.dedup();
+            v
+        };
+        let (a, b) = (set(0..split), set(split..pts.len()));
+        let b: Vec<usize> = b
+            .into_iter()
+            .filter(|x| a.binary_search(x).is_err())
+            .collect();
+        (grid, a, b)
     }
 
     #[test]
-    fn a_print_patch_on_a_wide_box_face_stays_with_its_box() {
-        // A box 200 × 80 × 200 mm seen from −y: its front and top, and a
-        // printed square 60 mm wide in the middle of the front.
-        let mut pts = Vec::new();
-        let card = [0.85, 0.8, 0.7];
-        let to_camera = Vector3::new(0.0, -0.6, 0.8).normalize();
-        for i in 0..=200 {
-            let x = -0.1 + i as f64 * 0.001;
-            for k in 0..=200 {
-                let z = k as f64 * 0.001;
-                let inside = x.abs() < 0.03 && (z - 0.1).abs() < 0.03;
-                let rgb = if inside { print(x * 40.0, z) } else { card };
-                pts.push(VoxelInput {
-                    position: Point3::new(x, -0.04, z),
-                    rgb,
-                    to_camera,
-                });
-            }
-            for k in 0..=80 {
-                let y = -0.04 + k as f64 * 0.001;
-                pts.push(VoxelInput {
-                    position: Point3::new(x, y, 0.2),
-                    rgb: card,
-                    to_camera,
-                });
-            }
-        }
-        let patch = pts
-            .iter()
-            .position(|p| (p.position.z - 0.1).abs() < 0.001 && p.position.x.abs() < 0.001)
-            .unwrap();
-        let (n, of) = objects(&pts, &[0, patch]);
-        assert_eq!((n, of[0]), (1, of[1]), "one box");
+    fn a_can_in_the_middle_of_a_bowl_is_held_by_it() {
+        let (pts, can) = can_in_bowl();
+        let (grid, bowl, can) = two_sets(&pts, can);
+        assert!(held_inside(&grid, &can, &bowl));
+        assert!(!held_inside(&grid, &bowl, &can));
+    }
+
+    #[test]
+    fn a_print_patch_on_a_wide_box_face_is_not_held_by_its_box() {
+        let (pts, is_patch) = box_front_with_print();
+        let (patch, rest): (Vec<VoxelInput>, Vec<VoxelInput>) =
+            pts.iter().partition(|p| is_patch(&p.position));
+        let split = rest.len();
+        let all: Vec<VoxelInput> = rest.into_iter().chain(patch).collect();
+        let (grid, card, patch) = two_sets(&all, split);
+        assert!(!held_inside(&grid, &patch, &card));
+        // The box's face lies beside the patch, not around it.
+        let footprint = Footprint::of(&grid, &patch);
+        assert!(!surrounds(&grid, &footprint, &card));
     }
 }

@@ -607,4 +607,21 @@ mod tests {
             VoxelGrid::build(&pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
         assert_eq!(cluster_objects(&grid, &opts).1, 1);
     }
+
+    #[test]
+    fn a_printed_can_standing_in_a_bowl_is_its_own_object() {
+        let (pts, can) = super::super::test_surfaces::can_in_bowl();
+        // The can's side halfway up (its foot shares voxels with the floor).
+        let (n, of) = objects_of(&pts, &[0, can + 44]);
+        assert_eq!(n, 2, "the bowl and the can");
+        assert_ne!(of[0], of[1]);
+    }
+
+    #[test]
+    fn a_print_patch_on_a_wide_box_face_stays_with_its_box() {
+        let (pts, is_print) = super::super::test_surfaces::box_front_with_print();
+        let patch = pts.iter().position(|p| is_print(&p.position)).unwrap();
+        let (n, of) = objects_of(&pts, &[0, patch]);
+        assert_eq!((n, of[0]), (1, of[1]), "one box");
+    }
 }

@@ -1,7 +1,8 @@
-//! Generated noisy surfaces for the segmenter's tests (tests only): one
-//! sample with blob-shaped depth error like a real camera's, and a scene
-//! of a box, a plate and a can for the old-against-new tests of the part
-//! stage. It imports only the voxel input, so any stage's tests may use it.
+//! Generated surfaces for the segmenter's tests (tests only): one sample
+//! with blob-shaped depth error like a real camera's, a scene of a box, a
+//! plate and a can for the old-against-new tests of the part stage, and a
+//! printed can in a bowl beside a printed box face for the object stage.
+//! It imports only the voxel input, so any stage's tests may use it.
 
 use super::voxels::VoxelInput;
 use nalgebra::{Point3, Vector3};
@@ -82,4 +83,92 @@ pub(super) fn box_plate_and_can() -> Vec<VoxelInput> {
         s.rgb = [0.7, 0.2, 0.2];
     }
     pts
+}
+
+/// Points 1 mm apart on a vertical cylinder's wall about (0, 0), radius
+/// `r`, from `z0` to `z1`, coloured by `rgb(angle, z)`.
+fn cylinder(
+    r: f64,
+    (z0, z1): (f64, f64),
+    rgb: impl Fn(f64, f64) -> [f32; 3],
+    out: &mut Vec<VoxelInput>,
+) {
+    let around = (std::f64::consts::TAU * r / 0.001) as usize;
+    let up = ((z1 - z0) / 0.001) as usize;
+    for i in 0..around {
+        let t = i as f64 / around as f64 * std::f64::consts::TAU;
+        for k in 0..=up {
+            out.push(VoxelInput {
+                position: Point3::new(r * t.cos(), r * t.sin(), z0 + k as f64 * 0.001),
+                rgb: rgb(t, z0 + k as f64 * 0.001),
+                to_camera: Vector3::new(-0.3, -0.3, 1.0).normalize(),
+            });
+        }
+    }
+}
+
+/// Colours of a print: bands 15 mm high and 60° (or 15 mm) wide of three
+/// colours far apart, each band a fragment of its own.
+fn print(t: f64, z: f64) -> [f32; 3] {
+    let band = (t / (std::f64::consts::PI / 3.0)) as usize + (z / 0.015) as usize;
+    [[0.8, 0.2, 0.2], [0.2, 0.7, 0.2], [0.2, 0.2, 0.8]][band % 3]
+}
+
+/// A teal bowl (a wall of radius 70 mm, 90 mm high, and a floor 10 mm up)
+/// with a printed can (radius 25 mm) standing in its middle, and the index
+/// of the can's first point (the can's points follow the bowl's).
+pub(super) fn can_in_bowl() -> (Vec<VoxelInput>, usize) {
+    let teal = [0.2, 0.55, 0.6];
+    let mut pts = Vec::new();
+    cylinder(0.07, (0.0, 0.09), |_, _| teal, &mut pts);
+    for i in -70i32..=70 {
+        for k in -70i32..=70 {
+            let (x, y) = (i as f64 * 0.001, k as f64 * 0.001);
+            if x.hypot(y) <= 0.07 {
+                pts.push(VoxelInput {
+                    position: Point3::new(x, y, 0.01),
+                    rgb: teal,
+                    to_camera: Vector3::z(),
+                });
+            }
+        }
+    }
+    let can = pts.len();
+    cylinder(0.025, (0.012, 0.1), print, &mut pts);
+    (pts, can)
+}
+
+/// The front (y = −40 mm) and top of a card box 200 mm wide and 200 mm
+/// tall, seen from −y, with a printed square 60 mm wide in the middle of
+/// the front; and the test that says which points are the print.
+pub(super) fn box_front_with_print() -> (Vec<VoxelInput>, fn(&Point3<f64>) -> bool) {
+    let card = [0.85, 0.8, 0.7];
+    let to_camera = Vector3::new(0.0, -0.6, 0.8).normalize();
+    let is_print = |p: &Point3<f64>| p.y < -0.039 && p.x.abs() < 0.03 && (p.z - 0.1).abs() < 0.03;
+    let mut pts = Vec::new();
+    for i in 0..=200 {
+        let x = -0.1 + i as f64 * 0.001;
+        for k in 0..=200 {
+            let position = Point3::new(x, -0.04, k as f64 * 0.001);
+            let rgb = if is_print(&position) {
+                print(x * 40.0, position.z)
+            } else {
+                card
+            };
+            pts.push(VoxelInput {
+                position,
+                rgb,
+                to_camera,
+            });
+        }
+        for k in 0..=80 {
+            let position = Point3::new(x, -0.04 + k as f64 * 0.001, 0.2);
+            pts.push(VoxelInput {
+                position,
+                rgb: card,
+                to_camera,
+            });
+        }
+    }
+    (pts, is_print)
 }
