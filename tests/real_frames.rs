@@ -52,13 +52,13 @@ fn bench_real_finds_at_least_todays_objects() {
         .unwrap()
         .parse()
         .unwrap();
-    assert!(found >= 65, "{text}");
+    assert!(found >= 69, "{text}");
     let merges: usize = total
         .split(", ")
         .find_map(|part| part.strip_suffix(" merge(s)"))
         .and_then(|n| n.trim().parse().ok())
         .expect("a merge count");
-    assert!(merges <= 2, "{text}");
+    assert!(merges <= 1, "{text}");
     for f in [
         "000000-objects.png",
         "000000-parts.png",

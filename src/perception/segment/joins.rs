@@ -13,12 +13,16 @@ use std::collections::{HashMap, HashSet};
 /// halo or label between two objects then glues neither to the other. A
 /// cluster of fragments that is itself as large as a fragment limit is an
 /// object's surface broken up by noise (a drill of many colours) and joins
-/// every large cluster it touches, as touching pieces do.
+/// every large cluster it touches, as touching pieces do, most contacts
+/// first, but never two clusters holding the two pieces of a pair in
+/// `never` (the sides of a neck cut), so a marker's cap and label do not
+/// join the marker to the box it was cut from.
 pub(super) fn attach_fragments(
     joined: &mut DisjointSets,
     pieces: &[Extent],
     fragment_voxels: usize,
     links: &[(u32, u32, usize)],
+    never: &[(u32, u32)],
 ) {
     let mut group_voxels: HashMap<u32, usize> = HashMap::new();
     for (p, n) in pieces.iter().map(|e| e.voxels).enumerate() {
@@ -37,7 +41,7 @@ pub(super) fn attach_fragments(
     let mut every = Vec::new();
     for ((group, large), n) in contacts {
         if group_voxels.get(&group).copied().unwrap_or(0) >= fragment_voxels {
-            every.push((group, large));
+            every.push((group, large, n));
         } else {
             let entry = best.entry(group).or_insert((n, large));
             if n > entry.0 {
@@ -47,8 +51,19 @@ pub(super) fn attach_fragments(
     }
     let mut best: Vec<_> = best.into_iter().map(|(g, (_, l))| (g, l)).collect();
     best.sort_unstable();
-    for (group, large) in best.into_iter().chain(every) {
+    for (group, large) in best {
         joined.union(group, large);
+    }
+    every.sort_unstable_by(|a, b| b.2.cmp(&a.2).then((a.0, a.1).cmp(&(b.0, b.1))));
+    for (group, large, _) in every {
+        let (g, l) = (joined.find(group), joined.find(large));
+        let kept_apart = never.iter().any(|&(a, b)| {
+            let (a, b) = (joined.find(a), joined.find(b));
+            (a, b) == (g, l) || (a, b) == (l, g)
+        });
+        if !kept_apart {
+            joined.union(g, l);
+        }
     }
 }
 
@@ -115,8 +130,9 @@ impl Extent {
 pub(super) struct Bridge<'a> {
     piece: &'a [u32],
     touching: &'a HashSet<(u32, u32)>,
-    /// Pairs of pieces whose clusters never join: one held inside the other.
-    held: &'a [(u32, u32)],
+    /// Pairs of pieces whose clusters never join across a gap: one held
+    /// inside the other, or the two sides of a neck cut.
+    never: &'a [(u32, u32)],
     is_table: &'a [bool],
     joined: &'a mut DisjointSets,
     /// Extent per cluster root, kept up to date as clusters join.
@@ -134,7 +150,7 @@ impl<'a> Bridge<'a> {
         piece: &'a [u32],
         pieces: &[Extent],
         touching: &'a HashSet<(u32, u32)>,
-        held: &'a [(u32, u32)],
+        never: &'a [(u32, u32)],
         is_table: &'a [bool],
         joined: &'a mut DisjointSets,
         opts: &'a SegmentOptions,
@@ -147,7 +163,7 @@ impl<'a> Bridge<'a> {
         Bridge {
             piece,
             touching,
-            held,
+            never,
             is_table,
             clusters,
             joined,
@@ -156,12 +172,12 @@ impl<'a> Bridge<'a> {
         }
     }
 
-    /// True when the clusters of roots `a` and `b` hold one another: one
-    /// holds pieces held inside pieces of the other.
-    fn holds(&mut self, a: u32, b: u32) -> bool {
-        self.held.iter().any(|&(inner, outer)| {
-            let (i, o) = (self.joined.find(inner), self.joined.find(outer));
-            (i, o) == (a, b) || (i, o) == (b, a)
+    /// True when the clusters of roots `a` and `b` hold the two pieces of
+    /// a pair in `never`.
+    fn never_join(&mut self, a: u32, b: u32) -> bool {
+        self.never.iter().any(|&(p, q)| {
+            let (p, q) = (self.joined.find(p), self.joined.find(q));
+            (p, q) == (a, b) || (p, q) == (b, a)
         })
     }
 
@@ -188,7 +204,7 @@ impl<'a> Bridge<'a> {
             if rp != rq
                 && !(self.stands_alone(rp) && self.stands_alone(rq))
                 && !self.touching.contains(&(p, q))
-                && !self.holds(rp, rq)
+                && !self.never_join(rp, rq)
             {
                 self.joined.union(rp, rq);
                 let root = self.joined.find(rp) as usize;

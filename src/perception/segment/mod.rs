@@ -33,6 +33,7 @@ pub mod halo;
 mod held;
 mod joins;
 pub mod masks;
+mod necks;
 pub mod neighbourhood;
 #[cfg(test)]
 mod noisy_surfaces;
@@ -123,6 +124,10 @@ pub struct SegmentOptions {
     /// unsure of its colour: it joins the piece closest in colour but links
     /// none (0: off), m.
     pub table_level: f64,
+    /// A colour piece is cut where its voxel graph narrows to a neck of
+    /// lower conductance than this, between two sides of different colour
+    /// that stand or lie on the table (0: off; [`necks`]).
+    pub neck_conductance: f64,
     /// Tolerance of the concavity test (unit-length form).
     pub concave_tolerance: f64,
     /// A fragment closer than this through empty space to another cluster
@@ -221,6 +226,7 @@ impl Default for SegmentOptions {
             apart_weight: 3.0,
             tall_span: 0.15,
             table_level: 0.003,
+            neck_conductance: 0.009,
             concave_tolerance: 0.1,
             object_gap: 0.025,
             fragment_area: 0.002,
@@ -320,6 +326,7 @@ impl SegmentOptions {
             "apart_weight" => self.apart_weight = v,
             "tall_span_mm" => self.tall_span = v / 1000.0,
             "table_level_mm" => self.table_level = v / 1000.0,
+            "neck_conductance" => self.neck_conductance = v,
             "concave_tolerance" => self.concave_tolerance = v,
             "object_gap_mm" => self.object_gap = v / 1000.0,
             "fragment_area_cm2" => self.fragment_area = v / 1e4,
@@ -347,7 +354,7 @@ impl SegmentOptions {
             "min_part_pixels" => self.min_part_pixels = count,
             "fill_passes" => self.fill_passes = count,
             _ => return Err(format!(
-                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, flying_jump, flat_height_mm, halo_pixels, halo_colour, halo_sigmas, halo_brightness_floor, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, standing_height_mm, standing_crease_share, apart_weight, tall_span_mm, table_level_mm, concave_tolerance, object_gap_mm, fragment_area_cm2, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_area_cm2, texture_area_cm2, merge_boundaries, boundary_support_mm, boundary_angle_deg, boundary_noise_sigmas, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
+                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, flying_jump, flat_height_mm, halo_pixels, halo_colour, halo_sigmas, halo_brightness_floor, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, standing_height_mm, standing_crease_share, apart_weight, tall_span_mm, table_level_mm, neck_conductance, concave_tolerance, object_gap_mm, fragment_area_cm2, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_area_cm2, texture_area_cm2, merge_boundaries, boundary_support_mm, boundary_angle_deg, boundary_noise_sigmas, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
             )),
         }
         Ok(())

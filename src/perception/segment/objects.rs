@@ -30,6 +30,7 @@ use super::contraction::contract;
 use super::disjoint::DisjointSets;
 use super::held::hold_apart;
 use super::joins::{attach_fragments, fragment_voxels, Bridge, Extent};
+use super::necks::cut_at_necks;
 use super::voxels::{colour_difference, is_concave, normal_angle, Voxel, VoxelGrid};
 use super::SegmentOptions;
 use std::collections::{HashMap, HashSet};
@@ -166,7 +167,11 @@ pub fn cluster_objects_on(
     over_table: &[OverTable],
 ) -> (Vec<u32>, usize) {
     let n = grid.voxels.len();
-    let (piece, pieces) = colour_pieces(grid, opts, over_table);
+    let (mut piece, pieces) = colour_pieces(grid, opts, over_table);
+    let fragment_voxels = fragment_voxels(grid, opts);
+    let (pieces, necks) = cut_at_necks(grid, &mut piece, pieces, opts, fragment_voxels);
+    let neck_pairs: HashSet<(u32, u32)> =
+        necks.iter().map(|&(a, b)| (a.min(b), a.max(b))).collect();
     let mut members: Vec<Vec<OverTable>> = vec![Vec::new(); pieces];
     if !over_table.is_empty() {
         for (a, &p) in piece.iter().enumerate() {
@@ -212,7 +217,6 @@ pub fn cluster_objects_on(
             }
         }
     }
-    let fragment_voxels = fragment_voxels(grid, opts);
     let big = |p: u32| extent[p as usize].voxels >= fragment_voxels;
     let mut joined = DisjointSets::new(pieces);
     let mut touching = HashSet::new();
@@ -224,7 +228,8 @@ pub fn cluster_objects_on(
         let all = c.all;
         let share = |k: usize| k as f64 >= opts.object_split_share * all as f64;
         let apart = opts.split_touching
-            && ((!on_table(p) && share(c.low_on_high))
+            && (neck_pairs.contains(&(p, q))
+                || (!on_table(p) && share(c.low_on_high))
                 || (!on_table(q) && share(c.high_on_low))
                 || (standing(p)
                     && standing(q)
@@ -243,7 +248,7 @@ pub fn cluster_objects_on(
     }
     contract(&mut joined, pieces, &signed);
     let voxels: Vec<usize> = extent.iter().map(|e| e.voxels).collect();
-    let held = hold_apart(
+    let mut never = hold_apart(
         grid,
         &piece,
         &voxels,
@@ -251,13 +256,20 @@ pub fn cluster_objects_on(
         fragment_voxels,
         &mut fragment_links,
     );
-    attach_fragments(&mut joined, &extent, fragment_voxels, &fragment_links);
+    never.extend(necks);
+    attach_fragments(
+        &mut joined,
+        &extent,
+        fragment_voxels,
+        &fragment_links,
+        &never,
+    );
     Bridge::new(
         grid,
         &piece,
         &extent,
         &touching,
-        &held,
+        &never,
         &is_table,
         &mut joined,
         opts,
@@ -288,66 +300,10 @@ pub fn cluster_objects_on(
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_surfaces::{box_faces, box_points};
     use super::super::voxels::VoxelInput;
     use super::*;
     use nalgebra::{Point3, Vector3};
-
-    /// Points on the top and the −x, −y faces of an axis-aligned box (what
-    /// a camera at −x, −y sees), 1 mm apart.
-    pub(crate) fn box_points(
-        min: [f64; 3],
-        max: [f64; 3],
-        rgb: [f32; 3],
-        out: &mut Vec<VoxelInput>,
-    ) {
-        box_faces(min, max, rgb, false, out)
-    }
-
-    /// [`box_points`], with the +x and +y faces too when `all_sides` (two
-    /// cameras on opposite sides).
-    fn box_faces(
-        min: [f64; 3],
-        max: [f64; 3],
-        rgb: [f32; 3],
-        all_sides: bool,
-        out: &mut Vec<VoxelInput>,
-    ) {
-        let step = 0.001;
-        let count = |a: f64, b: f64| ((b - a) / step).round() as usize + 1;
-        let (nx, ny, nz) = (
-            count(min[0], max[0]),
-            count(min[1], max[1]),
-            count(min[2], max[2]),
-        );
-        // A face spanned by `u` and `v` (n_u × n_v samples 1 mm apart) from
-        // `origin`, all seen along `to_camera`.
-        let mut face = |origin: Point3<f64>,
-                        (u, n_u): (Vector3<f64>, usize),
-                        (v, n_v): (Vector3<f64>, usize),
-                        to_camera: Vector3<f64>| {
-            for i in 0..n_u {
-                for k in 0..n_v {
-                    out.push(VoxelInput {
-                        position: origin + u * (i as f64 * step) + v * (k as f64 * step),
-                        rgb,
-                        to_camera,
-                    });
-                }
-            }
-        };
-        let (x, y, z) = (Vector3::x(), Vector3::y(), Vector3::z());
-        let up = Vector3::new(-0.3, -0.3, 1.0).normalize();
-        let corner = Point3::from(min);
-        face(Point3::new(min[0], min[1], max[2]), (x, nx), (y, ny), up);
-        face(corner, (x, nx), (z, nz), up);
-        face(corner, (y, ny), (z, nz), up);
-        if !all_sides {
-            return;
-        }
-        let back = Vector3::new(0.3, 0.3, 1.0).normalize();
-        face(Point3::new(min[0], max[1], min[2]), (x, nx), (z, nz), back);
-        face(Point3::new(max[0], min[1], min[2]), (y, ny), (z, nz), back);
-    }
 
     #[test]
     fn two_boxes_apart_are_two_objects_and_noise_is_dropped() {

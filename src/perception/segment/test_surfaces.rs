@@ -172,3 +172,55 @@ pub(super) fn box_front_with_print() -> (Vec<VoxelInput>, fn(&Point3<f64>) -> bo
     }
     (pts, is_print)
 }
+
+/// Points on the top and the −x, −y faces of an axis-aligned box (what
+/// a camera at −x, −y sees), 1 mm apart.
+pub(super) fn box_points(min: [f64; 3], max: [f64; 3], rgb: [f32; 3], out: &mut Vec<VoxelInput>) {
+    box_faces(min, max, rgb, false, out)
+}
+
+/// [`box_points`], with the +x and +y faces too when `all_sides` (two
+/// cameras on opposite sides).
+pub(super) fn box_faces(
+    min: [f64; 3],
+    max: [f64; 3],
+    rgb: [f32; 3],
+    all_sides: bool,
+    out: &mut Vec<VoxelInput>,
+) {
+    let step = 0.001;
+    let count = |a: f64, b: f64| ((b - a) / step).round() as usize + 1;
+    let (nx, ny, nz) = (
+        count(min[0], max[0]),
+        count(min[1], max[1]),
+        count(min[2], max[2]),
+    );
+    // A face spanned by `u` and `v` (n_u × n_v samples 1 mm apart) from
+    // `origin`, all seen along `to_camera`.
+    let mut face = |origin: Point3<f64>,
+                    (u, n_u): (Vector3<f64>, usize),
+                    (v, n_v): (Vector3<f64>, usize),
+                    to_camera: Vector3<f64>| {
+        for i in 0..n_u {
+            for k in 0..n_v {
+                out.push(VoxelInput {
+                    position: origin + u * (i as f64 * step) + v * (k as f64 * step),
+                    rgb,
+                    to_camera,
+                });
+            }
+        }
+    };
+    let (x, y, z) = (Vector3::x(), Vector3::y(), Vector3::z());
+    let up = Vector3::new(-0.3, -0.3, 1.0).normalize();
+    let corner = Point3::from(min);
+    face(Point3::new(min[0], min[1], max[2]), (x, nx), (y, ny), up);
+    face(corner, (x, nx), (z, nz), up);
+    face(corner, (y, ny), (z, nz), up);
+    if !all_sides {
+        return;
+    }
+    let back = Vector3::new(0.3, 0.3, 1.0).normalize();
+    face(Point3::new(min[0], max[1], min[2]), (x, nx), (z, nz), back);
+    face(Point3::new(max[0], min[1], min[2]), (y, ny), (z, nz), back);
+}
