@@ -199,9 +199,10 @@ pub(super) fn hold_apart(
             *group_voxels.entry(joined.find(p as u32)).or_default() += n;
         }
     }
+    let mut group_of = |f: u32| group_voxels.get(&joined.find(f)).copied().unwrap_or(0);
     let large_groups = links
         .iter()
-        .any(|&(f, _, _)| group_voxels[&joined.find(f)] >= fragment_voxels);
+        .any(|&(f, _, _)| group_of(f) >= fragment_voxels);
     if !large_groups {
         return Vec::new();
     }
@@ -210,8 +211,11 @@ pub(super) fn hold_apart(
     links.retain(|&(fragment, large, _)| {
         let key = (joined.find(fragment), joined.find(large));
         let entry = held.entry(key).or_insert_with(|| {
-            let is_held = group_voxels[&key.0] >= fragment_voxels
-                && held_inside(grid, &voxels_of[&key.0], &voxels_of[&key.1]);
+            let is_held = group_voxels.get(&key.0).copied().unwrap_or(0) >= fragment_voxels
+                && match (voxels_of.get(&key.0), voxels_of.get(&key.1)) {
+                    (Some(inner), Some(outer)) => held_inside(grid, inner, outer),
+                    _ => false,
+                };
             (is_held, fragment, large)
         });
         !entry.0

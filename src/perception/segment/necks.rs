@@ -30,22 +30,22 @@ const CUT_DEPTH: usize = 2;
 /// at necks and returns the new count and the pairs of pieces each cut
 /// keeps apart (the side cut off has a new number; pairs kept apart from a
 /// piece before it was cut are kept apart from both its sides).
-pub fn cut_at_necks(
+pub(super) fn cut_at_necks(
     grid: &VoxelGrid,
     piece: &mut [u32],
     count: usize,
     opts: &SegmentOptions,
     fragment_voxels: usize,
 ) -> (usize, Vec<(u32, u32)>) {
+    if opts.neck_conductance <= 0.0 {
+        return (count, Vec::new());
+    }
     let mut members: Vec<Vec<usize>> = vec![Vec::new(); count];
     for (v, &p) in piece.iter().enumerate() {
         members[p as usize].push(v);
     }
     let mut apart: Vec<(u32, u32)> = Vec::new();
     let mut next = count as u32;
-    if opts.neck_conductance <= 0.0 {
-        return (count, Vec::new());
-    }
     let mut queue: Vec<(u32, Vec<usize>, usize)> = members
         .into_iter()
         .enumerate()
@@ -87,7 +87,7 @@ fn neck_cut(
     fragment_voxels: usize,
 ) -> Option<(Vec<usize>, Vec<usize>)> {
     let whole = extent_of(grid, voxels);
-    if !whole.stands(opts) {
+    if !whole.stands(opts) || !may_differ(grid, voxels, fragment_voxels, opts.object_chroma) {
         return None;
     }
     let cells = CellGraph::new(grid, voxels);
@@ -107,6 +107,46 @@ fn neck_cut(
         rgb_difference(&mean_rgb(grid, &kept), &mean_rgb(grid, &cut)).0 > opts.object_chroma;
     (grounded(&a) && grounded(&b) && (a.stands(opts) || b.stands(opts)) && colours_differ)
         .then_some((kept, cut))
+}
+
+/// False when no two sides of `voxels`, each of `min_voxels` or more, can
+/// have mean colours more than `limit` apart in chromaticity, so the piece
+/// need not be cut at all.
+///
+/// A side's mean colour has the brightness-weighted mean of its voxels'
+/// chromaticities `x` (weights `w`, total `W`, mean `μ`, spread
+/// `σ² = Σ w |x − μ|² / W`). For the lighter side `A`, by Cauchy–Schwarz,
+/// `|m_A − μ| ≤ σ √(W / W_A)`, and `|m_A − m_B| = |m_A − μ| W / W_B ≤
+/// 2σ √(W / W_A)`; `W_A` is at least the weight of the `min_voxels`
+/// darkest voxels.
+fn may_differ(grid: &VoxelGrid, voxels: &[usize], min_voxels: usize, limit: f64) -> bool {
+    let weighted: Vec<(f64, [f64; 3])> = voxels
+        .iter()
+        .map(|&v| {
+            let c = grid.voxels[v].rgb;
+            let w = c[0] + c[1] + c[2] + 1e-3;
+            (w, c.map(|x| x / w))
+        })
+        .collect();
+    let total: f64 = weighted.iter().map(|e| e.0).sum();
+    let mut mean = [0.0; 3];
+    for (w, x) in &weighted {
+        for k in 0..3 {
+            mean[k] += w * x[k] / total;
+        }
+    }
+    let spread = (weighted
+        .iter()
+        .map(|(w, x)| w * (0..3).map(|k| (x[k] - mean[k]).powi(2)).sum::<f64>())
+        .sum::<f64>()
+        / total)
+        .sqrt();
+    let mut weights: Vec<f64> = weighted.iter().map(|e| e.0).collect();
+    let k = min_voxels.min(weights.len()).saturating_sub(1);
+    weights.select_nth_unstable_by(k, f64::total_cmp);
+    let lightest: f64 = weights[..=k].iter().sum();
+    // A margin for the 1e-3 that keeps brightness off zero.
+    2.0 * spread * (total / lightest.max(1e-12)).sqrt() > 0.9 * limit
 }
 
 fn extent_of(grid: &VoxelGrid, voxels: &[usize]) -> Extent {
@@ -137,8 +177,10 @@ struct CellGraph {
     cell_of: Vec<usize>,
     /// Voxels per cell.
     size: Vec<usize>,
-    /// Per cell: (other cell, weight), and the volume.
-    edges: Vec<Vec<(usize, f64)>>,
+    /// Per cell: (other cell, weight, weight over √(both volumes)).
+    edges: Vec<Vec<(usize, f64, f64)>>,
+    /// Per cell: the share of its volume inside it (`S / D`).
+    inside: Vec<f64>,
     volume: Vec<f64>,
 }
 
@@ -158,35 +200,46 @@ impl CellGraph {
             })
             .collect();
         let cells = index.len();
-        let local: HashMap<usize, usize> =
-            voxels.iter().enumerate().map(|(i, &v)| (v, i)).collect();
-        let mut weight: HashMap<(usize, usize), f64> = HashMap::new();
+        // `voxels` is in ascending order (members are gathered by index,
+        // and a cut keeps their order), so membership is a binary search.
+        debug_assert!(voxels.windows(2).all(|w| w[0] < w[1]));
+        let mut pairs: Vec<(usize, usize)> = Vec::new();
         let mut volume = vec![0.0; cells];
         let mut size = vec![0usize; cells];
         for (i, &v) in voxels.iter().enumerate() {
             size[cell_of[i]] += 1;
             for &u in grid.neighbours(v) {
-                let Some(&j) = local.get(&(u as usize)) else {
+                let Ok(j) = voxels.binary_search(&(u as usize)) else {
                     continue;
                 };
                 volume[cell_of[i]] += 1.0;
                 let (a, b) = (cell_of[i], cell_of[j]);
                 if a < b {
-                    *weight.entry((a, b)).or_default() += 1.0;
+                    pairs.push((a, b));
                 }
             }
         }
+        pairs.sort_unstable();
         let mut edges = vec![Vec::new(); cells];
-        let mut sorted: Vec<_> = weight.into_iter().collect();
-        sorted.sort_unstable_by_key(|&(k, _)| k);
-        for ((a, b), w) in sorted {
-            edges[a].push((b, w));
-            edges[b].push((a, w));
+        let mut inside: Vec<f64> = volume.clone();
+        for run in pairs.chunk_by(|x, y| x == y) {
+            let ((a, b), w) = (run[0], run.len() as f64);
+            let scale = (volume[a] * volume[b]).max(1e-12).sqrt();
+            edges[a].push((b, w, w / scale));
+            edges[b].push((a, w, w / scale));
+            inside[a] -= w;
+            inside[b] -= w;
         }
+        let inside = inside
+            .iter()
+            .zip(&volume)
+            .map(|(s, d)| s / d.max(1e-12))
+            .collect();
         CellGraph {
             cell_of,
             size,
             edges,
+            inside,
             volume,
         }
     }
@@ -195,10 +248,9 @@ impl CellGraph {
     /// (the volume not spent on edges to other cells).
     fn apply(&self, x: &[f64], out: &mut [f64]) {
         for (c, o) in out.iter_mut().enumerate() {
-            let d = self.volume[c].max(1e-12);
-            let mut acc = (d - self.edges[c].iter().map(|e| e.1).sum::<f64>()) * x[c] / d;
-            for &(k, w) in &self.edges[c] {
-                acc += w * x[k] / (d * self.volume[k].max(1e-12)).sqrt();
+            let mut acc = self.inside[c] * x[c];
+            for &(k, _, normalized) in &self.edges[c] {
+                acc += normalized * x[k];
             }
             *o = acc;
         }
@@ -213,11 +265,12 @@ impl CellGraph {
             return None;
         }
         let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-        let top: Vec<f64> = {
-            let t: Vec<f64> = self.volume.iter().map(|d| d.sqrt()).collect();
-            let norm = dot(&t, &t).sqrt();
-            t.iter().map(|x| x / norm).collect()
-        };
+        let top: Vec<f64> = self.volume.iter().map(|d| d.sqrt()).collect();
+        let norm = dot(&top, &top).sqrt();
+        if norm < 1e-12 {
+            return None;
+        }
+        let top: Vec<f64> = top.iter().map(|x| x / norm).collect();
         let orthogonalize = |w: &mut Vec<f64>, basis: &[Vec<f64>]| {
             for q in std::iter::once(&top).chain(basis) {
                 let k = dot(w, q);
@@ -283,7 +336,7 @@ impl CellGraph {
         let (mut cut, mut volume, mut voxels) = (0.0, 0.0, 0usize);
         let mut best: Option<(f64, usize)> = None;
         for (k, &c) in order.iter().enumerate().take(n - 1) {
-            for &(other, w) in &self.edges[c] {
+            for &(other, w, _) in &self.edges[c] {
                 cut += if inside[other] { -w } else { w };
             }
             inside[c] = true;
@@ -311,7 +364,7 @@ impl CellGraph {
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_surfaces::{box_faces, box_points};
+    use super::super::test_surfaces::box_points;
     use super::super::voxels::VoxelInput;
     use super::*;
     use nalgebra::{Point3, Vector3};

@@ -3,7 +3,9 @@
 //! Touching voxels (26-neighbourhood) of one colour form pieces; a voxel
 //! holding two materials (its points' colours spread), or of the table's
 //! colour at the table's height, joins the neighbouring piece closest in
-//! colour and links none. Touching pieces of different
+//! colour and links none. A piece that is two masses of different colour
+//! on the table joined by a narrow neck (blurred colour chained them) is
+//! cut in two, kept apart ([`super::necks`]). Touching pieces of different
 //! colour are one object, unless their boundary looks like one object set
 //! on another (most contacts fold inwards with the normals turning by more
 //! than `object_split_angle`, onto a face of the lower piece turned up: a
