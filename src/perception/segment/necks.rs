@@ -454,4 +454,26 @@ mod tests {
         let (count, after, _) = cuts(&pts, SegmentOptions::default().neck_conductance);
         assert_eq!((count, after), (1, 1));
     }
+
+    #[test]
+    fn the_colour_bound_rules_out_a_piece_of_one_colour_only() {
+        let mut pts = Vec::new();
+        box_points(
+            [0.0, 0.0, 0.0],
+            [0.06, 0.06, 0.06],
+            [0.7, 0.35, 0.4],
+            &mut pts,
+        );
+        let opts = SegmentOptions::default();
+        let (grid, _) =
+            VoxelGrid::build(&pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
+        let all: Vec<usize> = (0..grid.voxels.len()).collect();
+        assert!(!may_differ(&grid, &all, 80, opts.object_chroma));
+        // The bridged block and box, two colours: a cut may part them.
+        let pts = block_and_box_bridged(0.0);
+        let (grid, _) =
+            VoxelGrid::build(&pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
+        let all: Vec<usize> = (0..grid.voxels.len()).collect();
+        assert!(may_differ(&grid, &all, 80, opts.object_chroma));
+    }
 }
