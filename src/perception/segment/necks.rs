@@ -145,7 +145,8 @@ fn may_differ(grid: &VoxelGrid, voxels: &[usize], min_voxels: usize, limit: f64)
     let k = min_voxels.min(weights.len()).saturating_sub(1);
     weights.select_nth_unstable_by(k, f64::total_cmp);
     let lightest: f64 = weights[..=k].iter().sum();
-    // A margin for the 1e-3 that keeps brightness off zero.
+    // The bound is exact (the 1e-3 above is the one `rgb_difference` adds);
+    // a 10 % margin keeps rounding from deciding.
     2.0 * spread * (total / lightest.max(1e-12)).sqrt() > 0.9 * limit
 }
 
