@@ -10,6 +10,7 @@
 //! bowl nor bridges a gap to it.
 
 use super::disjoint::DisjointSets;
+use super::joins::{fragment_groups, Extent};
 use super::voxels::VoxelGrid;
 use std::collections::HashMap;
 
@@ -183,22 +184,17 @@ fn cluster_voxels(piece: &[u32], joined: &mut DisjointSets) -> HashMap<u32, Vec<
 /// of each cluster of fragments that is itself as large as a fragment limit
 /// and stands held inside the large cluster it touches ([`held_inside`]),
 /// and returns those pairs as (a fragment piece, a large piece): the gap
-/// pass must not join their clusters either. `voxels` counts each piece's
-/// voxels.
+/// pass must not join their clusters either. `pieces` holds each piece's
+/// extent.
 pub(super) fn hold_apart(
     grid: &VoxelGrid,
     piece: &[u32],
-    voxels: &[usize],
+    pieces: &[Extent],
     joined: &mut DisjointSets,
     fragment_voxels: usize,
     links: &mut Vec<(u32, u32, usize)>,
 ) -> Vec<(u32, u32)> {
-    let mut group_voxels: HashMap<u32, usize> = HashMap::new();
-    for (p, &n) in voxels.iter().enumerate() {
-        if n < fragment_voxels {
-            *group_voxels.entry(joined.find(p as u32)).or_default() += n;
-        }
-    }
+    let group_voxels = fragment_groups(joined, pieces, fragment_voxels);
     let mut group_of = |f: u32| group_voxels.get(&joined.find(f)).copied().unwrap_or(0);
     let large_groups = links
         .iter()

@@ -24,12 +24,7 @@ pub(super) fn attach_fragments(
     links: &[(u32, u32, usize)],
     never: &[(u32, u32)],
 ) {
-    let mut group_voxels: HashMap<u32, usize> = HashMap::new();
-    for (p, n) in pieces.iter().map(|e| e.voxels).enumerate() {
-        if n < fragment_voxels {
-            *group_voxels.entry(joined.find(p as u32)).or_default() += n;
-        }
-    }
+    let group_voxels = fragment_groups(joined, pieces, fragment_voxels);
     let mut contacts: HashMap<(u32, u32), usize> = HashMap::new();
     for &(fragment, large, all) in links {
         let key = (joined.find(fragment), joined.find(large));
@@ -67,6 +62,22 @@ pub(super) fn attach_fragments(
     }
 }
 
+/// Voxels per cluster of fragments (pieces under `fragment_voxels`), by
+/// the cluster's root in `joined`.
+pub(super) fn fragment_groups(
+    joined: &mut DisjointSets,
+    pieces: &[Extent],
+    fragment_voxels: usize,
+) -> HashMap<u32, usize> {
+    let mut group_voxels: HashMap<u32, usize> = HashMap::new();
+    for (p, n) in pieces.iter().map(|e| e.voxels).enumerate() {
+        if n < fragment_voxels {
+            *group_voxels.entry(joined.find(p as u32)).or_default() += n;
+        }
+    }
+    group_voxels
+}
+
 /// Voxels of `grid` in `fragment_area` of surface: fewer make a fragment.
 pub(super) fn fragment_voxels(grid: &VoxelGrid, opts: &SegmentOptions) -> usize {
     (opts.fragment_area / (grid.size * grid.size)).ceil() as usize
@@ -96,18 +107,30 @@ impl Extent {
         }
     }
 
+    /// The extent of one voxel.
+    fn of_voxel(v: &Voxel) -> Extent {
+        let z = v.centroid.z;
+        Extent {
+            voxels: 1,
+            lowest: z,
+            highest: z,
+        }
+    }
+
     /// Extent of each of the `count` pieces (`piece` per voxel of `grid`).
     pub(super) fn of_pieces(grid: &VoxelGrid, piece: &[u32], count: usize) -> Vec<Extent> {
         let mut out = vec![Extent::EMPTY; count];
         for (v, &p) in grid.voxels.iter().zip(piece) {
-            let z = v.centroid.z;
-            out[p as usize] = out[p as usize].add(Extent {
-                voxels: 1,
-                lowest: z,
-                highest: z,
-            });
+            out[p as usize] = out[p as usize].add(Extent::of_voxel(v));
         }
         out
+    }
+
+    /// Extent of the voxels `voxels` of `grid`.
+    pub(super) fn of_voxels(grid: &VoxelGrid, voxels: &[usize]) -> Extent {
+        voxels.iter().fold(Extent::EMPTY, |e, &v| {
+            e.add(Extent::of_voxel(&grid.voxels[v]))
+        })
     }
 
     /// Reaches down to the table (lower than `support_height`).

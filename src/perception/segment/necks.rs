@@ -86,7 +86,7 @@ fn neck_cut(
     opts: &SegmentOptions,
     fragment_voxels: usize,
 ) -> Option<(Vec<usize>, Vec<usize>)> {
-    let whole = extent_of(grid, voxels);
+    let whole = Extent::of_voxels(grid, voxels);
     if !whole.stands(opts) || !may_differ(grid, voxels, fragment_voxels, opts.object_chroma) {
         return None;
     }
@@ -101,7 +101,10 @@ fn neck_cut(
             kept.push(v);
         }
     }
-    let (a, b) = (extent_of(grid, &kept), extent_of(grid, &cut));
+    let (a, b) = (
+        Extent::of_voxels(grid, &kept),
+        Extent::of_voxels(grid, &cut),
+    );
     let grounded = |e: &Extent| e.on_table(opts) || e.stands(opts);
     let colours_differ =
         rgb_difference(&mean_rgb(grid, &kept), &mean_rgb(grid, &cut)).0 > opts.object_chroma;
@@ -148,15 +151,6 @@ fn may_differ(grid: &VoxelGrid, voxels: &[usize], min_voxels: usize, limit: f64)
     // The bound is exact (the 1e-3 above is the one `rgb_difference` adds);
     // a 10 % margin keeps rounding from deciding.
     2.0 * spread * (total / lightest.max(1e-12)).sqrt() > 0.9 * limit
-}
-
-fn extent_of(grid: &VoxelGrid, voxels: &[usize]) -> Extent {
-    let z = voxels.iter().map(|&v| grid.voxels[v].centroid.z);
-    Extent {
-        voxels: voxels.len(),
-        lowest: z.clone().fold(f64::INFINITY, f64::min),
-        highest: z.fold(f64::NEG_INFINITY, f64::max),
-    }
 }
 
 fn mean_rgb(grid: &VoxelGrid, voxels: &[usize]) -> [f64; 3] {

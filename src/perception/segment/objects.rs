@@ -249,11 +249,10 @@ pub fn cluster_objects_on(
         }
     }
     contract(&mut joined, pieces, &signed);
-    let voxels: Vec<usize> = extent.iter().map(|e| e.voxels).collect();
     let mut never = hold_apart(
         grid,
         &piece,
-        &voxels,
+        &extent,
         &mut joined,
         fragment_voxels,
         &mut fragment_links,
