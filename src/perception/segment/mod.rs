@@ -60,6 +60,10 @@ pub struct SegmentOptions {
     pub voxel: f64,
     /// Voxels with fewer points are noise.
     pub min_voxel_points: u32,
+    /// The points of such a voxel still take the label of the nearest
+    /// kept voxel whose centroid lies within this reach, so masks keep
+    /// thinly sampled rims and limbs (0: off), m.
+    pub sparse_reach: f64,
     /// A point counts as standing on the table above this height, m …
     pub min_height: f64,
     /// … or above this many σ of depth noise at its depth, if higher.
@@ -203,6 +207,7 @@ impl Default for SegmentOptions {
         SegmentOptions {
             voxel: 0.005,
             min_voxel_points: 3,
+            sparse_reach: 0.0075,
             min_height: 0.0035,
             noise_sigmas: 2.5,
             vote_height: 0.002,
@@ -304,6 +309,7 @@ impl SegmentOptions {
         match name {
             "voxel_mm" if v > 0.0 => self.voxel = v / 1000.0,
             "min_voxel_points" => self.min_voxel_points = count as u32,
+            "sparse_reach_mm" => self.sparse_reach = v / 1000.0,
             "min_height_mm" => self.min_height = v / 1000.0,
             "noise_sigmas" => self.noise_sigmas = v,
             "max_height_mm" => self.max_height = v / 1000.0,
@@ -354,7 +360,7 @@ impl SegmentOptions {
             "min_part_pixels" => self.min_part_pixels = count,
             "fill_passes" => self.fill_passes = count,
             _ => return Err(format!(
-                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, flying_jump, flat_height_mm, halo_pixels, halo_colour, halo_sigmas, halo_brightness_floor, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, standing_height_mm, standing_crease_share, apart_weight, tall_span_mm, table_level_mm, neck_conductance, concave_tolerance, object_gap_mm, fragment_area_cm2, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_area_cm2, texture_area_cm2, merge_boundaries, boundary_support_mm, boundary_angle_deg, boundary_noise_sigmas, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
+                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, sparse_reach_mm, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, flying_jump, flat_height_mm, halo_pixels, halo_colour, halo_sigmas, halo_brightness_floor, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, standing_height_mm, standing_crease_share, apart_weight, tall_span_mm, table_level_mm, neck_conductance, concave_tolerance, object_gap_mm, fragment_area_cm2, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_area_cm2, texture_area_cm2, merge_boundaries, boundary_support_mm, boundary_angle_deg, boundary_noise_sigmas, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
             )),
         }
         Ok(())
@@ -395,12 +401,13 @@ pub fn segment(
     let (fg, map) = foreground::foreground_and_map(obs, capsules, opts, perception)?;
     lap("foreground", &mut stages);
     let inputs: Vec<voxels::VoxelInput> = fg.samples.iter().map(|s| s.input).collect();
-    let (grid, voxel_of) = voxels::VoxelGrid::build(
+    let (grid, mut voxel_of) = voxels::VoxelGrid::build(
         &inputs,
         opts.voxel,
         opts.min_voxel_points,
         opts.colour_limit(),
     );
+    grid.adopt_sparse(&inputs, &mut voxel_of, opts.sparse_reach);
     lap("voxels", &mut stages);
     let over = over_table(&grid, map.as_ref());
     let (mut object_of, count) = objects::cluster_objects_on(&grid, opts, &over);

@@ -193,6 +193,54 @@ impl VoxelGrid {
     pub fn neighbours(&self, v: usize) -> &[u32] {
         &self.neighbours[self.starts[v] as usize..self.starts[v + 1] as usize]
     }
+
+    /// Gives the points of dropped voxels (see [`NO_VOXEL`]) the kept voxel
+    /// whose centroid is nearest, among the 27 around theirs and within
+    /// `reach` m. They add nothing to that voxel's statistics; they only
+    /// keep a thinly sampled rim or limb in the masks (a sparse voxel is
+    /// mostly a surface's edge, seen by few pixels). Returns how many were
+    /// adopted.
+    pub fn adopt_sparse(&self, inputs: &[VoxelInput], of_input: &mut [u32], reach: f64) -> usize {
+        let key = |p: &Point3<f64>| {
+            [
+                floor_i32(p.x / self.size),
+                floor_i32(p.y / self.size),
+                floor_i32(p.z / self.size),
+            ]
+        };
+        let index: HashMap<[i32; 3], u32, BuildKeyHasher> = self
+            .voxels
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (key(&v.centroid), i as u32))
+            .collect();
+        let mut adopted = 0;
+        for (input, voxel) in inputs.iter().zip(of_input.iter_mut()) {
+            if *voxel != NO_VOXEL {
+                continue;
+            }
+            let k = key(&input.position);
+            let mut best = (reach * reach, NO_VOXEL);
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        if let Some(&n) = index.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) {
+                            let d =
+                                (self.voxels[n as usize].centroid - input.position).norm_squared();
+                            if d < best.0 {
+                                best = (d, n);
+                            }
+                        }
+                    }
+                }
+            }
+            if best.1 != NO_VOXEL {
+                *voxel = best.1;
+                adopted += 1;
+            }
+        }
+        adopted
+    }
 }
 
 /// The running sums of one voxel's points (`run`: their keys and input
@@ -372,6 +420,31 @@ mod tests {
         }
         // An interior voxel of an 8 × 8 layer has 8 neighbours.
         assert_eq!(grid.neighbours(9).len(), 8);
+    }
+
+    #[test]
+    fn sparse_points_beside_a_surface_are_adopted_and_far_ones_are_not() {
+        let mut inputs = plane_inputs(0.0021, 40, 0.001);
+        let lone = |x: f64| VoxelInput {
+            position: Point3::new(x, 0.0201, 0.0021),
+            rgb: [0.9, 0.1, 0.1],
+            to_camera: Vector3::z(),
+        };
+        // One point just past the plane's edge (x = 39 mm), one 30 mm out.
+        inputs.extend([lone(0.0412), lone(0.070)]);
+        let (grid, mut of) = VoxelGrid::build(&inputs, 0.005, 3, (0.05, 0.25));
+        let before = grid.voxels.clone();
+        let near = inputs.len() - 2;
+        assert_eq!((of[near], of[near + 1]), (NO_VOXEL, NO_VOXEL));
+        assert_eq!(grid.adopt_sparse(&inputs, &mut of, 0.0075), 1);
+        let host = of[near] as usize;
+        assert!(host < grid.voxels.len());
+        assert!((grid.voxels[host].centroid - inputs[near].position).norm() < 0.0075);
+        assert_eq!(of[near + 1], NO_VOXEL);
+        // Adopting changes no voxel, and a reach of 0 adopts nothing.
+        assert_eq!(grid.voxels, before);
+        of[near] = NO_VOXEL;
+        assert_eq!(grid.adopt_sparse(&inputs, &mut of, 0.0), 0);
     }
 
     #[test]
