@@ -73,6 +73,9 @@ fn glasses_frame_with_a_piece_of_temple_is_a_vector() {
 /// The best grasps of the eraser closed a 47 mm opening clear of the
 /// drawer beside it, but the hand comes down fully open and a finger met
 /// the drawer on the approach; the filter now checks the planner's open hand.
+/// Since issue 20's flat-part growth its grasp's line runs along joint 2's
+/// lower limit, where the spline clamped to the limit left the line by
+/// 1.4 mm; the knots are now refined there.
 #[test]
 fn eraser_grasp_approach_clears_the_drawer_with_the_hand_open() {
     plan_geometric("eraser_drawer", 10).expect("eraser_drawer seed 10 plans");

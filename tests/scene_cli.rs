@@ -320,7 +320,7 @@ fn geometric_segmentation_meets_per_task_iou_floors() {
         ("hammer_nail", 90.0, 75.0),
         ("glasses_shelf", 85.0, 75.0),
     ];
-    // Ideal depth until the segmenter is reworked for realistic depth (issue 20).
+    // Per task on ideal depth; the realistic totals are the next test.
     let mut args = vec![
         "bench",
         "segmentation",
@@ -352,6 +352,29 @@ fn geometric_segmentation_meets_per_task_iou_floors() {
         text.contains("time (2 cameras of 640×480 px): median"),
         "{text}"
     );
+}
+
+/// On the realistic depth model, the default (issue 20), the totals over
+/// the ten tasks stay above a floor: measured on these seeds, 96.3% of
+/// the objects with IoU ≥ 0.8 and 88.2% of the parts matched (87.0% and
+/// 81.7% before sparse voxels' points were labelled and flat parts grown
+/// by colour).
+#[test]
+fn geometric_segmentation_on_realistic_depth_meets_the_totals() {
+    let text = ok(&copac(&["bench", "segmentation", "--seeds", "3"]));
+    assert!(text.contains("depth model: realistic"), "{text}");
+    let row = text
+        .lines()
+        .find(|l| l.starts_with("all "))
+        .unwrap_or_else(|| panic!("no total row: {text}"));
+    let shares: Vec<f64> = row
+        .split_whitespace()
+        .filter_map(|w| w.strip_suffix('%'))
+        .map(|w| w.parse().unwrap())
+        .collect();
+    assert_eq!(shares.len(), 3, "{row}");
+    assert!(shares[0] >= 95.0, "objects with IoU ≥ 0.8: {row}");
+    assert!(shares[1] >= 88.0, "parts matched with IoU ≥ 0.6: {row}");
 }
 
 /// `scene depth-stats` measures every camera of a recording; a missing

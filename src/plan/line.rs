@@ -7,7 +7,11 @@
 //! from the thinned path at the same λ and continuous with the previous
 //! solution. A natural cubic spline through these configurations is the
 //! joint path; its TCP stays on the line to within microns, and every sample
-//! is checked against the tolerance. Progress along the line is one
+//! is checked against the tolerance. Where the line runs along a joint
+//! limit, the spline's control points are clamped to it, which bends the
+//! curve off the knots by the knots' second difference; the knots are then
+//! halved in spacing (up to twice), which quarters the bend each time.
+//! Progress along the line is one
 //! coordinate moving from rest to rest, so a ruckig state-to-state profile
 //! fits exactly: its limits are the Cartesian ones divided by the line's
 //! length (or angle). If a joint limit binds (near a singularity), the
@@ -63,8 +67,20 @@ pub struct Line {
 /// Largest joint change between a dense IK solution and its seed, radians.
 const MAX_STEP: f64 = 0.1;
 
-/// Re-solves the thinned line `path` densely; see the module docs.
-pub fn densify(robot: &Robot, path: &[Vec<f64>]) -> Result<Line, String> {
+/// Largest orientation error of a knot that IK did not bring within its
+/// own tolerance (0.1 mrad), rad (0.5°).
+const KNOT_ANGLE: f64 = 0.0087;
+
+/// Re-solves the thinned line `path` densely, knots at most 2 mm and 1°
+/// apart divided by `refine`; see the module docs. A knot IK cannot bring
+/// within its own tolerance (a line pressed against a joint limit) serves
+/// when it is within half of `tolerance` (m) and [`KNOT_ANGLE`] of the line.
+pub fn densify(
+    robot: &Robot,
+    path: &[Vec<f64>],
+    refine: u32,
+    tolerance: f64,
+) -> Result<Line, String> {
     let (first, last) = match (path.first(), path.last()) {
         (Some(f), Some(l)) if path.len() >= 2 => (f, l),
         _ => return Err("a line needs at least two configurations".into()),
@@ -72,7 +88,11 @@ pub fn densify(robot: &Robot, path: &[Vec<f64>]) -> Result<Line, String> {
     let from = robot.fk_tcp(first);
     let to = robot.fk_tcp(last);
     let (dp, dr) = pose_error(&to, &from);
-    let n = ((dp / 0.002).max(dr / 1f64.to_radians()).ceil() as usize).max(2);
+    let refine = refine.max(1) as f64;
+    let n = ((refine * dp / 0.002)
+        .max(refine * dr / 1f64.to_radians())
+        .ceil() as usize)
+        .max(2);
     // λ of each thinned vertex, by the TCP's progress along the line.
     let axis = to.translation.vector - from.translation.vector;
     let lambda: Vec<f64> = path
@@ -95,9 +115,19 @@ pub fn densify(robot: &Robot, path: &[Vec<f64>]) -> Result<Line, String> {
         let seed = polyline_at(path, &lambda, l);
         let pose = super::cartesian::interpolate(&from, &to, l);
         let prev = knots.last().cloned().unwrap_or_default();
-        let q = robot
-            .ik_tcp_local(&pose, &seed)
-            .map_err(|e| format!("the line cannot be re-solved at {:.0}%: {e}", 100.0 * l))?;
+        // Every sample is checked against the tolerance after timing.
+        let q = match robot.ik_tcp_local(&pose, &seed) {
+            Ok(q) => q,
+            Err(e) if e.position_error <= tolerance / 2.0 && e.orientation_error <= KNOT_ANGLE => {
+                e.closest
+            }
+            Err(e) => {
+                return Err(format!(
+                    "the line cannot be re-solved at {:.0}%: {e}",
+                    100.0 * l
+                ))
+            }
+        };
         let step = |a: &[f64], b: &[f64]| {
             a.iter()
                 .zip(b)

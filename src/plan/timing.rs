@@ -244,15 +244,23 @@ pub fn time_line(
             ..SegmentTiming::default()
         });
     }
-    let line = densify(robot, path)?;
-    let n = line.knots.len() - 1;
-    // The curve between knots, at half steps (≤ 1 mm apart), for collisions.
-    let mut curve = Vec::with_capacity(2 * n + 1);
-    let mut q = Vec::new();
-    for h in 0..=2 * n {
-        line.spline.position_into(h as f64 / 2.0, &mut q);
-        curve.push(q.clone());
-    }
+    // Knots twice and four times as dense when clamping the spline to a
+    // joint limit bent it off the line ([`super::line`]); a denser line
+    // that cannot be solved leaves the last one to the final check.
+    let mut refine = 1;
+    let tolerance = options.cartesian.tolerance;
+    let mut line = densify(robot, path, refine, tolerance)?;
+    let curve = loop {
+        let curve = half_steps(&line);
+        if refine >= 4 || line.deviation(robot, curve.iter().cloned()) <= tolerance {
+            break curve;
+        }
+        refine *= 2;
+        match densify(robot, path, refine, tolerance) {
+            Ok(denser) => line = denser,
+            Err(_) => break curve,
+        }
+    };
     check_path(robot, exact, &curve, VALIDATION_RESOLUTION)
         .map_err(|e| format!("the timed line would collide: {e}"))?;
     let clock = std::time::Instant::now();
@@ -275,6 +283,19 @@ pub fn time_line(
         pieces: 1,
         ..SegmentTiming::default()
     })
+}
+
+/// The line's curve between knots at half steps (≤ 1 mm apart), for
+/// collisions and the deviation from the line.
+fn half_steps(line: &super::line::Line) -> Vec<Vec<f64>> {
+    let n = line.knots.len() - 1;
+    let mut q = Vec::new();
+    (0..=2 * n)
+        .map(|h| {
+            line.spline.position_into(h as f64 / 2.0, &mut q);
+            q.clone()
+        })
+        .collect()
 }
 
 /// A rest of `seconds` (rounded to whole control periods) at the current

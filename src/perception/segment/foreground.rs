@@ -375,6 +375,15 @@ fn kept_pixels(
     if halos {
         drop_halos(frame, &table, &mut keep, distinct, opts);
     }
+    if opts.grow_colour > 0.0 {
+        grow_kept(frame, &mut keep, |i| {
+            let p = &frame.points[i];
+            p.z <= opts.max_height
+                && on_extent(p)
+                && map.map_or(p.z, |m| p.z - m.height_at(p.x, p.y)) > 0.0
+                && distinct(i) >= opts.grow_colour
+        });
+    }
     keep
 }
 
@@ -413,6 +422,40 @@ fn drop_halos(
     );
 }
 
+/// Keeps, by 4-neighbour growth from the kept pixels, every measured pixel
+/// not kept yet that passes `joins` and is reached through such pixels:
+/// hysteresis, so a thin part lying flat (a blade, an object's foot), too
+/// low for the height tests, stays with what it belongs to while its
+/// colour is not the table's. Growth never starts on the table itself, as
+/// it needs a kept neighbour.
+fn grow_kept(frame: &ViewFrame, keep: &mut [bool], joins: impl Fn(usize) -> bool) {
+    let w = frame.width;
+    let open = |keep: &[bool], j: usize| !keep[j] && frame.valid[j];
+    let next = |i: usize| {
+        let (x, y) = (i % w, i / w);
+        [
+            (x > 0).then(|| i - 1),
+            (x + 1 < w).then(|| i + 1),
+            (y > 0).then(|| i - w),
+            (y + 1 < frame.height).then(|| i + w),
+        ]
+        .into_iter()
+        .flatten()
+    };
+    // Only kept pixels on the border of the kept set can grow.
+    let mut queue: Vec<usize> = (0..keep.len())
+        .filter(|&i| keep[i] && next(i).any(|j| open(keep, j)))
+        .collect();
+    while let Some(i) = queue.pop() {
+        for j in next(i) {
+            if open(keep, j) && joins(j) {
+                keep[j] = true;
+                queue.push(j);
+            }
+        }
+    }
+}
+
 /// Keeps the pixels not kept yet whose 3×3 neighbourhood is mostly higher
 /// than the vote height (`class` not [`BELOW`]) and that pass `also`.
 fn vote(frame: &ViewFrame, class: &[u8], keep: &mut [bool], also: impl Fn(usize) -> bool + Sync) {
@@ -441,4 +484,44 @@ fn vote(frame: &ViewFrame, class: &[u8], keep: &mut [bool], also: impl Fn(usize)
             *keep = also(i);
         }
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn growth_follows_joining_pixels_from_kept_ones_and_stops_at_holes() {
+        // 12 × 5 px; row 2 is a blade: pixel 0 kept (the handle), 1–5 and
+        // 7–9 pass the test, 6 has no depth. Rows 0 and 4 hold a patch that
+        // passes the test but touches nothing kept.
+        let (w, h) = (12, 5);
+        let depth = vec![0.8f32; w * h];
+        let mut valid = vec![true; w * h];
+        valid[2 * w + 6] = false;
+        let frame = ViewFrame {
+            width: w,
+            height: h,
+            points: vec![Point3::origin(); w * h],
+            depth: &depth,
+            rgb: None,
+            valid,
+        };
+        let joins = |i: usize| {
+            let (x, y) = (i % w, i / w);
+            (y == 2 && (1..=9).contains(&x)) || ((y == 0 || y == 4) && x >= 10)
+        };
+        let mut keep = vec![false; w * h];
+        keep[2 * w] = true;
+        grow_kept(&frame, &mut keep, joins);
+        let kept: Vec<(usize, usize)> = (0..w * h)
+            .filter(|&i| keep[i])
+            .map(|i| (i % w, i / w))
+            .collect();
+        assert_eq!(kept, (0..=5).map(|x| (x, 2)).collect::<Vec<_>>());
+        // Nothing kept, nothing grows.
+        let mut none = vec![false; w * h];
+        grow_kept(&frame, &mut none, joins);
+        assert!(none.iter().all(|&k| !k));
+    }
 }

@@ -94,6 +94,11 @@ pub struct SegmentOptions {
     /// Smallest |ln brightness ratio| to the table's median that a halo
     /// pixel may have whatever the table's spread.
     pub halo_brightness_floor: f64,
+    /// A measured pixel too low to be kept is kept after all when it is
+    /// reached from a kept pixel through pixels higher than the table's
+    /// local height whose colour is at least this far from the table's (in
+    /// units of the table map's colour tolerance; 0: off).
+    pub grow_colour: f64,
     /// Split touching objects at colour + normal + concave boundaries.
     pub split_touching: bool,
     /// Chromaticity distance that counts as a colour change between objects.
@@ -219,6 +224,7 @@ impl Default for SegmentOptions {
             halo_colour: 0.5,
             halo_sigmas: 3.0,
             halo_brightness_floor: 0.15,
+            grow_colour: 0.7,
             split_touching: true,
             object_chroma: 0.1,
             object_brightness: 0.5,
@@ -321,6 +327,7 @@ impl SegmentOptions {
             "halo_colour" => self.halo_colour = v,
             "halo_sigmas" => self.halo_sigmas = v,
             "halo_brightness_floor" => self.halo_brightness_floor = v,
+            "grow_colour" => self.grow_colour = v,
             "object_chroma" => self.object_chroma = v,
             "object_brightness" => self.object_brightness = v,
             "object_split_angle_deg" => self.object_split_angle = v.to_radians(),
@@ -360,7 +367,7 @@ impl SegmentOptions {
             "min_part_pixels" => self.min_part_pixels = count,
             "fill_passes" => self.fill_passes = count,
             _ => return Err(format!(
-                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, sparse_reach_mm, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, flying_jump, flat_height_mm, halo_pixels, halo_colour, halo_sigmas, halo_brightness_floor, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, standing_height_mm, standing_crease_share, apart_weight, tall_span_mm, table_level_mm, neck_conductance, concave_tolerance, object_gap_mm, fragment_area_cm2, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_area_cm2, texture_area_cm2, merge_boundaries, boundary_support_mm, boundary_angle_deg, boundary_noise_sigmas, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
+                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, sparse_reach_mm, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, flying_jump, flat_height_mm, halo_pixels, halo_colour, halo_sigmas, halo_brightness_floor, grow_colour, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, standing_height_mm, standing_crease_share, apart_weight, tall_span_mm, table_level_mm, neck_conductance, concave_tolerance, object_gap_mm, fragment_area_cm2, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_area_cm2, texture_area_cm2, merge_boundaries, boundary_support_mm, boundary_angle_deg, boundary_noise_sigmas, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
             )),
         }
         Ok(())

@@ -11,7 +11,7 @@
 //!   mount, a table behind) can stand on the table;
 //! - **height**: a low quantile of the band pixels' heights per 6 cm cell,
 //!   smoothed, so a bow or a tilt of the fit is not read as an object;
-//! - **colour**: per cell, the mean chromaticity of the table and its spread
+//! - **colour**: per cell, the median chromaticity of the table and its spread
 //!   (wood grain), so "a flat patch at table height with the table's
 //!   colour is table"; learned from the pixels no higher than 1σ over the
 //!   local height, so a blade lying flat inside the band does not make its
@@ -221,8 +221,7 @@ impl TableMap {
         // flat (a blade 6 mm high, 2–3σ at a metre) is inside the band;
         // taken in, it would shift the cell's colour towards its own and
         // widen the spread until it looked like table itself.
-        let mut sums: Vec<([f64; 2], usize)> = vec![([0.0; 2], 0); n];
-        let sure: Vec<(&TablePixel, Option<usize>)> = pixels
+        let sure_cells: Vec<(usize, [f64; 2])> = pixels
             .iter()
             .zip(&coords)
             .zip(&residuals)
@@ -230,33 +229,9 @@ impl TableMap {
                 let sigma = map.noise_scale * s;
                 *r > -2.0 * sigma && *r < sure_above * sigma
             })
-            .map(|((p, &(u, v)), _)| (p, map.grid.cell_at(u, v)))
+            .filter_map(|((p, &(u, v)), _)| Some((map.grid.cell_at(u, v)?, p.chroma)))
             .collect();
-        for &(p, cell) in &sure {
-            if let Some(c) = cell {
-                sums[c].0[0] += p.chroma[0];
-                sums[c].0[1] += p.chroma[1];
-                sums[c].1 += 1;
-            }
-        }
-        let mut mean: Vec<Option<[f64; 2]>> = sums
-            .iter()
-            .map(|(s, k)| (*k >= MIN_MAP_PIXELS).then(|| [s[0] / *k as f64, s[1] / *k as f64]))
-            .collect();
-        let mut spread_sum = vec![(0.0, 0usize); n];
-        for &(p, cell) in &sure {
-            if let Some(c) = cell {
-                if let Some(m) = mean[c] {
-                    let (a, b) = (p.chroma[0] - m[0], p.chroma[1] - m[1]);
-                    spread_sum[c].0 += a * a + b * b;
-                    spread_sum[c].1 += 1;
-                }
-            }
-        }
-        let mut spread: Vec<Option<f64>> = spread_sum
-            .iter()
-            .map(|(s, k)| (*k >= MIN_MAP_PIXELS).then(|| (s / *k as f64).sqrt()))
-            .collect();
+        let (mut mean, mut spread) = cell_colours(&sure_cells, n);
         fill(
             &map.grid,
             &mut mean,
@@ -334,6 +309,48 @@ impl TableMap {
         let (a, b) = (chroma[0] - mean[0], chroma[1] - mean[1]);
         (a * a + b * b).sqrt() / (3.0 * spread).max(floor)
     }
+}
+
+/// Per cell of `n`, the table's colour from its sure pixels (`(cell,
+/// chromaticity)`): the per-channel median, and the RMS distance to it
+/// (wood grain; its tails are what a halo's colour falls in). The median
+/// centre is robust: an object's foot inside the band, up to half a cell's
+/// pixels, does not draw it towards the object's colour as a mean did.
+/// None for cells with fewer than [`MIN_MAP_PIXELS`].
+fn cell_colours(sure: &[(usize, [f64; 2])], n: usize) -> (Vec<Option<[f64; 2]>>, Vec<Option<f64>>) {
+    // Counting sort by cell: one pass to count, one to place.
+    let mut start = vec![0usize; n + 1];
+    for &(c, _) in sure {
+        start[c + 1] += 1;
+    }
+    for c in 0..n {
+        start[c + 1] += start[c];
+    }
+    let mut next = start.clone();
+    let mut by_cell = vec![[0.0; 2]; sure.len()];
+    for &(c, chroma) in sure {
+        by_cell[next[c]] = chroma;
+        next[c] += 1;
+    }
+    (0..n)
+        .into_par_iter()
+        .map(|c| {
+            let cell = &by_cell[start[c]..start[c + 1]];
+            if cell.len() < MIN_MAP_PIXELS {
+                return (None, None);
+            }
+            let mut channel: Vec<f64> = cell.iter().map(|x| x[0]).collect();
+            let r = quantile(&mut channel, 0.5);
+            channel.clear();
+            channel.extend(cell.iter().map(|x| x[1]));
+            let g = quantile(&mut channel, 0.5);
+            let square: f64 = cell
+                .iter()
+                .map(|x| (x[0] - r).powi(2) + (x[1] - g).powi(2))
+                .sum();
+            (Some([r, g]), Some((square / cell.len() as f64).sqrt()))
+        })
+        .unzip()
 }
 
 /// The table height of every cell of `grid` (`coords`: each pixel's grid
