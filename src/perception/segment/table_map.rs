@@ -47,6 +47,18 @@ const SURE_ABOVE: f64 = 1.0;
 /// Largest half-width of the map, m (a table is not larger).
 const MAX_HALF_WIDTH: f64 = 3.0;
 
+/// Fewest pixels a whole-table statistic (the median position, the
+/// table's colour and its spread, the noise scale) is taken over: a
+/// quantile of 30 000 is within a few tenths of a percent of that of all,
+/// and each selection over all 100 000–140 000 band pixels of two cameras
+/// cost a millisecond.
+const STATISTICS_SAMPLE: usize = 30_000;
+
+/// Every how many pixels a whole-table statistic reads.
+fn statistics_stride(pixels: usize) -> usize {
+    (pixels / STATISTICS_SAMPLE).max(1)
+}
+
 /// One table pixel for the map: table-frame position, colour, depth.
 #[derive(Clone, Copy, Debug)]
 pub struct TablePixel {
@@ -157,9 +169,10 @@ impl TableMap {
             return None;
         }
         let median = |mut v: Vec<f64>| quantile(&mut v, 0.5);
+        let stride = statistics_stride(pixels.len());
         let (mx, my) = rayon::join(
-            || median(pixels.iter().map(|p| p.x).collect()),
-            || median(pixels.iter().map(|p| p.y).collect()),
+            || median(pixels.iter().step_by(stride).map(|p| p.x).collect()),
+            || median(pixels.iter().step_by(stride).map(|p| p.y).collect()),
         );
         let within = |p: &&TablePixel| {
             (p.x - mx).abs() < MAX_HALF_WIDTH && (p.y - my).abs() < MAX_HALF_WIDTH
@@ -214,7 +227,11 @@ impl TableMap {
             .zip(&coords)
             .map(|(p, &(u, v))| (p.height - map.height_at_coords(u, v), sigma(p.depth)))
             .collect();
-        let ratios: Vec<f64> = residuals.iter().map(|(r, s)| r.abs() / s).collect();
+        let ratios: Vec<f64> = residuals
+            .iter()
+            .step_by(stride)
+            .map(|(r, s)| r.abs() / s)
+            .collect();
         map.noise_scale = (median(ratios) / 0.6745).clamp(1.0, 4.0);
         // Colour from the pixels that are surely table: within 2σ below
         // and `sure_above`·σ above the local height. A thin object lying
@@ -441,13 +458,15 @@ fn extent_hull(pixels: &[TablePixel], grid: &Grid) -> Option<Vec<(f64, f64)>> {
     }
     // A cell of table colour: within the table's own spread of its median
     // chromaticity (a chair's seat at table height is not table).
+    let stride = statistics_stride(pixels.len());
     let median = |k: usize| {
-        let mut v: Vec<f64> = pixels.iter().map(|p| p.chroma[k]).collect();
+        let mut v: Vec<f64> = pixels.iter().step_by(stride).map(|p| p.chroma[k]).collect();
         quantile(&mut v, 0.5)
     };
     let centre: [f64; 2] = rayon::join(|| median(0), || median(1)).into();
     let mut spread: Vec<f64> = pixels
         .iter()
+        .step_by(stride)
         .map(|p| ((p.chroma[0] - centre[0]).powi(2) + (p.chroma[1] - centre[1]).powi(2)).sqrt())
         .collect();
     let m = spread.len() * 9 / 10;
