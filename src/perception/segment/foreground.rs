@@ -284,6 +284,8 @@ impl<'a> ViewFrame<'a> {
 const BELOW: u8 = 0;
 const VOTE: u8 = 1;
 const ABOVE: u8 = 2;
+/// At the table's height (on its extent or not).
+const TABLE: u8 = 3;
 
 /// Rows of pixels one parallel task of [`kept_pixels`] judges.
 const ROWS_PER_TASK: usize = 16;
@@ -311,10 +313,7 @@ fn kept_pixels(
     let (w, h) = (frame.width, frame.height);
     let scale = map.map_or(1.0, |m| m.noise_scale);
     let mut class = vec![BELOW; w * h];
-    // Pixels at the table's height on its extent: the brightness halos
-    // are judged by (asked only when halos are dropped).
     let halos = opts.halo_pixels > 0 && frame.rgb.is_some();
-    let mut table = vec![false; w * h];
     // Colour is asked only of the pixels whose height leaves it open.
     let distinct = |i: usize| {
         let p = &frame.points[i];
@@ -328,11 +327,9 @@ fn kept_pixels(
     let band = (ROWS_PER_TASK * w).max(1);
     class
         .par_chunks_mut(band)
-        .zip(table.par_chunks_mut(band))
         .enumerate()
-        .for_each(|(b, (classes, tables))| {
-            let pixels = classes.iter_mut().zip(tables.iter_mut());
-            for (k, (class, table)) in pixels.enumerate() {
+        .for_each(|(b, classes)| {
+            for (k, class) in classes.iter_mut().enumerate() {
                 let i = b * band + k;
                 if !frame.valid[i] {
                     continue;
@@ -345,14 +342,14 @@ fn kept_pixels(
                 let low = opts.vote_height.max(opts.vote_sigmas * sigma);
                 let height = match map.map(|m| m.height_over(p, low)) {
                     Some(None) => {
-                        *table = halos && on_extent(p);
+                        *class = TABLE;
                         continue;
                     }
                     Some(Some(height)) => height,
                     None => p.z,
                 };
                 if height <= low {
-                    *table = halos && on_extent(p);
+                    *class = TABLE;
                     continue;
                 }
                 if !on_extent(p) {
@@ -373,7 +370,9 @@ fn kept_pixels(
         });
     }
     if halos {
-        drop_halos(frame, &table, &mut keep, distinct, opts);
+        // The table's brightness from pixels at its height on its extent.
+        let on_table = |i: usize| class[i] == TABLE && on_extent(&frame.points[i]);
+        drop_halos(frame, on_table, &mut keep, distinct, opts);
     }
     if opts.grow_colour > 0.0 {
         grow_kept(frame, &mut keep, |i| {
@@ -388,11 +387,11 @@ fn kept_pixels(
 }
 
 /// Drops the kept pixels of the table's colour and brightness next to what
-/// is not kept ([`halo`]); `table` marks the pixels on the table, whose
+/// is not kept ([`halo`]); `on_table` marks the pixels on the table, whose
 /// brightness is the reference.
 fn drop_halos(
     frame: &ViewFrame,
-    table: &[bool],
+    on_table: impl Fn(usize) -> bool,
     keep: &mut [bool],
     colour_distance: impl Fn(usize) -> f64,
     opts: &SegmentOptions,
@@ -402,9 +401,9 @@ fn drop_halos(
         (c[0] + c[1] + c[2]) as f64 / 3.0
     };
     let Some(reference) = halo::TableBrightness::of(
-        (0..table.len())
+        (0..keep.len())
             .step_by(7)
-            .filter(|&i| table[i] && !keep[i])
+            .filter(|&i| !keep[i] && on_table(i))
             .map(brightness),
     ) else {
         return;
@@ -457,13 +456,13 @@ fn grow_kept(frame: &ViewFrame, keep: &mut [bool], joins: impl Fn(usize) -> bool
 }
 
 /// Keeps the pixels not kept yet whose 3×3 neighbourhood is mostly higher
-/// than the vote height (`class` not [`BELOW`]) and that pass `also`.
+/// than the vote height (`class` [`VOTE`] or [`ABOVE`]) and that pass `also`.
 fn vote(frame: &ViewFrame, class: &[u8], keep: &mut [bool], also: impl Fn(usize) -> bool + Sync) {
     let (w, h) = (frame.width, frame.height);
     let high = box_count(
         &class
             .iter()
-            .map(|&c| (c != BELOW) as u8)
+            .map(|&c| (c == VOTE || c == ABOVE) as u8)
             .collect::<Vec<_>>(),
         w,
     );
