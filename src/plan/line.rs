@@ -6,8 +6,9 @@
 //! IK at poses λ = k/n along it (at most 2 mm and 1° apart), each seeded
 //! from the thinned path at the same λ and continuous with the previous
 //! solution. A natural cubic spline through these configurations is the
-//! joint path; its TCP stays on the line to within microns, and every sample
-//! is checked against the tolerance. Where the line runs along a joint
+//! joint path; its TCP stays on the line to within microns (a knot that
+//! IK leaves pressed against a joint limit, within half the tolerance), and
+//! every sample is checked against the tolerance. Where the line runs along a joint
 //! limit, the spline's control points are clamped to it, which bends the
 //! curve off the knots by the knots' second difference; the knots are then
 //! halved in spacing (up to twice), which quarters the bend each time.
@@ -67,8 +68,8 @@ pub struct Line {
 /// Largest joint change between a dense IK solution and its seed, radians.
 const MAX_STEP: f64 = 0.1;
 
-/// Largest orientation error of a knot that IK did not bring within its
-/// own tolerance (0.1 mrad), rad (0.5°).
+/// Largest orientation error, rad (0.5°), of a knot that IK did not bring
+/// within its own 0.1 mrad.
 const KNOT_ANGLE: f64 = 0.0087;
 
 /// Re-solves the thinned line `path` densely, knots at most 2 mm and 1°
