@@ -334,19 +334,7 @@ fn geometric_segmentation_meets_per_task_iou_floors() {
     }
     let text = ok(&copac(&args));
     for (task, objects, parts) in floors {
-        let row = text
-            .lines()
-            .find(|l| l.starts_with(task))
-            .unwrap_or_else(|| panic!("no row for {task}: {text}"));
-        let shares: Vec<f64> = row
-            .split_whitespace()
-            .filter_map(|w| w.strip_suffix('%'))
-            .map(|w| w.parse().unwrap())
-            .collect();
-        // Objects, parts, parts of the objects found.
-        assert_eq!(shares.len(), 3, "{row}");
-        assert!(shares[0] >= objects, "objects with IoU ≥ 0.8: {row}");
-        assert!(shares[1] >= parts, "parts matched with IoU ≥ 0.6: {row}");
+        assert_segmentation_row(&text, task, objects, parts);
     }
     assert!(
         text.contains("time (2 cameras of 640×480 px): median"),
@@ -363,18 +351,25 @@ fn geometric_segmentation_meets_per_task_iou_floors() {
 fn geometric_segmentation_on_realistic_depth_meets_the_totals() {
     let text = ok(&copac(&["bench", "segmentation", "--seeds", "3"]));
     assert!(text.contains("depth model: realistic"), "{text}");
+    assert_segmentation_row(&text, "all ", 95.0, 88.0);
+}
+
+/// The `bench segmentation` row starting with `label` has at least
+/// `objects` % of its objects with IoU ≥ 0.8 and `parts` % of its parts
+/// matched (its three shares: objects, parts, parts of the objects found).
+fn assert_segmentation_row(text: &str, label: &str, objects: f64, parts: f64) {
     let row = text
         .lines()
-        .find(|l| l.starts_with("all "))
-        .unwrap_or_else(|| panic!("no total row: {text}"));
+        .find(|l| l.starts_with(label))
+        .unwrap_or_else(|| panic!("no row for {label}: {text}"));
     let shares: Vec<f64> = row
         .split_whitespace()
         .filter_map(|w| w.strip_suffix('%'))
         .map(|w| w.parse().unwrap())
         .collect();
     assert_eq!(shares.len(), 3, "{row}");
-    assert!(shares[0] >= 95.0, "objects with IoU ≥ 0.8: {row}");
-    assert!(shares[1] >= 88.0, "parts matched with IoU ≥ 0.6: {row}");
+    assert!(shares[0] >= objects, "objects with IoU ≥ 0.8: {row}");
+    assert!(shares[1] >= parts, "parts matched with IoU ≥ 0.6: {row}");
 }
 
 /// `scene depth-stats` measures every camera of a recording; a missing

@@ -136,17 +136,6 @@ fn median(values: &mut [f64]) -> f64 {
     *values.select_nth_unstable_by(middle, f64::total_cmp).1
 }
 
-/// Mean colour of some voxels.
-fn mean_rgb(grid: &VoxelGrid, voxels: &[usize]) -> [f64; 3] {
-    let mut rgb = [0.0; 3];
-    for &a in voxels {
-        for (acc, c) in rgb.iter_mut().zip(grid.voxels[a].rgb) {
-            *acc += c / voxels.len() as f64;
-        }
-    }
-    rgb
-}
-
 /// How strong the boundary of contacts `pairs` is: `None` when it is a
 /// real edge (crease, step, concave fold, or a colour change unless
 /// `texture`), else the median normal turn (rad) to order the merges by.
@@ -200,7 +189,7 @@ fn weak_boundary(
         .max(opts.boundary_noise_sigmas * median(&mut residuals));
     let ours: Vec<usize> = pairs.iter().map(|p| p.0).collect();
     let theirs: Vec<usize> = pairs.iter().map(|p| p.1).collect();
-    let (chroma, brightness) = rgb_difference(&mean_rgb(grid, &ours), &mean_rgb(grid, &theirs));
+    let (chroma, brightness) = rgb_difference(&grid.mean_rgb(&ours), &grid.mean_rgb(&theirs));
     let weak = turn < limit
         && (sliver || median(&mut steps) < step_limit)
         && 2 * concave < pairs.len()

@@ -52,14 +52,19 @@ pub(super) fn attach_fragments(
     every.sort_unstable_by(|a, b| b.2.cmp(&a.2).then((a.0, a.1).cmp(&(b.0, b.1))));
     for (group, large, _) in every {
         let (g, l) = (joined.find(group), joined.find(large));
-        let kept_apart = never.iter().any(|&(a, b)| {
-            let (a, b) = (joined.find(a), joined.find(b));
-            (a, b) == (g, l) || (a, b) == (l, g)
-        });
-        if !kept_apart {
+        if !holds_a_pair(joined, never, g, l) {
             joined.union(g, l);
         }
     }
+}
+
+/// True when the clusters of roots `a` and `b` in `joined` hold the two
+/// pieces of a pair in `pairs`, one each.
+fn holds_a_pair(joined: &mut DisjointSets, pairs: &[(u32, u32)], a: u32, b: u32) -> bool {
+    pairs.iter().any(|&(p, q)| {
+        let (p, q) = (joined.find(p), joined.find(q));
+        (p, q) == (a, b) || (p, q) == (b, a)
+    })
 }
 
 /// Voxels per cluster of fragments (pieces under `fragment_voxels`), by
@@ -198,10 +203,7 @@ impl<'a> Bridge<'a> {
     /// True when the clusters of roots `a` and `b` hold the two pieces of
     /// a pair in `never`.
     fn never_join(&mut self, a: u32, b: u32) -> bool {
-        self.never.iter().any(|&(p, q)| {
-            let (p, q) = (self.joined.find(p), self.joined.find(q));
-            (p, q) == (a, b) || (p, q) == (b, a)
-        })
+        holds_a_pair(self.joined, self.never, a, b)
     }
 
     /// True when the cluster of `root` is an object in its own right.

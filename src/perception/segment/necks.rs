@@ -107,7 +107,7 @@ fn neck_cut(
     );
     let grounded = |e: &Extent| e.on_table(opts) || e.stands(opts);
     let colours_differ =
-        rgb_difference(&mean_rgb(grid, &kept), &mean_rgb(grid, &cut)).0 > opts.object_chroma;
+        rgb_difference(&grid.mean_rgb(&kept), &grid.mean_rgb(&cut)).0 > opts.object_chroma;
     (grounded(&a) && grounded(&b) && (a.stands(opts) || b.stands(opts)) && colours_differ)
         .then_some((kept, cut))
 }
@@ -151,16 +151,6 @@ fn may_differ(grid: &VoxelGrid, voxels: &[usize], min_voxels: usize, limit: f64)
     // The bound is exact (the 1e-3 above is the one `rgb_difference` adds);
     // a 10 % margin keeps rounding from deciding.
     2.0 * spread * (total / lightest.max(1e-12)).sqrt() > 0.9 * limit
-}
-
-fn mean_rgb(grid: &VoxelGrid, voxels: &[usize]) -> [f64; 3] {
-    let mut sum = [0.0; 3];
-    for &v in voxels {
-        for (s, c) in sum.iter_mut().zip(grid.voxels[v].rgb) {
-            *s += c;
-        }
-    }
-    sum.map(|s| s / voxels.len().max(1) as f64)
 }
 
 /// A piece's voxels gathered into cells of twice the voxel's edge: the
@@ -460,15 +450,15 @@ mod tests {
             &mut pts,
         );
         let opts = SegmentOptions::default();
-        let (grid, _) =
-            VoxelGrid::build(&pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
-        let all: Vec<usize> = (0..grid.voxels.len()).collect();
-        assert!(!may_differ(&grid, &all, 80, opts.object_chroma));
+        // The bound over all voxels of `pts`, for sides of 80 voxels.
+        let bound = |pts: &[VoxelInput]| {
+            let (grid, _) =
+                VoxelGrid::build(pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
+            let all: Vec<usize> = (0..grid.voxels.len()).collect();
+            may_differ(&grid, &all, 80, opts.object_chroma)
+        };
+        assert!(!bound(&pts));
         // The bridged block and box, two colours: a cut may part them.
-        let pts = block_and_box_bridged(0.0);
-        let (grid, _) =
-            VoxelGrid::build(&pts, opts.voxel, opts.min_voxel_points, opts.colour_limit());
-        let all: Vec<usize> = (0..grid.voxels.len()).collect();
-        assert!(may_differ(&grid, &all, 80, opts.object_chroma));
+        assert!(bound(&block_and_box_bridged(0.0)));
     }
 }

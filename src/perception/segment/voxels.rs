@@ -194,6 +194,17 @@ impl VoxelGrid {
         &self.neighbours[self.starts[v] as usize..self.starts[v + 1] as usize]
     }
 
+    /// Mean colour of the voxels `voxels` (black for none).
+    pub fn mean_rgb(&self, voxels: &[usize]) -> [f64; 3] {
+        let mut sum = [0.0; 3];
+        for &v in voxels {
+            for (s, c) in sum.iter_mut().zip(self.voxels[v].rgb) {
+                *s += c;
+            }
+        }
+        sum.map(|s| s / voxels.len().max(1) as f64)
+    }
+
     /// Gives the points of dropped voxels (see [`NO_VOXEL`]) the kept voxel
     /// whose centroid is nearest, among the 27 around theirs and within
     /// `reach` m. They add nothing to that voxel's statistics; they only
