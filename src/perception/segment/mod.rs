@@ -13,7 +13,9 @@
 //! 4. [`parts`]: region growing on normals and colour inside each object,
 //!    split at concavities and steps; [`boundaries`] joins regions again
 //!    across boundaries that are no real edge, [`thin`] splits off long
-//!    thin limbs (the aspect rule), [`bars`] joins a bar's pieces again.
+//!    thin limbs (the aspect rule), [`bars`] joins a bar's pieces again,
+//!    then [`rims`] makes a round opening's rim a part of its own, down
+//!    to the points at the rim's face.
 //! 5. [`masks`]: label images per camera and the label table, numbered
 //!    Set-of-Mark style (largest first): `object1`, `object1.part2`, ….
 //!
@@ -39,6 +41,7 @@ pub mod neighbourhood;
 mod noisy_surfaces;
 pub mod objects;
 pub mod parts;
+pub mod rims;
 pub mod score;
 pub mod table_map;
 #[cfg(test)]
@@ -200,6 +203,17 @@ pub struct SegmentOptions {
     pub bar_angle: f64,
     /// Share of the shorter strip's length the two must lie side by side.
     pub bar_overlap: f64,
+    /// Make an object's round rim a part of its own ([`rims`]).
+    pub split_rims: bool,
+    /// Depth of an object's top layer searched for a rim, m.
+    pub rim_band: f64,
+    /// Smallest rim radius, m.
+    pub rim_radius: f64,
+    /// Largest distance of a rim voxel from the fitted circle, m.
+    pub rim_width: f64,
+    /// Largest distance of a rim's point from its face's height (depth
+    /// noise), m.
+    pub rim_depth: f64,
     /// Regions under this many pixels in their best camera are no part
     /// of their own (perception's minimum mask).
     pub min_part_pixels: usize,
@@ -265,6 +279,11 @@ impl Default for SegmentOptions {
             merge_bars: true,
             bar_angle: 15f64.to_radians(),
             bar_overlap: 0.5,
+            split_rims: true,
+            rim_band: 0.005,
+            rim_radius: 0.015,
+            rim_width: 0.0075,
+            rim_depth: 0.008,
             min_part_pixels: PerceptionOptions::default().min_mask_pixels,
             fill_passes: 2,
         }
@@ -304,6 +323,7 @@ impl SegmentOptions {
             "merge_coplanar" => return Ok(self.merge_coplanar = flag(value)?),
             "merge_bars" => return Ok(self.merge_bars = flag(value)?),
             "merge_boundaries" => return Ok(self.merge_boundaries = flag(value)?),
+            "split_rims" => return Ok(self.split_rims = flag(value)?),
             _ => {}
         }
         let v: f64 = value
@@ -364,10 +384,14 @@ impl SegmentOptions {
             "thin_contact" => self.thin_contact = v,
             "bar_angle_deg" => self.bar_angle = v.to_radians(),
             "bar_overlap" => self.bar_overlap = v,
+            "rim_band_mm" => self.rim_band = v / 1000.0,
+            "rim_radius_mm" => self.rim_radius = v / 1000.0,
+            "rim_width_mm" => self.rim_width = v / 1000.0,
+            "rim_depth_mm" => self.rim_depth = v / 1000.0,
             "min_part_pixels" => self.min_part_pixels = count,
             "fill_passes" => self.fill_passes = count,
             _ => return Err(format!(
-                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, sparse_reach_mm, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, flying_jump, flat_height_mm, halo_pixels, halo_colour, halo_sigmas, halo_brightness_floor, grow_colour, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, standing_height_mm, standing_crease_share, apart_weight, tall_span_mm, table_level_mm, neck_conductance, concave_tolerance, object_gap_mm, fragment_area_cm2, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_area_cm2, texture_area_cm2, merge_boundaries, boundary_support_mm, boundary_angle_deg, boundary_noise_sigmas, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, min_part_pixels, fill_passes)"
+                "unknown or invalid segmentation option `{name}` (voxel_mm > 0, min_voxel_points, sparse_reach_mm, min_height_mm, noise_sigmas, vote_height_mm, vote_sigmas, max_height_mm, flying_jump, flat_height_mm, halo_pixels, halo_colour, halo_sigmas, halo_brightness_floor, grow_colour, split_touching, object_chroma, object_brightness, object_split_angle_deg, object_split_share, support_height_mm, support_angle_deg, standing_height_mm, standing_crease_share, apart_weight, tall_span_mm, table_level_mm, neck_conductance, concave_tolerance, object_gap_mm, fragment_area_cm2, min_object_voxels, part_chroma, part_brightness, flat_curvature, smooth_angle_deg, step_offset_mm, curved_angle_deg, concave_angle_deg, grow_waves, min_part_area_cm2, texture_area_cm2, merge_boundaries, boundary_support_mm, boundary_angle_deg, boundary_noise_sigmas, merge_coplanar, coplanar_angle_deg, coplanar_distance_mm, thin_radius_mm, thin_aspect, thin_contact, merge_bars, bar_angle_deg, bar_overlap, split_rims, rim_band_mm, rim_radius_mm, rim_width_mm, rim_depth_mm, min_part_pixels, fill_passes)"
             )),
         }
         Ok(())
@@ -420,7 +444,17 @@ pub fn segment(
     let (mut object_of, count) = objects::cluster_objects_on(&grid, opts, &over);
     grounded::drop_background(&grid, &mut object_of, count, map.as_ref());
     lap("objects", &mut stages);
-    let regions = parts::grow_parts(&grid, &object_of, opts);
+    let mut regions = parts::grow_parts(&grid, &object_of, opts);
+    if opts.split_rims {
+        rims::carve_rims(
+            &grid,
+            &object_of,
+            &mut regions,
+            &inputs,
+            &mut voxel_of,
+            opts,
+        );
+    }
     lap("parts", &mut stages);
     let (images, table) = masks::label_images(
         &fg,
