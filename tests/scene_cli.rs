@@ -343,15 +343,15 @@ fn geometric_segmentation_meets_per_task_iou_floors() {
 }
 
 /// On the realistic depth model, the default (issue 20), the totals over
-/// the ten tasks stay above a floor: measured on these seeds, 96.3% of
-/// the objects with IoU ≥ 0.8 and 88.2% of the parts matched (87.0% and
-/// 81.7% before sparse voxels' points were labelled and flat parts grown
-/// by colour).
+/// the ten tasks meet the issue's goals: measured on these seeds, 96.3%
+/// of the objects with IoU ≥ 0.8 and 91.4% of the parts matched (87.0%
+/// and 81.7% before sparse voxels' points were labelled and flat parts
+/// grown by colour, 88.2% parts before round rims were parts).
 #[test]
 fn geometric_segmentation_on_realistic_depth_meets_the_totals() {
     let text = ok(&copac(&["bench", "segmentation", "--seeds", "3"]));
     assert!(text.contains("depth model: realistic"), "{text}");
-    assert_segmentation_row(&text, "all ", 95.0, 88.0);
+    assert_segmentation_row(&text, "all ", 95.0, 90.0);
 }
 
 /// The `bench segmentation` row starting with `label` has at least
