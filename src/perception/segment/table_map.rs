@@ -239,7 +239,7 @@ impl TableMap {
         // taken in, it would shift the cell's colour towards its own and
         // widen the spread until it looked like table itself.
         let sure_cells: Vec<(usize, [f64; 2])> = pixels
-            .iter()
+            .par_iter()
             .zip(&coords)
             .zip(&residuals)
             .filter(|(_, (r, s))| {
@@ -335,20 +335,7 @@ impl TableMap {
 /// pixels, does not draw it towards the object's colour as a mean did.
 /// None for cells with fewer than [`MIN_MAP_PIXELS`].
 fn cell_colours(sure: &[(usize, [f64; 2])], n: usize) -> (Vec<Option<[f64; 2]>>, Vec<Option<f64>>) {
-    // Counting sort by cell: one pass to count, one to place.
-    let mut start = vec![0usize; n + 1];
-    for &(c, _) in sure {
-        start[c + 1] += 1;
-    }
-    for c in 0..n {
-        start[c + 1] += start[c];
-    }
-    let mut next = start.clone();
-    let mut by_cell = vec![[0.0; 2]; sure.len()];
-    for &(c, chroma) in sure {
-        by_cell[next[c]] = chroma;
-        next[c] += 1;
-    }
+    let (start, by_cell) = by_cell(sure, n);
     (0..n)
         .into_par_iter()
         .map(|c| {
@@ -370,18 +357,46 @@ fn cell_colours(sure: &[(usize, [f64; 2])], n: usize) -> (Vec<Option<[f64; 2]>>,
         .unzip()
 }
 
+/// The values of `(cell, value)` pairs grouped by cell of `n`, in their
+/// order: cell `c`'s are `values[start[c]..start[c + 1]]`. A counting sort
+/// (one pass to count, one to place), not a vector per cell.
+fn by_cell<T: Copy + Default>(pairs: &[(usize, T)], n: usize) -> (Vec<usize>, Vec<T>) {
+    let mut start = vec![0usize; n + 1];
+    for &(c, _) in pairs {
+        start[c + 1] += 1;
+    }
+    for c in 0..n {
+        start[c + 1] += start[c];
+    }
+    let mut next = start.clone();
+    let mut values = vec![T::default(); pairs.len()];
+    for &(c, v) in pairs {
+        values[next[c]] = v;
+        next[c] += 1;
+    }
+    (start, values)
+}
+
 /// The table height of every cell of `grid` (`coords`: each pixel's grid
 /// coordinates): a low quantile of its band pixels, empty cells filled
 /// from their neighbours, then smoothed.
 fn cell_heights(pixels: &[TablePixel], coords: &[(f64, f64)], grid: &Grid) -> Vec<f64> {
-    let mut heights: Vec<Vec<f64>> = vec![Vec::new(); grid.nx * grid.ny];
-    for (p, &(u, v)) in pixels.iter().zip(coords) {
-        if let Some(c) = grid.cell_at(u, v) {
-            heights[c].push(p.height);
-        }
+    let n = grid.nx * grid.ny;
+    let in_cells: Vec<(usize, f64)> = pixels
+        .par_iter()
+        .zip(coords)
+        .filter_map(|(p, &(u, v))| Some((grid.cell_at(u, v)?, p.height)))
+        .collect();
+    let (start, mut heights) = by_cell(&in_cells, n);
+    let mut cells: Vec<&mut [f64]> = Vec::with_capacity(n);
+    let mut rest = heights.as_mut_slice();
+    for c in 0..n {
+        let (cell, tail) = rest.split_at_mut(start[c + 1] - start[c]);
+        cells.push(cell);
+        rest = tail;
     }
-    let mut height: Vec<Option<f64>> = heights
-        .iter_mut()
+    let mut height: Vec<Option<f64>> = cells
+        .into_par_iter()
         .map(|h| {
             (h.len() >= MIN_MAP_PIXELS).then(|| {
                 let k = ((h.len() - 1) as f64 * HEIGHT_QUANTILE) as usize;
@@ -510,8 +525,15 @@ fn extent_hull(pixels: &[TablePixel], grid: &Grid) -> Option<Vec<(f64, f64)>> {
         }
         id += 1;
     }
-    let cells: Vec<(f64, f64)> = (0..n)
-        .filter(|&c| component[c] == best.1 && table[c])
+    // Only the first and last cell of each row can hold a hull corner.
+    let cells: Vec<(f64, f64)> = (0..grid.ny)
+        .flat_map(|j| {
+            let row = j * grid.nx..(j + 1) * grid.nx;
+            let mut kept = row.filter(|&c| component[c] == best.1 && table[c]);
+            let first = kept.next();
+            [first, kept.last().or(first)]
+        })
+        .flatten()
         .flat_map(|c| {
             // The cell's corners, so the hull covers whole cells.
             let (x, y) = grid.centre(c);
