@@ -180,14 +180,14 @@ fn measured_pixels(
     let w = v.camera.width as usize;
     let on_arm = |i: usize| arm.is_some_and(|m| m[i]);
     let flying = flying_pixels(&depth.data, w, opts.flying_jump);
-    let measured: Vec<bool> = depth
-        .data
-        .iter()
-        .zip(&flying)
-        .map(|(&d, &flying)| d.is_finite() && d > 0.0 && !flying)
-        .collect();
-    let ok: Vec<bool> = (0..n).map(|i| measured[i] && !on_arm(i)).collect();
-    let holes = (0..n).map(|i| !measured[i] && !on_arm(i)).collect();
+    // One pass for both masks.
+    let (mut ok, mut holes) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    for (i, (&d, &flying)) in depth.data.iter().zip(&flying).enumerate() {
+        let measured = d.is_finite() && d > 0.0 && !flying;
+        let off_arm = !on_arm(i);
+        ok.push(measured && off_arm);
+        holes.push(!measured && off_arm);
+    }
     let h = n / w.max(1);
     let sparse = (0..h)
         .step_by(4)
@@ -200,6 +200,18 @@ fn measured_pixels(
         .collect();
     (ok, holes, sparse)
 }
+
+/// `b / 255` of every byte: a pixel's colour is asked for several times
+/// per pixel, three divisions each.
+const UNIT: [f32; 256] = {
+    let mut unit = [0.0; 256];
+    let mut b = 0;
+    while b < 256 {
+        unit[b] = b as f32 / 255.0;
+        b += 1;
+    }
+    unit
+};
 
 /// One view's pixels in the table frame (no depth: NaN), with its depth
 /// and colour images.
@@ -255,7 +267,7 @@ impl<'a> ViewFrame<'a> {
     /// every pixel is mid grey (only geometry splits).
     fn rgb(&self, i: usize) -> [f32; 3] {
         match self.rgb {
-            Some(rgb) => [rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2]].map(|b| b as f32 / 255.0),
+            Some(rgb) => [rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2]].map(|b| UNIT[b as usize]),
             None => [0.5; 3],
         }
     }
