@@ -531,7 +531,7 @@ fn extent_hull(pixels: &[TablePixel], grid: &Grid) -> Option<Vec<(f64, f64)>> {
             let row = j * grid.nx..(j + 1) * grid.nx;
             let mut kept = row.filter(|&c| component[c] == best.1 && table[c]);
             let first = kept.next();
-            [first, kept.last().or(first)]
+            [first, kept.next_back().or(first)]
         })
         .flatten()
         .flat_map(|c| {
