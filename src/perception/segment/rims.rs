@@ -11,6 +11,13 @@
 //! `rim_width` of it and the circle's inside free of them, makes those
 //! voxels one part; a lid, a box's top or a pile fills the inside and
 //! stays as it is.
+//!
+//! A voxel is 5 mm, as wide as the rim, so the part is then carved point
+//! by point. Depth noise moves a point along its line of sight, never
+//! off it, so a point is on the face when it lies near the face's height
+//! and its line of sight meets the face's plane inside the ring: a
+//! wall's point lifted to that height by noise meets the plane off the
+//! ring, outside it for the outer wall and in the opening for the inner.
 
 use super::objects::NO_OBJECT;
 use super::parts::Regions;
@@ -49,9 +56,9 @@ pub fn carve_rims(
     voxel_of: &mut [u32],
     opts: &SegmentOptions,
 ) -> usize {
-    let objects = regions
-        .object_of_region
+    let objects = object_of
         .iter()
+        .filter(|&&o| o != NO_OBJECT)
         .map(|&o| o as usize + 1)
         .max();
     let mut members: Vec<Vec<usize>> = vec![Vec::new(); objects.unwrap_or(0)];
