@@ -74,12 +74,32 @@ fn the_three_real_frame_programs_plan() {
     let tmp = tempfile::tempdir().unwrap();
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     // The part each program's grasp mark names today, checked by eye on
-    // the grasp picture: a segmenter change that renumbers the marks must
-    // fail here, not plan a grasp on another object.
-    for (program, frame, grasped) in [
-        ("marker_into_mug", "000007", "object4.part1"),
-        ("mug_into_bowl", "000000", "object8.part3"),
-        ("cup_onto_can", "000004", "object2.part1"),
+    // the grasp picture, and the part every mark of the program names: a
+    // segmenter change that renumbers the marks must fail here, not plan
+    // a grasp on another object or a place over it.
+    for (program, frame, grasped, marks) in [
+        (
+            "marker_into_mug",
+            "000007",
+            "object4.part1",
+            &[("#2", "object4.part1"), ("#10", "object2.part3")][..],
+        ),
+        (
+            "mug_into_bowl",
+            "000000",
+            "object8.part3",
+            &[
+                ("#36", "object8.part3"),
+                ("#10", "object8.part1"),
+                ("#7", "object2.part2"),
+            ],
+        ),
+        (
+            "cup_onto_can",
+            "000004",
+            "object2.part1",
+            &[("#2", "object2.part1"), ("#4", "object4.part1")],
+        ),
     ] {
         let p = |s: &str| {
             dir.join(format!("{frame}-{s}.png"))
@@ -109,6 +129,16 @@ fn the_three_real_frame_programs_plan() {
             "{}",
             String::from_utf8_lossy(&made.stderr)
         );
+        let inspected = copac(&["scene", "inspect", &rec]);
+        let listing = String::from_utf8_lossy(&inspected.stdout).to_string();
+        for (mark, part) in marks {
+            assert!(
+                listing
+                    .lines()
+                    .any(|l| l.starts_with(&format!("  {mark} {part} "))),
+                "{program} on {frame}: {mark} should name {part}: {listing}"
+            );
+        }
         let source = root
             .join(format!("examples/real/{program}.copa"))
             .to_string_lossy()

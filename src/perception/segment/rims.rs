@@ -30,9 +30,11 @@ const ON_CIRCLE_SHARE: f64 = 0.9;
 /// Largest share of the top layer inside the circle (in the opening).
 const INSIDE_SHARE: f64 = 0.05;
 /// Angular sectors of the circle, and the share of them the rim must
-/// reach: a camera sees most of an opening from above, not all of it.
+/// reach (5 of 12): one camera may see only the far half of a mug's top
+/// at its height (the near half sinks into noise), a lone arc of a
+/// handle or a banana's ridge reaches fewer.
 const SECTORS: usize = 12;
-const SECTOR_SHARE: f64 = 0.5;
+const SECTOR_SHARE: f64 = 0.4;
 /// Quantile of voxel height taken as the object's top, so a few flying
 /// voxels above it do not set it.
 const TOP_QUANTILE: f64 = 0.99;
