@@ -85,6 +85,7 @@ pub fn carve_rims(
             regions.of_voxel[a] = part;
         }
         let in_rim = |a: usize| regions.of_voxel[a] == part;
+        let same = |a: usize| object_of[a] == *object as u32;
         let mut moves = Vec::new();
         let mut candidates: Vec<usize> = rim.clone();
         for &a in rim {
@@ -92,7 +93,7 @@ pub fn carve_rims(
         }
         candidates.sort_unstable();
         candidates.dedup();
-        candidates.retain(|&a| object_of[a] == *object as u32);
+        candidates.retain(|&a| same(a));
         let face = Face::measure(rim, circle, &points_of, inputs, opts);
         for &a in &candidates {
             for &i in &points_of[a] {
@@ -104,24 +105,20 @@ pub fn carve_rims(
                 }
                 // A wall's point in a rim voxel whose neighbours are all rim
                 // looks one ring further out.
-                let target = nearest(grid, a, &p, |b| {
-                    object_of[b] == *object as u32 && in_rim(b) == on_face
-                })
-                .or_else(|| {
-                    (!on_face)
-                        .then(|| {
-                            let ring = grid.neighbours(a).iter().map(|&b| b as usize);
-                            ring.filter_map(|b| {
-                                nearest(grid, b, &p, |c| {
-                                    object_of[c] == *object as u32 && !in_rim(c)
-                                })
+                let target =
+                    nearest(grid, a, &p, |b| same(b) && in_rim(b) == on_face).or_else(|| {
+                        if on_face {
+                            return None;
+                        }
+                        grid.neighbours(a)
+                            .iter()
+                            .filter_map(|&b| {
+                                nearest(grid, b as usize, &p, |c| same(c) && !in_rim(c))
                             })
                             .min_by(|&b, &c| {
                                 distance(grid, b, &p).total_cmp(&distance(grid, c, &p))
                             })
-                        })
-                        .flatten()
-                });
+                    });
                 if let Some(b) = target {
                     moves.push((i, b as u32));
                 }
