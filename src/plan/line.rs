@@ -7,12 +7,12 @@
 //! from the thinned path at the same λ and continuous with the previous
 //! solution. A natural cubic spline through these configurations is the
 //! joint path; its TCP stays on the line to within microns (a knot that
-//! IK leaves pressed against a joint limit, within half the tolerance), and
-//! every sample is checked against the tolerance. Where the line runs along a joint
-//! limit, the spline's control points are clamped to it, which bends the
-//! curve off the knots by the knots' second difference; the knots are then
-//! halved in spacing (up to twice), which quarters the bend each time.
-//! Progress along the line is one
+//! IK leaves pressed against a joint limit, within half the tolerance),
+//! and every sample is checked against the tolerance. Where the line runs
+//! along a joint limit, the spline's control points are clamped to it,
+//! which bends the curve off the knots by the knots' second difference;
+//! the knots are then halved in spacing (up to twice), which quarters the
+//! bend each time. Progress along the line is one
 //! coordinate moving from rest to rest, so a ruckig state-to-state profile
 //! fits exactly: its limits are the Cartesian ones divided by the line's
 //! length (or angle). If a joint limit binds (near a singularity), the

@@ -11,7 +11,7 @@
 
 use super::extent::Extent;
 use super::halo;
-use super::neighbourhood::{box_count, flying_pixels};
+use super::neighbourhood::{box_count, flying_pixels, four_neighbours};
 use super::table_map::{chromaticity, TableMap, TablePixel};
 use super::voxels::VoxelInput;
 use super::SegmentOptions;
@@ -440,19 +440,8 @@ fn drop_halos(
 /// colour is not the table's. Growth never starts on the table itself, as
 /// it needs a kept neighbour.
 fn grow_kept(frame: &ViewFrame, keep: &mut [bool], joins: impl Fn(usize) -> bool) {
-    let w = frame.width;
     let open = |keep: &[bool], j: usize| !keep[j] && frame.valid[j];
-    let next = |i: usize| {
-        let (x, y) = (i % w, i / w);
-        [
-            (x > 0).then(|| i - 1),
-            (x + 1 < w).then(|| i + 1),
-            (y > 0).then(|| i - w),
-            (y + 1 < frame.height).then(|| i + w),
-        ]
-        .into_iter()
-        .flatten()
-    };
+    let next = |i: usize| four_neighbours(i, frame.width, frame.height);
     // Only kept pixels on the border of the kept set can grow.
     let mut queue: Vec<usize> = (0..keep.len())
         .filter(|&i| keep[i] && next(i).any(|j| open(keep, j)))

@@ -20,6 +20,7 @@
 //! brightness loses a border of that width around its silhouette; one of
 //! another colour, or a white one on a grey table, loses nothing.
 
+use super::neighbourhood::four_neighbours;
 use crate::perception::parts::quantile;
 use std::collections::VecDeque;
 
@@ -69,17 +70,7 @@ pub fn drop_halos(
         return 0;
     }
     let h = n / w;
-    let neighbours = |i: usize| {
-        let (x, y) = (i % w, i / w);
-        [
-            (x > 0).then(|| i - 1),
-            (x + 1 < w).then(|| i + 1),
-            (y > 0).then(|| i - w),
-            (y + 1 < h).then(|| i + w),
-        ]
-        .into_iter()
-        .flatten()
-    };
+    let neighbours = |i: usize| four_neighbours(i, w, h);
     // The colour test is asked only of the kept pixels the growth meets,
     // once each: the growth stops at the first pixel of another colour.
     let mut judged: Vec<Option<bool>> = vec![None; n];

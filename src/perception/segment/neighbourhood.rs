@@ -131,6 +131,19 @@ pub fn box_count(ones: &[u8], w: usize) -> Vec<u8> {
     out
 }
 
+/// The 4-neighbours of pixel `i` in a row-major image `w` × `h`.
+pub fn four_neighbours(i: usize, w: usize, h: usize) -> impl Iterator<Item = usize> {
+    let (x, y) = (i % w, i / w);
+    [
+        (x > 0).then(|| i - 1),
+        (x + 1 < w).then(|| i + 1),
+        (y > 0).then(|| i - w),
+        (y + 1 < h).then(|| i + w),
+    ]
+    .into_iter()
+    .flatten()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

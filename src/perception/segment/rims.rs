@@ -19,7 +19,7 @@
 //! wall's point lifted to that height by noise meets the plane off the
 //! ring, outside it for the outer wall and in the opening for the inner.
 
-use super::objects::NO_OBJECT;
+use super::objects::{region_members, NO_OBJECT};
 use super::parts::Regions;
 use super::voxels::{VoxelGrid, VoxelInput, NO_VOXEL};
 use super::SegmentOptions;
@@ -46,6 +46,13 @@ pub struct Circle {
     pub radius: f64,
 }
 
+impl Circle {
+    /// Signed distance of (x, y) from the circle: positive outside, m.
+    pub fn offset(&self, x: f64, y: f64) -> f64 {
+        (x - self.centre[0]).hypot(y - self.centre[1]) - self.radius
+    }
+}
+
 /// Makes the round rim of every object a part of its own, down to the
 /// points: a rim voxel's points below the rim's face (the top of a wall)
 /// move to the wall voxel beside them, and a neighbour's points at the
@@ -62,13 +69,10 @@ pub fn carve_rims(
         .iter()
         .filter(|&&o| o != NO_OBJECT)
         .map(|&o| o as usize + 1)
-        .max();
-    let mut members: Vec<Vec<usize>> = vec![Vec::new(); objects.unwrap_or(0)];
-    for (a, &o) in object_of.iter().enumerate() {
-        if o != NO_OBJECT {
-            members[o as usize].push(a);
-        }
-    }
+        .max()
+        .unwrap_or(0);
+    // Each object's voxels: an object's id is its voxels' region here.
+    let members = region_members(object_of, object_of, objects);
     let rims: Vec<(usize, Vec<usize>, Circle)> = members
         .iter()
         .enumerate()
@@ -242,7 +246,7 @@ impl Face {
     /// for the inner).
     fn offset(&self, input: &VoxelInput) -> f64 {
         let q = self.on_plane(input);
-        (q.x - self.circle.centre[0]).hypot(q.y - self.circle.centre[1]) - self.circle.radius
+        self.circle.offset(q.x, q.y)
     }
 
     /// Where the point's line of sight meets the face's plane (the point
@@ -292,8 +296,7 @@ pub fn rim_of(
     if circle.radius < opts.rim_radius {
         return None;
     }
-    let offset =
-        |p: &Point3<f64>| ((p.x - circle.centre[0]).hypot(p.y - circle.centre[1])) - circle.radius;
+    let offset = |p: &Point3<f64>| circle.offset(p.x, p.y);
     let on: Vec<usize> = layer
         .iter()
         .zip(&points)
